@@ -1,0 +1,1 @@
+"""Simulator and environments (numpy/scipy only: no torch, no SB3)."""

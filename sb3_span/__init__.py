@@ -1,0 +1,31 @@
+"""sb3-span: RL agents that design scaffold-free spanning structures built by two robot arms.
+
+Importing :mod:`sb3_span` registers the Gymnasium environments but does not import torch:
+the algorithms are exported lazily (``sb3_span.SACD``, ``sb3_span.MaskableA2C``), so the
+simulator in :mod:`sb3_span.envs` stays usable without torch or Stable-Baselines3.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any
+
+__version__ = (Path(__file__).parent / "version.txt").read_text().strip()
+
+_LAZY = {
+    "SACD": "sb3_span.sacd",
+    "MaskableA2C": "sb3_span.a2c_mask",
+}
+
+__all__ = ["SACD", "MaskableA2C", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'sb3_span' has no attribute {name!r}")
+
+
+# Registration is cheap (no torch) and users expect ``import sb3_span`` to make the ids known.
+from sb3_span import envs as _envs  # noqa: E402,F401
