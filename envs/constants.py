@@ -1,0 +1,15 @@
+"""Names shared by the environments: termination reasons and difficulty categories."""
+
+SUCCESS = "success"  #: an edge-contact chain links the bases and the structure stands with both arms released
+COLLAPSE = "collapse"  #: a release left a structure that the stability LP finds infeasible
+TRUNCATED = "truncated"  #: max_steps placements without success (truncated, not failed)
+INVALID = "invalid"  #: a masked (illegal) action under invalid_action="penalize"
+DEAD_END = "dead_end"  #: the acting arm has no legal placement left
+COLLISION = "collision"  #: two arms placed overlapping blocks in the same step (decentralised env)
+
+TERMINATIONS = (SUCCESS, COLLAPSE, TRUNCATED, INVALID, DEAD_END, COLLISION)
+
+#: Difficulty categories of the paper: experiment 1 (any support, hexagons) and experiment 2 (hourglasses).
+#: Gaps 6-7 of experiment 1 are outside the paper's two categories and are reported as "wide".
+CATEGORIES_EXP1 = {"easy": (1, 2), "hard": (3, 5), "wide": (6, 7)}
+CATEGORIES_EXP2 = {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)}

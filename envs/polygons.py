@@ -1,0 +1,192 @@
+"""General polygon structures: validation, contacts from geometry, and the JSON entry point.
+
+JSON form (one structure; a file may also hold a list of them)::
+
+    {"mu": 0.7, "kernel": 0.2, "robot_force": 1000, "robot_torque": 0,
+     "blocks": [{"vertices": [[x, y], ...], "support": "ground" | "free" | "held"}, ...]}
+
+Optional per block: ``"mass"`` (default: area in lattice-triangle units, so a hexagon weighs 6, as on the
+lattice) and the lattice keys ``"type"``, ``"order"``, ``"arm"``. Contacts are collinear, opposite,
+overlapping edges of two polygons; the kernel applies to each overlap segment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sb3_span.envs.stability import StabilityModel, Verdict, validate_params
+
+SUPPORTS = ("ground", "free", "held")
+TRIANGLE_AREA = math.sqrt(3.0) / 4.0
+DEFAULTS = {"mu": 0.7, "kernel": 0.2, "robot_force": 1000.0, "robot_torque": 0.0}
+_TOL = 1e-7
+
+
+@dataclass
+class Polygon:
+    vertices: np.ndarray  # (n, 2), counter-clockwise
+    support: str
+    mass: float
+
+    @property
+    def centroid(self) -> np.ndarray:
+        return polygon_centroid(self.vertices)
+
+
+def signed_area(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def polygon_centroid(v: np.ndarray) -> np.ndarray:
+    x, y = v[:, 0], v[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a = cross.sum() / 2.0
+    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
+
+
+def _segments_cross(p, q, r, s) -> bool:
+    """Proper or touching intersection of closed segments pq and rs."""
+    def orient(a, b, c):
+        v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        return 0 if abs(v) < 1e-12 else (1 if v > 0 else -1)
+
+    def on_seg(a, b, c):
+        return min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12 and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12
+
+    o1, o2, o3, o4 = orient(p, q, r), orient(p, q, s), orient(r, s, p), orient(r, s, q)
+    if o1 != o2 and o3 != o4:
+        return True
+    return (o1 == 0 and on_seg(p, q, r)) or (o2 == 0 and on_seg(p, q, s)) or (o3 == 0 and on_seg(r, s, p)) or (o4 == 0 and on_seg(r, s, q))
+
+
+def parse_polygon(raw: Any, where: str) -> np.ndarray:
+    """Validate a vertex list and return it as a counter-clockwise (n, 2) array."""
+    try:
+        v = np.array(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: vertices must be a list of [x, y] number pairs, got {raw!r}") from None
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise ValueError(f"{where}: vertices must be a list of [x, y] number pairs, got {raw!r}")
+    if len(v) < 3:
+        raise ValueError(f"{where}: a polygon needs at least 3 vertices, got {len(v)}")
+    if not np.isfinite(v).all():
+        raise ValueError(f"{where}: vertices must be finite numbers, got {raw!r}")
+    n = len(v)
+    if (np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1) < 1e-12).any():
+        raise ValueError(f"{where}: repeated consecutive vertex (zero-length edge)")
+    if abs(signed_area(v)) < 1e-12:
+        raise ValueError(f"{where}: polygon has zero area")
+    for i in range(n):
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                continue
+            if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
+                raise ValueError(f"{where}: polygon is self-intersecting (edges {i} and {j} meet)")
+    return v if signed_area(v) > 0 else v[::-1].copy()
+
+
+def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
+    """Validate one structure in JSON form; returns the LP parameters and the polygons."""
+    if not isinstance(data, dict):
+        raise ValueError(f"a structure must be a JSON object with a 'blocks' list, got {type(data).__name__}")
+    unknown = set(data) - set(DEFAULTS) - {"blocks", "grid", "gap", "layout"}
+    if unknown:
+        raise ValueError(f"unknown structure keys {sorted(unknown)}; allowed: {sorted(DEFAULTS) + ['blocks', 'gap', 'grid', 'layout']}")
+    params = {k: data.get(k, v) for k, v in DEFAULTS.items()}
+    validate_params(**params)
+    blocks = data.get("blocks")
+    if not isinstance(blocks, list) or not blocks:
+        raise ValueError(f"'blocks' must be a non-empty list, got {blocks!r}")
+    polys = []
+    for i, b in enumerate(blocks):
+        if not isinstance(b, dict) or "vertices" not in b:
+            raise ValueError(f"block {i}: must be an object with 'vertices' and 'support', got {b!r}")
+        support = b.get("support", "free")
+        if support not in SUPPORTS:
+            raise ValueError(f"block {i}: support {support!r} is not allowed; allowed: {', '.join(SUPPORTS)}")
+        v = parse_polygon(b["vertices"], f"block {i}")
+        mass = b.get("mass", abs(signed_area(v)) / TRIANGLE_AREA)
+        if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not math.isfinite(mass) or mass <= 0:
+            raise ValueError(f"block {i}: mass {mass!r} must be a finite number > 0")
+        polys.append(Polygon(v, support, float(mass)))
+    return {k: float(v) for k, v in params.items()}, polys
+
+
+def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
+    """Contacts ``(i, j, p0, p1, normal i->j)`` for i < j: collinear opposite edges that overlap."""
+    starts, ends, owner = [], [], []
+    for i, p in enumerate(polys):
+        starts.append(p.vertices)
+        ends.append(np.roll(p.vertices, -1, axis=0))
+        owner.append(np.full(len(p.vertices), i))
+    s, e, own = np.concatenate(starts), np.concatenate(ends), np.concatenate(owner)
+    d = e - s
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    scale = max(1.0, float(np.abs(s).max()))
+    opposite = (u @ u.T) < -1 + 1e-9
+    # distance of the other edge's end points from this edge's line
+    rel_s = s[None, :, :] - s[:, None, :]
+    rel_e = e[None, :, :] - s[:, None, :]
+    cross_s = u[:, None, 0] * rel_s[..., 1] - u[:, None, 1] * rel_s[..., 0]
+    cross_e = u[:, None, 0] * rel_e[..., 1] - u[:, None, 1] * rel_e[..., 0]
+    collinear = (np.abs(cross_s) < _TOL * scale) & (np.abs(cross_e) < _TOL * scale)
+    earlier = own[:, None] < own[None, :]
+    out = []
+    for a, b in zip(*np.nonzero(opposite & collinear & earlier)):
+        ts = float(rel_s[a, b] @ u[a])
+        te = float(rel_e[a, b] @ u[a])
+        lo, hi = max(0.0, min(ts, te)), min(length[a], max(ts, te))
+        if hi - lo > _TOL * scale:
+            p0, p1 = s[a] + lo * u[a], s[a] + hi * u[a]
+            normal = np.array([u[a, 1], -u[a, 0]])  # outward normal of a CCW polygon's edge
+            out.append((int(own[a]), int(own[b]), p0, p1, normal))
+    return out
+
+
+def build_model(params: dict[str, float], polys: list[Polygon]) -> tuple[StabilityModel, list[int]]:
+    """A :class:`StabilityModel` of the polygons with holds applied, and the model index of each polygon.
+
+    Grounds enter the model first, so every contact has a free block as its newer piece whatever the
+    order of the JSON list.
+    """
+    order = [i for i, p in enumerate(polys) if p.support == "ground"] + [i for i, p in enumerate(polys) if p.support != "ground"]
+    rank = {j: r for r, j in enumerate(order)}
+    by_newer: dict[int, list] = {}
+    for i, j, p0, p1, n in polygon_contacts(polys):
+        if polys[i].support == "ground" and polys[j].support == "ground":
+            continue
+        if rank[i] > rank[j]:
+            i, j, n = j, i, -n
+        by_newer.setdefault(rank[j], []).append((rank[i], p0, p1, n))
+    model = StabilityModel(**params)
+    for r, j in enumerate(order):
+        p = polys[j]
+        if p.support == "ground":
+            model.add_support()
+        else:
+            model.add_block(p.mass, p.centroid, by_newer.get(r, []))
+            if p.support == "held":
+                model.hold(r)
+    return model, [rank[j] for j in range(len(polys))]
+
+
+def check_structure(data: Any, margin: bool = False) -> dict[str, Any]:
+    """Check one JSON-form structure. Returns ``{"stable": bool|None, "status": str}`` (+ "margin")."""
+    params, polys = parse_structure(data)
+    model, rank = build_model(params, polys)
+    verdict: Verdict = model.check()
+    out: dict[str, Any] = {"stable": verdict.stable, "status": verdict.status}
+    if margin and verdict.stable:
+        m = model.margin()
+        out["margin"] = None if m is None or math.isinf(m) else round(m, 6)
+    if verdict.stable is False:
+        moving = model.mechanism()
+        out["moving_blocks"] = [j for j in range(len(polys)) if rank[j] in moving]
+    return out

@@ -1,0 +1,38 @@
+"""Environment ids and their default keyword arguments (kwargs passed to ``gymnasium.make`` override them)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_span.envs.blocks import BLOCK_TYPES
+from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
+
+ENTRY_POINT = "sb3_span.envs.span_env:SpanningEnv"
+
+#: Experiment 1: hexagons, any support, centred bases on a 15-column grid (the paper's section 4.1).
+EXPERIMENT_1: dict[str, Any] = dict(n_cols=15, n_rows=10, block_types=("hexagon",), support="any", layout="centred",
+                                    gap_range=(1, 7), max_steps=20, categories=CATEGORIES_EXP1)
+#: Experiment 2: hexagons and hourglasses, last-block support, the paper code's 30x20 grid with a long left
+#: base and a single right triangle where building starts (section 4.2).
+EXPERIMENT_2: dict[str, Any] = dict(n_cols=30, n_rows=20, block_types=BLOCK_TYPES, support="last", layout="long_left",
+                                    start="right", gap_range=(1, 19), max_steps=40, categories=CATEGORIES_EXP2)
+
+ENV_IDS: dict[str, dict[str, Any]] = {
+    "Span-v0": EXPERIMENT_1,
+    "Span-Easy-v0": {**EXPERIMENT_1, "gap_range": (1, 2)},
+    "Span-Hard-v0": {**EXPERIMENT_1, "gap_range": (3, 5)},
+    "SpanHourglass-v0": EXPERIMENT_2,
+    "SpanHourglass-Easy-v0": {**EXPERIMENT_2, "gap_range": (1, 4)},
+    "SpanHourglass-Intermediate-v0": {**EXPERIMENT_2, "gap_range": (5, 7)},
+    "SpanHourglass-Hard-v0": {**EXPERIMENT_2, "gap_range": (8, 10)},
+    "SpanHourglass-Extreme-v0": {**EXPERIMENT_2, "gap_range": (11, 19)},
+}
+
+
+def register_envs() -> None:
+    """Register every id with Gymnasium (idempotent)."""
+    import gymnasium
+
+    for env_id, kwargs in ENV_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs), disable_env_checker=False)

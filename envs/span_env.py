@@ -1,0 +1,189 @@
+"""Gymnasium environment: one agent drives both arms, turn by turn (the paper's centralised setup)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import InvalidAction
+
+from sb3_span.envs.assembly import N_ARMS, max_gap
+from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.task import CHANNELS, SpanTask
+
+INVALID_ACTION_MODES = ("penalize", "raise")
+MARGIN_MODES = ("final", "always", "never")
+
+
+class SpanningEnv(gym.Env):
+    """Two robot arms build a spanning structure between two ground bases; one agent chooses every move.
+
+    Arms alternate (arm 0 first). An action places a new block against a support and the acting arm holds
+    it; before placing, that arm releases the block it held, and the structure must stand with only the
+    other arm holding, otherwise the episode ends as a collapse. Success: a chain of side contacts links
+    the bases and the structure stands with both arms released.
+
+    The action is one ``Discrete(N)`` number: ``np.ravel_multi_index((arm, slot, block_type, k, i_sup, i_new),
+    env.unwrapped.action_shape)`` (see :mod:`sb3_span.envs.task`). Observations are
+    ``Dict(observation=Box(0, 1, (C, n_rows, n_cols), uint8), action_mask=Box(0, 1, (N,), int8))``.
+
+    :param render_mode: None, "rgb_array" or "human"
+    :param invalid_action: what a masked action does: "penalize" (collapse reward, episode ends with
+        termination "invalid"; the default, so that unmasked random agents and env checkers can run) or
+        "raise" (:class:`gymnasium.error.InvalidAction`)
+    :param compute_margin: when to put the stability margin lambda* in ``info["margin"]``: "final" (the
+        freestanding structure of a successful episode; default), "always" (every step while it stands, with
+        the current holds: two extra LPs per step) or "never"
+    :param task_kwargs: grid, blocks, support rule, layout, gaps, LP and reward settings of
+        :class:`~sb3_span.envs.task.SpanTask`
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
+
+    def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", compute_margin: str = "final",
+                 **task_kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not allowed; allowed: None, {self.metadata['render_modes']}")
+        if invalid_action not in INVALID_ACTION_MODES:
+            raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: {INVALID_ACTION_MODES}")
+        allowed = set(SpanTask.__init__.__code__.co_varnames[1:SpanTask.__init__.__code__.co_argcount])
+        unknown = set(task_kwargs) - allowed
+        if unknown:
+            raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | {'render_mode', 'invalid_action', 'compute_margin'})}")
+        self.task = SpanTask(**task_kwargs)
+        self.render_mode = render_mode
+        self.invalid_action = invalid_action
+        if compute_margin not in MARGIN_MODES:
+            raise ValueError(f"compute_margin={compute_margin!r} is not allowed; allowed: {MARGIN_MODES}")
+        self.compute_margin = compute_margin
+        self.action_shape = (N_ARMS,) + self.task.sub_shape
+        n = self.task.n_actions
+        self.action_space = spaces.Discrete(n)
+        self.observation_space = spaces.Dict({
+            "observation": spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8),
+            "action_mask": spaces.Box(0, 1, (n,), np.int8),
+        })
+        self.observation_channels = CHANNELS
+        self._mask = np.zeros(n, dtype=bool)
+        self._window = None
+
+    # ------------------------------------------------------------------ API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        gap = options.pop("gap", None)
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}; allowed: ['gap']")
+        if gap is None:
+            lo, hi = self.task.gap_range
+            gap = int(self.np_random.integers(lo, hi + 1))
+        elif isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.task.n_cols):
+            raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.task.n_cols)}")
+        self.task.reset(int(gap))
+        self._update_mask()
+        return self._obs(), self._info(None)
+
+    def step(self, action):
+        self._check_action(action)
+        a = int(action)
+        task = self.task
+        if not self._mask[a]:
+            if self.invalid_action == "raise":
+                raise InvalidAction(f"action {a} is masked (illegal) now: {self.describe_action(a)}; "
+                                    f"use env.action_masks() or the 'action_mask' observation")
+            task.n_steps += 1
+            return self._obs(), float(task.rewards.collapse), True, False, self._info(INVALID)
+        arm, sub = divmod(a, task.n_sub)
+        out = task.apply({arm: sub})
+        reward, terminated, termination = out.reward, out.terminated, out.termination
+        if not terminated:
+            self._update_mask()
+            if not self._mask.any():
+                reward += task.rewards.dead_end
+                terminated, termination = True, DEAD_END
+        truncated = not terminated and task.n_steps >= task.max_steps
+        if truncated:
+            termination = TRUNCATED
+        if terminated or truncated:
+            self._mask[:] = False
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), float(reward), terminated, truncated, self._info(termination)
+
+    def action_masks(self) -> np.ndarray:
+        """Legal actions now (bool, shape (N,)): the acting arm's legal placements."""
+        return self._mask.copy()
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gymnasium.make")
+            return None
+        from sb3_span.envs.render import render_assembly
+
+        title = f"gap {self.task.gap}, step {self.task.n_steps}"
+        rgb = render_assembly(self.task.asm, title=title)
+        if self.render_mode == "rgb_array":
+            return rgb
+        self._show(rgb)
+        return None
+
+    def close(self) -> None:
+        if self._window is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window)
+            self._window = None
+
+    # ------------------------------------------------------------------ helpers
+    def export_structure(self) -> dict[str, Any]:
+        """The current structure in the stability CLI's JSON form (held blocks marked "held")."""
+        return self.task.asm.export()
+
+    def describe_action(self, action: int) -> str:
+        arm, slot, t, k, i_sup, i_new = (int(v) for v in np.unravel_index(int(action), self.action_shape))
+        return (f"arm {arm} puts side {i_new} of orientation k{k} of a {self.task.block_types[t]} against side "
+                f"{i_sup} of orientation k{(k + 3) % 6} of support slot {slot}")
+
+    def _check_action(self, action) -> None:
+        ok = isinstance(action, (int, np.integer)) or (isinstance(action, np.ndarray) and action.shape == ()
+                                                       and np.issubdtype(action.dtype, np.integer))
+        if not ok or isinstance(action, bool) or not 0 <= int(action) < self.action_space.n:
+            raise InvalidAction(f"action {action!r} is outside the action space Discrete({self.action_space.n}); "
+                                f"allowed: integers 0..{self.action_space.n - 1}")
+        if self.task.asm is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+
+    def _update_mask(self) -> None:
+        self._mask[:] = False
+        n_sub = self.task.n_sub
+        arm = self.task.acting_arm
+        self._mask[arm * n_sub:(arm + 1) * n_sub] = self.task.placement_mask()
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        return {"observation": self.task.observation(self.task.acting_arm), "action_mask": self._mask.astype(np.int8)}
+
+    def _info(self, termination: str | None) -> dict[str, Any]:
+        task = self.task
+        info: dict[str, Any] = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
+                                "n_blocks": task.asm.structure.n_blocks, "termination": termination,
+                                "acting_arm": task.acting_arm}
+        wanted = termination == SUCCESS if self.compute_margin == "final" else self.compute_margin == "always"
+        if wanted and termination not in (COLLAPSE, INVALID):
+            m = task.margin()
+            if m is not None:
+                info["margin"] = m if math.isfinite(m) else float("inf")
+        return info
+
+    def _show(self, rgb: np.ndarray) -> None:
+        import matplotlib.pyplot as plt
+
+        if self._window is None:
+            self._window = plt.figure("sb3-span")
+            self._image = self._window.add_subplot().imshow(rgb)
+            self._window.axes[0].axis("off")
+        else:
+            self._image.set_data(rgb)
+        plt.pause(1.0 / self.metadata["render_fps"])

@@ -1,0 +1,416 @@
+"""Static stability of rigid blocks: a 2-D equilibrium LP solved incrementally with HiGHS.
+
+Formulation (after Whiting et al. 2009 and Frick et al. 2015; see ``docs/concepts.md``):
+
+* 3 equality rows per free block (force x, force y, moment about the block's centroid); supports
+  (ground) have no rows; the right-hand side is the weight ``(0, m, 0)`` that contact forces must carry;
+* every contact side contributes its two end points, moved inward by ``kernel / 2`` of the side length;
+  at each point the force of the older piece on the newer one is ``a (n + mu t) + b (n - mu t)`` with
+  ``a, b >= 0`` (generator form: compression only and Coulomb friction, exact in 2-D);
+* a robot hold adds bounded free columns ``F_x, F_y`` at the centroid (``|F| <= robot_force``) and a
+  torque column (``|M| <= robot_torque``, 0 by default: robots apply no torque);
+* stable <=> the LP is feasible. HiGHS statuses other than optimal / infeasible are reported, not
+  guessed.
+
+:class:`StabilityModel` mirrors a build: adding a block appends rows and columns to the live HiGHS
+model, a hold or release changes column bounds, :meth:`StabilityModel.remove_last` deletes, and each
+:meth:`StabilityModel.check` warm-starts from the previous basis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import highspy
+import numpy as np
+
+INF = highspy.kHighsInf
+_ARANGE3 = np.arange(3)
+_ONES3 = np.ones(3, dtype=np.int64)
+_BANNER_SHOWN = False
+
+
+def new_highs() -> highspy.Highs:
+    """A silent HiGHS instance.
+
+    HiGHS prints a copyright banner on stdout when the first instance of a process is created, before any
+    option can be set; it would corrupt the CLI's JSON lines, so that first construction runs with file
+    descriptor 1 pointed at /dev/null.
+    """
+    global _BANNER_SHOWN
+    if _BANNER_SHOWN:
+        h = highspy.Highs()
+    else:
+        import os
+        import sys
+
+        sys.stdout.flush()
+        saved = os.dup(1)
+        try:
+            with open(os.devnull, "w") as null:
+                os.dup2(null.fileno(), 1)
+                h = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+        _BANNER_SHOWN = True
+    h.setOptionValue("output_flag", False)
+    return h
+_MARGIN_CAP = 1e3  # a load factor this large means "held or jammed": reported as inf
+
+
+def validate_params(mu: float, kernel: float, robot_force: float, robot_torque: float) -> None:
+    """Raise ValueError naming any LP parameter outside its allowed range."""
+    checks = (
+        ("mu", mu, lambda v: v >= 0, "a finite number >= 0"),
+        ("kernel", kernel, lambda v: 0 <= v < 1, "a number in [0, 1)"),
+        ("robot_force", robot_force, lambda v: v >= 0, "a finite number >= 0"),
+        ("robot_torque", robot_torque, lambda v: v >= 0, "a finite number >= 0"),
+    )
+    for name, value, ok, allowed in checks:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value) or not ok(value):
+            raise ValueError(f"{name}={value!r} is not allowed; {name} must be {allowed}")
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of a stability check: ``status`` is "stable", "unstable" or HiGHS's status name."""
+
+    status: str
+
+    @property
+    def stable(self) -> bool | None:
+        """True / False for a decisive solve, None when the solver gave no verdict."""
+        return {"stable": True, "unstable": False}.get(self.status)
+
+    def __bool__(self) -> bool:
+        if self.stable is None:
+            raise RuntimeError(f"the stability LP gave no verdict (HiGHS status {self.status!r})")
+        return self.stable
+
+
+@dataclass
+class _Group:
+    """Columns created together with one free block: its contact generators, then its 3 hold columns."""
+
+    start: int
+    n_contact: int
+    points: np.ndarray  # (n_contact, 2) application points
+    forces: np.ndarray  # (n_contact, 2) unit-generator force vectors (of the older piece on the newer one)
+    older: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # supporting piece per column
+
+    @property
+    def hold_start(self) -> int:
+        return self.start + self.n_contact
+
+
+def contact_generators(p0, p1, normal, mu: float, kernel: float) -> tuple[np.ndarray, np.ndarray]:
+    """Application points (4, 2) and unit-generator force vectors (4, 2) of one contact segment.
+
+    ``normal`` points from the supporting piece into the supported one; the segment's end points move
+    inward by ``kernel / 2`` of its length (the paper code's safety kernel).
+    """
+    as_row = lambda v: np.asarray(v, float).reshape(1, 2)  # noqa: E731
+    return _generators(as_row(p0), as_row(p1), as_row(normal), mu, kernel)
+
+
+def _generators(p0: np.ndarray, p1: np.ndarray, n: np.ndarray, mu: float, kernel: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised :func:`contact_generators` over m segments: points and forces, each (4m, 2).
+
+    Column order: segment, then end point, then generator (n + mu t, n - mu t).
+    """
+    m = len(p0)
+    d = (0.5 * kernel) * (p1 - p0)
+    points = np.empty((m, 2, 2, 2))
+    points[:, 0] = (p0 + d)[:, None, :]
+    points[:, 1] = (p1 - d)[:, None, :]
+    t = np.empty_like(n)
+    t[:, 0], t[:, 1] = -n[:, 1], n[:, 0]
+    forces = np.empty((m, 2, 2, 2))
+    forces[:, :, 0] = (n + mu * t)[:, None, :]
+    forces[:, :, 1] = (n - mu * t)[:, None, :]
+    return points.reshape(-1, 2), forces.reshape(-1, 2)
+
+
+def _wrench_rows(points: np.ndarray, forces: np.ndarray, centroids: np.ndarray) -> np.ndarray:
+    """Per column (n, 3): force x, force y and moment about the centroid(s) (one (2,) or one per column)."""
+    r = points - centroids
+    out = np.empty((len(points), 3))
+    out[:, :2] = forces
+    out[:, 2] = r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]
+    return out
+
+
+def _wrench(points: np.ndarray, forces: np.ndarray, centroid: np.ndarray) -> np.ndarray:
+    """Rows (3, n): force x, force y and moment about ``centroid`` of forces applied at ``points``."""
+    r = points - centroid
+    return np.stack([forces[:, 0], forces[:, 1], r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]])
+
+
+class StabilityModel:
+    """Incremental equilibrium LP of a structure built piece by piece.
+
+    Pieces are numbered in the order they are added (supports and blocks share one numbering, like
+    :class:`sb3_span.envs.structure.Structure`).
+
+    :param mu: Coulomb friction coefficient (>= 0)
+    :param kernel: safety kernel, fraction of each contact side removed (in [0, 1))
+    :param robot_force: bound on each force component of a robot hold
+    :param robot_torque: bound on the torque of a robot hold (0: robots apply no torque)
+    """
+
+    def __init__(self, mu: float = 0.7, kernel: float = 0.2, robot_force: float = 1000.0, robot_torque: float = 0.0):
+        validate_params(mu, kernel, robot_force, robot_torque)
+        self.mu, self.kernel = float(mu), float(kernel)
+        self.robot_force, self.robot_torque = float(robot_force), float(robot_torque)
+        self._h = new_highs()
+        self._row_of: list[int] = []  # first row of each piece, -1 for supports
+        self._centroid: list[np.ndarray | None] = []
+        self._weight: list[float] = []
+        self._group: list[_Group | None] = []
+        self._row_array = np.zeros(0, np.int64)
+        self._centroid_array = np.zeros((0, 2))
+        self._held: set[int] = set()
+        self._n_rows = 0
+        self._n_cols = 0
+        self.last_verdict: Verdict | None = None
+
+    # ------------------------------------------------------------------ building
+    @property
+    def n_pieces(self) -> int:
+        return len(self._row_of)
+
+    def add_support(self) -> int:
+        """Register a fixed support (ground): it has no equilibrium rows."""
+        self._row_of.append(-1)
+        self._centroid.append(None)
+        self._weight.append(0.0)
+        self._group.append(None)
+        self._sync_arrays()
+        return self.n_pieces - 1
+
+    def _sync_arrays(self) -> None:
+        # array views of the per-piece lists, so column assembly gathers without Python loops
+        n = self.n_pieces
+        if len(self._row_array) < n:
+            grow = max(16, 2 * n)
+            self._row_array = np.concatenate([self._row_array, np.full(grow, -1, np.int64)])
+            self._centroid_array = np.concatenate([self._centroid_array, np.zeros((grow, 2))])
+        self._row_array[n - 1] = self._row_of[-1]
+        if self._centroid[-1] is not None:
+            self._centroid_array[n - 1] = self._centroid[-1]
+
+    def add_block(self, weight: float, centroid, contacts) -> int:
+        """Add a free block resting on earlier pieces.
+
+        :param weight: its weight (triangle count on the lattice)
+        :param centroid: its centre of mass (x, y)
+        :param contacts: iterable of ``(other, p0, p1, normal)`` with ``other`` an earlier piece and
+            ``normal`` pointing from ``other`` into the new block
+        :return: the new piece's index
+        """
+        idx = self.n_pieces
+        c = np.asarray(centroid, float)
+        row = self._n_rows
+        self._h.addRows(3, np.array([0.0, weight, 0.0]), np.array([0.0, weight, 0.0]), 0,
+                        np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+        self._n_rows += 3
+        self._row_of.append(row)
+        self._centroid.append(c)
+        self._weight.append(float(weight))
+        self._sync_arrays()
+        group = self._assemble(idx, c, list(contacts))
+        self._group.append(group)
+        return idx
+
+    def _assemble(self, idx: int, c: np.ndarray, contacts: list) -> _Group:
+        m = len(contacts)
+        n_new = 4 * m + 3
+        own_row = self._row_of[idx]
+        if m:
+            others = np.fromiter((ct[0] for ct in contacts), dtype=np.int64, count=m)
+            if others.min() < 0 or others.max() >= idx:
+                raise ValueError(f"contacts with pieces {others.tolist()}: only earlier pieces 0..{idx - 1} can support block {idx}")
+            geo = np.array([(*ct[1], *ct[2], *ct[3]) for ct in contacts], dtype=float)  # (m, 6): p0, p1, n
+            points, forces = _generators(geo[:, 0:2], geo[:, 2:4], geo[:, 4:6], self.mu, self.kernel)
+            col_other = np.repeat(others, 4)
+            rows = np.empty((4 * m, 6), dtype=np.int64)
+            vals = np.empty((4 * m, 6))
+            rows[:, :3] = own_row + _ARANGE3
+            vals[:, :3] = _wrench_rows(points, forces, c)
+            other_rows = self._row_array[col_other]
+            free = other_rows >= 0  # Newton's third law on a free supporting block
+            rows[:, 3:] = other_rows[:, None] + _ARANGE3
+            rows[~free, 3:] = -1
+            if free.any():
+                vals[free, 3:] = -_wrench_rows(points[free], forces[free], self._centroid_array[col_other[free]])
+            keep = rows >= 0
+            keep[keep] = vals[keep] != 0.0
+            counts = np.concatenate([keep.sum(1), _ONES3])
+            index = np.concatenate([rows[keep], own_row + _ARANGE3])
+            value = np.concatenate([vals[keep], np.ones(3)])
+        else:
+            points = forces = np.zeros((0, 2))
+            col_other = np.zeros(0, np.int64)
+            counts, index, value = _ONES3, own_row + _ARANGE3, np.ones(3)
+        starts = np.zeros(n_new, dtype=np.int32)
+        np.cumsum(counts[:-1], out=starts[1:])
+        upper = np.full(n_new, INF)
+        upper[-3:] = 0.0  # hold columns: bounds (0, 0) until held
+        self._h.addCols(n_new, np.zeros(n_new), np.zeros(n_new), upper, len(index), starts, index.astype(np.int32), value)
+        group = _Group(self._n_cols, 4 * m, points, forces, col_other)
+        self._n_cols += n_new
+        return group
+
+    def hold(self, piece: int, held: bool = True) -> None:
+        """Let a robot hold (``held=True``) or release a free block."""
+        g = self._group[piece] if 0 <= piece < self.n_pieces else None
+        if g is None:
+            raise ValueError(f"piece {piece!r} is not a free block of this model (0..{self.n_pieces - 1}, grounds excluded)")
+        f, t = (self.robot_force, self.robot_torque) if held else (0.0, 0.0)
+        cols = np.arange(g.hold_start, g.hold_start + 3, dtype=np.int32)
+        self._h.changeColsBounds(3, cols, np.array([-f, -f, -t]), np.array([f, f, t]))
+        (self._held.add if held else self._held.discard)(piece)
+
+    @property
+    def held(self) -> frozenset[int]:
+        return frozenset(self._held)
+
+    def remove_last(self) -> None:
+        """Delete the last added piece, its rows and its columns."""
+        if not self.n_pieces:
+            raise ValueError("remove_last() on an empty model")
+        idx = self.n_pieces - 1
+        g = self._group.pop()
+        row = self._row_of.pop()
+        self._centroid.pop()
+        self._weight.pop()
+        self._held.discard(idx)
+        if g is not None:
+            n = self._n_cols - g.start
+            self._h.deleteCols(n, np.arange(g.start, self._n_cols, dtype=np.int32))
+            self._h.deleteRows(3, np.arange(row, row + 3, dtype=np.int32))
+            self._n_cols, self._n_rows = g.start, row
+
+    # ------------------------------------------------------------------ solving
+    def check(self) -> Verdict:
+        """Solve the feasibility LP (warm-started) and return the verdict."""
+        if self._n_rows == 0:
+            self.last_verdict = Verdict("stable")
+            return self.last_verdict
+        self._h.run()
+        self.last_verdict = Verdict(_status_name(self._h))
+        return self.last_verdict
+
+    def contact_forces(self) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
+        """Forces of the last feasible solution: ``(older, newer, point, force on newer)`` per nonzero column."""
+        if self.last_verdict is None or self.last_verdict.stable is not True or self._n_rows == 0:
+            raise ValueError("contact_forces() needs a preceding check() that found the structure stable")
+        x = np.asarray(self._h.getSolution().col_value)
+        out = []
+        for newer, g in enumerate(self._group):
+            if g is None:
+                continue
+            for k in range(g.n_contact):
+                v = x[g.start + k]
+                if v > 1e-9:
+                    out.append((int(g.older[k]), newer, g.points[k], v * g.forces[k]))
+        return out
+
+    def hold_forces(self) -> dict[int, np.ndarray]:
+        """Robot wrench (F_x, F_y, M) on each held block in the last feasible solution."""
+        if self.last_verdict is None or self.last_verdict.stable is not True or self._n_rows == 0:
+            raise ValueError("hold_forces() needs a preceding check() that found the structure stable")
+        x = np.asarray(self._h.getSolution().col_value)
+        return {p: x[self._group[p].hold_start:self._group[p].hold_start + 3].copy() for p in sorted(self._held)}
+
+    def margin(self) -> float | None:
+        """Maximum horizontal load factor lambda* (body load lambda * weight, worst direction).
+
+        None if the structure is not stable now; ``inf`` if it exceeds 1000 (held or jammed).
+        """
+        if self._n_rows == 0:
+            return math.inf
+        if self.check().stable is not True:
+            return None
+        lam = min(self._max_load(+1.0), self._max_load(-1.0))
+        self.check()  # restore the feasibility basis and solution
+        return math.inf if lam >= _MARGIN_CAP * (1 - 1e-9) else lam
+
+    def _max_load(self, sign: float) -> float:
+        rows = [r for r in self._row_of if r >= 0]
+        w = [self._weight[i] for i, r in enumerate(self._row_of) if r >= 0]
+        col = self._n_cols
+        self._h.addCol(-1.0, 0.0, _MARGIN_CAP, len(rows), np.array(rows, np.int32), sign * np.array(w))
+        try:
+            self._h.run()
+            status = _status_name(self._h)
+            if status != "stable":
+                raise RuntimeError(f"the load-factor LP ended with HiGHS status {status!r}")
+            return float(self._h.getSolution().col_value[col])
+        finally:
+            self._h.deleteCols(1, np.array([col], np.int32))
+
+    def mechanism(self) -> dict[int, np.ndarray]:
+        """Collapse mechanism of an unstable structure: virtual velocity (v_x, v_y, omega) per moving block.
+
+        Read from HiGHS's Farkas certificate (dual ray) of the infeasible LP; normalised so that the largest
+        translational speed is 1. Empty dict if the structure is stable.
+        """
+        if self.check().stable is not False:
+            return {}
+        _, has_ray, ray = self._h.getDualRay()
+        if not has_ray:  # pragma: no cover - HiGHS gives a ray for infeasible LPs solved by simplex
+            raise RuntimeError("HiGHS returned no dual ray for the infeasible stability LP")
+        # Farkas: y^T A <= 0, y^T b > 0. With v = -y the weights do positive work and no contact column
+        # can absorb it: v is a kinematically admissible motion in which gravity pulls the blocks.
+        v = -np.asarray(ray)
+        scale = max(np.abs(v).max(), 1e-300)
+        out = {}
+        for i, r in enumerate(self._row_of):
+            if r >= 0 and np.abs(v[r:r + 3]).max() > 1e-6 * scale:
+                out[i] = v[r:r + 3] / scale
+        return out
+
+    # ------------------------------------------------------------------ matrix export (references, benchmarks)
+    def matrix(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Dense ``(A, b, lower, upper)`` of the current LP (for reference solvers and tests)."""
+        lp = self._h.getLp()
+        a = np.zeros((lp.num_row_, lp.num_col_))
+        m = lp.a_matrix_
+        starts, index, value = np.asarray(m.start_), np.asarray(m.index_), np.asarray(m.value_)
+        for j in range(lp.num_col_):
+            a[index[starts[j]:starts[j + 1]], j] = value[starts[j]:starts[j + 1]]
+        return a, np.asarray(lp.row_lower_), np.asarray(lp.col_lower_), np.asarray(lp.col_upper_)
+
+
+def _status_name(h: highspy.Highs) -> str:
+    s = h.getModelStatus()
+    if s == highspy.HighsModelStatus.kOptimal:
+        return "stable"
+    if s == highspy.HighsModelStatus.kInfeasible:
+        return "unstable"
+    return h.modelStatusToString(s)
+
+
+def check_linprog(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> Verdict:
+    """Reference verdict by a fresh ``scipy.optimize.linprog`` (HiGHS) solve of the same LP."""
+    from scipy.optimize import linprog
+
+    if a.shape[0] == 0:
+        return Verdict("stable")
+    bounds = list(zip(lower, np.where(np.isinf(upper), None, upper)))
+    res = linprog(np.zeros(a.shape[1]), A_eq=a, b_eq=b, bounds=bounds, method="highs")
+    return Verdict({0: "stable", 2: "unstable"}.get(res.status, f"linprog status {res.status}: {res.message}"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point (``sb3-span-check`` / ``python -m sb3_span.envs.stability``)."""
+    from sb3_span.envs.stability_cli import main as cli_main
+
+    return cli_main(argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

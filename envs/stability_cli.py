@@ -1,0 +1,38 @@
+"""``python -m sb3_span.envs.stability check FILE.json``: one JSON verdict line per structure."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from sb3_span.envs.polygons import check_structure
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sb3_span.envs.stability",
+                                     description="Check the static stability of block structures given as JSON.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    chk = sub.add_parser("check", help="print one JSON line per structure: {\"stable\": true|false, ...}")
+    chk.add_argument("file", help="JSON file with one structure object or a list of them ('-' for stdin)")
+    chk.add_argument("--margin", action="store_true", help="also report the horizontal load-factor margin")
+    args = parser.parse_args(argv)
+    try:
+        text = sys.stdin.read() if args.file == "-" else open(args.file, encoding="utf-8").read()
+    except OSError as exc:
+        print(f"error: cannot read {args.file!r}: {exc.strerror}", file=sys.stderr)
+        return 2
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        print(f"error: {args.file!r} is not valid JSON: {exc}", file=sys.stderr)
+        return 2
+    structures = data if isinstance(data, list) else [data]
+    try:
+        results = [check_structure(s, margin=args.margin) for s in structures]
+    except ValueError as exc:
+        print(f"error: {args.file!r}: {exc}", file=sys.stderr)
+        return 2
+    for r in results:
+        print(json.dumps(r))
+    return 0 if all(r["stable"] is not None for r in results) else 3

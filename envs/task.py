@@ -1,0 +1,364 @@
+"""The construction game shared by the Gymnasium and PettingZoo environments.
+
+One core holds the rules: ground layouts and gaps, the relative placement encoding, complete action
+masks, releases and holds, the stability checks, success, rewards and the observation grid. The
+environments only translate it into their APIs.
+
+Placement encoding (one arm): ``(slot, block_type, k, i_sup, i_new)`` = put side ``i_new`` of orientation
+``k`` of a new ``block_type`` against side ``i_sup`` of orientation ``(k + 3) % 6`` of the support in
+``slot``. With ``support="any"`` slot 0 is the left base, slot 1 the right base and slot ``2 + j`` the
+block placed j-th; with ``support="last"`` there is one slot: the last placed block (before the first
+placement: the start base).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from sb3_span.envs import lattice as lt
+from sb3_span.envs.assembly import N_ARMS, Assembly, base_widths, max_gap
+from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
+from sb3_span.envs.constants import COLLAPSE, SUCCESS
+from sb3_span.envs.structure import PAD, blocked_at
+
+#: Observation features; each is two channels (up triangles, down triangles): channel 2f / 2f + 1.
+FEATURES = ("occupied", "side_0", "side_1", "side_2", "last_block", "ground", "held_arm_0", "held_arm_1",
+            "turn", "left_region", "right_region")
+CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
+
+
+@dataclass(frozen=True)
+class Rewards:
+    """Reward weights (defaults: the paper code's large configuration)."""
+
+    collapse: float = -2.0
+    placement: float = -0.2
+    closer: float = 0.4
+    contact_side: float = 0.05
+    success: float = 5.0
+    dead_end: float = -2.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not math.isfinite(v):
+                raise ValueError(f"reward weight {f.name}={v!r} must be a finite number")
+
+    @classmethod
+    def from_kwargs(cls, rewards: "Rewards | dict[str, float] | None") -> "Rewards":
+        if rewards is None or isinstance(rewards, Rewards):
+            return rewards or cls()
+        if not isinstance(rewards, dict):
+            raise ValueError(f"rewards must be a dict of weights, got {rewards!r}")
+        unknown = set(rewards) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ValueError(f"unknown reward weights {sorted(unknown)}; allowed: {[f.name for f in fields(cls)]}")
+        return cls(**rewards)
+
+
+@dataclass
+class StepOutcome:
+    reward: float
+    terminated: bool
+    termination: str | None
+    placed: list[int]
+
+
+class SpanTask:
+    """Rules and state of one construction episode (see module docstring for the action encoding)."""
+
+    def __init__(self, n_cols: int = 15, n_rows: int = 8, block_types: tuple[str, ...] = ("hexagon",),
+                 support: str = "any", layout: str = "centred", start: str = "right", gap_range: tuple[int, int] = (1, 7),
+                 max_steps: int = 20, mu: float = 0.7, kernel: float = 0.2, robot_force: float = 1000.0,
+                 robot_torque: float = 0.0, rewards: Rewards | dict | None = None,
+                 categories: dict[str, tuple[int, int]] | None = None, mask_unstable: bool = False) -> None:
+        if support not in ("any", "last"):
+            raise ValueError(f"support={support!r} is not allowed; allowed: 'any', 'last'")
+        if start not in ("left", "right"):
+            raise ValueError(f"start={start!r} is not allowed; allowed: 'left', 'right'")
+        if not block_types or len(set(block_types)) != len(block_types):
+            raise ValueError(f"block_types must be a non-empty list of distinct names from {BLOCK_TYPES}, got {block_types!r}")
+        self.shapes = [block_shape(t) for t in block_types]
+        self.block_types = tuple(block_types)
+        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps={max_steps!r} must be an integer >= 1")
+        self.n_cols, self.n_rows = int(n_cols), int(n_rows)
+        self.gap_range = _check_gap_range(gap_range, self.n_cols, layout)
+        self.support, self.layout, self.start = support, layout, start
+        self.max_steps = int(max_steps)
+        self.lp_params = dict(mu=mu, kernel=kernel, robot_force=robot_force, robot_torque=robot_torque)
+        Assembly(self.n_cols, self.n_rows, self.gap_range[0], layout, **self.lp_params)  # validates the rest
+        self.rewards = Rewards.from_kwargs(rewards)
+        self.categories = _check_categories(categories, self.gap_range)
+        self.mask_unstable = bool(mask_unstable)
+        self._build_action_table()
+        self.asm: Assembly | None = None
+        self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray]]] = {}
+        self.last_piece = 0
+
+    # ------------------------------------------------------------------ encoding
+    def _build_action_table(self) -> None:
+        widths = [w for g in range(self.gap_range[0], self.gap_range[1] + 1)
+                  for _, w in base_widths(self.layout, self.n_cols, g)]
+        max_block_sides = max(max(s.side_counts()) for s in self.shapes)
+        if self.support == "any":
+            self.n_slots = 2 + self.max_steps
+            max_sup = max(max(widths), max_block_sides)
+        else:
+            self.n_slots = 1
+            start_w = [base_widths(self.layout, self.n_cols, g)[self.start == "right"][1]
+                       for g in range(self.gap_range[0], self.gap_range[1] + 1)]
+            max_sup = max(max(start_w), max_block_sides)
+        self.sub_shape = (self.n_slots, len(self.shapes), 6, max_sup, max_block_sides)
+        self.n_sub = int(np.prod(self.sub_shape))
+        # (k, i_new) -> the side's cell (x, y) relative to the block, per type; -1 sentinel where absent
+        self._side_cell = np.full((len(self.shapes), 6, max_block_sides, 2), 0, dtype=np.int64)
+        self._side_ok = np.zeros((len(self.shapes), 6, max_block_sides), dtype=bool)
+        for t, shape in enumerate(self.shapes):
+            for k in range(6):
+                for i, side in enumerate(shape.sides_by_k[k]):
+                    self._side_cell[t, k, i] = side.cell[:2]
+                    self._side_ok[t, k, i] = True
+        self._target_templates: dict[str, np.ndarray] = {}
+        # cell lists of all types in one array; shorter shapes repeat their first cell (same occupancy test)
+        n_max = max(len(s.cells) for s in self.shapes)
+        self._cell_stack = np.stack([np.concatenate([s.cell_array, np.repeat(s.cell_array[:1], n_max - len(s.cells), 0)])
+                                     for s in self.shapes])
+
+    @property
+    def n_actions(self) -> int:
+        """Size of the centralised action space (arm axis included)."""
+        return N_ARMS * self.n_sub
+
+    def decode_sub(self, sub: int) -> tuple[int, int, int, int, int]:
+        return tuple(int(v) for v in np.unravel_index(sub, self.sub_shape))  # type: ignore[return-value]
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, gap: int) -> None:
+        # One Assembly per gap, rewound to its bare grounds, with its ground-only observation and support
+        # targets: cheaper than rebuilding the LP and the grids every episode.
+        self.gap = gap
+        self.n_steps = 0
+        self.last_piece = 1 if self.start == "right" else 0
+        cached = self._assemblies.get(gap)
+        if cached is None:
+            self.asm = Assembly(self.n_cols, self.n_rows, gap, self.layout, **self.lp_params)
+            self._static = np.zeros((len(FEATURES), 2, self.n_rows, self.n_cols), dtype=np.uint8)
+            self._stamped = 0
+            self._targets = []
+            for p in range(2):
+                self._targets.append(self._piece_targets(p))
+            self.observation(0)  # stamps the grounds into self._static
+            cached = self._assemblies[gap] = (self.asm, self._static.copy(), self._targets[:2])
+        else:
+            self.asm = cached[0]
+            self.asm.rewind()
+            self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
+        self._distance = self.asm.free_distance()
+
+    def category(self, gap: int) -> str:
+        for name, (lo, hi) in self.categories.items():
+            if lo <= gap <= hi:
+                return name
+        return "other"
+
+    def _piece_targets(self, p: int) -> np.ndarray:
+        """(6, max_sup, 3): the cell a new block's side of orientation k must land on, per support side."""
+        piece = self.asm.structure.pieces[p]
+        template = self._target_templates.get(piece.shape.name)
+        if template is None:
+            # absent sides get the sentinel cell (-PAD, -PAD): candidates built on it stay inside the padded
+            # occupancy array and are rejected by the x == -PAD test as well
+            template = np.full((6, self.sub_shape[3], 3), -PAD, dtype=np.int64)
+            for k_sup in range(6):
+                # only the first max_sup sides are addressable (the long base in "last" mode is never a support)
+                for i, side in enumerate(piece.shape.sides_by_k[k_sup][:self.sub_shape[3]]):
+                    template[(k_sup + 3) % 6, i] = lt.neighbour(*side.cell, side.d)
+            self._target_templates[piece.shape.name] = template
+        out = template.copy()
+        valid = out[..., 0] != -PAD
+        out[valid, 0] += piece.offset[0]
+        out[valid, 1] += piece.offset[1]
+        return out  # indexed by the NEW block's side orientation k
+
+    def slot_piece(self, slot: int) -> int | None:
+        """Piece index a support slot refers to now (None if empty)."""
+        if self.support == "last":
+            return self.last_piece if slot == 0 else None
+        # slots and piece indices coincide: 0 and 1 are the bases, 2 + j is the block placed j-th
+        return slot if slot < len(self.asm.structure.pieces) else None
+
+    def placement(self, sub: int) -> tuple[int, tuple[int, int]] | None:
+        """``(block_type index, offset)`` of a placement action, or None if it is not legal now."""
+        slot, t, k, i_sup, i_new = self.decode_sub(sub)
+        piece = self.slot_piece(slot)
+        if piece is None or not self._side_ok[t, k, i_new]:
+            return None
+        target = self._targets[piece][k, i_sup]
+        if target[0] == -PAD:
+            return None
+        off = (int(target[0] - self._side_cell[t, k, i_new, 0]), int(target[1] - self._side_cell[t, k, i_new, 1]))
+        return (t, off) if self.asm.structure.fits(self.shapes[t], off) else None
+
+    def placement_mask(self) -> np.ndarray:
+        """Boolean mask (n_sub,) of legal placements: on the grid, no overlap, against the support side."""
+        pieces = [self.slot_piece(slot) for slot in range(self.n_slots)]
+        live = [i for i, p in enumerate(pieces) if p is not None]
+        mask = np.zeros(self.sub_shape, dtype=bool)
+        target = np.stack([self._targets[pieces[i]] for i in live])  # (P, 6, S, 3)
+        # offset of the new block for every (P, T, k, i_sup, i_new)
+        off = target[:, None, :, :, None, :2] - self._side_cell[None, :, :, None, :, :]
+        ok = (target[:, None, :, :, None, 0] != -PAD) & self._side_ok[None, :, :, None, :]
+        cells = self._cell_stack[None, :, None, None, None, :, :] + np.concatenate(
+            [off, np.zeros(off.shape[:-1] + (1,), np.int64)], -1)[..., None, :]
+        free = ~blocked_at(self.asm.structure.blocked, cells).any(-1)
+        mask[live] = ok & free
+        flat = mask.reshape(-1)
+        if self.mask_unstable and flat.any():
+            flat &= self._stable_next_release(flat)
+        return flat
+
+    def _stable_next_release(self, mask: np.ndarray) -> np.ndarray:
+        """Keep placements after which the *other* arm can release its block (lookahead, one LP per candidate)."""
+        arm = self.acting_arm
+        other = 1 - arm
+        keep = mask.copy()
+        seen: dict[tuple[int, tuple[int, int]], bool] = {}
+        for sub in np.flatnonzero(mask):
+            t, off = self.placement(int(sub))
+            if (t, off) not in seen:
+                seen[(t, off)] = self._probe(arm, other, t, off)
+            keep[sub] = seen[(t, off)]
+        return keep
+
+    def _probe(self, arm: int, other: int, t: int, off: tuple[int, int]) -> bool:
+        asm = self.asm
+        prev = asm.release(arm)
+        asm.place(self.shapes[t], off, arm)
+        released = asm.release(other)
+        ok = asm.check().stable is True or asm.linked() and self._stands_released()
+        if released is not None:
+            asm.hold(other, released)
+        asm.remove_last()
+        if prev is not None:
+            asm.hold(arm, prev)
+        return ok
+
+    def _stands_released(self) -> bool:
+        held = dict(self.asm.held)
+        for arm in held:
+            self.asm.release(arm)
+        ok = self.asm.check().stable is True
+        for arm, piece in held.items():
+            self.asm.hold(arm, piece)
+        return ok
+
+    @property
+    def acting_arm(self) -> int:
+        return self.n_steps % N_ARMS
+
+    # ------------------------------------------------------------------ transitions
+    def apply(self, placements: dict[int, int]) -> StepOutcome:
+        """Play one step: every arm in ``placements`` releases, then places its (legal) sub-action and holds.
+
+        The release is checked once for all releasing arms; a collapse ends the episode. Placements must be
+        legal (see :meth:`placement`) and must not overlap each other (the caller checks collisions).
+        """
+        asm = self.asm
+        rw = self.rewards
+        self.n_steps += 1
+        released = [asm.release(arm) for arm in placements]
+        # Only a release can make a standing structure fall (a newly held block carries itself).
+        if any(p is not None for p in released) and asm.check().stable is not True:
+            return StepOutcome(rw.collapse, True, COLLAPSE, [])
+        reward, placed = 0.0, []
+        for arm, sub in placements.items():
+            t, off = self.placement(sub)
+            idx = asm.place(self.shapes[t], off, arm)
+            self._targets.append(self._piece_targets(idx))
+            self.last_piece = idx
+            placed.append(idx)
+            reward += rw.placement + rw.contact_side * len(asm.structure.contacts_of(idx))
+        distance = asm.free_distance()
+        if distance < self._distance - 1e-5:
+            reward += rw.closer
+        self._distance = distance
+        if asm.linked() and self._stands_released():
+            for arm in list(asm.held):
+                asm.release(arm)
+            return StepOutcome(reward + rw.success, True, SUCCESS, placed)
+        return StepOutcome(reward, False, None, placed)
+
+    def margin(self) -> float | None:
+        return self.asm.model.margin()
+
+    # ------------------------------------------------------------------ observation
+    def observation(self, turn_arm: int) -> np.ndarray:
+        """Grid channels (C, n_rows, n_cols) uint8, channel order :data:`CHANNELS`."""
+        s = self.asm.structure
+        while self._stamped < len(s.pieces):  # pieces never move: stamp each one once
+            self._stamp(s.pieces[self._stamped])
+            self._stamped += 1
+        obs = self._static.copy()
+        comp = s.components()
+        for idx, piece in enumerate(s.pieces):
+            ix = piece.cell_index()
+            if comp[idx] == comp[0]:
+                obs[9][ix] = 1
+            if comp[idx] == comp[1]:
+                obs[10][ix] = 1
+        if self.last_piece >= 2:
+            obs[4][s.pieces[self.last_piece].cell_index()] = 1
+        for arm, piece in self.asm.held.items():
+            obs[6 + arm][s.pieces[piece].cell_index()] = 1
+        obs[8] = turn_arm
+        return obs.reshape(len(CHANNELS), self.n_rows, self.n_cols)
+
+    def _stamp(self, piece) -> None:
+        o, y, x = piece.cell_index()
+        self._static[0, o, y, x] = 1
+        flags = piece.shape.outer_flags
+        for d in range(3):
+            self._static[1 + d, o, y, x] = flags[:, d]
+        if piece.is_ground:
+            self._static[5, o, y, x] = 1
+
+    def config(self) -> dict[str, Any]:
+        return {"n_cols": self.n_cols, "n_rows": self.n_rows, "block_types": list(self.block_types),
+                "support": self.support, "layout": self.layout, "start": self.start,
+                "gap_range": list(self.gap_range), "max_steps": self.max_steps, **self.lp_params,
+                "rewards": asdict(self.rewards), "categories": {k: list(v) for k, v in self.categories.items()},
+                "mask_unstable": self.mask_unstable}
+
+
+def _check_gap_range(gap_range, n_cols: int, layout: str) -> tuple[int, int]:
+    try:
+        lo, hi = (int(g) for g in gap_range)
+        ok = all(isinstance(g, (int, np.integer)) and not isinstance(g, bool) for g in gap_range)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not 1 <= lo <= hi <= max_gap(n_cols):
+        raise ValueError(f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "
+                         f"allowed: (lo, hi) integers with 1 <= lo <= hi <= {max_gap(n_cols)}")
+    return lo, hi
+
+
+def _check_categories(categories, gap_range: tuple[int, int]) -> dict[str, tuple[int, int]]:
+    if categories is None:
+        return {"all": gap_range}
+    if not isinstance(categories, dict) or not categories:
+        raise ValueError(f"categories must be a dict name -> (lo, hi), got {categories!r}")
+    out = {}
+    for name, rng in categories.items():
+        try:
+            lo, hi = (int(v) for v in rng)
+        except (TypeError, ValueError):
+            raise ValueError(f"category {name!r}: range {rng!r} must be (lo, hi) integers") from None
+        if lo > hi:
+            raise ValueError(f"category {name!r}: range {rng!r} has lo > hi")
+        out[str(name)] = (lo, hi)
+    return out
