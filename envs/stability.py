@@ -175,6 +175,7 @@ class StabilityModel:
         self._n_rows = 0
         self._n_cols = 0
         self.last_verdict: Verdict | None = None
+        self.n_solves = 0  # HiGHS runs so far (benchmarks, planner statistics)
 
     # ------------------------------------------------------------------ building
     @property
@@ -300,6 +301,7 @@ class StabilityModel:
             self.last_verdict = Verdict("stable")
             return self.last_verdict
         self._h.run()
+        self.n_solves += 1
         self.last_verdict = Verdict(_status_name(self._h))
         return self.last_verdict
 
@@ -345,6 +347,7 @@ class StabilityModel:
         self._h.addCol(-1.0, 0.0, _MARGIN_CAP, len(rows), np.array(rows, np.int32), sign * np.array(w))
         try:
             self._h.run()
+            self.n_solves += 1
             status = _status_name(self._h)
             if status != "stable":
                 raise RuntimeError(f"the load-factor LP ended with HiGHS status {status!r}")

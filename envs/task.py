@@ -14,7 +14,7 @@ placement: the start base).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -62,10 +62,16 @@ class Rewards:
 
 @dataclass
 class StepOutcome:
+    """What one step did, with what :meth:`SpanTask.undo` needs to take it back."""
+
     reward: float
     terminated: bool
     termination: str | None
     placed: list[int]
+    released: dict[int, int | None] = field(default_factory=dict)  # arm -> piece it let go before placing
+    released_at_success: dict[int, int] = field(default_factory=dict)
+    last_piece: int = 0  # before the step
+    distance: float = 0.0  # before the step
 
 
 class SpanTask:
@@ -271,27 +277,47 @@ class SpanTask:
         asm = self.asm
         rw = self.rewards
         self.n_steps += 1
-        released = [asm.release(arm) for arm in placements]
+        out = StepOutcome(0.0, False, None, [], last_piece=self.last_piece, distance=self._distance)
+        out.released = {arm: asm.release(arm) for arm in placements}
         # Only a release can make a standing structure fall (a newly held block carries itself).
-        if any(p is not None for p in released) and asm.check().stable is not True:
-            return StepOutcome(rw.collapse, True, COLLAPSE, [])
-        reward, placed = 0.0, []
+        if any(p is not None for p in out.released.values()) and asm.check().stable is not True:
+            out.reward, out.terminated, out.termination = rw.collapse, True, COLLAPSE
+            return out
         for arm, sub in placements.items():
             t, off = self.placement(sub)
             idx = asm.place(self.shapes[t], off, arm)
             self._targets.append(self._piece_targets(idx))
             self.last_piece = idx
-            placed.append(idx)
-            reward += rw.placement + rw.contact_side * len(asm.structure.contacts_of(idx))
+            out.placed.append(idx)
+            out.reward += rw.placement + rw.contact_side * len(asm.structure.contacts_of(idx))
         distance = asm.free_distance()
         if distance < self._distance - 1e-5:
-            reward += rw.closer
+            out.reward += rw.closer
         self._distance = distance
         if asm.linked() and self._stands_released():
+            out.released_at_success = dict(asm.held)
             for arm in list(asm.held):
                 asm.release(arm)
-            return StepOutcome(reward + rw.success, True, SUCCESS, placed)
-        return StepOutcome(reward, False, None, placed)
+            out.reward += rw.success
+            out.terminated, out.termination = True, SUCCESS
+        return out
+
+    def undo(self, out: StepOutcome) -> None:
+        """Take back the step that returned ``out`` (the planner's backtracking)."""
+        asm = self.asm
+        for arm, piece in out.released_at_success.items():
+            asm.hold(arm, piece)
+        for _ in out.placed:
+            asm.remove_last()
+            self._targets.pop()
+        for arm, piece in out.released.items():
+            if piece is not None:
+                asm.hold(arm, piece)
+        self.n_steps -= 1
+        self.last_piece, self._distance = out.last_piece, out.distance
+        if self._stamped > len(asm.structure.pieces):  # unstamp removed pieces: rebuild the static channels
+            self._static[:] = 0
+            self._stamped = 0
 
     def margin(self) -> float | None:
         return self.asm.model.margin()

@@ -1,0 +1,37 @@
+# Every target creates or refreshes the local virtual environment .venv first.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+PYTEST_ARGS ?=
+
+.PHONY: venv demo test test-slow docs bench clean
+
+$(STAMP): setup.cfg pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	# torch first, pinned: the CPU build on this machine's disk (any other request pulls a CUDA build)
+	$(PY) -m pip install --quiet -c constraints.txt torch==2.13.0
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,docs,fabrication]"
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+demo: venv
+	$(PY) -m sb3_span.zoo.demo
+
+test: venv
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+test-slow: venv
+	$(PY) -m pytest -m slow $(PYTEST_ARGS)
+
+docs: venv
+	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html
+
+bench: venv
+	$(PY) benchmarks/bench_stability.py
+	$(PY) benchmarks/bench_env.py
+
+clean:
+	rm -rf $(VENV) docs/_build out
