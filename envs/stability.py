@@ -26,8 +26,6 @@ import highspy
 import numpy as np
 
 INF = highspy.kHighsInf
-_ARANGE3 = np.arange(3)
-_ONES3 = np.ones(3, dtype=np.int64)
 _BANNER_SHOWN = False
 
 
@@ -133,21 +131,6 @@ def _generators(p0: np.ndarray, p1: np.ndarray, n: np.ndarray, mu: float, kernel
     return points.reshape(-1, 2), forces.reshape(-1, 2)
 
 
-def _wrench_rows(points: np.ndarray, forces: np.ndarray, centroids: np.ndarray) -> np.ndarray:
-    """Per column (n, 3): force x, force y and moment about the centroid(s) (one (2,) or one per column)."""
-    r = points - centroids
-    out = np.empty((len(points), 3))
-    out[:, :2] = forces
-    out[:, 2] = r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]
-    return out
-
-
-def _wrench(points: np.ndarray, forces: np.ndarray, centroid: np.ndarray) -> np.ndarray:
-    """Rows (3, n): force x, force y and moment about ``centroid`` of forces applied at ``points``."""
-    r = points - centroid
-    return np.stack([forces[:, 0], forces[:, 1], r[:, 0] * forces[:, 1] - r[:, 1] * forces[:, 0]])
-
-
 class StabilityModel:
     """Incremental equilibrium LP of a structure built piece by piece.
 
@@ -169,8 +152,6 @@ class StabilityModel:
         self._centroid: list[np.ndarray | None] = []
         self._weight: list[float] = []
         self._group: list[_Group | None] = []
-        self._row_array = np.zeros(0, np.int64)
-        self._centroid_array = np.zeros((0, 2))
         self._held: set[int] = set()
         self._n_rows = 0
         self._n_cols = 0
@@ -188,19 +169,7 @@ class StabilityModel:
         self._centroid.append(None)
         self._weight.append(0.0)
         self._group.append(None)
-        self._sync_arrays()
         return self.n_pieces - 1
-
-    def _sync_arrays(self) -> None:
-        # array views of the per-piece lists, so column assembly gathers without Python loops
-        n = self.n_pieces
-        if len(self._row_array) < n:
-            grow = max(16, 2 * n)
-            self._row_array = np.concatenate([self._row_array, np.full(grow, -1, np.int64)])
-            self._centroid_array = np.concatenate([self._centroid_array, np.zeros((grow, 2))])
-        self._row_array[n - 1] = self._row_of[-1]
-        if self._centroid[-1] is not None:
-            self._centroid_array[n - 1] = self._centroid[-1]
 
     def add_block(self, weight: float, centroid, contacts) -> int:
         """Add a free block resting on earlier pieces.
@@ -220,47 +189,48 @@ class StabilityModel:
         self._row_of.append(row)
         self._centroid.append(c)
         self._weight.append(float(weight))
-        self._sync_arrays()
         group = self._assemble(idx, c, list(contacts))
         self._group.append(group)
         return idx
 
     def _assemble(self, idx: int, c: np.ndarray, contacts: list) -> _Group:
-        m = len(contacts)
-        n_new = 4 * m + 3
-        own_row = self._row_of[idx]
-        if m:
-            others = np.fromiter((ct[0] for ct in contacts), dtype=np.int64, count=m)
-            if others.min() < 0 or others.max() >= idx:
-                raise ValueError(f"contacts with pieces {others.tolist()}: only earlier pieces 0..{idx - 1} can support block {idx}")
-            geo = np.array([(*ct[1], *ct[2], *ct[3]) for ct in contacts], dtype=float)  # (m, 6): p0, p1, n
-            points, forces = _generators(geo[:, 0:2], geo[:, 2:4], geo[:, 4:6], self.mu, self.kernel)
-            col_other = np.repeat(others, 4)
-            rows = np.empty((4 * m, 6), dtype=np.int64)
-            vals = np.empty((4 * m, 6))
-            rows[:, :3] = own_row + _ARANGE3
-            vals[:, :3] = _wrench_rows(points, forces, c)
-            other_rows = self._row_array[col_other]
-            free = other_rows >= 0  # Newton's third law on a free supporting block
-            rows[:, 3:] = other_rows[:, None] + _ARANGE3
-            rows[~free, 3:] = -1
-            if free.any():
-                vals[free, 3:] = -_wrench_rows(points[free], forces[free], self._centroid_array[col_other[free]])
-            keep = rows >= 0
-            keep[keep] = vals[keep] != 0.0
-            counts = np.concatenate([keep.sum(1), _ONES3])
-            index = np.concatenate([rows[keep], own_row + _ARANGE3])
-            value = np.concatenate([vals[keep], np.ones(3)])
-        else:
-            points = forces = np.zeros((0, 2))
-            col_other = np.zeros(0, np.int64)
-            counts, index, value = _ONES3, own_row + _ARANGE3, np.ones(3)
-        starts = np.zeros(n_new, dtype=np.int32)
-        np.cumsum(counts[:-1], out=starts[1:])
+        # Plain Python floats: a block has a handful of contacts, where per-call numpy overhead dominates.
+        mu, half_k = self.mu, 0.5 * self.kernel
+        cx, cy = float(c[0]), float(c[1])
+        own = self._row_of[idx]
+        starts, index, value, points, forces, older = [], [], [], [], [], []
+        for other, p0, p1, n in contacts:
+            if not 0 <= other < idx:
+                raise ValueError(f"contact with piece {other!r}: only earlier pieces 0..{idx - 1} can support block {idx}")
+            (x0, y0), (x1, y1), (nx, ny) = p0, p1, n
+            dx, dy = half_k * (x1 - x0), half_k * (y1 - y0)
+            tx, ty = -ny, nx
+            gens = ((nx + mu * tx, ny + mu * ty), (nx - mu * tx, ny - mu * ty))
+            orow = self._row_of[other]
+            ocx, ocy = (self._centroid[other][0], self._centroid[other][1]) if orow >= 0 else (0.0, 0.0)
+            for px, py in ((x0 + dx, y0 + dy), (x1 - dx, y1 - dy)):
+                for fx, fy in gens:
+                    starts.append(len(index))
+                    index += (own, own + 1, own + 2)
+                    value += (fx, fy, (px - cx) * fy - (py - cy) * fx)
+                    if orow >= 0:  # Newton's third law on a free supporting block
+                        index += (orow, orow + 1, orow + 2)
+                        value += (-fx, -fy, -((px - ocx) * fy - (py - ocy) * fx))
+                    points.append((px, py))
+                    forces.append((fx, fy))
+                    older.append(other)
+        for k in range(3):  # hold columns F_x, F_y, M on the block's own rows: bounds (0, 0) until held
+            starts.append(len(index))
+            index.append(own + k)
+            value.append(1.0)
+        n_contact = len(points)
+        n_new = n_contact + 3
         upper = np.full(n_new, INF)
-        upper[-3:] = 0.0  # hold columns: bounds (0, 0) until held
-        self._h.addCols(n_new, np.zeros(n_new), np.zeros(n_new), upper, len(index), starts, index.astype(np.int32), value)
-        group = _Group(self._n_cols, 4 * m, points, forces, col_other)
+        upper[n_contact:] = 0.0
+        self._h.addCols(n_new, np.zeros(n_new), np.zeros(n_new), upper, len(index), np.array(starts, np.int32),
+                        np.array(index, np.int32), np.array(value))
+        group = _Group(self._n_cols, n_contact, np.array(points).reshape(-1, 2), np.array(forces).reshape(-1, 2),
+                       np.array(older, np.int64))
         self._n_cols += n_new
         return group
 

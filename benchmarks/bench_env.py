@@ -1,0 +1,54 @@
+"""Environment speed: steps/s with uniformly random masked actions, one process, through gymnasium.make.
+
+Also prints where the time goes (cProfile, top functions by own time) for SpanHourglass-v0.
+Usage: python benchmarks/bench_env.py [--steps 5000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import sb3_span  # noqa: F401
+
+
+def run(env_id: str, steps: int, seed: int = 0) -> tuple[float, dict[str, int]]:
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    ends: dict[str, int] = {}
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        obs, _, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(obs["action_mask"]))))
+        if terminated or truncated:
+            ends[info["termination"]] = ends.get(info["termination"], 0) + 1
+            obs, _ = env.reset()
+    return steps / (time.perf_counter() - t0), ends
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=5000)
+    args = parser.parse_args()
+    for env_id in ("Span-v0", "SpanHourglass-v0"):
+        rate, ends = run(env_id, args.steps)
+        n_eps = sum(ends.values())
+        print(f"{env_id:>18}: {rate:7.0f} steps/s  ({n_eps} episodes, {args.steps / max(n_eps, 1):.1f} steps each; {ends})")
+    prof = cProfile.Profile()
+    prof.enable()
+    run("SpanHourglass-v0", args.steps // 2)
+    prof.disable()
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(8)
+    print("profile of SpanHourglass-v0 (own time):")
+    print("\n".join(line for line in buf.getvalue().splitlines() if line.strip()[:1].isdigit() or "ncalls" in line))
+
+
+if __name__ == "__main__":
+    main()
