@@ -29,10 +29,20 @@ ENV_IDS: dict[str, dict[str, Any]] = {
 }
 
 
+PETTINGZOO_ID = "sb3_span/span_parallel-v0"
+
+
 def register_envs() -> None:
-    """Register every id with Gymnasium (idempotent)."""
+    """Register every id with Gymnasium, and the decentralised env with PettingZoo (idempotent)."""
     import gymnasium
 
     for env_id, kwargs in ENV_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs), disable_env_checker=False)
+    try:
+        import pettingzoo
+    except ImportError:  # pragma: no cover - pettingzoo is a dependency; the simulator works without it
+        return
+    if hasattr(pettingzoo, "register") and PETTINGZOO_ID not in pettingzoo.parallel_registry:
+        pettingzoo.register("parallel", PETTINGZOO_ID, entry_point="sb3_span.envs.span_parallel:parallel_env")
+        pettingzoo.register("aec", PETTINGZOO_ID, entry_point="sb3_span.envs.span_parallel:env")

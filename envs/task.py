@@ -41,6 +41,8 @@ class Rewards:
     contact_side: float = 0.05
     success: float = 5.0
     dead_end: float = -2.0
+    collision: float = -2.0  # decentralised env: both arms place overlapping blocks
+    keep_holding: float = -0.1  # decentralised env: per arm that keeps holding instead of placing
 
     def __post_init__(self) -> None:
         for f in fields(self):

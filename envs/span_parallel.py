@@ -1,0 +1,189 @@
+"""PettingZoo environment: one agent per arm, both act at once (the paper's decentralised setup).
+
+It plays the same :class:`~sb3_span.envs.task.SpanTask` as :class:`~sb3_span.envs.span_env.SpanningEnv`;
+only the turn structure differs. Each agent's action is a placement (the centralised encoding without the
+arm axis) or **keep holding** (the last action number). Arms that place release their previous block first;
+stability is checked once for the joint release; two placements that overlap are a collision (a cost, and
+the episode ends). The team reward is shared.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import logger as gym_logger
+from gymnasium import spaces
+from gymnasium.error import InvalidAction
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec
+
+from sb3_span.envs.assembly import N_ARMS, max_gap
+from sb3_span.envs.constants import CATEGORIES_EXP1, COLLISION, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.registration import EXPERIMENT_1
+from sb3_span.envs.task import CHANNELS, SpanTask
+
+AGENTS = tuple(f"arm_{i}" for i in range(N_ARMS))
+
+
+class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
+    """Two arms, one agent each, acting simultaneously.
+
+    :param render_mode: None or "rgb_array"
+    :param invalid_action: "penalize" (collapse reward, episode ends; default) or "raise"
+    :param task_kwargs: as for :class:`~sb3_span.envs.task.SpanTask`; defaults: experiment 1 (hexagons, any
+        support, centred bases on 15 columns, gaps 1-7)
+    """
+
+    metadata = {"name": "span_parallel_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2}
+
+    def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", **task_kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not allowed; allowed: None, {self.metadata['render_modes']}")
+        if invalid_action not in ("penalize", "raise"):
+            raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: ('penalize', 'raise')")
+        allowed = set(SpanTask.__init__.__code__.co_varnames[1:SpanTask.__init__.__code__.co_argcount])
+        unknown = set(task_kwargs) - allowed
+        if unknown:
+            raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | {'render_mode', 'invalid_action'})}")
+        self.task = SpanTask(**{**EXPERIMENT_1, "categories": CATEGORIES_EXP1, **task_kwargs})
+        self.render_mode, self.invalid_action = render_mode, invalid_action
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self.keep_holding = self.task.n_sub  # action number of "keep holding"
+        n = self.task.n_sub + 1
+        grid = spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8)
+        self._obs_space = {a: spaces.Dict({"observation": grid, "action_mask": spaces.Box(0, 1, (n,), np.int8)})
+                           for a in AGENTS}
+        self._act_space = {a: spaces.Discrete(n) for a in AGENTS}
+        self.state_space = grid
+        self._mask = np.zeros(n, dtype=np.int8)
+        self.np_random = np.random.default_rng()
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019  (PettingZoo requires the identical object every call)
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._obs_space[agent]
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._act_space[agent]
+
+    # ------------------------------------------------------------------ API
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        options = dict(options or {})
+        gap = options.pop("gap", None)
+        if options:  # PettingZoo's parallel_api_test passes arbitrary options, so only warn
+            gym_logger.warn(f"ignoring unknown reset options {sorted(options)}; known: ['gap']")
+        if gap is None:
+            lo, hi = self.task.gap_range
+            gap = int(self.np_random.integers(lo, hi + 1))
+        elif isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.task.n_cols):
+            raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.task.n_cols)}")
+        self.task.reset(int(gap))
+        self.agents = list(AGENTS)
+        self._update_mask()
+        return self._observations(), {a: self._info(None) for a in self.agents}
+
+    def step(self, actions: dict[str, int]):
+        if not self.agents:
+            raise ValueError("step() called on a finished episode; call reset() first")
+        if set(actions) != set(self.agents):
+            raise ValueError(f"actions must have one entry per live agent {self.agents}, got keys {sorted(actions)}")
+        task = self.task
+        rw = task.rewards
+        placements: dict[int, int] = {}
+        for agent, action in actions.items():
+            a = self._check_action(agent, action)
+            if not self._mask[a]:
+                if self.invalid_action == "raise":
+                    raise InvalidAction(f"{agent}: action {a} is masked (illegal) now; use the 'action_mask' observation")
+                task.n_steps += 1
+                return self._finish(rw.collapse, terminated=True, termination=INVALID)
+            if a != self.keep_holding:
+                placements[AGENTS.index(agent)] = a
+        if len(placements) == 2 and self._overlap(*placements.values()):
+            task.n_steps += 1
+            return self._finish(rw.collision, terminated=True, termination=COLLISION)
+        n_holding = sum(1 for i in range(N_ARMS) if i not in placements and i in task.asm.held)
+        out = task.apply(placements)
+        reward = out.reward + rw.keep_holding * n_holding
+        termination, terminated = out.termination, out.terminated
+        if not terminated:
+            self._update_mask()
+            if not self._mask[:-1].any():
+                reward += rw.dead_end
+                terminated, termination = True, DEAD_END
+        truncated = not terminated and task.n_steps >= task.max_steps
+        return self._finish(reward, terminated, TRUNCATED if truncated else termination, truncated)
+
+    def state(self) -> np.ndarray:
+        return self.task.observation(0)
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        from sb3_span.envs.render import render_assembly
+
+        return render_assembly(self.task.asm, title=f"gap {self.task.gap}, step {self.task.n_steps}")
+
+    def close(self) -> None:
+        pass
+
+    def export_structure(self) -> dict[str, Any]:
+        return self.task.asm.export()
+
+    # ------------------------------------------------------------------ helpers
+    def _check_action(self, agent: str, action) -> int:
+        n = self._act_space[agent].n
+        ok = isinstance(action, (int, np.integer)) or (isinstance(action, np.ndarray) and action.shape == ()
+                                                       and np.issubdtype(action.dtype, np.integer))
+        if not ok or isinstance(action, bool) or not 0 <= int(action) < n:
+            raise InvalidAction(f"{agent}: action {action!r} is outside Discrete({n}); allowed: integers 0..{n - 1} "
+                                f"({n - 1} = keep holding)")
+        return int(action)
+
+    def _overlap(self, a: int, b: int) -> bool:
+        cells = []
+        for sub in (a, b):
+            t, off = self.task.placement(sub)
+            c = self.task.shapes[t].cell_array
+            cells.append({(x + off[0], y + off[1], o) for x, y, o in c.tolist()})
+        return bool(cells[0] & cells[1])
+
+    def _update_mask(self) -> None:
+        self._mask[:-1] = self.task.placement_mask()
+        self._mask[-1] = 1  # keep holding (or wait, when holding nothing) is always allowed
+
+    def _observations(self) -> dict[str, dict[str, np.ndarray]]:
+        return {a: {"observation": self.task.observation(i), "action_mask": self._mask.copy()}
+                for i, a in enumerate(AGENTS) if a in self.agents}
+
+    def _info(self, termination: str | None) -> dict[str, Any]:
+        task = self.task
+        return {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
+                "n_blocks": task.asm.structure.n_blocks, "termination": termination}
+
+    def _finish(self, reward: float, terminated: bool, termination: str | None, truncated: bool = False):
+        obs = self._observations()
+        agents = list(self.agents)
+        infos = {a: self._info(termination) for a in agents}
+        if terminated or truncated:
+            self._mask[:] = 0
+            self._mask[-1] = 1
+            obs = self._observations()
+            self.agents = []
+        return (obs, {a: float(reward) for a in agents}, {a: terminated for a in agents},
+                {a: truncated for a in agents}, infos)
+
+
+def parallel_env(**kwargs: Any) -> raw_env:
+    """The ParallelEnv (PettingZoo's ``parallel_env`` entry point)."""
+    return raw_env(**kwargs)
+
+
+def env(**kwargs: Any):
+    """The AEC version, through ``parallel_to_aec``."""
+    return parallel_to_aec(raw_env(**kwargs))

@@ -1,0 +1,93 @@
+"""The decentralised PettingZoo environment."""
+
+import numpy as np
+import pettingzoo
+import pytest
+from gymnasium.error import InvalidAction
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
+
+import sb3_span  # noqa: F401
+from sb3_span.envs import span_parallel_v0
+
+
+def placement_action(env, offset, block="hexagon"):
+    task = env.task
+    t = task.block_types.index(block)
+    for a in np.flatnonzero(env._mask[:-1]):
+        if task.placement(int(a)) == (t, offset):
+            return int(a)
+    raise AssertionError(f"no legal action places {block} at {offset}")
+
+
+def hexagon_offset(cx, row):
+    return int(round(cx - row / 2)), row
+
+
+def test_pettingzoo_api_and_seed_tests():
+    parallel_api_test(span_parallel_v0.parallel_env(), num_cycles=200)
+    parallel_seed_test(span_parallel_v0.parallel_env)
+    api_test(span_parallel_v0.env(), num_cycles=50)
+
+
+def test_registered_with_pettingzoo_and_spaces_are_cached():
+    env = pettingzoo.make("parallel", "sb3_span/span_parallel-v0")
+    assert env.possible_agents == ["arm_0", "arm_1"]
+    assert env.observation_space("arm_0") is env.observation_space("arm_0")
+    assert env.action_space("arm_1") is env.action_space("arm_1")
+    n = env.task.n_sub
+    assert env.action_space("arm_0").n == n + 1  # the centralised encoding minus the arm axis, plus keep holding
+
+
+def test_both_arms_place_at_once_and_share_the_reward():
+    env = span_parallel_v0.parallel_env(invalid_action="raise")
+    env.reset(seed=0, options={"gap": 2})
+    # both arms put a hexagon on the inner end of each base at the same time
+    obs, rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(6.5, 1)),
+                                            "arm_1": placement_action(env, hexagon_offset(9.5, 1))})
+    assert rew["arm_0"] == rew["arm_1"] and not any(term.values())
+    assert set(env.task.asm.held) == {0, 1}
+    # arm 0 keeps holding; arm 1 releases its block and puts the keystone between the two
+    obs, rew, term, trunc, info = env.step({"arm_0": env.keep_holding, "arm_1": placement_action(env, hexagon_offset(8, 2))})
+    assert all(term.values()) and info["arm_0"]["is_success"] and info["arm_1"]["termination"] == "success"
+    expected = -0.2 + 0.05 * 2 + 0.4 + 5.0 - 0.1  # placement, 2 contact sides, closer, success, arm 0 kept holding
+    assert rew["arm_0"] == pytest.approx(expected) and rew["arm_1"] == pytest.approx(expected)
+    assert env.agents == []
+
+
+def test_overlapping_placements_are_a_collision():
+    env = span_parallel_v0.parallel_env()
+    env.reset(seed=0, options={"gap": 3})
+    a = placement_action(env, hexagon_offset(4.5, 1))
+    b = placement_action(env, hexagon_offset(5.5, 1))  # overlaps the first one
+    obs, rew, term, trunc, info = env.step({"arm_0": a, "arm_1": b})
+    assert all(term.values()) and rew["arm_0"] == -2.0 and info["arm_0"]["termination"] == "collision"
+    env.reset(seed=0, options={"gap": 3})
+    obs, rew, term, trunc, info = env.step({"arm_0": a, "arm_1": a})  # the very same placement
+    assert info["arm_1"]["termination"] == "collision"
+
+
+def test_joint_release_is_checked_once():
+    env = span_parallel_v0.parallel_env(invalid_action="raise")
+    env.reset(seed=0, options={"gap": 3})
+    env.step({"arm_0": placement_action(env, hexagon_offset(4.5, 1)), "arm_1": env.keep_holding})
+    env.step({"arm_0": env.keep_holding, "arm_1": placement_action(env, hexagon_offset(6, 2))})  # on a slant
+    # both arms let go at once (both place elsewhere): the slanted block tips
+    obs, rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
+                                            "arm_1": placement_action(env, hexagon_offset(12.5, 1))})
+    assert info["arm_0"]["termination"] == "collapse" and rew["arm_1"] == -2.0
+
+
+def test_bad_input():
+    env = span_parallel_v0.parallel_env(invalid_action="raise")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="one entry per live agent"):
+        env.step({"arm_0": env.keep_holding})
+    with pytest.raises(InvalidAction, match="outside Discrete"):
+        env.step({"arm_0": -1, "arm_1": env.keep_holding})
+    masked = int(np.flatnonzero(env._mask == 0)[0])
+    with pytest.raises(InvalidAction, match="masked"):
+        env.step({"arm_0": masked, "arm_1": env.keep_holding})
+    with pytest.raises(ValueError, match="unknown keyword arguments"):
+        span_parallel_v0.parallel_env(speed=3)
+    with pytest.raises(ValueError, match="gap"):
+        span_parallel_v0.parallel_env(gap_range=(1, 30))
