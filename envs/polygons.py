@@ -80,14 +80,14 @@ def parse_polygon(raw: Any, where: str) -> np.ndarray:
     n = len(v)
     if (np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1) < 1e-12).any():
         raise ValueError(f"{where}: repeated consecutive vertex (zero-length edge)")
-    if abs(signed_area(v)) < 1e-12:
-        raise ValueError(f"{where}: polygon has zero area")
     for i in range(n):
         for j in range(i + 1, n):
             if j == i + 1 or (i == 0 and j == n - 1):
                 continue
             if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
                 raise ValueError(f"{where}: polygon is self-intersecting (edges {i} and {j} meet)")
+    if abs(signed_area(v)) < 1e-12:
+        raise ValueError(f"{where}: polygon has zero area")
     return v if signed_area(v) > 0 else v[::-1].copy()
 
 
