@@ -1,0 +1,335 @@
+"""Execute an assembly sequence in the cell with the env's hold protocol.
+
+For each block, in placement order, the arm that placed it in the design
+(1) releases the block it still holds, backs off and lets the physics settle
+with only the other arm holding, (2) picks the new block at its pick station,
+(3) carries it on a collision-free RRT-Connect path, (4) slides it into the
+build plane along the prism axis, and (5) holds it while the physics runs.
+At the end both arms release and the structure settles alone. The report
+compares the physics verdict with the LP's.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from sb3_span.envs.fabrication.cell import Cell, CellConfig, pick_station
+from sb3_span.envs.fabrication.ik import tcp_pose
+from sb3_span.envs.fabrication.motion import ArmMotion, Pose, pick_orientations, place_orientations
+from sb3_span.envs.fabrication.planner import PlanningError, resolve_backend
+from sb3_span.envs.fabrication.report import LPCheck, default_lp_check, lp_verdict, measure
+from sb3_span.envs.fabrication.structure import Structure, load_structure, parse_structure
+
+_USE_DEFAULT: Any = object()
+
+
+@dataclass(frozen=True)
+class FabricationSettings:
+    """Timing, thresholds and planner of a run.
+
+    :param settle_s: simulated seconds after each release before measuring
+    :param hold_s: simulated seconds after each placement (block held) before measuring
+    :param final_s: simulated seconds after both arms released at the end
+    :param dt: physics time step in s (1/1000: resting stacks creep 0.2-0.5 mm in 40 s, not centimetres)
+    :param solver_iterations: constraint solver iterations per step
+    :param joint_speed: rad/s used to time executed moves (GoFa axes 1-2 reach 2.18 rad/s)
+    :param approach: straight approach and retreat distance along the tool axis (m)
+    :param plan_time: seconds per RRT-Connect attempt (3 attempts per transit)
+    :param seed: seed of IK restarts and our RRT (OMPL's own RNG is not seeded)
+    :param displacement_tol: metres a block may move and the state still counts as standing
+    :param rotation_tol: radians a block may turn and the state still counts as standing
+    :param planner: ``"auto"`` (OMPL if installed), ``"ompl"`` or ``"rrt"`` (ours)
+    :param stop_on_failure: stop at the first step that does not stand (the env ends the episode there)
+    :param frame_every: capture a frame every n executed path states (0: only at checkpoints)
+    :param image_size: (width, height) of rendered frames
+    """
+
+    settle_s: float = 1.0
+    hold_s: float = 0.5
+    final_s: float = 3.0
+    dt: float = 1e-3
+    solver_iterations: int = 100
+    joint_speed: float = 1.0
+    approach: float = 0.08
+    planner: str = "auto"
+    plan_time: float = 5.0
+    seed: int = 0
+    displacement_tol: float = 3e-3
+    rotation_tol: float = 0.02
+    stop_on_failure: bool = True
+    frame_every: int = 0
+    image_size: tuple[int, int] = (160, 120)
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "joint_speed", "approach", "plan_time", "displacement_tol", "rotation_tol"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be > 0")
+        for name in ("settle_s", "hold_s", "final_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be >= 0")
+        resolve_backend(self.planner)
+
+
+class Fabricator:
+    """Runs one structure through the cell and builds the report.
+
+    :param structure: parsed structure, a structure dict, or a path to a structure JSON
+    :param cell_config: geometry and material (scale, depth, density, layout)
+    :param lp_check: callable taking the structure dict and returning something with a boolean
+        ``stable``; defaults to the simulator's LP (:func:`sb3_span.envs.polygons.check_structure`); None skips
+    :param record: capture RGB frames from the tiny renderer
+    """
+
+    def __init__(self, structure: Structure | Mapping[str, Any] | str | Path, cell_config: CellConfig | None = None,
+                 settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
+                 record: bool = False) -> None:
+        if isinstance(structure, (str, Path)):
+            structure = load_structure(structure)
+        elif not isinstance(structure, Structure):
+            structure = parse_structure(structure)
+        self.structure = structure
+        self.cfg = cell_config or CellConfig()
+        self.settings = settings or FabricationSettings()
+        self.lp_check = default_lp_check() if lp_check is _USE_DEFAULT else lp_check
+        self.record = record
+        self.frames: list[np.ndarray] = []
+
+    def run(self) -> dict[str, Any]:
+        """Build the structure and return the report dict (see ``docs/fabrication.md``)."""
+        t0 = time.perf_counter()
+        s = self.settings
+        with Cell(self.structure, self.cfg, dt=s.dt, solver_iterations=s.solver_iterations) as cell:
+            self.cell = cell
+            self.targets = {k: (spec.position, spec.orientation) for k, spec in enumerate(cell.specs)}
+            self.arms = [ArmMotion(cell, a, s.planner, s.plan_time, s.seed, s.joint_speed,
+                                   on_state=self._on_state) for a in (0, 1)]
+            self.holding: dict[int, int | None] = {0: None, 1: None}
+            self._states = 0
+            steps, error = self._build()
+            final = self._final()
+            report = self._report(steps, final, error, time.perf_counter() - t0)
+        return report
+
+    # -- protocol -------------------------------------------------------------------------------
+    def _build(self) -> tuple[list[dict[str, Any]], str | None]:
+        steps: list[dict[str, Any]] = []
+        for order, block in enumerate(self.structure.blocks):
+            t = time.perf_counter()
+            rec: dict[str, Any] = {"step": order, "order": order, "block_index": block.index,
+                                   "type": block.kind, "arm": block.arm, "support": block.support}
+            try:
+                rec["released"] = self.holding[block.arm]
+                rec["after_release"] = self._release(block.arm)
+                self._pick_and_place(order, block.arm)
+                self.cell.step(self.settings.hold_s)
+                rec["after_hold"] = self._measure()
+                rec["hold_wrench"] = self._wrenches()
+            except PlanningError as exc:
+                rec["error"] = str(exc)
+            rec["stood"] = "error" not in rec and all(
+                rec[k]["stood"] for k in ("after_release", "after_hold") if rec.get(k) is not None)
+            rec["wall_s"] = round(time.perf_counter() - t, 3)
+            steps.append(rec)
+            self._capture()
+            if "error" in rec:
+                return steps, rec["error"]
+            if not rec["stood"] and self.settings.stop_on_failure:
+                return steps, f"step {order} did not stand; later steps were not executed"
+        return steps, None
+
+    def _release(self, arm: int) -> dict[str, Any] | None:
+        """Release the arm's block, back the tool off and let the structure settle."""
+        motion = self.arms[arm]
+        order = self.holding[arm]
+        if order is None:
+            return None
+        motion.suction.release()
+        motion.carried = None
+        self.holding[arm] = None
+        pos, orn = tcp_pose(self.cell.plan, motion.plan_robot)
+        retreat = self._offset(pos, orn, -self.settings.approach)
+        motion.execute(motion.line(motion.q, retreat, motion.checker(0.001, ignore=[order])))
+        motion.suction.restore_contacts()
+        self.cell.step(self.settings.settle_s)
+        return self._measure()
+
+    def _pick_and_place(self, order: int, arm: int) -> None:
+        motion, spec, c = self.arms[arm], self.cell.specs[order], self.cell.plan
+        rel_nominal, pick = self._choose_poses(order, arm)
+        spawn = c.multiplyTransforms(pick[0], pick[1], rel_nominal[0], rel_nominal[1])
+        body = self.cell.spawn_block(order, spawn[0], spawn[1])
+        self.cell.step(0.05)  # let it settle on the table, then aim at its actual pose
+        self.cell.sync_plan()
+        bpos, born = self.cell.sim.getBasePositionAndOrientation(body)
+        inv = c.invertTransform(*rel_nominal)
+        grasp = c.multiplyTransforms(bpos, born, inv[0], inv[1])
+        self._approach(motion, grasp, motion.checker(0.001, ignore=[order]))
+        rel = motion.suction.grasp(body)
+        motion.carried = order
+        lift = self._offset(*grasp, -self.settings.approach)
+        motion.execute(motion.line(motion.q, lift, motion.checker(0.001)))
+        inv = c.invertTransform(*rel)
+        goal = c.multiplyTransforms(spec.position, spec.orientation, inv[0], inv[1])
+        self._approach(motion, goal, motion.checker(0.001))
+        self.holding[arm] = order
+
+    def _approach(self, motion: ArmMotion, goal: Pose, line_chk: Any) -> None:
+        """Transit to the start of a straight approach that ends at ``goal``, then run it."""
+        down = motion.approach_path(goal, self.settings.approach, line_chk)
+        motion.execute(motion.transit(down[0], motion.checker()))
+        motion.execute(down)
+
+    def _choose_poses(self, order: int, arm: int) -> tuple[Pose, Pose]:
+        """Grasp (TCP → block) and pick pose whose place and pick approaches both have IK solutions."""
+        motion, spec, c = self.arms[arm], self.cell.specs[order], self.cell.plan
+        sign = -1.0 if arm == 0 else 1.0
+        face = (spec.position[0], sign * self.cfg.depth / 2, spec.position[2])
+        chk = motion.checker(0.001)
+        px, py = pick_station(arm, self.cfg)
+        for orn in place_orientations(arm):
+            if not self._feasible(motion, (face, orn), chk):
+                continue
+            inv = c.invertTransform(face, orn)
+            rel = c.multiplyTransforms(inv[0], inv[1], spec.position, spec.orientation)
+            for porn in pick_orientations():
+                pick = ((px, py, self.cfg.depth + 5e-4), porn)  # spawn 0.5 mm above the table
+                if self._feasible(motion, pick, chk):
+                    return rel, pick
+        raise PlanningError(f"arm {arm}: no reachable pick/place pose pair for block {order}")
+
+    def _feasible(self, motion: ArmMotion, goal: Pose, chk: Any) -> bool:
+        """Whether a straight approach to ``goal`` can be solved now."""
+        try:
+            motion.approach_path(goal, self.settings.approach, chk)
+        except PlanningError:
+            return False
+        return True
+
+    def _offset(self, pos: Any, orn: Any, distance: float) -> Pose:
+        """The pose moved by ``distance`` along its own z (tool) axis."""
+        z = np.array(self.cell.plan.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
+        return tuple(np.asarray(pos) + distance * z), tuple(orn)
+
+    def _final(self) -> dict[str, Any]:
+        """Both arms release and back off; the structure settles alone."""
+        for arm in (0, 1):
+            order = self.holding[arm]
+            if order is None:
+                continue
+            motion = self.arms[arm]
+            motion.suction.release()
+            motion.carried = None
+            self.holding[arm] = None
+            pos, orn = tcp_pose(self.cell.plan, motion.plan_robot)
+            try:
+                retreat = motion.line(motion.q, self._offset(pos, orn, -self.settings.approach),
+                                      motion.checker(0.001, ignore=[order]))
+                motion.execute(retreat)
+            except PlanningError:
+                pass  # the tool stays where it is; its contacts remain filtered
+            else:
+                motion.suction.restore_contacts()
+        self.cell.step(self.settings.final_s)
+        self._capture()
+        return self._measure()
+
+    # -- measuring ------------------------------------------------------------------------------
+    def _measure(self) -> dict[str, Any]:
+        s = self.settings
+        return measure(self.cell.sim, self.cell.blocks["sim"], self.targets, s.displacement_tol, s.rotation_tol)
+
+    def _wrenches(self) -> dict[str, Any]:
+        out = {}
+        for arm in (0, 1):
+            w = self.arms[arm].suction.wrench()
+            if w is not None:
+                order = self.holding[arm]
+                out[str(arm)] = {"order": order, "force_N": [round(f, 4) for f in w.force],
+                                 "torque_Nm": [round(m, 5) for m in w.torque],
+                                 "block_weight_N": round(self.cell.specs[order].mass * 9.81, 4),
+                                 "limit_N": round(self.arms[arm].suction.max_force, 3)}
+        return out
+
+    def _on_state(self) -> None:
+        self._states += 1
+        if self.record and self.settings.frame_every and self._states % self.settings.frame_every == 0:
+            self._capture()
+
+    def _capture(self) -> None:
+        if self.record:
+            self.frames.append(self.cell.render(*self.settings.image_size))
+
+    def _report(self, steps: list[dict[str, Any]], final: dict[str, Any], error: str | None,
+                wall: float) -> dict[str, Any]:
+        s, cfg = self.settings, self.cfg
+        completed = error is None and len(steps) == len(self.structure.blocks)
+        final_stood = bool(completed and final["stood"])
+        lp, lp_error = lp_verdict(self.structure.raw, self.lp_check)
+        stats = [m.stats for m in self.arms]
+        placed = sum(1 for st in steps if "error" not in st)
+        return {
+            "n_blocks": len(self.structure.blocks),
+            "n_placed": placed,
+            "completed": completed,
+            "error": error,
+            "steps": steps,
+            "final": final,
+            "final_stood": final_stood,
+            "lp_stable": lp,
+            "lp_error": lp_error,
+            "agrees_with_lp": None if lp is None or not completed else lp == final_stood,
+            "thresholds": {"displacement_m": s.displacement_tol, "rotation_rad": s.rotation_tol},
+            "scale_m": cfg.scale,
+            "depth_m": cfg.depth,
+            "density_kg_m3": cfg.density,
+            "block_mass_kg": [round(sp.mass, 5) for sp in self.cell.specs],
+            "mu": self.structure.mu,
+            "lp_parameters": {k: self.structure.raw[k] for k in ("mu", "kernel", "robot_force", "robot_torque")
+                              if k in self.structure.raw},
+            "body_friction": round(self.cell.friction, 6),
+            "suction_limit_N": round(self.arms[0].suction.max_force, 3),
+            "physics": {"dt_s": s.dt, "solver_iterations": s.solver_iterations, "settle_s": s.settle_s,
+                        "hold_s": s.hold_s, "final_s": s.final_s, "joint_speed_rad_s": s.joint_speed},
+            "planner": {"backend": resolve_backend(s.planner), "plans": sum(st.plans for st in stats),
+                        "planning_s": round(sum(st.planner_s for st in stats), 4),
+                        "waypoints": sum(st.waypoints for st in stats)},
+            "simulated_s": round(sum(st.sim_s for st in stats) + self._idle_s(steps), 3),
+            "wall_s": round(wall, 3),
+            "seconds_per_block": round(wall / max(placed, 1), 3),
+            "frames": len(self.frames),
+        }
+
+    def _idle_s(self, steps: list[dict[str, Any]]) -> float:
+        s = self.settings
+        releases = sum(1 for st in steps if st.get("after_release") is not None)
+        holds = sum(1 for st in steps if st.get("after_hold") is not None)
+        return releases * s.settle_s + holds * s.hold_s + s.final_s
+
+
+def fabricate(structure: Structure | Mapping[str, Any] | str | Path, *, cell_config: CellConfig | None = None,
+              settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
+              report: str | Path | None = None, gif: str | Path | None = None,
+              frames_dir: str | Path | None = None) -> dict[str, Any]:
+    """Build ``structure`` in the cell; optionally write the JSON report, a GIF and PNG frames.
+
+    :return: the report dict
+    :raises ValueError: for an invalid structure, scale or setting (message names the value)
+    """
+    from sb3_span.envs.fabrication.report import write_gif, write_json, write_pngs
+
+    fab = Fabricator(structure, cell_config, settings, lp_check, record=gif is not None or frames_dir is not None)
+    out = fab.run()
+    if gif is not None and fab.frames:
+        out["gif"] = str(write_gif(fab.frames, gif))
+    if frames_dir is not None and fab.frames:
+        out["frames_dir"] = str(Path(frames_dir))
+        write_pngs(fab.frames, frames_dir)
+    if report is not None:
+        out["report"] = str(report)
+        write_json(out, report)
+    return out

@@ -1,0 +1,212 @@
+"""The fabrication cell: two GoFa arms either side of a vertical build plane on a table.
+
+Two pybullet clients hold the same scene: ``sim`` is stepped (dt 1/1000 s, 100
+solver iterations, the settings that keep resting stacks from creeping) and
+``plan`` is kinematic and never stepped, for IK and collision queries. World
+frame: table top at z = 0, build plane y = 0 (lattice x → world x, lattice y →
+world z, prisms extruded along y), arm 0 at y < 0 facing +y, arm 1 at y > 0
+facing −y, a pick station on the table beside each arm.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+import os
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sb3_span.envs.fabrication.blocks import PlaneMap, block_friction, create_prism, prism_spec
+from sb3_span.envs.fabrication.ik import set_joints
+from sb3_span.envs.fabrication.robot import ARM_JOINTS, load_gofa, write_urdf
+from sb3_span.envs.fabrication.structure import Structure, check_scale
+
+#: colours of blocks by the arm that places them, ground grey
+_ARM_RGBA = ((0.95, 0.55, 0.15, 1.0), (0.2, 0.5, 0.9, 1.0))
+_GROUND_RGBA = (0.55, 0.55, 0.55, 1.0)
+#: a folded arm pose clear of the build plane (J2 leaning back, elbow and wrist bent)
+HOME_Q = (0.0, -0.35, 0.9, 0.0, 1.0, 0.0)
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """Cell geometry and block material.
+
+    :param scale: lattice edge length in metres (hexagon side; 0.05 m gives 0.2 kg blocks)
+    :param depth: prism depth along world y in metres
+    :param density: effective block density in kg/m³ (3D-printed PLA with partial infill)
+    :param arm_y: distance of each arm base from the build plane (m)
+    :param plane_z: height of the lattice line y = 0 above the table (m)
+    :param pick_x: |x| of the pick stations (m); arm 0's at −x, arm 1's at +x
+    :param pick_y: |y| of the pick stations (m)
+    """
+
+    scale: float = 0.05
+    depth: float = 0.05
+    density: float = 600.0
+    arm_y: float = 0.55
+    plane_z: float = 0.30
+    pick_x: float = 0.40
+    pick_y: float = 0.45
+
+    def __post_init__(self) -> None:
+        for name in ("scale", "depth", "density"):
+            check_scale(getattr(self, name), name)
+
+
+@contextlib.contextmanager
+def _quiet_fds(fds: tuple[int, ...] = (1, 2)):
+    """pybullet's C code prints banners ("build time", "argv[0]=") on stdout and stderr: silence them."""
+    try:
+        saved = [os.dup(fd) for fd in fds]
+    except OSError:
+        yield
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with open(os.devnull, "w") as null:
+        for fd in fds:
+            os.dup2(null.fileno(), fd)
+        try:
+            yield
+        finally:
+            for fd, old in zip(fds, saved):
+                os.dup2(old, fd)
+                os.close(old)
+
+
+def connect() -> object:
+    """A headless pybullet client (``BulletClient`` in DIRECT mode)."""
+    with _quiet_fds():
+        import pybullet
+        from pybullet_utils.bullet_client import BulletClient
+
+        return BulletClient(connection_mode=pybullet.DIRECT)
+
+
+def arm_base(index: int, cfg: CellConfig) -> tuple[tuple[float, float, float], float]:
+    """Base position and yaw of arm ``index``: both face the build plane."""
+    sign = -1.0 if index == 0 else 1.0
+    return (0.0, sign * cfg.arm_y, 0.0), -sign * math.pi / 2
+
+
+def pick_station(index: int, cfg: CellConfig) -> tuple[float, float]:
+    """World (x, y) of arm ``index``'s pick station on the table."""
+    sign = -1.0 if index == 0 else 1.0
+    return sign * cfg.pick_x, sign * cfg.pick_y
+
+
+class Cell:
+    """Both clients with table, arms, ground bases and pedestals for one structure.
+
+    :param structure: parsed structure (lattice units)
+    :param cfg: geometry and material
+    :param mu: block-block friction the LP assumes (each body gets √μ)
+    """
+
+    def __init__(self, structure: Structure, cfg: CellConfig, dt: float = 1e-3, solver_iterations: int = 100) -> None:
+        self.cfg, self.structure = cfg, structure
+        self.mu, self.friction = structure.mu, block_friction(structure.mu)
+        self.tmp = Path(tempfile.mkdtemp(prefix="sb3_span_fab_"))
+        self.urdf = write_urdf(self.tmp)
+        self.plane = self._plane_map(structure, cfg)
+        self.specs = [prism_spec(b.vertices, self.plane, cfg.density) for b in structure.blocks]
+        self.sim, self.plan = connect(), connect()
+        self.sim.setGravity(0, 0, -9.81)
+        self.sim.setPhysicsEngineParameter(fixedTimeStep=dt, numSolverIterations=solver_iterations)
+        self.dt = dt
+        self.robots: dict[str, list[int]] = {}
+        self.static: dict[str, list[int]] = {}
+        for name, client in (("sim", self.sim), ("plan", self.plan)):
+            self.static[name] = self._build_static(client)
+            self.robots[name] = [load_gofa(client, self.urdf, *arm_base(i, cfg)) for i in range(2)]
+            for r in self.robots[name]:
+                set_joints(client, r, HOME_Q)
+        for r in self.robots["sim"]:
+            self.hold_joints(r, HOME_Q)
+        self.blocks: dict[str, dict[int, int]] = {"sim": {}, "plan": {}}
+
+    @staticmethod
+    def _plane_map(structure: Structure, cfg: CellConfig) -> PlaneMap:
+        xs = np.concatenate([b.vertices[:, 0] for b in structure.ground + structure.blocks])
+        return PlaneMap(cfg.scale, cfg.depth, 0.5 * (xs.min() + xs.max()), cfg.plane_z)
+
+    def _build_static(self, client: object) -> list[int]:
+        """Table, ground pieces and a pedestal under each ground piece."""
+        half = (1.0, 1.0, 0.025)
+        col = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
+        vis = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=(0.75, 0.68, 0.55, 1))
+        table = client.createMultiBody(0, col, vis, basePosition=(0, 0, -half[2]))
+        client.changeDynamics(table, -1, lateralFriction=self.friction, restitution=0.0)
+        bodies = [table]
+        for g in self.structure.ground:
+            spec = prism_spec(g.vertices, self.plane, self.cfg.density, static=True)
+            bodies.append(create_prism(client, spec, friction=self.friction, rgba=_GROUND_RGBA, mesh_dir=self.tmp))
+            bodies.append(self._pedestal(client, np.array([self.plane.point(v) for v in g.vertices])))
+        return bodies
+
+    def _pedestal(self, client: object, outline: np.ndarray) -> int:
+        """A box from the table up to the lowest point of a ground piece (world x-z outline)."""
+        bottom = float(outline[:, 1].min())
+        low = outline[outline[:, 1] < bottom + 1e-3, 0]
+        width = max(float(low.max() - low.min()), 0.02)
+        half = (width / 2, self.cfg.depth / 2 - 0.002, max(bottom, 2e-3) / 2)
+        col = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
+        vis = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=(0.4, 0.4, 0.42, 1))
+        return client.createMultiBody(0, col, vis, basePosition=(float(low.mean()), 0, half[2]))
+
+    def spawn_block(self, order: int, position: tuple, orientation: tuple) -> int:
+        """Create block ``order`` in both clients at the given pose; returns the sim body id."""
+        spec = self.specs[order]
+        arm = self.structure.blocks[order].arm or 0
+        for name, client in (("sim", self.sim), ("plan", self.plan)):
+            s = spec if name == "sim" else dataclasses.replace(spec, mass=0.0)
+            self.blocks[name][order] = create_prism(client, s, friction=self.friction, rgba=_ARM_RGBA[arm],
+                                                    mesh_dir=self.tmp, position=position, orientation=orientation)
+        return self.blocks["sim"][order]
+
+    def hold_joints(self, robot: int, q: tuple | np.ndarray) -> None:
+        """Position-control the sim arm at ``q`` (strong motors keep it from sagging between resets)."""
+        self.sim.setJointMotorControlArray(robot, list(ARM_JOINTS), self.sim.POSITION_CONTROL,
+                                           targetPositions=list(map(float, q)), forces=[2000.0] * 6)
+
+    def sync_plan(self) -> None:
+        """Copy arm joints and block poses from the stepped client into the planning client."""
+        for rs, rp in zip(self.robots["sim"], self.robots["plan"]):
+            set_joints(self.plan, rp, [self.sim.getJointState(rs, j)[0] for j in ARM_JOINTS])
+        for order, body in self.blocks["sim"].items():
+            pos, orn = self.sim.getBasePositionAndOrientation(body)
+            self.plan.resetBasePositionAndOrientation(self.blocks["plan"][order], pos, orn)
+
+    def step(self, seconds: float) -> None:
+        """Advance the physics by ``seconds`` of simulated time."""
+        for _ in range(max(0, int(round(seconds / self.dt)))):
+            self.sim.stepSimulation()
+
+    def render(self, width: int = 160, height: int = 120) -> np.ndarray:
+        """An RGB frame from the headless tiny renderer, looking at the build plane from the front."""
+        c = self.sim
+        view = c.computeViewMatrix(cameraEyePosition=(1.45, -1.0, 0.85), cameraTargetPosition=(0, 0, 0.3),
+                                   cameraUpVector=(0, 0, 1))
+        proj = c.computeProjectionMatrixFOV(fov=40, aspect=width / height, nearVal=0.05, farVal=5.0)
+        img = c.getCameraImage(width, height, view, proj, renderer=c.ER_TINY_RENDERER)
+        return np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))[:, :, :3]
+
+    def close(self) -> None:
+        """Disconnect both clients and delete the temporary URDF and meshes."""
+        for client in (self.sim, self.plan):
+            with contextlib.suppress(Exception):
+                client.disconnect()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def __enter__(self) -> "Cell":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,90 @@
+"""``sb3-span-fabricate STRUCTURE.json [--report out.json] [--gif out.gif]``.
+
+Exit status: 0 when the sequence was executed (whatever the physics verdict),
+1 when the robots could not finish it (no IK or no collision-free path),
+2 for bad input (the message names the bad value and what is allowed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from typing import Sequence
+
+PROG = "sb3-span-fabricate"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser."""
+    p = argparse.ArgumentParser(prog=PROG, description="Build a designed structure with two simulated GoFa arms "
+                                "in pybullet and report whether it stands.")
+    p.add_argument("structure", help="structure JSON written by the simulator")
+    p.add_argument("--report", help="write the JSON report here")
+    p.add_argument("--gif", help="write an animated GIF of the run here (tiny renderer)")
+    p.add_argument("--frames", help="write PNG frames into this directory")
+    p.add_argument("--scale", type=float, default=0.05, help="lattice edge length in metres (default 0.05)")
+    p.add_argument("--depth", type=float, default=0.05, help="prism depth in metres (default 0.05)")
+    p.add_argument("--density", type=float, default=600.0, help="block density in kg/m^3 (default 600)")
+    p.add_argument("--planner", default="auto", help="auto (OMPL if installed), ompl or rrt (default auto)")
+    p.add_argument("--settle", type=float, default=1.0, help="simulated seconds after each release (default 1)")
+    p.add_argument("--hold", type=float, default=0.5, help="simulated seconds after each placement (default 0.5)")
+    p.add_argument("--final", type=float, default=3.0, help="simulated seconds after the final release (default 3)")
+    p.add_argument("--speed", type=float, default=1.0, help="joint speed in rad/s for executed moves (default 1)")
+    p.add_argument("--size", default="160x120", help="frame size WIDTHxHEIGHT (default 160x120)")
+    p.add_argument("--frame-every", type=int, default=25, help="frame every n path states (default 25)")
+    p.add_argument("--seed", type=int, default=0, help="seed of IK restarts and planners (default 0)")
+    return p
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--size {text!r} is not allowed: use WIDTHxHEIGHT, e.g. 160x120") from None
+    if not (8 <= w <= 1024 and 8 <= h <= 1024):
+        raise ValueError(f"--size {text!r} is not allowed: width and height must be 8 to 1024 pixels")
+    return w, h
+
+
+def _run(args: argparse.Namespace) -> int:
+    from sb3_span.envs.fabrication.cell import CellConfig
+    from sb3_span.envs.fabrication.structure import load_structure
+
+    cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
+    structure = load_structure(args.structure)
+    size = _size(args.size)
+    from sb3_span.envs.fabrication.assembly import FabricationSettings, fabricate
+
+    settings = FabricationSettings(settle_s=args.settle, hold_s=args.hold, final_s=args.final,
+                                   joint_speed=args.speed, planner=args.planner, seed=args.seed,
+                                   frame_every=max(0, args.frame_every), image_size=size)
+    if importlib.util.find_spec("pybullet") is None:
+        raise ValueError("pybullet is not installed: pip install 'sb3-span[fabrication]'")
+    rep = fabricate(structure, cell_config=cfg, settings=settings, report=args.report, gif=args.gif,
+                    frames_dir=args.frames)
+    lp = {True: "stable", False: "unstable", None: "n/a"}[rep["lp_stable"]]
+    print(f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
+          f"{'stood' if rep['final_stood'] else 'did not stand'} "
+          f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm); LP: {lp}; "
+          f"{rep['seconds_per_block']:.2f} s per block")
+    if rep["error"]:
+        print(f"{PROG}: {rep['error']}", file=sys.stderr)
+    return 1 if any("error" in st for st in rep["steps"]) else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except ValueError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an output path that cannot be written
+        print(f"{PROG}: error: cannot write output: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

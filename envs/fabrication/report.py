@@ -1,0 +1,93 @@
+"""Measurements, the LP cross-check and output files of a fabrication run.
+
+Displacement and rotation of every placed block are measured against its
+designed pose. A state *stood* when no block moved more than
+``displacement_tol`` (default 3 mm) or turned more than ``rotation_tol``
+(default 0.02 rad): above the engine's creep at dt 1/1000 s and 100 iterations
+(0.2-0.5 mm in 40 s) and the 0.2 mm settling clearance per interface, far below
+what a falling block travels.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from sb3_span.envs.fabrication.ik import orientation_error
+
+LPCheck = Callable[[Mapping[str, Any]], Any]
+
+
+def measure(sim: object, bodies: Mapping[int, int], targets: Mapping[int, tuple], displacement_tol: float,
+            rotation_tol: float) -> dict[str, Any]:
+    """Per-block displacement (m) and rotation (rad) from the designed poses, and the verdict."""
+    disp, rot = [], []
+    for order in sorted(bodies):
+        pos, orn = sim.getBasePositionAndOrientation(bodies[order])
+        tpos, torn = targets[order]
+        disp.append(float(np.linalg.norm(np.subtract(pos, tpos))))
+        rot.append(orientation_error(orn, torn))
+    max_d, max_r = max(disp, default=0.0), max(rot, default=0.0)
+    return {
+        "orders": sorted(bodies),
+        "displacement_m": [round(d, 6) for d in disp],
+        "rotation_rad": [round(r, 6) for r in rot],
+        "max_displacement_m": round(max_d, 6),
+        "max_rotation_rad": round(max_r, 6),
+        "stood": bool(max_d <= displacement_tol and max_r <= rotation_tol),
+    }
+
+
+def default_lp_check() -> LPCheck:
+    """The simulator's stability LP on the structure JSON (:func:`sb3_span.envs.polygons.check_structure`)."""
+    from sb3_span.envs.polygons import check_structure
+
+    return check_structure
+
+
+def lp_verdict(structure: Mapping[str, Any], lp_check: LPCheck | None) -> tuple[bool | None, str | None]:
+    """(stable, error): the LP's boolean verdict, or None with the reason when unavailable."""
+    if lp_check is None:
+        return None, "no LP check was requested"
+    try:
+        result = lp_check(dict(structure))
+    except Exception as exc:  # the LP is a cross-check: its failure must not lose the physics report
+        return None, f"LP check raised {type(exc).__name__}: {exc}"
+    stable = result.get("stable") if isinstance(result, Mapping) else getattr(result, "stable", result)
+    if isinstance(stable, (bool, np.bool_)):
+        return bool(stable), None
+    return None, f"LP check returned no boolean 'stable' (got {stable!r})"
+
+
+def write_json(report: Mapping[str, Any], path: str | Path) -> Path:
+    """Write the report as indented JSON."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    return out
+
+
+def write_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 8.0) -> Path:
+    """Save frames as an animated GIF (imageio)."""
+    import imageio.v2 as imageio
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    imageio.mimsave(out, [np.asarray(f, dtype=np.uint8) for f in frames], duration=1.0 / fps, loop=0)
+    return out
+
+
+def write_pngs(frames: Sequence[np.ndarray], directory: str | Path) -> list[Path]:
+    """Save frames as ``frame_0000.png`` ... in ``directory``."""
+    import imageio.v2 as imageio
+
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for i, f in enumerate(frames):
+        paths.append(out / f"frame_{i:04d}.png")
+        imageio.imwrite(paths[-1], np.asarray(f, dtype=np.uint8))
+    return paths

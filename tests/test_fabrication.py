@@ -1,0 +1,399 @@
+"""Fabrication cell: URDF kinematics, IK, planning, blocks, suction, physics verdicts, report and CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_span.envs.fabrication.geometry import clean_polygon, convex_parts, second_moments, signed_area
+from sb3_span.envs.fabrication.structure import down_triangle, hexagon, load_structure, parse_structure
+
+H = math.sqrt(3) / 2
+DATA = Path(__file__).resolve().parents[1] / "envs" / "fabrication" / "data"
+HOURGLASS_0 = [[-0.5, 0], [0.5, 0], [1.5, 0], [1.0, H], [1.5, 2 * H], [0.5, 2 * H], [-0.5, 2 * H], [0.0, H]]
+
+
+def _rotated(poly: list[list[float]], degrees: float) -> list[list[float]]:
+    a = math.radians(degrees)
+    rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    return (np.array(poly) @ rot.T).tolist()
+
+
+def cantilever() -> dict:
+    """A hexagon whose centre sits half an edge beyond the end of the only base: falls once released."""
+    return {"mu": 0.7, "blocks": [
+        {"vertices": down_triangle(-2.5), "support": "ground"},
+        {"vertices": down_triangle(-1.5), "support": "ground"},
+        {"vertices": hexagon(0.0, H), "support": "free", "type": "hexagon", "order": 0, "arm": 1}]}
+
+
+def hourglass_on_ground() -> dict:
+    """An upright hourglass standing on its long edge."""
+    return {"mu": 0.7, "blocks": [{"vertices": down_triangle(x), "support": "ground"} for x in (-1.0, 0.0, 1.0)]
+            + [{"vertices": HOURGLASS_0, "support": "free", "type": "hourglass-0", "order": 0, "arm": 0}]}
+
+
+def hourglass_in_notch() -> dict:
+    """An hourglass turned by 60° with its pointed end in a V-notch between two upward ground triangles."""
+    hg60 = [[0.5, 0.0], [1.0, H], [1.5, 2 * H], [0.5, 2 * H], [0.0, 3 * H], [-0.5, 2 * H], [-1.0, H], [0.0, H]]
+    ground = [down_triangle(-0.5), down_triangle(0.5), [[-0.5, 0], [0.5, 0], [0.0, H]], [[0.5, 0], [1.5, 0], [1.0, H]]]
+    return {"mu": 0.7, "blocks": [{"vertices": g, "support": "ground"} for g in ground]
+            + [{"vertices": hg60, "support": "free", "type": "hourglass-60", "order": 0, "arm": 0}]}
+
+
+FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.0)
+
+
+# -- pure geometry and input validation (no pybullet) ------------------------------------------------
+def test_import_does_not_load_pybullet() -> None:
+    code = ("import sys, sb3_span.envs.fabrication as f; f.Fabricator; f.load_structure; "
+            "print('pybullet' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_hourglass_60_is_the_rotated_hourglass() -> None:
+    hg60 = np.array(hourglass_in_notch()["blocks"][-1]["vertices"])
+    expected = np.array(_rotated(HOURGLASS_0, 60))
+    shift = hg60[np.argmin(hg60[:, 1])] - expected[np.argmin(expected[:, 1])]
+    assert sorted(map(tuple, np.round(expected + shift, 9))) == sorted(map(tuple, np.round(hg60, 9)))
+
+
+def test_hourglass_splits_into_two_convex_trapezoids() -> None:
+    poly = clean_polygon(np.array(HOURGLASS_0))
+    assert len(poly) == 6  # the collinear midpoints of the long edges are dropped
+    parts = convex_parts(poly)
+    assert len(parts) == 2
+    assert [len(p) for p in parts] == [4, 4]
+    assert sum(signed_area(p) for p in parts) == pytest.approx(6 * math.sqrt(3) / 4)
+
+
+def test_hexagon_area_moments_match_formula() -> None:
+    ixx, iyy, ixy = second_moments(np.array(hexagon(0, 0)))
+    assert ixx == pytest.approx(5 * math.sqrt(3) / 16) and iyy == pytest.approx(ixx) and abs(ixy) < 1e-12
+
+
+def test_example_files_parse() -> None:
+    arch = load_structure(DATA / "example_arch.json")
+    assert [b.kind for b in arch.blocks] == ["hexagon"] and len(arch.ground) == 4
+    column = load_structure(DATA / "example_column.json")
+    assert [b.arm for b in column.blocks] == [0, 1, 0]
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda s: s["blocks"][2].update(type="pentagon"), "block type 'pentagon' is not allowed"),
+    (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 0]]), "needs at least 3"),
+    (lambda s: s["blocks"][2].update(arm=2), "arm 2 is not allowed"),
+    (lambda s: s["blocks"][2].update(order=3), "must be 0, 1, ..., n-1"),
+    (lambda s: s["blocks"][0].update(support="floating"), "support 'floating' is not allowed"),
+    (lambda s: s.update(mu=-1), "mu = -1.0 is not allowed"),
+])
+def test_parse_rejects_bad_structures(mutate, message: str) -> None:
+    s = cantilever()
+    mutate(s)
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(".", r"\.")):
+        parse_structure(s)
+
+
+# -- robot model ----------------------------------------------------------------------------------------
+pybullet = pytest.importorskip("pybullet")
+
+from sb3_span.envs.fabrication import planner as planner_mod  # noqa: E402
+from sb3_span.envs.fabrication.assembly import FabricationSettings, Fabricator, fabricate  # noqa: E402
+from sb3_span.envs.fabrication.blocks import PlaneMap, block_friction, create_prism, prism_spec  # noqa: E402
+from sb3_span.envs.fabrication.cell import CellConfig, connect  # noqa: E402
+from sb3_span.envs.fabrication.collision import CollisionChecker, densify  # noqa: E402
+from sb3_span.envs.fabrication.ik import IKSolver, set_joints, tcp_pose  # noqa: E402
+from sb3_span.envs.fabrication.robot import (  # noqa: E402
+    LINKS, SUCTION_LINK, TCP_LINK, TOOL_LENGTH, gofa_urdf, joint_limits, load_gofa, shipped_urdf_path, write_urdf)
+from sb3_span.envs.fabrication.suction import Suction  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def arm(tmp_path_factory: pytest.TempPathFactory):
+    """A planning client with one GoFa at the origin."""
+    client = connect()
+    robot = load_gofa(client, write_urdf(tmp_path_factory.mktemp("urdf")), (0, 0, 0), 0.0)
+    yield client, robot
+    client.disconnect()
+
+
+def test_zero_pose_tcp_matches_published_offsets(arm) -> None:
+    client, robot = arm
+    set_joints(client, robot, np.zeros(6))
+    pos, orn = tcp_pose(client, robot)
+    # x: joint_5 0.470 + joint_6 0.101 + our tool 0.15; z: 0.265 + 0.444 + 0.110 + 0.080
+    assert TOOL_LENGTH == 0.15
+    np.testing.assert_allclose(pos, (0.721, 0.0, 0.899), atol=1e-5)
+    tool_z = np.array(client.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(tool_z, (1, 0, 0), atol=1e-5)  # tool0 z out of the flange along +x
+
+
+@pytest.mark.parametrize("q, expected", [
+    ((math.pi / 2, 0, 0, 0, 0, 0), (0.0, 0.721, 0.899)),  # axis 1 turns the arm about z
+    ((0, math.pi / 2, 0, 0, 0, 0), (0.634, 0.0, 0.265 - 0.721)),  # axis 2 tips everything above 0.265 m
+])
+def test_forward_kinematics_known_poses(arm, q, expected) -> None:
+    client, robot = arm
+    set_joints(client, robot, q)
+    np.testing.assert_allclose(tcp_pose(client, robot)[0], expected, atol=1e-5)
+
+
+def test_urdf_limits_masses_and_shipped_copy(arm) -> None:
+    client, robot = arm
+    lo, hi = joint_limits()
+    assert math.degrees(lo[2]) == pytest.approx(-225) and math.degrees(hi[2]) == pytest.approx(85)
+    for j in range(6):
+        info = client.getJointInfo(robot, j)
+        assert info[8] == pytest.approx(lo[j], abs=1e-5) and info[9] == pytest.approx(hi[j], abs=1e-5)
+    assert client.getDynamicsInfo(robot, TCP_LINK)[0] < 1e-3  # not pybullet's 1 kg default
+    moving = sum(client.getDynamicsInfo(robot, j)[0] for j in range(10))  # a fixed base reports mass 0
+    assert moving == pytest.approx(sum(m for name, (m, _) in LINKS.items() if name != "base_link"), abs=1e-3)
+    assert 25 < sum(m for m, _ in LINKS.values()) < 30  # about the datasheet's 27 kg
+    assert shipped_urdf_path().read_text() == gofa_urdf()
+
+
+def test_ik_reaches_random_targets_within_limits(arm) -> None:
+    client, robot = arm
+    lo, hi = map(np.array, joint_limits())
+    rng = np.random.default_rng(3)
+    ik = IKSolver(client, robot, seed=5)
+    solved = 0
+    for _ in range(12):
+        q_true = rng.uniform(lo * 0.8, hi * 0.8)
+        set_joints(client, robot, q_true)
+        pos, orn = tcp_pose(client, robot)
+        res = ik.solve(pos, orn, seed_q=np.zeros(6))
+        if res is None:
+            continue
+        solved += 1
+        assert np.all(res.q >= lo - 1e-9) and np.all(res.q <= hi + 1e-9)
+        set_joints(client, robot, res.q)
+        p, o = tcp_pose(client, robot)
+        assert np.linalg.norm(np.subtract(p, pos)) < 1e-3
+        assert abs(abs(float(np.dot(o, orn))) - 1) < 1e-6
+    assert solved >= 10
+
+
+# -- planning ------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def wall(arm):
+    client, robot = arm
+    col = client.createCollisionShape(client.GEOM_BOX, halfExtents=(0.25, 0.02, 0.35))
+    body = client.createMultiBody(0, col, basePosition=(0.65, 0, 0.35))
+    yield body
+    client.removeBody(body)
+
+
+@pytest.mark.parametrize("backend", ["rrt", "ompl"])
+def test_planner_path_is_collision_free(arm, wall, backend: str) -> None:
+    if backend == "ompl":
+        pytest.importorskip("ompl")
+    client, robot = arm
+    start, goal = np.array([-1.0, 0.5, 0.3, 0, 0.6, 0]), np.array([1.0, 0.5, 0.3, 0, 0.6, 0])
+    chk = CollisionChecker(client, robot, [wall], safety=0.005)
+    assert not CollisionChecker(client, robot, [wall], safety=0.0).check_path([start, goal])  # must detour
+    res = planner_mod.plan(start, goal, chk.is_valid, *joint_limits(), backend=backend, seed=1)
+    assert res.backend == backend
+    np.testing.assert_allclose(res.path[0], start)
+    np.testing.assert_allclose(res.path[-1], goal)
+    # an independent check at zero clearance, every interpolated state at 0.005 rad
+    exact = CollisionChecker(client, robot, [wall], safety=0.0)
+    dense = densify(res.path, 0.005)
+    assert all(exact.is_valid(q) for q in dense)
+
+
+def test_planner_backend_names(monkeypatch: pytest.MonkeyPatch) -> None:
+    assert planner_mod.resolve_backend("rrt") == "rrt"
+    with pytest.raises(ValueError, match="planner 'prm' is not allowed"):
+        planner_mod.resolve_backend("prm")
+    monkeypatch.setattr(planner_mod, "ompl_available", lambda: False)  # as on a machine without ompl
+    assert planner_mod.resolve_backend("auto") == "rrt"
+    with pytest.raises(ValueError, match="needs the optional package ompl"):
+        planner_mod.resolve_backend("ompl")
+
+
+# -- blocks, friction, suction ---------------------------------------------------------------------------
+def _ramp_slides(angle_deg: float, tmp: Path, mu: float = 0.7) -> float:
+    """Displacement (m) in 0.6 s of a flat block resting on a ramp tilted by ``angle_deg``."""
+    c = connect()
+    c.setGravity(0, 0, -9.81)
+    c.setPhysicsEngineParameter(fixedTimeStep=1e-3, numSolverIterations=100)
+    plane = PlaneMap(0.05, 0.05, 0.0, 0.0)
+    slab = prism_spec(clean_polygon(np.array([[-4, -1], [4, -1], [4, 0], [-4, 0]], float)), plane, 600, static=True)
+    block = prism_spec(clean_polygon(np.array([[-1, 0], [1, 0], [1, 0.5], [-1, 0.5]], float)), plane, 600)
+    phi = math.radians(angle_deg)
+    orn = (0.0, math.sin(phi / 2), 0.0, math.cos(phi / 2))
+    normal = np.array([math.sin(phi), 0.0, math.cos(phi)])
+    create_prism(c, slab, friction=block_friction(mu), rgba=(1, 1, 1, 1), mesh_dir=tmp,
+                 position=tuple(-0.025 * normal), orientation=orn)
+    body = create_prism(c, block, friction=block_friction(mu), rgba=(1, 0, 0, 1), mesh_dir=tmp,
+                        position=tuple((0.0125 + 2e-4) * normal), orientation=orn)
+    p0 = np.array(c.getBasePositionAndOrientation(body)[0])
+    for _ in range(600):
+        c.stepSimulation()
+    moved = float(np.linalg.norm(np.array(c.getBasePositionAndOrientation(body)[0]) - p0))
+    c.disconnect()
+    return moved
+
+
+def test_block_block_friction_equals_lp_mu(tmp_path: Path) -> None:
+    # μ = 0.7 → sliding starts at atan(0.7) = 35°; with 0.7 per body (product 0.49) it would slide at 26°
+    assert block_friction(0.7) == pytest.approx(math.sqrt(0.7))
+    assert _ramp_slides(31.0, tmp_path) < 2e-3
+    assert _ramp_slides(39.0, tmp_path) > 2e-2
+
+
+def test_block_inertia_and_hourglass_waist(tmp_path: Path) -> None:
+    c = connect()
+    tmp = tmp_path
+    plane = PlaneMap(0.05, 0.05, 0.0, 0.3)
+    hexa = prism_spec(clean_polygon(np.array(hexagon(0, H))), plane, 600)
+    m, r, d = hexa.mass, 0.05, 0.05
+    assert m == pytest.approx(600 * 3 * math.sqrt(3) / 2 * r * r * d)
+    np.testing.assert_allclose(hexa.inertia_diag, [m * (5 * r * r / 24 + d * d / 12), 5 / 12 * m * r * r,
+                                                   m * (5 * r * r / 24 + d * d / 12)], rtol=1e-9)
+    body = create_prism(c, hexa, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp)
+    np.testing.assert_allclose(c.getDynamicsInfo(body, -1)[2], hexa.inertia_diag, rtol=1e-6)
+    assert c.getDynamicsInfo(body, -1)[1] == pytest.approx(0.8)
+    c.removeBody(body)
+    hg60 = prism_spec(clean_polygon(np.array(_rotated(HOURGLASS_0, 60))), plane, 600)
+    assert len(hg60.parts) == 2 and hg60.angle != 0.0  # principal axes are not the lattice axes
+    body = create_prism(c, hg60, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp)
+    pos, orn = c.getBasePositionAndOrientation(body)
+    np.testing.assert_allclose(pos, hg60.position, atol=1e-9)
+    hg = create_prism(c, prism_spec(clean_polygon(np.array(HOURGLASS_0)), plane, 600), friction=0.8,
+                      rgba=(1, 0, 0, 1), mesh_dir=tmp, position=(0.0, 0.0, 1.0), orientation=(0, 0, 0, 1))
+    waist_side = c.rayTest((0.035, -1, 1.0), (0.035, 1, 1.0))[0][0]
+    centre = c.rayTest((0.0, -1, 1.0), (0.0, 1, 1.0))[0][0]
+    assert centre == hg and waist_side == -1  # a convex hull would fill the waist
+    c.disconnect()
+
+
+def test_suction_holds_with_weight_and_drops_when_overloaded(tmp_path: Path) -> None:
+    client = connect()
+    client.setGravity(0, 0, -9.81)
+    client.setPhysicsEngineParameter(fixedTimeStep=1e-3, numSolverIterations=100)
+    robot = load_gofa(client, write_urdf(tmp_path), (0, 0, 0), 0.0)
+    q = np.zeros(6)
+    set_joints(client, robot, q)
+    client.setJointMotorControlArray(robot, list(range(6)), client.POSITION_CONTROL, targetPositions=q,
+                                     forces=[2000] * 6)
+    spec = prism_spec(clean_polygon(np.array(hexagon(0, 0))), PlaneMap(0.05, 0.05, 0.0, 0.0), 600)
+    turn = (0.0, 0.0, -math.sin(math.pi / 4), math.cos(math.pi / 4))  # prism axis along the tool axis (+x)
+    block = create_prism(client, spec, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp_path,
+                         position=(0.721 + 0.025, 0, 0.899), orientation=turn)
+    cup = Suction(client, robot)
+    assert cup.max_force == pytest.approx(5 * 9.81)
+    cup.grasp(block)
+    for _ in range(500):
+        client.stepSimulation()
+    w = cup.wrench()
+    assert w.force_norm == pytest.approx(spec.mass * 9.81, rel=0.02)
+    assert np.linalg.norm(np.subtract(client.getBasePositionAndOrientation(block)[0], (0.746, 0, 0.899))) < 5e-4
+    client.changeConstraint(cup.constraint, maxForce=0.5)  # below the 1.9 N weight: the cup cannot hold it
+    for _ in range(1000):
+        client.stepSimulation()
+    assert client.getBasePositionAndOrientation(block)[0][2] < 0.899 - 0.05
+    assert SUCTION_LINK == TCP_LINK - 1
+    client.disconnect()
+
+
+# -- full runs: physics verdicts, hold protocol, report ------------------------------------------------------
+def test_arch_stands_and_report_fields(tmp_path: Path) -> None:
+    calls = []
+
+    def lp(structure: dict) -> dict:
+        calls.append(structure)
+        return {"stable": True}
+
+    rep = fabricate(DATA / "example_arch.json", settings=FabricationSettings(planner="rrt", **FAST), lp_check=lp,
+                    report=tmp_path / "r.json", gif=tmp_path / "r.gif", frames_dir=tmp_path / "png")
+    assert rep["completed"] and rep["final_stood"] and rep["final"]["max_displacement_m"] < 2e-3
+    assert rep["lp_stable"] is True and rep["agrees_with_lp"] is True and calls[0]["mu"] == 0.7
+    step = rep["steps"][0]
+    assert step["after_release"] is None and step["after_hold"]["stood"] and step["arm"] == 0
+    held = step["hold_wrench"]["0"]
+    assert np.linalg.norm(held["force_N"]) == pytest.approx(held["block_weight_N"], rel=0.05)
+    saved = json.loads((tmp_path / "r.json").read_text())
+    for key in ("steps", "final", "final_stood", "lp_stable", "thresholds", "scale_m", "depth_m", "mu",
+                "body_friction", "planner", "seconds_per_block"):
+        assert key in saved
+    assert saved["body_friction"] == pytest.approx(math.sqrt(0.7), abs=1e-6)
+    assert (tmp_path / "r.gif").stat().st_size > 0 and len(list((tmp_path / "png").glob("*.png"))) == rep["frames"]
+
+
+def test_cantilever_falls_after_release() -> None:
+    rep = Fabricator(cantilever(), settings=FabricationSettings(planner="ompl" if planner_mod.ompl_available()
+                                                                else "rrt", **FAST), lp_check=None).run()
+    assert rep["steps"][0]["after_hold"]["stood"]  # held by arm 1 it stays put
+    assert rep["completed"] and not rep["final_stood"]
+    assert rep["final"]["max_displacement_m"] > 0.02
+    assert rep["lp_stable"] is None and rep["agrees_with_lp"] is None
+
+
+def test_alternating_arms_release_then_place() -> None:
+    rep = Fabricator(DATA / "example_column.json", settings=FabricationSettings(planner="rrt", **FAST),
+                     lp_check=None).run()
+    assert rep["completed"] and rep["final_stood"]
+    s0, s1, s2 = rep["steps"]
+    assert (s0["arm"], s1["arm"], s2["arm"]) == (0, 1, 0)
+    assert s1["released"] is None and s2["released"] == 0  # arm 0 lets go of block 0 before picking block 2
+    assert s2["after_release"]["stood"] and set(s2["hold_wrench"]) == {"0", "1"}
+
+
+@pytest.mark.parametrize("make", [hourglass_on_ground, hourglass_in_notch])
+def test_hourglass_stands(make) -> None:
+    rep = Fabricator(make(), settings=FabricationSettings(planner="rrt", **FAST), lp_check=None).run()
+    assert rep["completed"] and rep["final_stood"] and rep["final"]["max_rotation_rad"] < 0.01
+
+
+def test_bad_cell_and_settings_values() -> None:
+    with pytest.raises(ValueError, match="scale = 0.0 is not allowed"):
+        CellConfig(scale=0.0)
+    with pytest.raises(ValueError, match="joint_speed = -1 is not allowed"):
+        FabricationSettings(joint_speed=-1)
+
+
+# -- command line --------------------------------------------------------------------------------------------
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sb3_span.envs.fabrication", *args], capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_cli_builds_example(tmp_path: Path) -> None:
+    out = _cli(str(DATA / "example_arch.json"), "--report", str(tmp_path / "r.json"), "--gif",
+               str(tmp_path / "r.gif"), "--settle", "0.2", "--final", "0.5", "--speed", "4", "--planner", "rrt")
+    assert out.returncode == 0, out.stderr
+    assert "final structure stood" in out.stdout and out.stderr == ""
+    assert json.loads((tmp_path / "r.json").read_text())["final_stood"] is True
+
+
+@pytest.mark.parametrize("content, extra, message", [
+    (None, [], "does not exist"),
+    ("{not json", [], "is not valid JSON"),
+    ("type", [], "block type 'pentagon' is not allowed; use one of ['hexagon'"),
+    ("two", [], "2 vertices given; a block needs at least 3"),
+    ("ok", ["--scale", "-0.05"], "scale = -0.05 is not allowed: it must be a positive length"),
+])
+def test_cli_bad_input(tmp_path: Path, content: str | None, extra: list[str], message: str) -> None:
+    path = tmp_path / "s.json"
+    if content == "{not json":
+        path.write_text(content)
+    elif content is not None:
+        s = cantilever()
+        if content == "type":
+            s["blocks"][2]["type"] = "pentagon"
+        if content == "two":
+            s["blocks"][2]["vertices"] = [[0, 0], [1, 0]]
+        path.write_text(json.dumps(s))
+    out = _cli(str(path), *extra)
+    assert out.returncode == 2
+    assert message in out.stderr and "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
