@@ -170,6 +170,8 @@ class SpanningEnv(gym.Env):
         info: dict[str, Any] = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
                                 "n_blocks": task.asm.structure.n_blocks, "termination": termination,
                                 "acting_arm": task.acting_arm}
+        if termination is not None:  # the finished structure, for loggers: vector envs reset before callbacks see it
+            info["final_structure"] = task.asm.export()
         wanted = termination == SUCCESS if self.compute_margin == "final" else self.compute_margin == "always"
         if wanted and termination not in (COLLAPSE, INVALID):
             m = task.margin()

@@ -1,0 +1,110 @@
+"""TensorBoard monitoring of construction training: success per gap and category, structure pictures."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Image
+
+from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
+
+
+class SpanMetricsCallback(BaseCallback):
+    """Logs what the paper reports, next to SB3's standard keys (which stay as they are).
+
+    * ``span/success_rate_gap_<g>`` and ``span/success_rate_<category>``: the paper's exponential moving
+      average ``s <- (1 - ema) s + ema [success]`` over finished episodes of that gap / category;
+    * ``span/episode_length``, ``span/blocks_used`` (means over the episodes finished since the last dump),
+      ``span/collapses``, ``span/truncations``, ``span/dead_ends``, ``span/invalid_actions`` (totals);
+    * ``eval/greedy_success_<category>``: every ``eval_freq`` steps, greedy masked episodes on every gap of
+      each category;
+    * ``span/last_structure``: every ``image_freq`` steps, a picture of the last finished structure
+      (success or failure).
+
+    :param ema: weight of the newest episode in the moving averages (0.01 in the paper)
+    :param image_freq: steps between structure pictures (0: never)
+    :param eval_freq: steps between greedy evaluations (0: never)
+    :param eval_episodes_per_gap: greedy episodes per gap in each evaluation
+    """
+
+    def __init__(self, ema: float = 0.01, image_freq: int = 10_000, eval_freq: int = 0, eval_episodes_per_gap: int = 1,
+                 verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if not 0 < ema <= 1:
+            raise ValueError(f"ema={ema!r} must be in (0, 1]")
+        for name, v in (("image_freq", image_freq), ("eval_freq", eval_freq), ("eval_episodes_per_gap", eval_episodes_per_gap)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name}={v!r} must be an integer >= 0")
+        self.ema, self.image_freq, self.eval_freq = ema, image_freq, eval_freq
+        self.eval_episodes_per_gap = max(1, eval_episodes_per_gap)
+        self.success_gap: dict[int, float] = defaultdict(float)
+        self.success_category: dict[str, float] = defaultdict(float)
+        self.counts: dict[str, int] = defaultdict(int)
+        self._lengths: list[int] = []
+        self._blocks: list[int] = []
+        self._last_structure: dict[str, Any] | None = None
+        self._last_title = ""
+        self._eval_env = None
+
+    def _on_step(self) -> bool:
+        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+            if done and "gap" in info:
+                self._episode_end(info)
+        if self.image_freq and self.n_calls % self.image_freq == 0 and self._last_structure is not None:
+            self._log_picture()
+        if self.eval_freq and self.n_calls % self.eval_freq == 0:
+            self._greedy_eval()
+        return True
+
+    def _episode_end(self, info: dict[str, Any]) -> None:
+        success = float(bool(info.get("is_success")))
+        gap, category = int(info["gap"]), str(info.get("category", "all"))
+        self.success_gap[gap] += self.ema * (success - self.success_gap[gap])
+        self.success_category[category] += self.ema * (success - self.success_category[category])
+        self.logger.record(f"span/success_rate_gap_{gap}", self.success_gap[gap])
+        self.logger.record(f"span/success_rate_{category}", self.success_category[category])
+        termination = info.get("termination")
+        for key, name in ((COLLAPSE, "collapses"), (TRUNCATED, "truncations"), (DEAD_END, "dead_ends"), (INVALID, "invalid_actions")):
+            self.counts[name] += termination == key
+            self.logger.record(f"span/{name}", self.counts[name])
+        self._blocks.append(int(info.get("n_blocks", 0)))
+        if "episode" in info:
+            self._lengths.append(int(info["episode"]["l"]))
+        self.logger.record("span/blocks_used", float(np.mean(self._blocks[-100:])))
+        if self._lengths:
+            self.logger.record("span/episode_length", float(np.mean(self._lengths[-100:])))
+        if "final_structure" in info:
+            self._last_structure = info["final_structure"]
+            self._last_title = f"gap {gap}: {termination}, {info.get('n_blocks')} blocks, step {self.num_timesteps}"
+
+    def _log_picture(self) -> None:
+        from sb3_span.envs.assembly import Assembly
+        from sb3_span.envs.render import render_assembly
+
+        rgb = render_assembly(Assembly.from_export(self._last_structure), title=self._last_title, dpi=60)
+        self.logger.record("span/last_structure", Image(rgb, "HWC"), exclude=("stdout", "log", "json", "csv"))
+
+    def _greedy_eval(self) -> None:
+        from sb3_span.zoo.evaluation import greedy_success_by_gap
+
+        env = self._evaluation_env()
+        task = env.unwrapped.task
+        by_gap = greedy_success_by_gap(self.model, env, range(task.gap_range[0], task.gap_range[1] + 1),
+                                       self.eval_episodes_per_gap)
+        for category in task.categories:
+            rates = [r for g, r in by_gap.items() if task.category(g) == category]
+            if rates:
+                self.logger.record(f"eval/greedy_success_{category}", float(np.mean(rates)))
+
+    def _evaluation_env(self):
+        if self._eval_env is None:
+            spec = self.training_env.get_attr("spec")[0]
+            self._eval_env = spec.make()
+        return self._eval_env
+
+    def _on_training_end(self) -> None:
+        if self._eval_env is not None:
+            self._eval_env.close()

@@ -1,0 +1,43 @@
+"""Greedy, mask-aware episodes of a trained model (used by the callback, ``enjoy`` and the experiments)."""
+
+from __future__ import annotations
+
+from typing import Any, Iterable
+
+import numpy as np
+
+
+def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: int | None = None,
+                   deterministic: bool = True, frames: list | None = None) -> dict[str, Any]:
+    """Play one episode with masks; returns the final info (with ``return`` and ``actions`` added).
+
+    :param first_action: force this first action (the paper's Figure 14 robustness test); must be legal
+    :param frames: if a list is given, rendered RGB frames are appended (env needs render_mode="rgb_array")
+    """
+    obs, info = env.reset(seed=seed, options={"gap": gap})
+    total, actions = 0.0, []
+    if frames is not None:
+        frames.append(env.render())
+    while True:
+        mask = env.unwrapped.action_masks()
+        if first_action is not None and not actions:
+            if not mask[first_action]:
+                raise ValueError(f"first_action={first_action} is not legal at the start of gap {gap}; "
+                                 f"legal: {np.flatnonzero(mask)[:20].tolist()}...")
+            action = first_action
+        else:
+            action, _ = model.predict(obs, deterministic=deterministic, action_masks=mask)
+            action = int(np.asarray(action).reshape(-1)[0])
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        actions.append(action)
+        if frames is not None:
+            frames.append(env.render())
+        if terminated or truncated:
+            return {**info, "return": total, "actions": actions}
+
+
+def greedy_success_by_gap(model, env, gaps: Iterable[int], episodes_per_gap: int = 1) -> dict[int, float]:
+    """Success rate of greedy masked episodes for each gap."""
+    return {int(g): float(np.mean([greedy_episode(model, env, int(g), seed=k)["is_success"]
+                                   for k in range(episodes_per_gap)])) for g in gaps}

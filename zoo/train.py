@@ -1,0 +1,58 @@
+"""``sb3-span-train``: rl-zoo's ``train`` with sb3-span's algorithms, envs and hyperparameter files.
+
+Every rl-zoo flag keeps its meaning. Defaults that differ: ``--algo sacd``, ``--env Span-Easy-v0``,
+``--conf-file`` = ``sb3_span/zoo/hyperparams/<algo>.yml``, ``--tensorboard-log tensorboard/``.
+Extra: ``--marl independent|shared`` trains the decentralised setup (two arms, PettingZoo env).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from sb3_span.zoo.cli_args import flag_value, pop_flag, with_default
+
+DEFAULT_ALGO = "sacd"
+DEFAULT_ENV = "Span-Easy-v0"
+DEFAULT_TB = "tensorboard/"
+
+
+def build_argv(argv: list[str]) -> list[str]:
+    """rl-zoo's argv with our defaults filled in."""
+    from sb3_span.zoo.algos import OUR_ALGOS, default_conf_file
+
+    argv = with_default(list(argv), DEFAULT_ALGO, "--algo")
+    argv = with_default(argv, DEFAULT_ENV, "--env")
+    algo = flag_value(argv, "--algo")
+    if flag_value(argv, "-conf", "--conf-file") is None and algo in OUR_ALGOS:
+        argv += ["--conf-file", str(default_conf_file(algo))]
+    return with_default(argv, DEFAULT_TB, "-tb", "--tensorboard-log")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    argv, marl = pop_flag(argv, "--marl")
+    if marl is not None:
+        from sb3_span.zoo.marl import train_marl
+
+        return train_marl(marl, argv)
+    from sb3_span.zoo.algos import register
+
+    register()
+    import rl_zoo3.train
+
+    try:
+        zoo_argv = build_argv(argv)
+    except ValueError as exc:
+        print(f"sb3-span-train: error: {exc}", file=sys.stderr)
+        return 2
+    saved = sys.argv
+    sys.argv = ["sb3-span-train", *zoo_argv]
+    try:
+        rl_zoo3.train.train()
+    finally:
+        sys.argv = saved
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
