@@ -1,0 +1,100 @@
+"""``sb3-span-plot``: the paper's success-rate curves (Figures 6 and 10) from rl-zoo monitor files.
+
+Reads ``<folder>/<algo>/<env>_<id>/*.monitor.csv`` (episodes with their ``is_success`` and ``gap``, which
+our hyperparameter files ask the Monitor to record), computes the paper's moving average
+``s <- 0.99 s + 0.01 [success]`` per difficulty category against environment steps, and writes a PNG.
+Several ``--algo`` / ``--exp-id`` runs are drawn into the same axes. rl-zoo's own ``plot_train`` still works
+on the same folders for rewards.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def load_episodes(run_dir: Path) -> np.ndarray:
+    """Episodes of all monitor files of a run as rows (steps_so_far, gap, success), sorted by wall time."""
+    import pandas as pd
+
+    files = sorted(run_dir.glob("*.monitor.csv"))
+    if not files:
+        raise ValueError(f"no *.monitor.csv in {run_dir}")
+    frames = []
+    for f in files:
+        df = pd.read_csv(f, skiprows=1)
+        missing = {"is_success", "gap"} - set(df.columns)
+        if missing:
+            raise ValueError(f"{f} lacks the columns {sorted(missing)}; train with "
+                             "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)")
+        frames.append(df)
+    df = pd.concat(frames).sort_values("t")
+    steps = df["l"].cumsum().to_numpy()
+    return np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy()], axis=1)
+
+
+def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's success rate over the episodes whose gap lies in ``gaps`` (inclusive)."""
+    sel = (episodes[:, 1] >= gaps[0]) & (episodes[:, 1] <= gaps[1])
+    s, out = 0.0, []
+    for success in episodes[sel, 2]:
+        s += ema * (success - s)
+        out.append(s)
+    return episodes[sel, 0], np.array(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="sb3-span-plot", description=__doc__.splitlines()[0])
+    p.add_argument("--algo", nargs="+", default=["sacd"], help="one or more algorithms")
+    p.add_argument("--env", default="Span-Easy-v0")
+    p.add_argument("-f", "--folder", default="logs")
+    p.add_argument("--exp-id", type=int, default=0, help="0: latest run of each algo")
+    p.add_argument("--ema", type=float, default=0.01)
+    p.add_argument("-o", "--output", type=Path, default=Path("success_rate.png"))
+    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    import gymnasium as gym
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rl_zoo3.utils import get_latest_run_id
+
+    import sb3_span  # noqa: F401
+
+    try:
+        task = gym.make(args.env).unwrapped.task
+    except gym.error.Error as exc:
+        print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
+        return 2
+    lo, hi = task.gap_range
+    categories = {c: r for c, r in task.categories.items() if r[0] <= hi and r[1] >= lo}  # those this env plays
+    fig, axes = plt.subplots(1, len(categories), figsize=(4.5 * len(categories), 3.4), squeeze=False)
+    for algo in args.algo:
+        exp_id = args.exp_id or get_latest_run_id(str(Path(args.folder) / algo), args.env)
+        run_dir = Path(args.folder) / algo / f"{args.env}_{exp_id}"
+        try:
+            episodes = load_episodes(run_dir)
+        except (ValueError, FileNotFoundError) as exc:
+            print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
+            return 2
+        for ax, (cat, rng) in zip(axes[0], categories.items()):
+            x, y = success_ema(episodes, rng, args.ema)
+            ax.plot(x, y, label=f"{algo} (run {exp_id})")
+            ax.set_title(f"{cat}: gaps {rng[0]}-{rng[1]}")
+    for ax in axes[0]:
+        ax.set_xlabel("environment steps")
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel("success rate (EMA)")
+    fig.tight_layout()
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.output, dpi=90)
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
