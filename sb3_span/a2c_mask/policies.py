@@ -1,0 +1,109 @@
+"""Policies for MaskableA2C: sb3-contrib's maskable actor-critic policies plus two additions.
+
+1. **Observation masks.** A Dict observation's ``"action_mask"`` is applied in every method (rollout,
+   update, ``predict``), combined by AND with the explicit ``action_masks`` of sb3-contrib's API. So plain SB3
+   ``evaluate_policy`` / ``EvalCallback`` and the rl-zoo are masked without passing masks, and an env
+   without an ``action_masks()`` method can still be trained.
+2. **Paper-style exploration** in :meth:`forward` (the rollout action only): with probability epsilon a
+   uniform *valid* action, else the policy's argmax (``exploration_greedy``) or a sample.
+
+These policies also work with sb3-contrib's ``MaskablePPO``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from sb3_contrib.common.maskable.distributions import MaskableDistribution
+from sb3_contrib.common.maskable.policies import (
+    MaskableActorCriticCnnPolicy,
+    MaskableActorCriticPolicy,
+    MaskableMultiInputActorCriticPolicy,
+)
+from stable_baselines3.common.type_aliases import PyTorchObs
+
+from sb3_span.common.masking import mask_dims, resolve_action_masks
+
+
+class ObservationMaskMixin:
+    """Mixin for ``MaskableActorCriticPolicy`` subclasses: observation masks and epsilon-greedy rollouts."""
+
+    action_space: spaces.Space
+    device: th.device
+    exploration_epsilon: float = 0.0
+    exploration_greedy: bool = False
+
+    def set_exploration(self, epsilon: float, greedy: bool) -> None:
+        """
+        Configure the rollout exploration used by :meth:`forward` (``predict`` is not affected).
+
+        :param epsilon: probability of a uniform random valid action (Discrete action spaces only)
+        :param greedy: take the argmax of the policy instead of a sample in the non-random branch
+        """
+        if not 0.0 <= epsilon <= 1.0:
+            raise ValueError(f"exploration_epsilon must be in [0, 1], got {epsilon}")
+        if epsilon > 0.0 and not isinstance(self.action_space, spaces.Discrete):
+            raise ValueError(f"exploration_epsilon > 0 needs a Discrete action space, got {self.action_space}")
+        self.exploration_epsilon = float(epsilon)
+        self.exploration_greedy = bool(greedy)
+
+    def _masks(self, obs: PyTorchObs, action_masks: np.ndarray | th.Tensor | None) -> th.Tensor | None:
+        return resolve_action_masks(obs, action_masks, mask_dims(self.action_space), self.device)
+
+    def forward(
+        self, obs: th.Tensor, deterministic: bool = False, action_masks: np.ndarray | None = None
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        masks = self._masks(obs, action_masks)
+        if self.exploration_epsilon == 0.0 and not self.exploration_greedy:
+            return super().forward(obs, deterministic, masks)  # type: ignore[misc]
+        # Same as the parent's forward, with the exploration applied before the log-probability
+        policy: MaskableActorCriticPolicy = self  # type: ignore[assignment]
+        features = policy.extract_features(obs)
+        if policy.share_features_extractor:
+            latent_pi, latent_vf = policy.mlp_extractor(features)
+        else:
+            pi_features, vf_features = features
+            latent_pi = policy.mlp_extractor.forward_actor(pi_features)
+            latent_vf = policy.mlp_extractor.forward_critic(vf_features)
+        values = policy.value_net(latent_vf)
+        distribution = policy._get_action_dist_from_latent(latent_pi)
+        if masks is not None:
+            distribution.apply_masking(masks)
+        actions = distribution.get_actions(deterministic=deterministic or self.exploration_greedy)
+        if self.exploration_epsilon > 0.0:
+            actions = self._explore(actions, masks)
+        log_prob = distribution.log_prob(actions)
+        return actions.reshape((-1, *self.action_space.shape)), values, log_prob
+
+    def _explore(self, actions: th.Tensor, masks: th.Tensor | None) -> th.Tensor:
+        n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+        weights = th.ones((actions.shape[0], n_actions), device=actions.device) if masks is None else masks.float()
+        uniform_valid = th.multinomial(weights, 1).reshape(actions.shape)
+        explore = th.rand(actions.shape, device=actions.device) < self.exploration_epsilon
+        return th.where(explore, uniform_valid, actions)
+
+    def evaluate_actions(
+        self, obs: th.Tensor, actions: th.Tensor, action_masks: th.Tensor | None = None
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+        return super().evaluate_actions(obs, actions, self._masks(obs, action_masks))  # type: ignore[misc]
+
+    def get_distribution(self, obs: PyTorchObs, action_masks: np.ndarray | None = None) -> MaskableDistribution:
+        return super().get_distribution(obs, self._masks(obs, action_masks))  # type: ignore[misc]
+
+
+class MaskableA2CPolicy(ObservationMaskMixin, MaskableActorCriticPolicy):
+    """sb3-contrib's ``MaskableActorCriticPolicy`` with observation masks and epsilon-greedy rollouts."""
+
+
+class MaskableA2CCnnPolicy(ObservationMaskMixin, MaskableActorCriticCnnPolicy):
+    """sb3-contrib's ``MaskableActorCriticCnnPolicy`` with observation masks and epsilon-greedy rollouts."""
+
+
+class MaskableA2CMultiInputPolicy(ObservationMaskMixin, MaskableMultiInputActorCriticPolicy):
+    """sb3-contrib's ``MaskableMultiInputActorCriticPolicy`` with observation masks and epsilon-greedy rollouts."""
+
+
+MlpPolicy = MaskableA2CPolicy
+CnnPolicy = MaskableA2CCnnPolicy
+MultiInputPolicy = MaskableA2CMultiInputPolicy

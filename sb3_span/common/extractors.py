@@ -1,0 +1,235 @@
+"""Features extractors for the triangular-lattice observation ``{"observation": (C, Y, X), "action_mask": (N,)}``.
+
+The grid is an isometric triangular lattice in axial coordinates: cell (x, y, o), o = 0 an up triangle and
+o = 1 a down triangle. Channel ``2f`` holds feature f on up triangles, channel ``2f + 1`` on down triangles.
+Both extractors read only the ``"observation"`` key (the mask reaches the policy separately), or a plain
+``Box`` observation of that shape, and plug into SACD, MaskableA2C and MaskablePPO through
+``policy_kwargs=dict(features_extractor_class=..., features_extractor_kwargs=...)``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+#: Key of the lattice grid in the Dict observation.
+OBS_KEY = "observation"
+
+
+def grid_space(observation_space: gym.Space) -> spaces.Box:
+    """
+    :param observation_space: the Dict observation (with an ``"observation"`` key) or the grid Box itself
+    :return: the ``(C, Y, X)`` grid space
+    """
+    if isinstance(observation_space, spaces.Dict):
+        if OBS_KEY not in observation_space.spaces:
+            keys = sorted(observation_space.spaces)
+            raise ValueError(f"Dict observation needs an {OBS_KEY!r} key holding the (C, Y, X) grid, got keys {keys}")
+        observation_space = observation_space.spaces[OBS_KEY]
+    if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 3:
+        raise ValueError(f"the lattice grid must be a Box of shape (C, Y, X), got {observation_space}")
+    return observation_space
+
+
+def _grid(observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+    # Mask key ignored on purpose: masking happens on the logits, not in the features
+    return observations[OBS_KEY] if isinstance(observations, dict) else observations
+
+
+class TriangleGridCNN(BaseFeaturesExtractor):
+    """
+    The paper's CNN encoder: the up/down channel pairs stacked as ordinary image channels over the sheared
+    axial grid, a 3x3 conv stack (ReLU), optional BatchNorm, then one fully connected ReLU layer. The paper's
+    further fully connected layers (3 x 128 in its large config) map to the policy's ``net_arch``.
+
+    A convolution on the sheared grid is translation-equivariant along the lattice axes, so a structure
+    shifted by whole cells gives shifted feature maps; the fully connected layer keeps where things are (the
+    gap position matters). Paper defaults: 64 channels, 1 + 6 convs, stride 1, no padding.
+
+    :param observation_space: the Dict observation (``"observation"`` key) or the grid Box (C, Y, X)
+    :param features_dim: size of the output (fully connected) layer
+    :param n_channels: channels of every conv layer
+    :param n_conv_layers: number of conv layers (the paper: 1 + L)
+    :param kernel_size: conv kernel size
+    :param stride: stride of the conv layers after the first (the paper's s)
+    :param padding: zero padding of every conv layer (the paper: 0)
+    :param batch_norm: BatchNorm2d on the conv output (the paper's ``SAC_batch_norm``)
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        features_dim: int = 128,
+        n_channels: int = 64,
+        n_conv_layers: int = 3,
+        kernel_size: int = 3,
+        stride: int = 1,
+        padding: int = 0,
+        batch_norm: bool = False,
+    ):
+        grid = grid_space(observation_space)
+        if n_conv_layers < 1:
+            raise ValueError(f"n_conv_layers must be >= 1, got {n_conv_layers}")
+        super().__init__(observation_space, features_dim)
+        n_in, height, width = grid.shape
+        layers: list[nn.Module] = []
+        for idx in range(n_conv_layers):
+            layer_stride = 1 if idx == 0 else stride
+            layers += [nn.Conv2d(n_in if idx == 0 else n_channels, n_channels, kernel_size, layer_stride, padding), nn.ReLU()]
+            height = (height + 2 * padding - kernel_size) // layer_stride + 1
+            width = (width + 2 * padding - kernel_size) // layer_stride + 1
+            if height < 1 or width < 1:
+                raise ValueError(
+                    f"grid {grid.shape[1]}x{grid.shape[2]} (Y x X) is too small for {n_conv_layers} conv layers "
+                    f"(kernel {kernel_size}, stride {stride}, padding {padding}): use fewer layers or padding"
+                )
+        if batch_norm:
+            layers.append(nn.BatchNorm2d(n_channels))
+        self.cnn = nn.Sequential(*layers)
+        self.linear = nn.Sequential(nn.Flatten(), nn.Linear(n_channels * height * width, features_dim), nn.ReLU())
+
+    def feature_maps(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        """:return: the conv feature maps, shape ``(batch, n_channels, Y', X')``."""
+        return self.cnn(_grid(observations).float())
+
+    def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        return self.linear(self.feature_maps(observations))
+
+
+def node_index(x: int, y: int, o: int, n_x: int, n_y: int) -> int:
+    """:return: index of cell (x, y, o) in the graph: all up triangles row by row, then all down triangles."""
+    return o * n_x * n_y + y * n_x + x
+
+
+def triangle_lattice_edges(n_x: int, n_y: int) -> np.ndarray:
+    """
+    Undirected edges of the lattice-cell graph, each once, as node-index pairs (up cell, down cell).
+
+    Up (x, y) touches down (x, y) (shared horizontal edge), down (x, y + 1) (its right side) and
+    down (x - 1, y + 1) (its left side); neighbours off the grid are skipped.
+
+    :param n_x: grid columns X
+    :param n_y: grid rows Y
+    :return: int64 array of shape ``(n_edges, 2)``
+    """
+    edges = []
+    for y in range(n_y):
+        for x in range(n_x):
+            up = node_index(x, y, 0, n_x, n_y)
+            for dx, dy in ((0, 0), (0, 1), (-1, 1)):
+                if 0 <= x + dx < n_x and y + dy < n_y:
+                    edges.append((up, node_index(x + dx, y + dy, 1, n_x, n_y)))
+    return np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+
+
+class ResGatedGraphLayer(nn.Module):
+    """
+    Residual gated graph convolution (Bresson & Laurent 2017, https://arxiv.org/abs/1711.07553):
+    h_i <- h_i + ReLU(U h_i + sum_j eta_ij * V h_j), eta_ij = sigmoid(A h_i + B h_j), over the neighbours j.
+
+    :param hidden_dim: node feature size (in and out, for the residual)
+    """
+
+    def __init__(self, hidden_dim: int):
+        super().__init__()
+        self.self_lin = nn.Linear(hidden_dim, hidden_dim)  # U
+        self.msg_lin = nn.Linear(hidden_dim, hidden_dim)  # V
+        self.gate_dst = nn.Linear(hidden_dim, hidden_dim)  # A
+        self.gate_src = nn.Linear(hidden_dim, hidden_dim, bias=False)  # B (A's bias suffices)
+
+    def forward(self, h: th.Tensor, src: th.Tensor, dst: th.Tensor) -> th.Tensor:
+        # index_select is much faster than advanced indexing h[:, idx] on CPU
+        gate = th.sigmoid(self.gate_dst(h).index_select(1, dst) + self.gate_src(h).index_select(1, src))
+        messages = gate * self.msg_lin(h).index_select(1, src)
+        aggregated = th.zeros_like(h).index_add_(1, dst, messages)
+        return h + th.relu(self.self_lin(h) + aggregated)
+
+
+class TriangleGraphExtractor(BaseFeaturesExtractor):
+    """
+    Graph features over the lattice cells: every cell (x, y, o) is a node, edges follow lattice adjacency
+    (:func:`triangle_lattice_edges`, both directions for message passing), and a stack of residual gated graph
+    convolutions (Bresson & Laurent 2017, the ``ResGatedGraphConv`` of the paper's GNN) is followed by a readout.
+
+    Node features: the C/2 channel values of the cell's orientation, a one-hot of o and optionally the
+    normalised (x, y). Plain torch rather than torch-geometric: torch-geometric is not installed and would add
+    a compiled dependency, and the lattice graph is fixed, so its edge list is built once and message passing
+    is two gathers and an ``index_add_`` over the batch.
+
+    Readout ``"flatten"`` concatenates the node embeddings in lattice order (keeps positions; the action
+    layout is positional) before one ReLU layer; ``"mean_max"`` pools them (size-independent, loses positions).
+
+    :param observation_space: the Dict observation (``"observation"`` key) or the grid Box (C, Y, X), C even
+    :param features_dim: size of the output layer
+    :param hidden_dim: node embedding size
+    :param n_layers: number of gated graph convolution layers
+    :param coordinates: append normalised (x, y) to the node features
+    :param readout: ``"flatten"`` or ``"mean_max"``
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        features_dim: int = 128,
+        hidden_dim: int = 32,
+        n_layers: int = 3,
+        coordinates: bool = True,
+        readout: str = "flatten",
+    ):
+        grid = grid_space(observation_space)
+        n_channels, n_y, n_x = grid.shape
+        if n_channels % 2 != 0:
+            raise ValueError(f"the grid needs up/down channel pairs (an even C), got C = {n_channels}")
+        if readout not in ("flatten", "mean_max"):
+            raise ValueError(f"readout must be 'flatten' or 'mean_max', got {readout!r}")
+        if n_layers < 1:
+            raise ValueError(f"n_layers must be >= 1, got {n_layers}")
+        super().__init__(observation_space, features_dim)
+        self.n_x, self.n_y, self.readout = n_x, n_y, readout
+        self.n_nodes = 2 * n_x * n_y
+        edges = th.as_tensor(triangle_lattice_edges(n_x, n_y))
+        # Messages flow both ways along every undirected edge
+        self.register_buffer("src", th.cat([edges[:, 0], edges[:, 1]]), persistent=False)
+        self.register_buffer("dst", th.cat([edges[:, 1], edges[:, 0]]), persistent=False)
+        self.register_buffer("static_features", self._static_features(coordinates), persistent=False)
+        in_dim = n_channels // 2 + self.static_features.shape[1]
+        self.input = nn.Linear(in_dim, hidden_dim)
+        self.layers = nn.ModuleList(ResGatedGraphLayer(hidden_dim) for _ in range(n_layers))
+        readout_dim = self.n_nodes * hidden_dim if readout == "flatten" else 2 * hidden_dim
+        self.output = nn.Sequential(nn.Linear(readout_dim, features_dim), nn.ReLU())
+
+    def _static_features(self, coordinates: bool) -> th.Tensor:
+        # One-hot orientation (and normalised x, y), in node order: up cells row by row, then down cells
+        o, y, x = th.meshgrid(th.arange(2), th.arange(self.n_y), th.arange(self.n_x), indexing="ij")
+        columns = [(o == 0).float(), (o == 1).float()]
+        if coordinates:
+            columns += [x.float() / max(self.n_x - 1, 1), y.float() / max(self.n_y - 1, 1)]
+        return th.stack([c.reshape(-1) for c in columns], dim=1)
+
+    def node_features(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        """:return: node features of shape ``(batch, 2 * X * Y, C / 2 + static)``."""
+        grid = _grid(observations).float()
+        batch, n_channels = grid.shape[:2]
+        # (B, C, Y, X) -> (B, 2, C/2, Y*X): orientation o holds channels o, o + 2, ...
+        per_orientation = grid.reshape(batch, n_channels // 2, 2, self.n_y * self.n_x).transpose(1, 2)
+        values = per_orientation.permute(0, 1, 3, 2).reshape(batch, self.n_nodes, n_channels // 2)
+        return th.cat([values, self.static_features.expand(batch, -1, -1)], dim=2)
+
+    def node_embeddings(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        """:return: node embeddings after the graph layers, shape ``(batch, 2 * X * Y, hidden_dim)``."""
+        h = th.relu(self.input(self.node_features(observations)))
+        for layer in self.layers:
+            h = layer(h, self.src, self.dst)
+        return h
+
+    def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        h = self.node_embeddings(observations)
+        pooled = h.flatten(1) if self.readout == "flatten" else th.cat([h.mean(dim=1), h.amax(dim=1)], dim=1)
+        return self.output(pooled)
+
+
+__all__ = ["OBS_KEY", "TriangleGraphExtractor", "TriangleGridCNN", "node_index", "triangle_lattice_edges"]

@@ -1,0 +1,421 @@
+"""Soft Actor-Critic for discrete actions (SAC-Discrete) with invalid-action masking."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from sb3_contrib.common.maskable.utils import get_action_masks, is_masking_supported
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
+from torch.nn import functional as F
+
+from sb3_span.common.buffers import (
+    MASK_INFO_KEY,
+    NEXT_MASK_INFO_KEY,
+    MaskableDictReplayBuffer,
+    MaskableReplayBuffer,
+)
+from sb3_span.common.masking import MASK_KEY, has_mask_key, sample_valid_action
+from sb3_span.common.utils import check_action_space, parse_target_entropy
+from sb3_span.sacd.policies import Actor, CnnPolicy, DiscreteCritic, MlpPolicy, MultiInputPolicy, SACDPolicy
+
+SelfSACD = TypeVar("SelfSACD", bound="SACD")
+
+
+class SACD(OffPolicyAlgorithm):
+    """
+    Soft Actor-Critic for discrete actions (SAC-Discrete) with invalid-action masking.
+    Paper: https://arxiv.org/abs/1910.07207 (Christodoulou 2019); structure and defaults from SB3's SAC,
+    losses as in CleanRL's ``sac_atari.py``: the critic target, actor loss and temperature loss are exact
+    sums over the (masked) action distribution, no action is sampled.
+
+    Masks come from a Dict observation key ``"action_mask"`` (preferred: the replay buffer then stores the
+    masks of ``s`` and ``s'``, and plain SB3 evaluation is masked too) or from an ``action_masks()`` env
+    method (they are then stored by :class:`~sb3_span.common.buffers.MaskableReplayBuffer`). Masks are applied
+    to the policy at ``s`` (actor and temperature losses, sampling) and at ``s'`` (critic target); a masked
+    action is never sampled, warm-up included.
+
+    :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy)
+    :param env: The environment to learn from (if registered in Gym, can be str); Discrete actions only
+    :param learning_rate: learning rate for adam optimizer (actor, critics and temperature),
+        it can be a function of the current progress remaining (from 1 to 0)
+    :param buffer_size: size of the replay buffer
+    :param learning_starts: how many steps of the model to collect transitions for before learning starts
+        (uniform random *valid* actions)
+    :param batch_size: Minibatch size for each gradient update
+    :param tau: the soft update coefficient ("Polyak update", in (0, 1]; 1 is a hard copy)
+    :param gamma: the discount factor
+    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
+        like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout (``-1``: as many as env steps)
+    :param replay_buffer_class: Replay buffer class to use. If ``None``, it is chosen automatically:
+        ``DictReplayBuffer`` for masks inside the observation, a maskable buffer for ``action_masks()`` envs.
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation.
+    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer (Box observations only)
+    :param ent_coef: Entropy coefficient alpha: ``'auto'`` to learn it (``'auto_0.1'``: initial value 0.1), or a float
+    :param target_update_interval: update the target networks every ``target_update_interval`` gradient steps,
+        counted over the whole run (SB3's SAC counts inside one ``train()`` call, see SB3 #2158)
+    :param target_entropy: target entropy when learning ``ent_coef``: ``'auto'`` (per state,
+        0.89 * log(number of valid actions), as CleanRL's scale), ``'auto_<scale>'`` (per state,
+        scale * log(number of valid actions)) or a float (absolute value in nats, as the paper's 1.8)
+    :param huber_loss: use the Huber loss (delta = 1, as the paper) instead of the squared error for the critics
+    :param max_grad_norm: clip the gradient norm of the actor and critic updates (None: no clipping;
+        the paper clips the actor at 2)
+    :param paper_mode: reproduce the paper's target quirk: a terminal next state gets V = alpha * H_target(s')
+        instead of 0 (the paper's relu/elu temperature and unmasked dueling mean are not reproduced)
+    :param value_lower_bound: clamp V(s') from below before bootstrapping (the paper uses -2); None: no clamp
+    :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
+        the reported success rate, mean episode length, and mean reward over
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation (e.g. ``net_arch``,
+        ``dueling``, ``features_extractor_class``)
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages, 2 for debug messages
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+        Setting it to auto, the code will be run on the GPU if possible.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: SACDPolicy
+    actor: Actor
+    critic: DiscreteCritic
+    critic_target: DiscreteCritic
+    action_space: spaces.Discrete
+
+    def __init__(
+        self,
+        policy: str | type[SACDPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 3e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 100,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        ent_coef: str | float = "auto",
+        target_update_interval: int = 1,
+        target_entropy: str | float = "auto",
+        huber_loss: bool = False,
+        max_grad_norm: float | None = None,
+        paper_mode: bool = False,
+        value_lower_bound: float | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        if not 0.0 < tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1] (1 = hard target copy), got {tau}")
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        if not (isinstance(target_update_interval, int) and target_update_interval >= 1):
+            raise ValueError(f"target_update_interval must be an integer >= 1, got {target_update_interval!r}")
+        if max_grad_norm is not None and max_grad_norm <= 0:
+            raise ValueError(f"max_grad_norm must be positive or None, got {max_grad_norm}")
+        parse_target_entropy(target_entropy)  # fail early on a malformed value
+        self._check_ent_coef(ent_coef)
+        env = check_action_space(env, (spaces.Discrete,), "SACD", verbose)
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=None,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=1,  # n-step targets would need the mask of the n-th next state
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Discrete,),
+            support_multi_env=True,
+        )
+        self.ent_coef = ent_coef
+        self.target_entropy = target_entropy
+        self.target_update_interval = target_update_interval
+        self.huber_loss = huber_loss
+        self.max_grad_norm = max_grad_norm
+        self.paper_mode = paper_mode
+        self.value_lower_bound = value_lower_bound
+        self.log_ent_coef: th.Tensor | None = None
+        self.ent_coef_optimizer: th.optim.Adam | None = None
+        # Masks used to pick the last actions (action_masks() route), handed to the replay buffer
+        self._last_action_masks: np.ndarray | None = None
+        if _init_setup_model:
+            self._setup_model()
+
+    @staticmethod
+    def _check_ent_coef(ent_coef: str | float) -> None:
+        value: object = ent_coef
+        if isinstance(ent_coef, str):
+            value = "1.0" if ent_coef == "auto" else (ent_coef[len("auto_") :] if ent_coef.startswith("auto_") else None)
+        try:
+            number = float(value)  # type: ignore[arg-type]
+            # A learned alpha needs a positive initial value; a fixed one may be 0 (no entropy bonus)
+            ok = not isinstance(value, bool) and (number > 0.0 if isinstance(ent_coef, str) else number >= 0.0)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"ent_coef must be 'auto', 'auto_<initial value > 0>' or a float >= 0, got {ent_coef!r}")
+
+    def _setup_model(self) -> None:
+        if self.replay_buffer_class is None and self.env is not None and not has_mask_key(self.observation_space):
+            # Masks from an action_masks() method must be stored next to the transitions
+            if is_masking_supported(self.env):
+                dict_obs = isinstance(self.observation_space, spaces.Dict)
+                self.replay_buffer_class = MaskableDictReplayBuffer if dict_obs else MaskableReplayBuffer
+        super()._setup_model()
+        self._create_aliases()
+        self.batch_norm_stats = get_parameters_by_name(self.critic, ["running_"])
+        self.batch_norm_stats_target = get_parameters_by_name(self.critic_target, ["running_"])
+        self._target_entropy_kind, self._target_entropy_value = parse_target_entropy(self.target_entropy)
+
+        if isinstance(self.ent_coef, str):
+            init_value = float(self.ent_coef.split("_", 1)[1]) if "_" in self.ent_coef else 1.0
+            # Optimise log(alpha), as SB3's SAC (softlearning #37): alpha stays positive
+            self.log_ent_coef = th.log(th.ones(1, device=self.device) * init_value).requires_grad_(True)
+            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
+        else:
+            self.ent_coef_tensor = th.tensor(float(self.ent_coef), device=self.device)
+
+    def _create_aliases(self) -> None:
+        self.actor = self.policy.actor
+        self.critic = self.policy.critic
+        self.critic_target = self.policy.critic_target
+
+    def target_entropy_for(self, valid: th.Tensor) -> th.Tensor:
+        """
+        :param valid: boolean validity of the actions, shape ``(batch, n_actions)``
+        :return: the target entropy of each state, shape ``(batch,)``: scale * log(n_valid) or the absolute value
+        """
+        if self._target_entropy_kind == "absolute":
+            return th.full((valid.shape[0],), self._target_entropy_value, device=valid.device)
+        # One valid action gives a target of 0: such states do not push alpha up
+        return self._target_entropy_value * th.log(valid.sum(dim=1).float())
+
+    def _target_q_values(self, replay_data: Any, next_valid: th.Tensor, ent_coef: th.Tensor) -> th.Tensor:
+        """
+        Soft TD target y = r + gamma * (1 - done) * V(s'), with
+        V(s') = sum_a pi(a|s') [min_i Qtarget_i(s', a) - alpha * log pi(a|s')] over the valid actions of s'.
+
+        :param replay_data: a replay-buffer sample (rewards, dones, next_observations, discounts)
+        :param next_valid: boolean validity of the actions at s'
+        :param ent_coef: the entropy coefficient alpha
+        :return: targets of shape ``(batch, 1)``
+        """
+        next_log_probs = self.actor.action_log_probs(replay_data.next_observations, next_valid)
+        next_q = th.min(th.stack(self.critic_target(replay_data.next_observations, next_valid)), dim=0).values
+        soft_q = next_log_probs.exp() * (next_q - ent_coef * next_log_probs)
+        next_v = th.where(next_valid, soft_q, th.zeros_like(soft_q)).sum(dim=1, keepdim=True)
+        not_done = 1.0 - replay_data.dones
+        if self.paper_mode:
+            # The paper bootstraps terminal states with alpha * H_target instead of 0
+            terminal_v = ent_coef * self.target_entropy_for(next_valid).reshape(-1, 1)
+            next_v = not_done * next_v + (1.0 - not_done) * terminal_v
+            not_done = th.ones_like(not_done)
+        if self.value_lower_bound is not None:
+            next_v = th.clamp(next_v, min=self.value_lower_bound)
+        discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+        return replay_data.rewards + not_done * discounts * next_v
+
+    def _step(self, optimizer: th.optim.Optimizer, loss: th.Tensor, parameters: Any) -> None:
+        optimizer.zero_grad()
+        loss.backward()
+        if self.max_grad_norm is not None:
+            th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm)
+        optimizer.step()
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        self.policy.set_training_mode(True)
+        optimizers: list[th.optim.Optimizer] = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+
+        logs: dict[str, list[float]] = {k: [] for k in ("ent_coef", "entropy", "target_entropy", "critic", "actor", "alpha")}
+        for _ in range(gradient_steps):
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            # Masks from the observations (Dict route) or stored beside them (action_masks() route)
+            valid = self.actor.valid_actions(replay_data.observations, getattr(replay_data, "action_masks", None))
+            next_masks = getattr(replay_data, "next_action_masks", None)
+            next_valid = self.actor.valid_actions(replay_data.next_observations, next_masks)
+
+            log_probs = self.actor.action_log_probs(replay_data.observations, valid)
+            probs = log_probs.exp()
+            entropy = -th.where(valid, probs * log_probs, th.zeros_like(probs)).sum(dim=1)
+            target_entropy = self.target_entropy_for(valid)
+
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                # Detach alpha from the graph so that other losses do not change it (softlearning #60)
+                ent_coef = th.exp(self.log_ent_coef.detach())
+                # alpha rises when the entropy is below its target: d loss / d log(alpha) = H - H_target
+                ent_coef_loss = (self.log_ent_coef * (entropy - target_entropy).detach()).mean()
+                self.ent_coef_optimizer.zero_grad()
+                ent_coef_loss.backward()
+                self.ent_coef_optimizer.step()
+                logs["alpha"].append(ent_coef_loss.item())
+            else:
+                ent_coef = self.ent_coef_tensor
+
+            with th.no_grad():
+                target_q = self._target_q_values(replay_data, next_valid, ent_coef)
+            actions = replay_data.actions.long().reshape(-1, 1)
+            current_q = [q.gather(1, actions) for q in self.critic(replay_data.observations, valid)]
+            loss_fn = F.smooth_l1_loss if self.huber_loss else F.mse_loss
+            critic_loss = 0.5 * sum(loss_fn(q, target_q) for q in current_q)
+            assert isinstance(critic_loss, th.Tensor)
+            self._step(self.critic.optimizer, critic_loss, self.critic.parameters())
+
+            # Expectation over actions instead of reparameterisation; Q is a constant for the actor
+            with th.no_grad():
+                min_q = th.min(th.stack(self.critic(replay_data.observations, valid)), dim=0).values
+            per_action = probs * (ent_coef * log_probs - min_q)
+            actor_loss = th.where(valid, per_action, th.zeros_like(per_action)).sum(dim=1).mean()
+            self._step(self.actor.optimizer, actor_loss, self.actor.parameters())
+
+            self._n_updates += 1
+            if self._n_updates % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                # Copy running stats, see SB3 #996
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+            for key, value in (("ent_coef", ent_coef), ("entropy", entropy.mean()), ("target_entropy", target_entropy.mean())):
+                logs[key].append(value.item())
+            logs["critic"].append(critic_loss.item())
+            logs["actor"].append(actor_loss.item())
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/ent_coef", np.mean(logs["ent_coef"]))
+        self.logger.record("train/entropy", np.mean(logs["entropy"]))
+        self.logger.record("train/target_entropy", np.mean(logs["target_entropy"]))
+        self.logger.record("train/actor_loss", np.mean(logs["actor"]))
+        self.logger.record("train/critic_loss", np.mean(logs["critic"]))
+        if len(logs["alpha"]) > 0:
+            self.logger.record("train/ent_coef_loss", np.mean(logs["alpha"]))
+
+    def _current_action_masks(self) -> np.ndarray | None:
+        """:return: masks of ``self._last_obs`` (from the observation or the env method), or None."""
+        if isinstance(self._last_obs, dict) and MASK_KEY in self._last_obs:
+            return np.asarray(self._last_obs[MASK_KEY])
+        if self.env is not None and is_masking_supported(self.env):
+            return np.asarray(get_action_masks(self.env))
+        return None
+
+    def _sample_action(
+        self,
+        learning_starts: int,
+        action_noise: ActionNoise | None = None,
+        n_envs: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        # SB3 samples the warm-up actions unmasked and calls predict() without masks: both must see the masks
+        masks = self._current_action_masks()
+        self._last_action_masks = masks
+        if self.num_timesteps < learning_starts:
+            env_masks = [None] * n_envs if masks is None else list(masks)
+            action = np.array([sample_valid_action(self.action_space, mask) for mask in env_masks])
+        else:
+            assert self._last_obs is not None, "self._last_obs was not set"
+            action, _ = self.predict(self._last_obs, deterministic=False, action_masks=masks)
+        return action, action
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        if isinstance(replay_buffer, (MaskableReplayBuffer, MaskableDictReplayBuffer)) and self.env is not None:
+            # For finished episodes env_method returns the post-reset mask: use the terminal one from info
+            post_step_masks = np.asarray(get_action_masks(self.env))
+            last_masks = self._last_action_masks if self._last_action_masks is not None else np.ones_like(post_step_masks)
+            infos = [dict(info) for info in infos]  # do not modify the env's dicts
+            for idx, info in enumerate(infos):
+                next_mask = post_step_masks[idx]
+                if dones[idx]:
+                    next_mask = np.asarray(info.get(MASK_KEY, np.ones_like(next_mask)))
+                info[MASK_INFO_KEY] = last_masks[idx]
+                info[NEXT_MASK_INFO_KEY] = next_mask
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+    def predict(  # type: ignore[override]
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+        action_masks: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """
+        Get the policy action from an observation. A Dict observation's ``"action_mask"`` is always applied;
+        ``action_masks`` (sb3-contrib's keyword, e.g. from ``get_action_masks(env)``) is combined with it by AND.
+
+        :param observation: the input observation
+        :param state: unused (no recurrent policy)
+        :param episode_start: unused
+        :param deterministic: masked argmax instead of a sample
+        :param action_masks: optional masks, ``True``/1 = valid
+        :return: the model's action and the (unchanged) state
+        """
+        return self.policy.predict(observation, state, episode_start, deterministic, action_masks=action_masks)
+
+    def learn(
+        self: SelfSACD,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "SACD",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfSACD:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "actor", "critic", "critic_target", "_last_action_masks"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts = ["policy", "actor.optimizer", "critic.optimizer"]
+        if self.ent_coef_optimizer is not None:
+            return [*state_dicts, "ent_coef_optimizer"], ["log_ent_coef"]
+        return state_dicts, ["ent_coef_tensor"]
+

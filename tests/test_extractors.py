@@ -1,0 +1,194 @@
+"""Features extractors for the triangular-lattice observation: shapes, lattice graph, equivariance, use in algorithms."""
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sb3_contrib import MaskablePPO
+from toy_envs import MaskedCorridorEnv
+
+from sb3_span import SACD, MaskableA2C
+from sb3_span.common.extractors import (
+    TriangleGraphExtractor,
+    TriangleGridCNN,
+    node_index,
+    triangle_lattice_edges,
+)
+
+th.set_num_threads(1)  # tiny networks: threads cost more than they save on 2 cores
+
+
+def lattice_space(n_channels: int = 4, n_y: int = 3, n_x: int = 4, n_actions: int = 5) -> spaces.Dict:
+    return spaces.Dict(
+        {
+            "observation": spaces.Box(0, 1, (n_channels, n_y, n_x), np.uint8),
+            "action_mask": spaces.Box(0, 1, (n_actions,), np.int8),
+        }
+    )
+
+
+def random_obs(space: spaces.Dict, batch: int, seed: int = 0) -> dict[str, th.Tensor]:
+    rng = np.random.default_rng(seed)
+    grid = rng.integers(0, 2, (batch, *space["observation"].shape))
+    mask = rng.integers(0, 2, (batch, *space["action_mask"].shape))
+    return {"observation": th.as_tensor(grid, dtype=th.float32), "action_mask": th.as_tensor(mask, dtype=th.float32)}
+
+
+def neighbours_by_side(x: int, y: int, o: int) -> list[tuple[int, int, int]]:
+    """Side neighbours (x, y, o, d) -> (x, y, 1 - o), (x, y + 1 - 2o, 1 - o), (x - 1 + 2o, y + 1 - 2o, 1 - o)."""
+    return [(x, y, 1 - o), (x, y + 1 - 2 * o, 1 - o), (x - 1 + 2 * o, y + 1 - 2 * o, 1 - o)]
+
+
+def test_edge_list_matches_adjacency_on_3x2_grid():
+    n_x, n_y = 3, 2
+    edges = {tuple(e) for e in triangle_lattice_edges(n_x, n_y).tolist()}
+    up, down = (lambda x, y: node_index(x, y, 0, n_x, n_y)), (lambda x, y: node_index(x, y, 1, n_x, n_y))
+    expected = {
+        (up(0, 0), down(0, 0)), (up(0, 0), down(0, 1)),
+        (up(1, 0), down(1, 0)), (up(1, 0), down(1, 1)), (up(1, 0), down(0, 1)),
+        (up(2, 0), down(2, 0)), (up(2, 0), down(2, 1)), (up(2, 0), down(1, 1)),
+        (up(0, 1), down(0, 1)), (up(1, 1), down(1, 1)), (up(2, 1), down(2, 1)),
+    }  # fmt: skip
+    assert len(triangle_lattice_edges(n_x, n_y)) == 11  # each undirected edge once
+    assert edges == expected
+
+
+@settings(max_examples=40, deadline=None)
+@given(n_x=st.integers(1, 9), n_y=st.integers(1, 9))
+def test_edge_list_equals_side_neighbour_rule(n_x, n_y):
+    # Independent derivation from the side-neighbour rule of both orientations (original code §3)
+    expected = set()
+    for o in (0, 1):
+        for y in range(n_y):
+            for x in range(n_x):
+                for nx, ny, no in neighbours_by_side(x, y, o):
+                    if 0 <= nx < n_x and 0 <= ny < n_y:
+                        pair = sorted([node_index(x, y, o, n_x, n_y), node_index(nx, ny, no, n_x, n_y)])
+                        expected.add(tuple(pair))
+    edges = triangle_lattice_edges(n_x, n_y)
+    assert {tuple(e) for e in edges.tolist()} == expected
+    assert len(edges) == len(expected)
+
+
+def test_graph_node_features_follow_channel_pairs():
+    space = lattice_space(n_channels=6, n_y=2, n_x=3)
+    extractor = TriangleGraphExtractor(space, coordinates=True)
+    obs = random_obs(space, batch=2)
+    feats = extractor.node_features(obs)
+    assert feats.shape == (2, 12, 3 + 4)
+    grid = obs["observation"]
+    for x in range(3):
+        for y in range(2):
+            for o in (0, 1):
+                node = feats[1, node_index(x, y, o, 3, 2)]
+                assert th.equal(node[:3], grid[1, o::2, y, x])  # feature f sits in channel 2f + o
+                assert node[3:5].tolist() == [1.0 - o, float(o)]
+                assert node[5:].tolist() == pytest.approx([x / 2, y / 1])
+
+
+def test_graph_layer_is_local():
+    # One gated graph convolution: a node's input change reaches only the node and its lattice neighbours
+    space = lattice_space(n_channels=2, n_y=3, n_x=4)
+    extractor = TriangleGraphExtractor(space, n_layers=1)
+    obs = random_obs(space, batch=1)
+    changed = {key: value.clone() for key, value in obs.items()}
+    x, y, o = 1, 1, 0
+    changed["observation"][0, o, y, x] = 1.0 - changed["observation"][0, o, y, x]
+    with th.no_grad():
+        diff = (extractor.node_embeddings(obs) - extractor.node_embeddings(changed)).abs().sum(dim=2)[0]
+    node = node_index(x, y, o, 4, 3)
+    edges = triangle_lattice_edges(4, 3)
+    neighbours = set(edges[edges[:, 0] == node, 1]) | set(edges[edges[:, 1] == node, 0]) | {node}
+    touched = set(th.nonzero(diff > 1e-7).flatten().tolist())
+    assert touched <= neighbours and node in touched
+
+
+@pytest.mark.parametrize(
+    "extractor_class, kwargs",
+    [
+        (TriangleGridCNN, dict(features_dim=48, padding=1)),
+        (TriangleGridCNN, dict(features_dim=16, n_conv_layers=1, batch_norm=True)),
+        (TriangleGraphExtractor, dict(features_dim=40)),
+        (TriangleGraphExtractor, dict(features_dim=24, readout="mean_max", coordinates=False)),
+    ],
+)
+def test_features_dim_and_mask_ignored(extractor_class, kwargs):
+    space = lattice_space()
+    extractor = extractor_class(space, **kwargs).eval()
+    obs = random_obs(space, batch=3)
+    other_mask = dict(obs, action_mask=1.0 - obs["action_mask"])
+    with th.no_grad():
+        out = extractor(obs)
+        assert out.shape == (3, kwargs["features_dim"]) == (3, extractor.features_dim)
+        assert th.equal(out, extractor(other_mask))
+        assert th.equal(out, extractor(obs["observation"]))  # a plain Box grid works too
+
+
+def test_cnn_is_translation_equivariant_and_keeps_position():
+    space = spaces.Box(0, 1, (2, 8, 8), np.uint8)
+    cnn = TriangleGridCNN(space, n_channels=8, n_conv_layers=2)
+    grid = th.zeros((1, 2, 8, 8))
+    grid[0, 0, 4, 3] = grid[0, 1, 4, 4] = 1.0  # an up and a down triangle
+    shifted_x = th.roll(grid, 1, dims=3)
+    shifted_y = th.roll(grid, 1, dims=2)
+    with th.no_grad():
+        maps = cnn.feature_maps(grid)
+        assert maps.shape == (1, 8, 4, 4)  # no padding: 8 - 2 - 2
+        assert th.allclose(cnn.feature_maps(shifted_x)[..., 1:], maps[..., :-1])
+        assert th.allclose(cnn.feature_maps(shifted_y)[..., 1:, :], maps[..., :-1, :])
+        assert not th.allclose(cnn(grid), cnn(shifted_x))  # the fully connected layer sees where
+
+
+def test_bad_observations_raise():
+    with pytest.raises(ValueError, match="'observation' key.*got keys \\['action_mask', 'grid'\\]"):
+        TriangleGridCNN(spaces.Dict({"grid": spaces.Box(0, 1, (2, 3, 3)), "action_mask": spaces.Box(0, 1, (3,))}))
+    with pytest.raises(ValueError, match="Box of shape \\(C, Y, X\\)"):
+        TriangleGraphExtractor(spaces.Box(0, 1, (5,)))
+    with pytest.raises(ValueError, match="even C.*C = 3"):
+        TriangleGraphExtractor(lattice_space(n_channels=3))
+    with pytest.raises(ValueError, match="too small for 3 conv layers"):
+        TriangleGridCNN(lattice_space(n_y=3, n_x=4))
+    with pytest.raises(ValueError, match="readout must be 'flatten' or 'mean_max', got 'sum'"):
+        TriangleGraphExtractor(lattice_space(), readout="sum")
+
+
+EXTRACTORS = [
+    (TriangleGridCNN, dict(features_dim=32, n_channels=16, padding=1)),
+    (TriangleGraphExtractor, dict(features_dim=32, hidden_dim=16, n_layers=2)),
+]
+ALGOS = [
+    (SACD, dict(learning_starts=100, batch_size=32, buffer_size=1000, policy_kwargs=dict(net_arch=[64]))),
+    (MaskableA2C, dict(n_steps=5)),
+    (MaskablePPO, dict(n_steps=64, batch_size=32, n_epochs=2)),
+]
+
+
+@pytest.mark.parametrize("extractor_class, extractor_kwargs", EXTRACTORS, ids=["cnn", "graph"])
+@pytest.mark.parametrize("algo, algo_kwargs", ALGOS, ids=["sacd", "a2c_mask", "ppo_mask"])
+def test_extractor_inside_algorithm(extractor_class, extractor_kwargs, algo, algo_kwargs):
+    env = MaskedCorridorEnv()
+    algo_kwargs = dict(algo_kwargs)
+    policy_kwargs = dict(algo_kwargs.pop("policy_kwargs", {}), features_extractor_class=extractor_class)
+    policy_kwargs["features_extractor_kwargs"] = extractor_kwargs
+    model = algo("MultiInputPolicy", env, policy_kwargs=policy_kwargs, seed=0, device="cpu", **algo_kwargs)
+    model.learn(300 if algo is not SACD else 200)
+    owner = model.actor if algo is SACD else model.policy  # SACD's extractors sit in its actor and critics
+    assert isinstance(owner.features_extractor, extractor_class)
+    assert env.n_invalid == 0
+    obs, _ = env.reset(seed=1)
+    action, _ = model.predict(obs, deterministic=True, action_masks=env.action_masks())
+    assert env.action_masks()[int(action)]
+
+
+def test_save_load_with_graph_extractor(tmp_path):
+    # The lattice edge list is a non-persistent buffer: rebuilt from the space, not stored in the zip
+    env = MaskedCorridorEnv()
+    policy_kwargs = dict(net_arch=[32], features_extractor_class=TriangleGraphExtractor)
+    policy_kwargs["features_extractor_kwargs"] = dict(hidden_dim=8)
+    model = SACD("MultiInputPolicy", env, policy_kwargs=policy_kwargs, seed=0, device="cpu")
+    model.save(tmp_path / "graph.zip")
+    loaded = SACD.load(tmp_path / "graph.zip", env=env, device="cpu")
+    obs = {"observation": np.stack([env.grid_for(p) for p in range(6)]), "action_mask": np.ones((6, 3), dtype=np.int8)}
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])

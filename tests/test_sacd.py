@@ -1,0 +1,275 @@
+"""SACD: masked learning, mask safety, per-state target entropy, exact critic target, save/load, evaluation, errors."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable_evaluate_policy
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.type_aliases import DictReplayBufferSamples
+from toy_envs import Corridor, DropMaskKey, MaskedBanditEnv, MaskedCorridorEnv
+
+from sb3_span import SACD
+from sb3_span.common.buffers import MaskableDictReplayBuffer, MaskableReplayBuffer
+from sb3_span.sacd.policies import QHead
+
+th.set_num_threads(1)  # tiny networks: threads cost more than they save on 2 cores
+
+CORRIDOR = dict(step_reward=-0.25)  # a step cost above alpha * H, so that walking in circles does not pay
+LEARN_KWARGS = dict(
+    learning_starts=200,
+    batch_size=64,
+    buffer_size=10_000,
+    learning_rate=1e-3,
+    gamma=0.95,
+    policy_kwargs=dict(net_arch=[64, 64]),
+    device="cpu",
+)
+
+
+def greedy_matches_optimum(model: SACD, env: Corridor) -> bool:
+    for pos in range(env.length):
+        for jump_valid in (False, True):
+            obs, mask = env.observation_for(pos, jump_valid), env.mask_for(pos, jump_valid)
+            action, _ = model.predict(obs, deterministic=True, action_masks=mask)
+            if int(action) not in env.optimal_actions(pos, jump_valid):
+                return False
+    return True
+
+
+def always_step_return(env: Corridor) -> float:
+    """Best return without seeing the mask: a jump is invalid half the time, so never jump."""
+    return 1.0 + (env.length - 1) * env.step_reward
+
+
+def test_learns_masked_corridor():
+    # The jump is the best action by value but masked half of the time, visible only through the mask
+    env = MaskedCorridorEnv(**CORRIDOR)
+    model = SACD("MultiInputPolicy", env, seed=0, **LEARN_KWARGS).learn(1500)
+    eval_env = Monitor(MaskedCorridorEnv(**CORRIDOR))
+    mean_reward, _ = evaluate_policy(model, eval_env, n_eval_episodes=200)  # plain SB3: masked through the obs
+    assert greedy_matches_optimum(model, env)
+    assert mean_reward > always_step_return(env) + 0.3  # optimum 0.195, mask-blind best -0.25
+    assert mean_reward == pytest.approx(env.optimal_return(), abs=0.06)
+    assert env.n_invalid == 0 and eval_env.unwrapped.n_invalid == 0
+
+
+@pytest.mark.slow
+def test_mask_blind_learner_fails_where_masked_learners_succeed():
+    blind_env = Corridor(dict_obs=False, **CORRIDOR)  # no mask anywhere: plain discrete SAC
+    blind = SACD("MlpPolicy", blind_env, seed=0, **LEARN_KWARGS).learn(3000)
+    blind_reward, _ = evaluate_policy(blind, Monitor(Corridor(dict_obs=False, **CORRIDOR)), n_eval_episodes=200)
+    method_env = MaskedCorridorEnv(dict_obs=False, **CORRIDOR)  # masks from action_masks() only
+    method = SACD("MlpPolicy", method_env, seed=0, **LEARN_KWARGS).learn(3000)
+    assert isinstance(method.replay_buffer, MaskableReplayBuffer)
+    method_reward, _ = maskable_evaluate_policy(method, Monitor(MaskedCorridorEnv(dict_obs=False, **CORRIDOR)), 200)
+    assert blind_reward < always_step_return(blind_env) + 0.1 < method_reward - 0.2
+    assert method_env.n_invalid == 0 and greedy_matches_optimum(method, method_env)
+
+
+ROUTES = {
+    "obs_mask": (dict(dict_obs=True), None, "MultiInputPolicy"),
+    "method_mask_box": (dict(dict_obs=False), None, "MlpPolicy"),
+    "method_mask_dict": (dict(dict_obs=True), DropMaskKey, "MultiInputPolicy"),
+}
+
+
+@pytest.mark.parametrize("route", sorted(ROUTES))
+@pytest.mark.parametrize("n_envs", [1, 3])
+def test_never_samples_masked_action(route, n_envs):
+    env_kwargs, wrapper, policy = ROUTES[route]
+    venv = make_vec_env(MaskedBanditEnv, n_envs=n_envs, seed=0, env_kwargs=env_kwargs, wrapper_class=wrapper)
+    model = SACD(policy, venv, learning_starts=150, batch_size=32, policy_kwargs=dict(net_arch=[32]), seed=0, device="cpu")
+    model.learn(450)  # warm-up (uniform valid actions), then the policy
+    assert sum(venv.get_attr("n_steps")) >= 450
+    assert sum(venv.get_attr("n_invalid")) == 0
+    if route != "obs_mask":
+        assert isinstance(model.replay_buffer, (MaskableReplayBuffer, MaskableDictReplayBuffer))
+        # Stored masks stay aligned with their transitions when samples come from several envs
+        batch = model.replay_buffer.sample(256)
+        actions = batch.actions.long().flatten()
+        assert batch.action_masks[th.arange(256), actions].all()
+
+
+def test_predict_respects_masks():
+    model = SACD("MlpPolicy", MaskedBanditEnv(n_actions=6, dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
+    rng = np.random.default_rng(0)
+    masks = rng.integers(0, 2, (500, 6)).astype(bool)
+    masks[~masks.any(axis=1), 0] = True
+    obs = np.zeros((500, 2, 2, 2), dtype=np.uint8)
+    for deterministic in (False, True):
+        actions, _ = model.predict(obs, deterministic=deterministic, action_masks=masks)
+        assert masks[np.arange(500), actions].all()
+    dict_model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
+    actions, _ = dict_model.predict({"observation": obs, "action_mask": masks.astype(np.int8)})  # mask read from obs
+    assert masks[np.arange(500), actions].all()
+    # An all-zero mask (end of a PettingZoo game) counts as all-valid instead of producing NaN
+    action, _ = model.predict(obs[0], action_masks=np.zeros(6, dtype=bool))
+    assert 0 <= int(action) < 6
+
+
+@pytest.mark.parametrize("target_entropy, scale", [("auto", 0.89), ("auto_0.5", 0.5), ("auto_1", 1.0)])
+def test_target_entropy_per_state(target_entropy, scale):
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), target_entropy=target_entropy, seed=0)
+    valid = th.tensor([[1, 1, 1, 1, 1, 1], [1, 0, 1, 0, 0, 0], [0, 0, 0, 1, 0, 0], [0, 0, 0, 0, 0, 0]])
+    valid = model.actor.valid_actions({"action_mask": valid}, None)
+    expected = [scale * math.log(6), scale * math.log(2), 0.0, scale * math.log(6)]  # all-zero row = all valid
+    assert model.target_entropy_for(valid).tolist() == pytest.approx(expected)
+    absolute = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), target_entropy=1.8, seed=0)
+    assert absolute.target_entropy_for(valid).tolist() == pytest.approx([1.8] * 4)
+
+
+def two_action_model(**kwargs) -> SACD:
+    """SACD whose actor logits are (1, 0) and whose target critics give Q1 = (2, 1), Q2 = (1.5, 3) everywhere."""
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=2), ent_coef=0.5, gamma=0.9, seed=0, **kwargs)
+    with th.no_grad():
+        head = model.actor.logits_net[-1]
+        head.weight.zero_()
+        head.bias.copy_(th.tensor([1.0, 0.0]))
+        for q_net, bias in zip(model.critic_target.q_networks, ([2.0, 1.0], [1.5, 3.0])):
+            q_net.q_out.weight.zero_()
+            q_net.q_out.bias.copy_(th.tensor(bias))
+    return model
+
+
+def batch(next_masks: list[list[int]], dones: list[float], rewards: list[float]) -> DictReplayBufferSamples:
+    n = len(dones)
+    obs = {"observation": th.zeros((n, 2, 2, 2)), "action_mask": th.tensor(next_masks, dtype=th.int8)}
+    column = lambda values: th.tensor(values, dtype=th.float32).reshape(-1, 1)  # noqa: E731
+    return DictReplayBufferSamples(obs, th.zeros((n, 1)), obs, column(dones), column(rewards))
+
+
+def test_critic_target_matches_hand_computation():
+    model = two_action_model()
+    data = batch(next_masks=[[1, 1], [1, 0], [1, 1]], dones=[0.0, 0.0, 1.0], rewards=[0.3, -1.0, 2.0])
+    next_valid = model.actor.valid_actions(data.next_observations)
+    with th.no_grad():
+        target = model._target_q_values(data, next_valid, th.tensor(0.5)).flatten().tolist()
+    # Both valid: pi = softmax(1, 0), min Q = (1.5, 1); V = sum pi (min Q - alpha log pi)
+    p = math.e / (1 + math.e)
+    v_both = p * (1.5 - 0.5 * math.log(p)) + (1 - p) * (1.0 - 0.5 * math.log(1 - p))
+    # Only action 0 valid at s': pi = (1, 0) and V = min Q(s', 0) = 1.5, whatever the masked action's Q
+    assert target == pytest.approx([0.3 + 0.9 * v_both, -1.0 + 0.9 * 1.5, 2.0], abs=1e-6)
+
+
+def test_paper_mode_terminal_value_and_lower_bound():
+    model = two_action_model(paper_mode=True, target_entropy=1.8, value_lower_bound=1.45)
+    data = batch(next_masks=[[1, 1], [0, 0]], dones=[0.0, 1.0], rewards=[0.0, 1.0])
+    next_valid = model.actor.valid_actions(data.next_observations)
+    with th.no_grad():
+        target = model._target_q_values(data, next_valid, th.tensor(0.5)).flatten().tolist()
+    p = math.e / (1 + math.e)
+    v_both = p * (1.5 - 0.5 * math.log(p)) + (1 - p) * (1.0 - 0.5 * math.log(1 - p))
+    # Terminal s' is bootstrapped with alpha * H_target = 0.5 * 1.8 = 0.9, then clamped at 1.45
+    assert target == pytest.approx([0.9 * max(v_both, 1.45), 1.0 + 0.9 * 1.45], abs=1e-6)
+
+
+def test_dueling_head_uses_masked_mean():
+    head = QHead(features_dim=4, n_actions=3, net_arch=[8], activation_fn=th.nn.ReLU, dueling=True)
+    features = th.randn(5, 4)
+    valid = th.tensor([[1, 1, 1], [1, 0, 1], [0, 1, 0], [1, 1, 0], [0, 0, 1]], dtype=th.bool)
+    q = head(features, valid)
+    value = head.v_out(head.trunk(features)).flatten()
+    masked_mean = (q * valid).sum(dim=1) / valid.sum(dim=1)
+    assert th.allclose(masked_mean, value, atol=1e-6)  # the valid actions' Q-values average to V(s)
+
+
+DUELING_HUBER = dict(policy_kwargs=dict(dueling=True, net_arch=[32]), huber_loss=True, ent_coef=0.1)
+
+
+@pytest.mark.parametrize("kwargs", [dict(), DUELING_HUBER], ids=["default", "dueling_huber"])
+def test_save_load_identical_predictions(tmp_path, kwargs):
+    env = MaskedCorridorEnv(**CORRIDOR)
+    kwargs = dict(dict(learning_starts=50, batch_size=32, policy_kwargs=dict(net_arch=[32])), **kwargs)
+    model = SACD("MultiInputPolicy", env, seed=0, device="cpu", **kwargs).learn(150)
+    obs = {
+        "observation": np.stack([env.grid_for(p) for p in range(6) for _ in (0, 1)]),
+        "action_mask": np.stack([env.mask_for(p, jv) for p in range(6) for jv in (False, True)]),
+    }
+    model.save(tmp_path / "sacd.zip")
+    loaded = SACD.load(tmp_path / "sacd.zip", env=env, device="cpu")
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    th.manual_seed(7)
+    sampled = model.predict(obs)[0]
+    th.manual_seed(7)
+    assert np.array_equal(sampled, loaded.predict(obs)[0])
+    for p1, p2 in zip(model.policy.parameters(), loaded.policy.parameters()):
+        assert th.equal(p1, p2)
+    if model.log_ent_coef is not None:
+        assert th.equal(model.log_ent_coef, loaded.log_ent_coef)
+    assert loaded.policy.dueling == model.policy.dueling and loaded.target_entropy == model.target_entropy
+    loaded.learn(50)  # training continues after loading
+
+
+def test_replay_buffer_round_trip_and_truncated_next_masks(tmp_path):
+    # Method route, episodes of 2 steps: every truncation must store the terminal state's mask, not the reset one
+    env = MaskedCorridorEnv(dict_obs=False, max_steps=2, **CORRIDOR)
+    model = SACD("MlpPolicy", env, learning_starts=1000, policy_kwargs=dict(net_arch=[16]), seed=0).learn(200)
+    buffer = model.replay_buffer
+    assert isinstance(buffer, MaskableReplayBuffer)
+    n = buffer.pos
+    truncated = buffer.timeouts[:n, 0] > 0
+    assert truncated.any()
+    # "Back" is valid iff the agent is not at position 0 (cell (0, 0, up)) of the stored next observation;
+    # the post-reset mask (position 0) would always forbid it
+    away_from_start = buffer.next_observations[:n, 0, 0, 0, 0] == 0
+    assert np.array_equal(buffer.next_action_masks[:n, 0, Corridor.BACK][truncated], away_from_start[truncated])
+    assert away_from_start[truncated].any()
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    model.load_replay_buffer(tmp_path / "buffer.pkl")
+    assert np.array_equal(model.replay_buffer.next_action_masks, buffer.next_action_masks)
+
+
+def test_evaluate_policy_masked():
+    # Untrained models: every evaluation action must still be valid
+    dict_model = SACD("MultiInputPolicy", MaskedBanditEnv(), policy_kwargs=dict(net_arch=[16]), seed=0)
+    eval_env = MaskedBanditEnv()
+    evaluate_policy(dict_model, Monitor(eval_env), n_eval_episodes=300, deterministic=False)
+    assert eval_env.n_steps == 300 and eval_env.n_invalid == 0
+    box_model = SACD("MlpPolicy", MaskedBanditEnv(dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
+    box_env = MaskedBanditEnv(dict_obs=False)
+    maskable_evaluate_policy(box_model, Monitor(box_env), n_eval_episodes=300, deterministic=False)
+    assert box_env.n_steps == 300 and box_env.n_invalid == 0
+
+
+def test_logger_keys_and_tensorboard_name(tmp_path):
+    env = MaskedBanditEnv()
+    model = SACD("MultiInputPolicy", env, learning_starts=20, batch_size=16, seed=0, tensorboard_log=str(tmp_path))
+    model.learn(60, log_interval=10)
+    assert (tmp_path / "SACD_1").is_dir()
+    model.set_logger(configure(str(tmp_path / "csv"), ["csv"]))
+    model.learn(60, log_interval=10, reset_num_timesteps=False)
+    header = (tmp_path / "csv" / "progress.csv").read_text().splitlines()[0].split(",")
+    for key in ("train/ent_coef", "train/entropy", "train/critic_loss", "train/actor_loss", "train/target_entropy"):
+        assert key in header
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(target_entropy="high"), "target_entropy must be 'auto', 'auto_<scale>'.*got 'high'"),
+        (dict(target_entropy="auto_x"), "got 'auto_x'"),
+        (dict(target_entropy="auto_1.5"), "scale in \\(0, 1\\].*got 'auto_1.5'"),
+        (dict(target_entropy=None), "got None"),
+        (dict(tau=0.0), "tau must be in \\(0, 1\\].*got 0.0"),
+        (dict(tau=1.5), "got 1.5"),
+        (dict(ent_coef="auto_-1"), "ent_coef must be 'auto'.*got 'auto_-1'"),
+        (dict(ent_coef=None), "ent_coef must be .*got None"),
+        (dict(target_update_interval=0), "target_update_interval must be an integer >= 1, got 0"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SACD("MultiInputPolicy", MaskedBanditEnv(), **kwargs)
+
+
+def test_non_discrete_action_space_raises():
+    with pytest.raises(ValueError, match="SACD only supports Discrete action spaces, got Box"):
+        SACD("MlpPolicy", gym.make("Pendulum-v1"))
+    with pytest.raises(ValueError, match="only supports Discrete"):
+        SACD("MlpPolicy", "Pendulum-v1")
