@@ -7,9 +7,11 @@ INVALID = "invalid"  #: a masked (illegal) action under invalid_action="penalize
 DEAD_END = "dead_end"  #: the acting arm has no legal placement left
 COLLISION = "collision"  #: two arms placed overlapping blocks in the same step (decentralised env)
 
+#: Every value ``info["termination"]`` takes at an episode's end.
 TERMINATIONS = (SUCCESS, COLLAPSE, TRUNCATED, INVALID, DEAD_END, COLLISION)
 
 #: Difficulty categories of the paper: experiment 1 (any support, hexagons) and experiment 2 (hourglasses).
 #: Gaps 6-7 of experiment 1 are outside the paper's two categories and are reported as "wide".
 CATEGORIES_EXP1 = {"easy": (1, 2), "hard": (3, 5), "wide": (6, 7)}
+#: Experiment 2 categories (the paper's section 4.2.1).
 CATEGORIES_EXP2 = {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)}

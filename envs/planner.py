@@ -55,7 +55,7 @@ class _Stop(Exception):
 
 
 class Planner:
-    """Complete search over a :class:`SpanTask` (see the module docstring)."""
+    """Complete search over a :class:`~sb3_span.envs.task.SpanTask` (see the module docstring)."""
 
     def __init__(self, task: SpanTask, time_limit: float = 60.0, node_limit: int = 2_000_000, max_solutions: int = 20):
         for name, v in (("time_limit", time_limit), ("node_limit", node_limit), ("max_solutions", max_solutions)):

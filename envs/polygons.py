@@ -151,7 +151,7 @@ def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, n
 
 
 def build_model(params: dict[str, float], polys: list[Polygon]) -> tuple[StabilityModel, list[int]]:
-    """A :class:`StabilityModel` of the polygons with holds applied, and the model index of each polygon.
+    """A :class:`~sb3_span.envs.stability.StabilityModel` of the polygons with holds applied, and the model index of each polygon.
 
     Grounds enter the model first, so every contact has a free block as its newer piece whatever the
     order of the JSON list.

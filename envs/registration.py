@@ -7,6 +7,7 @@ from typing import Any
 from sb3_span.envs.blocks import BLOCK_TYPES
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
 
+#: Gymnasium entry point of every id.
 ENTRY_POINT = "sb3_span.envs.span_env:SpanningEnv"
 
 #: Experiment 1: hexagons, any support, centred bases on a 15-column grid (the paper's section 4.1).
@@ -17,6 +18,7 @@ EXPERIMENT_1: dict[str, Any] = dict(n_cols=15, n_rows=10, block_types=("hexagon"
 EXPERIMENT_2: dict[str, Any] = dict(n_cols=30, n_rows=20, block_types=BLOCK_TYPES, support="last", layout="long_left",
                                     start="right", gap_range=(1, 19), max_steps=40, categories=CATEGORIES_EXP2)
 
+#: Registered Gymnasium ids and their default keyword arguments.
 ENV_IDS: dict[str, dict[str, Any]] = {
     "Span-v0": EXPERIMENT_1,
     "Span-Easy-v0": {**EXPERIMENT_1, "gap_range": (1, 2)},
@@ -29,6 +31,7 @@ ENV_IDS: dict[str, dict[str, Any]] = {
 }
 
 
+#: Id of the decentralised env in PettingZoo's registry (parallel and AEC).
 PETTINGZOO_ID = "sb3_span/span_parallel-v0"
 
 

@@ -72,6 +72,7 @@ class SpanningEnv(gym.Env):
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode; the gap is drawn from the range with the env's RNG unless ``options={"gap": g}``."""
         super().reset(seed=seed)
         options = dict(options or {})
         gap = options.pop("gap", None)
@@ -87,6 +88,7 @@ class SpanningEnv(gym.Env):
         return self._obs(), self._info(None)
 
     def step(self, action):
+        """Place a block with the acting arm (see the class docstring); returns Gymnasium's 5-tuple."""
         self._check_action(action)
         a = int(action)
         task = self.task
@@ -118,6 +120,7 @@ class SpanningEnv(gym.Env):
         return self._mask.copy()
 
     def render(self):
+        """RGB array of the structure ("rgb_array"), or draw it in a window ("human")."""
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gymnasium.make")
             return None
@@ -131,6 +134,7 @@ class SpanningEnv(gym.Env):
         return None
 
     def close(self) -> None:
+        """Close the "human" window, if any."""
         if self._window is not None:
             import matplotlib.pyplot as plt
 

@@ -71,6 +71,7 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
 
     # ------------------------------------------------------------------ API
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode (``options={"gap": g}`` fixes the gap); returns observations and infos per agent."""
         if seed is not None:
             self.np_random = np.random.default_rng(seed)
         options = dict(options or {})
@@ -88,6 +89,7 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
         return self._observations(), {a: self._info(None) for a in self.agents}
 
     def step(self, actions: dict[str, int]):
+        """Both arms act at once; returns PettingZoo's per-agent 5-tuple (shared team reward)."""
         if not self.agents:
             raise ValueError("step() called on a finished episode; call reset() first")
         if set(actions) != set(self.agents):
@@ -120,9 +122,11 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
         return self._finish(reward, terminated, TRUNCATED if truncated else termination, truncated)
 
     def state(self) -> np.ndarray:
+        """The global grid (the observation channels, turn plane 0)."""
         return self.task.observation(0)
 
     def render(self):
+        """RGB array of the structure, or None without a render mode."""
         if self.render_mode is None:
             return None
         from sb3_span.envs.render import render_assembly
@@ -130,7 +134,7 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
         return render_assembly(self.task.asm, title=f"gap {self.task.gap}, step {self.task.n_steps}")
 
     def close(self) -> None:
-        pass
+        """Nothing to release."""
 
     def export_structure(self) -> dict[str, Any]:
         return self.task.asm.export()

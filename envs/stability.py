@@ -329,7 +329,7 @@ class StabilityModel:
         """Collapse mechanism of an unstable structure: virtual velocity (v_x, v_y, omega) per moving block.
 
         Read from HiGHS's Farkas certificate (dual ray) of the infeasible LP; normalised so that the largest
-        translational speed is 1. Empty dict if the structure is stable.
+        component (``|v_x|``, ``|v_y|`` or ``|omega|``) over all blocks is 1. Empty dict if the structure is stable.
         """
         if self.check().stable is not False:
             return {}

@@ -1,7 +1,7 @@
 """A structure on a bounded lattice grid: grounds, placed blocks, relative placement and contacts.
 
 Occupancy is an integer array ``occ[x, y, o]`` (-1 empty, otherwise the index of the piece in
-:attr:`Structure.pieces`). Contacts are read off lattice adjacency, never searched geometrically.
+``Structure.pieces``). Contacts are read off lattice adjacency, never searched geometrically.
 """
 
 from __future__ import annotations

@@ -28,6 +28,7 @@ from sb3_span.envs.structure import PAD, blocked_at
 #: Observation features; each is two channels (up triangles, down triangles): channel 2f / 2f + 1.
 FEATURES = ("occupied", "side_0", "side_1", "side_2", "last_block", "ground", "held_arm_0", "held_arm_1",
             "turn", "left_region", "right_region")
+#: Names of the observation channels, in order ("<feature>_up", "<feature>_down").
 CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
 
 

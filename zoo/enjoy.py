@@ -73,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
     from sb3_span.zoo.evaluation import greedy_episode
 
     register()
+    if args.env == "span_parallel_v0":
+        return _run_marl(args)
     try:
         _, model_path, log_path = get_model_path(args.exp_id, args.folder, args.algo, args.env, args.load_best,
                                                  None if args.load_checkpoint is None else str(args.load_checkpoint),
@@ -123,6 +125,21 @@ def run(args: argparse.Namespace) -> int:
     _print_summary(results, task)
     (out / "results.json").write_text(json.dumps(results, indent=1))
     print(f"wrote pictures and structures to {out}")
+    return 0
+
+
+def _run_marl(args: argparse.Namespace) -> int:
+    from rl_zoo3.utils import get_latest_run_id
+
+    from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
+
+    base = Path(args.folder) / args.algo
+    exp_id = args.exp_id or get_latest_run_id(str(base), ENV_NAME)
+    folder = base / f"{ENV_NAME}_{exp_id}" if exp_id > 0 else base
+    if not (folder / "marl.json").exists():
+        print(f"sb3-span-enjoy: error: no decentralised run (marl.json) in {folder}", file=sys.stderr)
+        return 2
+    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or folder / "enjoy", not args.no_render)
     return 0
 
 

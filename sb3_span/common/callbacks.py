@@ -51,7 +51,8 @@ class SpanMetricsCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         for done, info in zip(self.locals["dones"], self.locals["infos"]):
-            if done and "gap" in info:
+            # a shared-policy MARL VecEnv reports each episode once per agent: count it once
+            if done and "gap" in info and info.get("agent") in (None, "arm_0"):
                 self._episode_end(info)
         if self.image_freq and self.n_calls % self.image_freq == 0 and self._last_structure is not None:
             self._log_picture()

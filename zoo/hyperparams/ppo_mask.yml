@@ -36,3 +36,8 @@ SpanHourglass-Hard-v0:
 SpanHourglass-Extreme-v0:
   <<: *hourglass
   n_timesteps: !!float 3e6
+# Decentralised arms with one shared policy (sb3-span-train --marl shared --algo ppo_mask).
+span_parallel_v0:
+  <<: *span
+  n_timesteps: !!float 1e5
+  env_kwargs: "dict(gap_range=(1, 5))"

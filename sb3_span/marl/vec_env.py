@@ -1,0 +1,96 @@
+"""A PettingZoo ParallelEnv as an SB3 VecEnv with one sub-env per agent: one *shared* policy for all arms.
+
+SuperSuit does the vectorisation (``pettingzoo_env_to_vec_env_v1`` then ``concat_vec_envs_v1`` with the
+gymnasium base class). Its SB3 wrapper breaks with SB3 2.9 (no ``get_attr``/``env_method``, so no masks for
+MaskablePPO; any ``seed=`` crashes; truncation is not reported; see ``shared/design/sb3-ecosystem.md``),
+so this adapter replaces that wrapper: it keeps the seed for the next reset, reports
+``TimeLimit.truncated``, serves ``action_masks()`` from the observation and tags infos with the agent.
+Put :class:`~stable_baselines3.common.vec_env.VecMonitor` outside it for episode statistics.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+
+
+class PettingZooVecEnv(VecEnv):
+    """``n_copies`` copies of a ParallelEnv, each agent one sub-env (sub-env i is agent i % n_agents).
+
+    :param make_env: builds one ParallelEnv
+    :param n_copies: independent copies of the game
+    """
+
+    def __init__(self, make_env: Callable[[], Any], n_copies: int = 1) -> None:
+        import supersuit as ss
+
+        if isinstance(n_copies, bool) or not isinstance(n_copies, int) or n_copies < 1:
+            raise ValueError(f"n_copies={n_copies!r} must be an integer >= 1")
+        par = make_env()
+        self.agents = list(par.possible_agents)
+        self.venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(par), n_copies, num_cpus=0,
+                                          base_class="gymnasium")
+        super().__init__(self.venv.num_envs, self.venv.observation_space, self.venv.action_space)
+        self._seed: int | None = None
+        self._masks = np.ones((self.num_envs, self.action_space.n), dtype=bool)
+        self._actions: np.ndarray | None = None
+
+    def _tag(self, infos: list[dict]) -> list[dict]:
+        for i, info in enumerate(infos):
+            info["agent"] = self.agents[i % len(self.agents)]
+        return infos
+
+    def reset(self):
+        obs, infos = self.venv.reset(seed=self._seed)
+        self._seed = None
+        self.reset_infos = self._tag([dict(i) for i in infos])
+        self._masks = obs["action_mask"].astype(bool)
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self):
+        obs, rewards, terms, truncs, infos = self.venv.step(self._actions)
+        infos = self._tag([dict(i) for i in infos])
+        terms, truncs = np.asarray(terms, bool), np.asarray(truncs, bool)
+        for i, info in enumerate(infos):
+            info["TimeLimit.truncated"] = bool(truncs[i] and not terms[i])
+        self._masks = obs["action_mask"].astype(bool)
+        return obs, np.asarray(rewards, dtype=np.float32), terms | truncs, infos
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        self._seed = seed
+        return [seed] * self.num_envs
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def action_masks(self) -> np.ndarray:
+        return self._masks.copy()
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, int) else list(indices)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        idx = self._indices(indices)
+        if attr_name == "render_mode":
+            return [None] * len(idx)
+        if attr_name == "action_masks":
+            return [lambda i=i: self._masks[i].copy() for i in idx]
+        raise AttributeError(f"PettingZooVecEnv has no per-env attribute {attr_name!r}")
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(f"PettingZooVecEnv cannot set {attr_name!r} on its sub-envs")
+
+    def env_method(self, method_name: str, *args, indices: VecEnvIndices = None, **kwargs) -> list[Any]:
+        if method_name == "action_masks":
+            return [self._masks[i].copy() for i in self._indices(indices)]
+        raise AttributeError(f"PettingZooVecEnv sub-envs have no method {method_name!r}")
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False] * len(self._indices(indices))

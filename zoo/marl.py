@@ -1,0 +1,198 @@
+"""``sb3-span-train --marl independent|shared`` and ``sb3-span-enjoy`` on the PettingZoo env.
+
+* ``independent`` (the paper's setup): one SACD per arm with its own replay buffer
+  (:class:`~sb3_span.marl.IndependentLearners`);
+* ``shared``: one policy for both arms through :class:`~sb3_span.marl.PettingZooVecEnv` (any of our
+  algorithms, e.g. ``--algo ppo_mask``), with ``VecMonitor`` outside.
+
+Runs are saved like rl-zoo's: ``<log-folder>/<algo>/span_parallel_v0_<id>/`` with the models and a
+``marl.json`` manifest; TensorBoard logs go to ``<tensorboard-log>/span_parallel_v0/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ENV_NAME = "span_parallel_v0"
+MODES = ("independent", "shared")
+
+
+def _parser() -> argparse.ArgumentParser:
+    from rl_zoo3.utils import StoreDict
+
+    p = argparse.ArgumentParser(prog="sb3-span-train --marl", description="decentralised training on span_parallel_v0")
+    p.add_argument("--algo", default="sacd")
+    p.add_argument("--env", default=ENV_NAME, choices=[ENV_NAME])
+    p.add_argument("--env-kwargs", type=str, nargs="+", action=StoreDict, default={})
+    p.add_argument("-n", "--n-timesteps", type=int, default=-1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("-f", "--log-folder", default="logs")
+    p.add_argument("-tb", "--tensorboard-log", default="tensorboard/")
+    p.add_argument("-conf", "--conf-file", help="hyperparameter YAML (default: ours for the algo)")
+    p.add_argument("-params", "--hyperparams", type=str, nargs="+", action=StoreDict, default={})
+    p.add_argument("--device", default="auto")
+    p.add_argument("--verbose", type=int, default=1)
+    return p
+
+
+def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The ``span_parallel_v0`` entry of the YAML, with policy_kwargs strings evaluated like rl-zoo does."""
+    import torch as th
+    from torch import nn
+
+    from sb3_span.common import extractors
+    from sb3_span.zoo.algos import default_conf_file
+
+    path = Path(conf_file) if conf_file else default_conf_file(algo)
+    data = yaml.safe_load(path.read_text())
+    if ENV_NAME not in data:
+        raise ValueError(f"{path} has no {ENV_NAME!r} entry; entries: {sorted(data)}")
+    hp = {**data[ENV_NAME], **overrides}
+    namespace = {"nn": nn, "th": th, "TriangleGridCNN": extractors.TriangleGridCNN,
+                 "TriangleGraphExtractor": extractors.TriangleGraphExtractor}
+    for key in ("policy_kwargs", "env_kwargs"):
+        if isinstance(hp.get(key), str):
+            hp[key] = eval(hp[key], namespace)  # noqa: S307  (rl-zoo's convention for YAML strings)
+    for key in ("monitor_kwargs", "callback"):  # handled here: our metrics callback is always on
+        hp.pop(key, None)
+    unsupported = {"normalize", "frame_stack", "env_wrapper", "vec_env_wrapper"} & set(hp)
+    if unsupported:
+        raise ValueError(f"{sorted(unsupported)} are not supported with --marl")
+    return hp
+
+
+def _run_folder(log_folder: str, algo: str) -> Path:
+    from rl_zoo3.utils import get_latest_run_id
+
+    base = Path(log_folder) / algo
+    return base / f"{ENV_NAME}_{get_latest_run_id(str(base), ENV_NAME) + 1}"
+
+
+def train_marl(mode: str, argv: list[str]) -> int:
+    if mode not in MODES:
+        print(f"sb3-span-train: error: --marl {mode!r} is not allowed; allowed: {', '.join(MODES)}", file=sys.stderr)
+        return 2
+    args = _parser().parse_args(argv)
+    from sb3_span.envs import span_parallel_v0
+    from sb3_span.zoo.algos import algorithm_classes
+
+    classes = algorithm_classes()
+    if args.algo not in classes or (mode == "independent" and args.algo != "sacd"):
+        allowed = "sacd" if mode == "independent" else ", ".join(classes)
+        print(f"sb3-span-train: error: --algo {args.algo!r} with --marl {mode}; allowed: {allowed}", file=sys.stderr)
+        return 2
+    try:
+        hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
+        env_kwargs = {**hp.pop("env_kwargs", {}), **args.env_kwargs}
+        n_timesteps = int(args.n_timesteps if args.n_timesteps > 0 else hp.pop("n_timesteps"))
+        hp.pop("n_timesteps", None)
+        n_envs = int(hp.pop("n_envs", 1))
+        make_env = lambda: span_parallel_v0.parallel_env(**env_kwargs)  # noqa: E731
+        make_env()  # validates env_kwargs before anything is written
+    except ValueError as exc:
+        print(f"sb3-span-train: error: {exc}", file=sys.stderr)
+        return 2
+    save = _run_folder(args.log_folder, args.algo)
+    policy = hp.pop("policy", "MultiInputPolicy")
+    algo_class = classes[args.algo]
+    manifest = {"env": ENV_NAME, "env_kwargs": env_kwargs, "algo": args.algo, "seed": args.seed, "hyperparams": str(hp)}
+    if mode == "independent":
+        from sb3_span.marl import IndependentLearners
+
+        metrics = _EpisodeMetrics(Path(args.tensorboard_log) / ENV_NAME if args.tensorboard_log else None, args.verbose)
+        runner = IndependentLearners(make_env(), lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device,
+                                                                               verbose=0, **hp), callback=metrics)
+        runner.learn(n_timesteps, seed=args.seed,
+                     tensorboard_log=str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None)
+        runner.save(save, **manifest)
+    else:
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from sb3_span.common.callbacks import SpanMetricsCallback
+        from sb3_span.marl import PettingZooVecEnv
+
+        venv = VecMonitor(PettingZooVecEnv(make_env, n_copies=n_envs), str(save / "monitor"), info_keywords=("is_success", "gap"))
+        save.mkdir(parents=True, exist_ok=True)
+        model = algo_class(policy, venv, seed=args.seed, device=args.device, verbose=args.verbose,
+                           tensorboard_log=str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None, **hp)
+        model.learn(n_timesteps, callback=SpanMetricsCallback(image_freq=0), tb_log_name=f"Shared{type(model).__name__}")
+        model.save(save / f"{ENV_NAME}.zip")
+        (save / "marl.json").write_text(json.dumps({"mode": "shared", **manifest}, indent=1))
+    print(f"saved the {mode} run to {save}")
+    return 0
+
+
+class _EpisodeMetrics:
+    """Team metrics of the independent runner (success EMA per gap and category) for TensorBoard."""
+
+    def __init__(self, folder: Path | None, verbose: int) -> None:
+        from stable_baselines3.common.logger import configure
+
+        formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
+        self.logger = configure(str(folder / "IndependentSACD" / "team") if folder else None, formats)
+        self.success: dict[str, float] = {}
+
+    def __call__(self, runner, infos: dict[str, dict]) -> None:
+        info = infos["arm_0"]
+        for key in (f"gap_{info['gap']}", info["category"]):
+            self.success[key] = self.success.get(key, 0.0) + 0.01 * (float(info["is_success"]) - self.success.get(key, 0.0))
+            self.logger.record(f"span/success_rate_{key}", self.success[key])
+        self.logger.record("span/termination_" + str(info["termination"]), 1)
+        if runner.episodes % 50 == 0:
+            self.logger.dump(runner.num_timesteps)
+
+
+def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed: int, out: Path | None,
+               render: bool) -> list[dict[str, Any]]:
+    """Greedy episodes of a saved decentralised run (independent or shared); prints success per gap."""
+    import numpy as np
+
+    from sb3_span.envs import span_parallel_v0
+    from sb3_span.envs.assembly import Assembly
+    from sb3_span.envs.render import render_assembly, save_png
+    from sb3_span.marl import IndependentLearners
+    from sb3_span.zoo.algos import algorithm_classes
+
+    info = json.loads((folder / "marl.json").read_text())
+    env = span_parallel_v0.parallel_env(**info["env_kwargs"])
+    algo_class = algorithm_classes()[info["algo"]]
+    if info["mode"] == "independent":
+        policy = IndependentLearners.load(folder, env, algo_class)
+    else:
+        model = algo_class.load(folder / f"{ENV_NAME}.zip")
+
+        class _Shared:
+            def predict(self, observations, deterministic=True):
+                return {a: int(np.asarray(model.predict(o, deterministic=deterministic,
+                                                        action_masks=o["action_mask"].astype(bool))[0]).reshape(-1)[0])
+                        for a, o in observations.items()}
+        policy = _Shared()
+    lo, hi = env.task.gap_range
+    rows = []
+    for gap in gaps or range(lo, hi + 1):
+        for k in range(episodes_per_gap):
+            obs, _ = env.reset(seed=seed + k, options={"gap": gap})
+            while env.agents:
+                obs, _, _, _, infos = env.step(policy.predict(obs))
+            last = infos["arm_0"]
+            rows.append({"gap": gap, "episode": k, "success": bool(last["is_success"]),
+                         "termination": last["termination"], "blocks": last["n_blocks"]})
+            print(json.dumps(rows[-1]))
+            if out is not None:
+                out.mkdir(parents=True, exist_ok=True)
+                structure = env.export_structure()
+                (out / f"gap{gap:02d}_ep{k}.json").write_text(json.dumps(structure, indent=1))
+                if render:
+                    save_png(render_assembly(Assembly.from_export(structure), title=f"{ENV_NAME} gap {gap}: {last['termination']}"),
+                             out / f"gap{gap:02d}_ep{k}.png")
+    by_gap: dict[int, list[bool]] = {}
+    for r in rows:
+        by_gap.setdefault(r["gap"], []).append(r["success"])
+    print("success per gap: " + ", ".join(f"{g}: {sum(v)}/{len(v)}" for g, v in sorted(by_gap.items())))
+    return rows
