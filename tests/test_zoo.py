@@ -1,0 +1,132 @@
+"""The rl-zoo layer, through its console entry points in subprocesses (as users run it)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from sb3_span.envs import ENV_IDS
+
+ZOO = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams"
+
+
+def run(module, *args, cwd, timeout=600):
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    return subprocess.run([sys.executable, "-m", module, *map(str, args)], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def test_every_hyperparameter_file_has_every_env_id():
+    for algo in ("sacd", "a2c_mask", "ppo_mask"):
+        data = yaml.safe_load((ZOO / f"{algo}.yml").read_text())
+        assert set(ENV_IDS) <= set(data), algo
+        for env_id, entry in data.items():
+            assert {"n_timesteps", "policy"} <= set(entry), (algo, env_id)
+
+
+def test_train_enjoy_plot_ppo_mask(tmp_path):
+    out = run("sb3_span.zoo.train", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-n", 512, "--seed", 0, "-f", "logs",
+              "--eval-freq", 256, "--eval-episodes", 2, "--save-freq", 256, "-params", "n_steps:64", "batch_size:64",
+              cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    run_dir = tmp_path / "logs" / "ppo_mask" / "Span-Easy-v0_1"
+    assert (run_dir / "Span-Easy-v0.zip").exists() and (run_dir / "best_model.zip").exists()
+    assert list(run_dir.glob("rl_model_*_steps.zip"))
+    assert (run_dir / "Span-Easy-v0" / "config.yml").exists()
+    events = list((tmp_path / "tensorboard" / "Span-Easy-v0").rglob("events.out.tfevents.*"))
+    assert events, "TensorBoard logs go to tensorboard/ by default"
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(events[0].parent)).Reload()
+    assert any(tag.startswith("span/success_rate_") for tag in acc.Tags()["scalars"])
+    assert "rollout/ep_rew_mean" in acc.Tags()["scalars"]  # SB3's standard keys stay
+
+    out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-f", "logs", "--load-best",
+              "--first-action", first_legal_action(), cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "success per gap: 1:" in out.stdout
+    enjoy_dir = run_dir / "enjoy"
+    results = json.loads((enjoy_dir / "results.json").read_text())
+    assert [r["gap"] for r in results] == [1, 2]
+    assert (enjoy_dir / "gap01_ep0.png").exists() and (enjoy_dir / "gap01_ep0.gif").exists()
+    structure = json.loads((enjoy_dir / "gap01_ep0.json").read_text())
+    assert structure["blocks"] and structure["gap"] == 1
+
+    out = run("sb3_span.zoo.plot", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-f", "logs", "-o", "sr.png", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert (tmp_path / "sr.png").stat().st_size > 1000
+
+
+def first_legal_action():
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("Span-Easy-v0")
+    obs, _ = env.reset(seed=0, options={"gap": 1})
+    return int(np.flatnonzero(obs["action_mask"])[0])
+
+
+@pytest.mark.parametrize("algo,extra", [("sacd", ["learning_starts:64", "batch_size:32"]), ("a2c_mask", ["n_steps:8"])])
+def test_train_and_continue_our_algorithms(tmp_path, algo, extra):
+    out = run("sb3_span.zoo.train", "--algo", algo, "--env", "Span-Easy-v0", "-n", 200, "--seed", 1, "-f", "logs",
+              "--eval-freq", -1, "-params", *extra, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    first = tmp_path / "logs" / algo / "Span-Easy-v0_1" / "Span-Easy-v0.zip"
+    assert first.exists()
+    out = run("sb3_span.zoo.train", "--algo", algo, "--env", "Span-Easy-v0", "-n", 100, "-f", "logs", "--eval-freq", -1,
+              "-i", first, "-params", *extra, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert (tmp_path / "logs" / algo / "Span-Easy-v0_2" / "Span-Easy-v0.zip").exists()
+
+
+def test_optimize_with_shared_sqlite_storage(tmp_path):
+    storage = f"sqlite:///{tmp_path / 'study.db'}"
+    out = run("sb3_span.zoo.train", "--algo", "sacd", "--env", "Span-Easy-v0", "-n", 200, "-optimize", "--n-trials", 2,
+              "--n-jobs", 1, "--sampler", "random", "--pruner", "none", "--n-evaluations", 1, "--eval-episodes", 1,
+              "--storage", storage, "--study-name", "span", "-f", "logs", "--no-optim-plots",
+              "-params", "learning_starts:50", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    import optuna
+
+    study = optuna.load_study(study_name="span", storage=storage)
+    assert len(study.trials) == 2 and all(t.state.name in ("COMPLETE", "PRUNED") for t in study.trials)
+
+
+def test_marl_independent_and_shared(tmp_path):
+    out = run("sb3_span.zoo.train", "--marl", "independent", "-n", 300, "-f", "logs", "--env-kwargs", "gap_range:(1,2)",
+              "-params", "learning_starts:100", "batch_size:32", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    run_dir = tmp_path / "logs" / "sacd" / "span_parallel_v0_1"
+    manifest = json.loads((run_dir / "marl.json").read_text())
+    assert manifest["mode"] == "independent" and (run_dir / "arm_0.zip").exists() and (run_dir / "arm_1.zip").exists()
+    assert list((tmp_path / "tensorboard" / "span_parallel_v0").rglob("events.out.tfevents.*"))
+    out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "success per gap: 1:" in out.stdout and (run_dir / "enjoy" / "gap01_ep0.png").exists()
+
+    out = run("sb3_span.zoo.train", "--marl", "shared", "--algo", "ppo_mask", "-n", 256, "-f", "logs",
+              "--env-kwargs", "gap_range:(1,2)", "-params", "n_steps:64", "batch_size:64", "--seed", 3, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    shared = tmp_path / "logs" / "ppo_mask" / "span_parallel_v0_1"
+    assert json.loads((shared / "marl.json").read_text())["mode"] == "shared"
+    out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "span_parallel_v0", "-f", "logs", "--no-render",
+              cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+
+
+@pytest.mark.parametrize("module,args,message", [
+    ("sb3_span.zoo.train", ["--algo", "dqn_masked"], "invalid choice: 'dqn_masked'"),
+    ("sb3_span.zoo.train", ["--marl", "central"], "--marl 'central' is not allowed"),
+    ("sb3_span.zoo.train", ["--marl", "independent", "--algo", "ppo_mask"], "allowed: sacd"),
+    ("sb3_span.zoo.enjoy", ["--algo", "sacd", "--env", "Span-Easy-v0", "-f", "nowhere"], "no trained sacd agent"),
+    ("sb3_span.zoo.enjoy", ["--algo", "sacd", "--episodes-per-gap", "0"], "--episodes-per-gap 0"),
+    ("sb3_span.zoo.plot", ["--algo", "sacd", "-f", "nowhere"], "error"),
+])
+def test_bad_flags_exit_nonzero_with_a_message(tmp_path, module, args, message):
+    out = run(module, *args, cwd=tmp_path, timeout=120)
+    assert out.returncode != 0
+    assert message in out.stderr and "Traceback" not in out.stderr
