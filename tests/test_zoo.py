@@ -31,6 +31,7 @@ def test_every_hyperparameter_file_has_every_env_id():
 def test_train_enjoy_plot_ppo_mask(tmp_path):
     out = run("sb3_span.zoo.train", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-n", 512, "--seed", 0, "-f", "logs",
               "--eval-freq", 256, "--eval-episodes", 2, "--save-freq", 256, "-params", "n_steps:64", "batch_size:64",
+              "callback:[{'sb3_span.common.callbacks.SpanMetricsCallback': dict(image_freq=32, eval_freq=64)}]",
               cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     run_dir = tmp_path / "logs" / "ppo_mask" / "Span-Easy-v0_1"
@@ -44,6 +45,8 @@ def test_train_enjoy_plot_ppo_mask(tmp_path):
     acc = EventAccumulator(str(events[0].parent)).Reload()
     assert any(tag.startswith("span/success_rate_") for tag in acc.Tags()["scalars"])
     assert "rollout/ep_rew_mean" in acc.Tags()["scalars"]  # SB3's standard keys stay
+    assert "eval/greedy_success_easy" in acc.Tags()["scalars"]
+    assert "span/last_structure" in acc.Tags()["images"]  # a picture of the last finished structure
 
     out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-f", "logs", "--load-best",
               "--first-action", first_legal_action(), cwd=tmp_path)
@@ -130,3 +133,62 @@ def test_bad_flags_exit_nonzero_with_a_message(tmp_path, module, args, message):
     out = run(module, *args, cwd=tmp_path, timeout=120)
     assert out.returncode != 0
     assert message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_continue_with_i_keeps_step_count_and_replay_buffer(tmp_path):
+    common = ["--algo", "sacd", "--env", "Span-Easy-v0", "-f", "logs", "--eval-freq", -1,
+              "-params", "learning_starts:50", "batch_size:32"]
+    out = run("sb3_span.zoo.train", *common, "-n", 300, "--save-freq", 100, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    first = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
+    assert (first / "rl_model_replay_buffer_200_steps.pkl").exists()
+    out = run("sb3_span.zoo.train", *common, "-n", 100, "-i", first / "rl_model_200_steps.zip", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "Loading replay buffer" in out.stdout
+    from sb3_span import SACD
+
+    model = SACD.load(tmp_path / "logs" / "sacd" / "Span-Easy-v0_2" / "Span-Easy-v0.zip")
+    assert model.num_timesteps == 300  # 200 from the checkpoint + 100 more
+
+
+def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
+    import signal
+    import time
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "sb3_span.zoo.train", "--algo", "sacd", "--env", "Span-Easy-v0",
+                             "-n", "100000", "--save-freq", "100", "-f", "logs", "--eval-freq", "-1",
+                             "-params", "learning_starts:50", "batch_size:32"], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    run_dir = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
+    deadline = time.time() + 300
+    while not (run_dir / "rl_model_300_steps.zip").exists() and time.time() < deadline:
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    steps = sorted(int(p.name.split("_")[2]) for p in run_dir.glob("rl_model_*_steps.zip") if "replay" not in p.name)
+    assert steps and steps[-1] >= 300
+    last = steps[-1]
+    from sb3_span import SACD
+
+    checkpoint = SACD.load(run_dir / f"rl_model_{last}_steps.zip")  # complete: written to a temp file, then renamed
+    checkpoint.load_replay_buffer(run_dir / f"rl_model_replay_buffer_{last}_steps.pkl")
+    assert checkpoint.num_timesteps == last and checkpoint.replay_buffer.size() == last
+    out = run("sb3_span.zoo.train", "--algo", "sacd", "--env", "Span-Easy-v0", "-n", 50, "-f", "logs", "--eval-freq", -1,
+              "-i", run_dir / f"rl_model_{last}_steps.zip", "--save-replay-buffer",
+              "-params", "learning_starts:50", "batch_size:32", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    resumed = SACD.load(tmp_path / "logs" / "sacd" / "Span-Easy-v0_2" / "Span-Easy-v0.zip")
+    resumed.load_replay_buffer(tmp_path / "logs" / "sacd" / "Span-Easy-v0_2" / "replay_buffer.pkl")
+    # SB3 finishes the last rollout of train_freq (4) steps, so up to 3 steps more than asked
+    assert last + 50 <= resumed.num_timesteps < last + 54
+    assert resumed.replay_buffer.size() == resumed.num_timesteps  # nothing before the checkpoint was lost
+
+
+def test_stock_rl_zoo_accepts_our_envs(tmp_path):
+    conf = tmp_path / "ppo.yml"
+    conf.write_text("Span-Easy-v0:\n  n_timesteps: 2000\n  policy: MultiInputPolicy\n  n_steps: 256\n  batch_size: 64\n")
+    out = run("rl_zoo3.train", "--algo", "ppo", "--env", "Span-Easy-v0", "--gym-packages", "sb3_span", "-n", 512,
+              "-conf", conf, "-f", "logs", "--eval-freq", -1, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert (tmp_path / "logs" / "ppo" / "Span-Easy-v0_1" / "Span-Easy-v0.zip").exists()

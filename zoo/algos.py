@@ -113,6 +113,9 @@ def register() -> None:
     # Evaluation with masks: the zoo's EvalCallback and Optuna's TrialEvalCallback (through evaluate_policy).
     rl_zoo3.exp_manager.EvalCallback = MaskableEvalCallback
     sb3_callbacks.evaluate_policy = maskable_evaluate_policy
+    from sb3_span.zoo.resume import patch_experiment_manager
+
+    patch_experiment_manager()  # checkpoints with replay buffers, -i keeps the step count
     _REGISTERED = True
 
 

@@ -111,6 +111,7 @@ def train_marl(mode: str, argv: list[str]) -> int:
         runner.learn(n_timesteps, seed=args.seed,
                      tensorboard_log=str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None)
         runner.save(save, **manifest)
+        (save / "episodes.json").write_text(json.dumps(metrics.episodes))
     else:
         from stable_baselines3.common.vec_env import VecMonitor
 
@@ -137,9 +138,12 @@ class _EpisodeMetrics:
         formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
         self.logger = configure(str(folder / "IndependentSACD" / "team") if folder else None, formats)
         self.success: dict[str, float] = {}
+        self.episodes: list[dict[str, Any]] = []  # saved as episodes.json (the monitor file of this runner)
 
     def __call__(self, runner, infos: dict[str, dict]) -> None:
         info = infos["arm_0"]
+        self.episodes.append({"steps": runner.num_timesteps, "gap": info["gap"], "success": bool(info["is_success"]),
+                              "termination": info["termination"], "blocks": info["n_blocks"]})
         for key in (f"gap_{info['gap']}", info["category"]):
             self.success[key] = self.success.get(key, 0.0) + 0.01 * (float(info["is_success"]) - self.success.get(key, 0.0))
             self.logger.record(f"span/success_rate_{key}", self.success[key])

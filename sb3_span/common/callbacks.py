@@ -102,8 +102,10 @@ class SpanMetricsCallback(BaseCallback):
 
     def _evaluation_env(self):
         if self._eval_env is None:
-            spec = self.training_env.get_attr("spec")[0]
-            self._eval_env = spec.make()
+            import gymnasium as gym
+
+            spec = self.training_env.get_attr("spec")[0]  # the training env's id and kwargs, without its wrappers
+            self._eval_env = gym.make(spec.id, **spec.kwargs)
         return self._eval_env
 
     def _on_training_end(self) -> None:

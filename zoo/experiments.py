@@ -1,0 +1,121 @@
+"""Experiment harnesses of the paper, at a budget you choose: ``python -m sb3_span.zoo.experiments exp1``.
+
+``exp1`` (the paper's section 4.1, Figure 6): centralised SACD (one agent, both arms, ``Span-v0`` rules) vs
+decentralised SACD (one independent SACD per arm, ``span_parallel_v0``), hexagons, any support, gaps 1-5,
+categories easy (1-2) and hard (3-5). Both runs go through ``sb3-span-train`` (rl-zoo layout in
+``--log-folder``); the harness then draws the success-rate EMA per category against environment steps and
+writes a Markdown table with the final EMAs and greedy success per gap (``--out``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+CATEGORIES = {"easy": (1, 2), "hard": (3, 5)}
+
+
+def _centralised(args) -> Path:
+    from rl_zoo3.utils import get_latest_run_id
+
+    from sb3_span.zoo import train
+
+    kwargs = ["--env-kwargs", "gap_range:(1,5)", "categories:{'easy':(1,2),'hard':(3,5)}"]
+    rc = train.main(["--algo", "sacd", "--env", "Span-v0", "-n", str(args.n_timesteps), "--seed", str(args.seed),
+                     "-f", args.log_folder, "--eval-freq", "-1", "--num-threads", "1", "--log-interval", "-1",
+                     "-params", f"learning_starts:{args.learning_starts}", *kwargs])
+    if rc:
+        raise SystemExit(rc)
+    base = Path(args.log_folder) / "sacd"
+    return base / f"Span-v0_{get_latest_run_id(str(base), 'Span-v0')}"
+
+
+def _decentralised(args) -> Path:
+    from rl_zoo3.utils import get_latest_run_id
+
+    from sb3_span.zoo import train
+
+    rc = train.main(["--marl", "independent", "-n", str(args.n_timesteps), "--seed", str(args.seed), "-f", args.log_folder,
+                     "--env-kwargs", "gap_range:(1,5)", "--verbose", "0", "-params", f"learning_starts:{args.learning_starts}"])
+    if rc:
+        raise SystemExit(rc)
+    base = Path(args.log_folder) / "sacd"
+    return base / f"span_parallel_v0_{get_latest_run_id(str(base), 'span_parallel_v0')}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("experiment", choices=["exp1"])
+    p.add_argument("-n", "--n-timesteps", type=int, default=20_000, help="env steps per setup")
+    p.add_argument("--learning-starts", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("-f", "--log-folder", default="logs/exp1")
+    p.add_argument("--out", type=Path, default=Path("docs/experiments/exp1"))
+    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    import torch
+
+    torch.set_num_threads(1)
+    central = _centralised(args)
+    decentral = _decentralised(args)
+    args.out.mkdir(parents=True, exist_ok=True)
+    table = _report(central, decentral, args)
+    (args.out / "results.md").write_text(table)
+    print(table)
+    return 0
+
+
+def _report(central: Path, decentral: Path, args) -> str:
+    import gymnasium as gym
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sb3_span.sacd import SACD
+    from sb3_span.zoo.evaluation import greedy_success_by_gap
+    from sb3_span.zoo.marl import enjoy_marl
+    from sb3_span.zoo.plot import load_episodes, success_ema
+
+    curves = {"centralised": load_episodes(central), "decentralised": _marl_episodes(decentral)}
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    final = {}
+    for name, episodes in curves.items():
+        for ax, (cat, rng) in zip(axes, CATEGORIES.items()):
+            x, y = success_ema(episodes, rng)
+            ax.plot(x, y, label=name)
+            ax.set_title(f"{cat}: gaps {rng[0]}-{rng[1]}")
+            final[(name, cat)] = float(y[-1]) if len(y) else 0.0
+    for ax in axes:
+        ax.set_xlabel("environment steps")
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("success rate (EMA, 0.99)")
+    fig.tight_layout()
+    fig.savefig(args.out / "success_rate.png", dpi=90)
+    env = gym.make("Span-v0", gap_range=(1, 5))
+    greedy_c = greedy_success_by_gap(SACD.load(central / "Span-v0.zip"), env, range(1, 6))
+    rows = enjoy_marl(decentral, list(range(1, 6)), 1, args.seed, None, False)
+    greedy_d = {r["gap"]: float(r["success"]) for r in rows}
+    lines = [f"Budget: {args.n_timesteps} env steps per setup, seed {args.seed}, SACD with the `Span-Easy-v0` "
+             "hyperparameters of `zoo/hyperparams/sacd.yml` (centralised) and its `span_parallel_v0` entry "
+             "(decentralised, one SACD per arm).", "",
+             "| setup | success EMA easy (1-2) | success EMA hard (3-5) | greedy success per gap 1..5 |",
+             "|---|---|---|---|"]
+    for name, greedy in (("centralised", greedy_c), ("decentralised", greedy_d)):
+        per_gap = " ".join(f"{int(greedy[g])}" for g in range(1, 6))
+        lines.append(f"| {name} | {final[(name, 'easy')]:.2f} | {final[(name, 'hard')]:.2f} | {per_gap} |")
+    return "\n".join(lines) + "\n"
+
+
+def _marl_episodes(run: Path) -> np.ndarray:
+    """(steps, gap, success) per finished episode of the independent runner, from its TensorBoard-free log."""
+    data = json.loads((run / "episodes.json").read_text())
+    return np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,103 @@
+"""Exact resumption for rl-zoo runs: atomic checkpoints with their replay buffer, and ``-i`` that continues.
+
+Stock rl-zoo checkpoints only the model, restarts the step count at 0 on ``-i`` and loads a replay buffer
+only from ``replay_buffer.pkl`` (written at the very end of a run). We patch three places so that a run
+killed after a checkpoint can continue exactly from it:
+
+* :class:`ResumableCheckpointCallback` writes ``rl_model_<N>_steps.zip`` and, for off-policy algorithms,
+  ``rl_model_replay_buffer_<N>_steps.pkl``, each to a temporary file first and renamed when complete (a run
+  killed mid-write never leaves a half-written checkpoint under the final name);
+* loading ``-i .../rl_model_<N>_steps.zip`` also loads that checkpoint's replay buffer;
+* training after ``-i`` keeps the loaded step count (``reset_num_timesteps=False``): ``-n`` adds steps.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from stable_baselines3.common.callbacks import CheckpointCallback
+
+_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+
+
+def _atomic(save, path: str) -> None:
+    path = str(path)
+    stem, ext = os.path.splitext(path)
+    tmp = f"{stem}.partial{ext}"
+    save(tmp)
+    os.replace(tmp, path)
+
+
+class ResumableCheckpointCallback(CheckpointCallback):
+    """:class:`~stable_baselines3.common.callbacks.CheckpointCallback` that also saves the replay buffer
+    (when the model has one) and never leaves half-written files under their final names."""
+
+    def __init__(self, save_freq: int, save_path: str, name_prefix: str = "rl_model", save_replay_buffer: bool = True,
+                 save_vecnormalize: bool = False, verbose: int = 0) -> None:
+        super().__init__(save_freq, save_path, name_prefix, save_replay_buffer, save_vecnormalize, verbose)
+
+    def _on_step(self) -> bool:
+        # SB3 calls on_step before it stores the step's transition: save once the rollout is complete
+        if self.n_calls % self.save_freq == 0:
+            self._due = True
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if getattr(self, "_due", False):
+            self._due = False
+            self._save()
+
+    def _save(self) -> None:
+        # replay buffer first: a model file on disk implies its buffer is complete
+        if self.save_replay_buffer and getattr(self.model, "replay_buffer", None) is not None:
+            _atomic(self.model.save_replay_buffer, self._checkpoint_path("replay_buffer_", extension="pkl"))
+        model_path = self._checkpoint_path(extension="zip")
+        _atomic(self.model.save, model_path)
+        if self.verbose >= 2:
+            print(f"Saving model checkpoint to {model_path}")
+        if self.save_vecnormalize and self.model.get_vec_normalize_env() is not None:
+            _atomic(self.model.get_vec_normalize_env().save, self._checkpoint_path("vecnormalize_", extension="pkl"))
+
+
+def checkpoint_replay_buffer(trained_agent: str) -> Path | None:
+    """The replay buffer saved with checkpoint ``trained_agent`` (``rl_model_<N>_steps.zip``), if any."""
+    m = _CHECKPOINT.search(str(trained_agent))
+    if not m:
+        return None
+    path = Path(trained_agent).parent / f"rl_model_replay_buffer_{m.group(1)}_steps.pkl"
+    return path if path.exists() else None
+
+
+def patch_experiment_manager() -> None:
+    """Apply the three patches to rl-zoo's ExperimentManager (idempotent)."""
+    import rl_zoo3.exp_manager as em
+
+    if getattr(em.ExperimentManager, "_sb3_span_resume", False):
+        return
+    em.CheckpointCallback = ResumableCheckpointCallback
+    load_original = em.ExperimentManager._load_pretrained_agent
+    learn_original = em.ExperimentManager.learn
+
+    def _load_pretrained_agent(self, hyperparams, env):
+        model = load_original(self, hyperparams, env)
+        buffer = checkpoint_replay_buffer(self.trained_agent)
+        if buffer is not None and hasattr(model, "load_replay_buffer"):
+            print(f"Loading replay buffer {buffer}")
+            model.load_replay_buffer(str(buffer))
+        return model
+
+    def learn(self, model):
+        if not self.trained_agent:
+            return learn_original(self, model)
+        bound = model.learn
+        model.learn = lambda total_timesteps, **kw: bound(total_timesteps, reset_num_timesteps=False, **kw)
+        try:
+            return learn_original(self, model)
+        finally:
+            del model.learn  # an instance attribute would be pickled into the saved model
+
+    em.ExperimentManager._load_pretrained_agent = _load_pretrained_agent
+    em.ExperimentManager.learn = learn
+    em.ExperimentManager._sb3_span_resume = True
