@@ -91,3 +91,29 @@ def test_bad_input():
         span_parallel_v0.parallel_env(speed=3)
     with pytest.raises(ValueError, match="gap"):
         span_parallel_v0.parallel_env(gap_range=(1, 30))
+
+
+def test_a_structure_built_jointly_equals_the_same_built_turn_by_turn():
+    import gymnasium as gym
+
+    from sb3_span.envs.polygons import check_structure
+
+    par = span_parallel_v0.parallel_env(invalid_action="raise")
+    par.reset(seed=0, options={"gap": 2})
+    par.step({"arm_0": placement_action(par, hexagon_offset(6.5, 1)), "arm_1": placement_action(par, hexagon_offset(9.5, 1))})
+    par.step({"arm_0": par.keep_holding, "arm_1": placement_action(par, hexagon_offset(8, 2))})
+    joint = par.export_structure()
+
+    cen = gym.make("Span-Easy-v0", invalid_action="raise")
+    cen.reset(seed=0, options={"gap": 2})
+    task = cen.unwrapped.task
+    for cx, row in ((6.5, 1), (9.5, 1), (8, 2)):
+        t = task.block_types.index("hexagon")
+        action = next(int(a) for a in np.flatnonzero(cen.unwrapped.action_masks())
+                      if task.placement(int(a) % task.n_sub) == (t, hexagon_offset(cx, row)))
+        *_, info = cen.step(action)
+    assert info["is_success"]
+    turn_by_turn = cen.unwrapped.export_structure()
+    shapes = lambda d: sorted(tuple(map(tuple, b["vertices"])) for b in d["blocks"])  # noqa: E731
+    assert shapes(joint) == shapes(turn_by_turn)
+    assert check_structure(joint)["stable"] is check_structure(turn_by_turn)["stable"] is True

@@ -3,7 +3,8 @@
 Reads ``<folder>/<algo>/<env>_<id>/*.monitor.csv`` (episodes with their ``is_success`` and ``gap``, which
 our hyperparameter files ask the Monitor to record), computes the paper's moving average
 ``s <- 0.99 s + 0.01 [success]`` per difficulty category against environment steps, and writes a PNG.
-Several ``--algo`` / ``--exp-id`` runs are drawn into the same axes. rl-zoo's own ``plot_train`` still works
+Every run of an algorithm (one per seed) enters its curve: the line is the mean over runs and the shaded
+band spans their minimum to maximum, as in the paper's Figure 10. Several ``--algo`` share the axes. rl-zoo's own ``plot_train`` still works
 on the same folders for rewards.
 """
 
@@ -51,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algo", nargs="+", default=["sacd"], help="one or more algorithms")
     p.add_argument("--env", default="Span-Easy-v0")
     p.add_argument("-f", "--folder", default="logs")
-    p.add_argument("--exp-id", type=int, default=0, help="0: latest run of each algo")
+    p.add_argument("--exp-ids", type=int, nargs="+", help="runs to use (default: every <env>_<id> run of each algo)")
     p.add_argument("--ema", type=float, default=0.01)
     p.add_argument("-o", "--output", type=Path, default=Path("success_rate.png"))
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
@@ -60,8 +61,6 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from rl_zoo3.utils import get_latest_run_id
-
     import sb3_span  # noqa: F401
 
     try:
@@ -73,16 +72,24 @@ def main(argv: list[str] | None = None) -> int:
     categories = {c: r for c, r in task.categories.items() if r[0] <= hi and r[1] >= lo}  # those this env plays
     fig, axes = plt.subplots(1, len(categories), figsize=(4.5 * len(categories), 3.4), squeeze=False)
     for algo in args.algo:
-        exp_id = args.exp_id or get_latest_run_id(str(Path(args.folder) / algo), args.env)
-        run_dir = Path(args.folder) / algo / f"{args.env}_{exp_id}"
+        base = Path(args.folder) / algo
+        ids = args.exp_ids or sorted(int(d.name.rsplit("_", 1)[1]) for d in base.glob(f"{args.env}_*") if d.is_dir())
         try:
-            episodes = load_episodes(run_dir)
+            if not ids:
+                raise ValueError(f"no runs of {algo} on {args.env} in {base}")
+            runs = [load_episodes(base / f"{args.env}_{i}") for i in ids]
         except (ValueError, FileNotFoundError) as exc:
             print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
             return 2
         for ax, (cat, rng) in zip(axes[0], categories.items()):
-            x, y = success_ema(episodes, rng, args.ema)
-            ax.plot(x, y, label=f"{algo} (run {exp_id})")
+            curves = [success_ema(ep, rng, args.ema) for ep in runs]
+            curves = [(x, y) for x, y in curves if len(x)]
+            if not curves:
+                continue
+            grid = np.linspace(0, min(x[-1] for x, _ in curves), 200)
+            ys = np.stack([np.interp(grid, x, y) for x, y in curves])
+            line, = ax.plot(grid, ys.mean(0), label=f"{algo} ({len(curves)} run{'s' * (len(curves) > 1)})")
+            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.25)
             ax.set_title(f"{cat}: gaps {rng[0]}-{rng[1]}")
     for ax in axes[0]:
         ax.set_xlabel("environment steps")
