@@ -186,6 +186,23 @@ class Structure:
         s = shape.sides_by_k[k_new][i_new]
         return target[0] - s.cell[0], target[1] - s.cell[1]
 
+    def place_against(self, support: int, k_new: int, i_sup: int, shape: BlockShape | str, i_new: int, arm: int) -> int:
+        """Place ``shape`` with its side ``i_new`` of orientation ``k_new`` against side ``i_sup`` of orientation
+        ``(k_new + 3) % 6`` of piece ``support``; raises ValueError naming any side that does not exist."""
+        shape = block_shape(shape) if isinstance(shape, str) else shape
+        if not 0 <= support < len(self.pieces):
+            raise ValueError(f"support piece {support!r} does not exist; pieces are 0..{len(self.pieces) - 1}")
+        if k_new not in range(6):
+            raise ValueError(f"side orientation k={k_new!r} is not allowed; allowed: 0..5")
+        k_sup = lt.mating_orientation(k_new)
+        n_sup = len(self.pieces[support].shape.sides_by_k[k_sup])
+        if not 0 <= i_sup < n_sup:
+            raise ValueError(f"piece {support} has {n_sup} side(s) of orientation k{k_sup}: i_sup={i_sup!r} must be in 0..{n_sup - 1}")
+        n_new = len(shape.sides_by_k[k_new])
+        if not 0 <= i_new < n_new:
+            raise ValueError(f"a {shape.name} has {n_new} side(s) of orientation k{k_new}: i_new={i_new!r} must be in 0..{n_new - 1}")
+        return self.place(shape, self.relative_offset(support, k_new, i_sup, shape, i_new), arm)
+
     def fits(self, shape: BlockShape, offset: tuple[int, int]) -> bool:
         """True if ``shape`` at ``offset`` is on the grid and overlaps nothing."""
         c = shape.cell_array + np.array([offset[0], offset[1], 0])

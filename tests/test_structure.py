@@ -161,3 +161,20 @@ def test_incremental_lp_agrees_with_fresh_solves(seed, hourglass):
         verdict = asm.check().stable
         assert check_linprog(*asm.model.matrix()).stable is verdict
         assert check_structure(asm.export())["stable"] is verdict
+
+
+def test_place_against_names_sides_that_do_not_exist():
+    s = Structure(15, 8)
+    s.add_ground(6, 0)
+    idx = s.place_against(0, 0, 1, "hexagon", 0, arm=0)
+    assert s.pieces[idx].offset == (4, 1)
+    with pytest.raises(ValueError, match=r"6 side\(s\) of orientation k3: i_sup=6 must be in 0..5"):
+        s.place_against(0, 0, 6, "hexagon", 0, arm=1)
+    with pytest.raises(ValueError, match=r"a hexagon has 1 side\(s\) of orientation k1: i_new=1"):
+        s.place_against(1, 1, 0, "hexagon", 1, arm=1)
+    with pytest.raises(ValueError, match="k=7"):
+        s.place_against(1, 7, 0, "hexagon", 0, arm=1)
+    with pytest.raises(ValueError, match="support piece 9 does not exist"):
+        s.place_against(9, 0, 0, "hexagon", 0, arm=1)
+    with pytest.raises(ValueError, match="leaves the 15x8 grid"):
+        s.place_against(0, 0, 5, "hexagon", 0, arm=1)  # the base's leftmost top side: the hexagon sticks out
