@@ -1,10 +1,16 @@
-"""Experiment harnesses of the paper, at a budget you choose: ``python -m sb3_span.zoo.experiments exp1``.
+"""Experiment harnesses of the paper, at a budget you choose: ``python -m sb3_span.zoo.experiments exp1|exp2``.
 
 ``exp1`` (the paper's section 4.1, Figure 6): centralised SACD (one agent, both arms, ``Span-v0`` rules) vs
 decentralised SACD (one independent SACD per arm, ``span_parallel_v0``), hexagons, any support, gaps 1-5,
 categories easy (1-2) and hard (3-5). Both runs go through ``sb3-span-train`` (rl-zoo layout in
 ``--log-folder``); the harness then draws the success-rate EMA per category against environment steps and
 writes a Markdown table with the final EMAs and greedy success per gap (``--out``).
+
+``exp2`` (section 4.2, Figures 10 and 14): each of ``--algos`` (default sacd, a2c_mask, ppo_mask) on
+``SpanHourglass-v0`` (hexagons and hourglasses, last-block rule, gaps 1-19) for each of ``--seeds``, with
+checkpoints every ``--save-freq`` steps so a run can be continued (``sb3-span-train -i``); then greedy
+success per category over ``--episodes-per-gap`` episodes per gap, the Figure-14 robustness test (success
+when the first action is forced to each legal non-greedy choice) and the success curves (``sb3-span-plot``).
 """
 
 from __future__ import annotations
@@ -49,7 +55,11 @@ def _decentralised(args) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("experiment", choices=["exp1"])
+    p.add_argument("experiment", choices=["exp1", "exp2"])
+    p.add_argument("--algos", nargs="+", default=["sacd", "a2c_mask", "ppo_mask"], help="exp2: algorithms")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="exp2: seeds")
+    p.add_argument("--episodes-per-gap", type=int, default=50, help="exp2: greedy episodes per gap")
+    p.add_argument("--save-freq", type=int, default=10_000, help="exp2: checkpoint frequency")
     p.add_argument("-n", "--n-timesteps", type=int, default=20_000, help="env steps per setup")
     p.add_argument("--learning-starts", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
@@ -59,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
+    if args.experiment == "exp2":
+        return _exp2(args)
     central = _centralised(args)
     decentral = _decentralised(args)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -109,6 +121,56 @@ def _report(central: Path, decentral: Path, args) -> str:
         per_gap = " ".join(f"{int(greedy[g])}" for g in range(1, 6))
         lines.append(f"| {name} | {final[(name, 'easy')]:.2f} | {final[(name, 'hard')]:.2f} | {per_gap} |")
     return "\n".join(lines) + "\n"
+
+
+def _exp2(args) -> int:
+    import gymnasium as gym
+    from rl_zoo3.utils import get_latest_run_id
+
+    from sb3_span.zoo import plot, train
+    from sb3_span.zoo.algos import algorithm_classes
+    from sb3_span.zoo.evaluation import greedy_episode
+
+    env_id = "SpanHourglass-v0"
+    args.out.mkdir(parents=True, exist_ok=True)
+    lines = [f"Budget: {args.n_timesteps} env steps per run; {args.episodes_per_gap} greedy episodes per gap.", "",
+             "| algo | seed | easy | intermediate | hard | extreme | forced first action (Fig. 14) |", "|---|---|---|---|---|---|---|"]
+    for algo in args.algos:
+        for seed in args.seeds:
+            rc = train.main(["--algo", algo, "--env", env_id, "-n", str(args.n_timesteps), "--seed", str(seed),
+                             "-f", args.log_folder, "--eval-freq", "-1", "--save-freq", str(args.save_freq),
+                             "--num-threads", "1", "--log-interval", "-1"])
+            if rc:
+                return rc
+            base = Path(args.log_folder) / algo
+            run = base / f"{env_id}_{get_latest_run_id(str(base), env_id)}"
+            model = algorithm_classes()[algo].load(run / f"{env_id}.zip")
+            env = gym.make(env_id)
+            task = env.unwrapped.task
+            per_cat = {c: [] for c in task.categories}
+            for gap in range(task.gap_range[0], task.gap_range[1] + 1):
+                for k in range(args.episodes_per_gap):
+                    per_cat[task.category(gap)].append(greedy_episode(model, env, gap, seed=k)["is_success"])
+            robust = _forced_first_action(model, env, greedy_episode)
+            cells = " | ".join(f"{np.mean(per_cat[c]):.2f}" for c in ("easy", "intermediate", "hard", "extreme"))
+            lines.append(f"| {algo} | {seed} | {cells} | {robust:.2f} |")
+    plot.main(["--algo", *args.algos, "--env", env_id, "-f", args.log_folder, "-o", str(args.out / "success_rate.png")])
+    (args.out / "results.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+def _forced_first_action(model, env, greedy_episode, gaps=(8, 10, 14)) -> float:
+    """Success rate over episodes whose first action is forced to each legal non-greedy choice (Figure 14)."""
+    results = []
+    for gap in gaps:
+        obs, _ = env.reset(seed=0, options={"gap": gap})
+        mask = env.unwrapped.action_masks()
+        greedy, _ = model.predict(obs, deterministic=True, action_masks=mask)
+        for a in np.flatnonzero(mask):
+            if int(a) != int(np.asarray(greedy).reshape(-1)[0]):
+                results.append(greedy_episode(model, env, gap, seed=0, first_action=int(a))["is_success"])
+    return float(np.mean(results)) if results else float("nan")
 
 
 def _marl_episodes(run: Path) -> np.ndarray:
