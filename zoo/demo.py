@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"== training {args.algo} on {args.env} for {args.n_timesteps} steps (logs in {args.log_folder}/, "
           f"TensorBoard in tensorboard/) ==", flush=True)
     rc = train.main(["--algo", args.algo, "--env", args.env, "-n", str(args.n_timesteps), "--seed", str(args.seed),
-                     "-f", args.log_folder, "--eval-freq", "-1", "--num-threads", "1", "--log-interval", "-1"])
+                     "-f", args.log_folder, "--eval-freq", "-1", "--num-threads", "1", "--log-interval", "-1", "-P"])
     if rc:
         return rc
     print(f"== what it built: greedy episodes on every gap ==", flush=True)
