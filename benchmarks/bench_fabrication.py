@@ -50,7 +50,7 @@ def full_runs(backends: list[str], quick: bool) -> None:
     """Whole structures with the hold protocol (default settings unless --quick)."""
     settings = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0) if quick else {}
     print("full runs: structure, backend, s per placed block, planning s, simulated s, final stood")
-    for name in ("example_arch.json", "example_column.json"):
+    for name in ("example_arch.json", "example_column.json", "arch_gap5.json"):
         for backend in backends:
             rep = Fabricator(DATA / name, settings=FabricationSettings(planner=backend, **settings),
                              lp_check=None).run()

@@ -16,6 +16,8 @@ from sb3_span.envs.fabrication.structure import down_triangle, hexagon, load_str
 
 H = math.sqrt(3) / 2
 DATA = Path(__file__).resolve().parents[1] / "envs" / "fabrication" / "data"
+#: the simulator's exact planner's design for gap 5 (``plan("Span-v0", 5).structure``): five hexagons
+ARCH = DATA / "arch_gap5.json"
 HOURGLASS_0 = [[-0.5, 0], [0.5, 0], [1.5, 0], [1.0, H], [1.5, 2 * H], [0.5, 2 * H], [-0.5, 2 * H], [0.0, H]]
 
 
@@ -84,6 +86,25 @@ def test_example_files_parse() -> None:
     assert [b.kind for b in arch.blocks] == ["hexagon"] and len(arch.ground) == 4
     column = load_structure(DATA / "example_column.json")
     assert [b.arm for b in column.blocks] == [0, 1, 0]
+    arch = load_structure(ARCH)
+    assert [b.arm for b in arch.blocks] == [0, 1, 0, 1, 0] and len(arch.ground) == 10
+    assert [b.support for b in arch.blocks] == ["free"] * 5
+
+
+def test_lp_hold_force_of_the_arch_pushes_block_2_into_block_1() -> None:
+    # after arm 1 lets go of block 1, it lies between two parallel 60° faces: only a push from block 2 holds it
+    from sb3_span.envs.fabrication.holds import lp_hold_force, partial_structure
+
+    raw = json.loads(ARCH.read_text())
+    hf = lp_hold_force(partial_structure(raw, (0, 1, 2), [2]), 2)
+    assert hf.stable and hf.mu == pytest.approx(0.42)  # the default 40 % friction reserve
+    force, torque = hf.world(1.9115, 0.05)
+    assert force[0] > 0.5 and force[2] > 0.5 and force[1] == 0  # up and to the right, into block 1
+    assert np.linalg.norm(force) < 1.9115 * 1.5 and not np.any(torque)
+    free = lp_hold_force(partial_structure(raw, range(5), [4]), 4)
+    assert free.stable and not any(free.force_lp)  # the finished arch needs no hold
+    with pytest.raises(ValueError, match="not exactly one block marked 'held'"):
+        lp_hold_force(partial_structure(raw, (0, 1), [1]), 2)
 
 
 @pytest.mark.parametrize("mutate, message", [
@@ -276,6 +297,45 @@ def test_block_inertia_and_hourglass_waist(tmp_path: Path) -> None:
     c.disconnect()
 
 
+def _arch_after_step_3_release(hold: str) -> tuple[dict, float, float]:
+    """Blocks 0-2 of the arch at their designed poses, no arms: block 2 held, then block 1 let go.
+
+    :return: the measurement 2 s after the release, block 2's hold force (N) just before it, block weight (N)
+    """
+    from sb3_span.envs.fabrication.cell import Cell
+    from sb3_span.envs.fabrication.holds import lp_hold_force, partial_structure
+    from sb3_span.envs.fabrication.report import measure
+
+    structure = load_structure(ARCH)
+    with Cell(structure, CellConfig()) as cell:
+        for order in (0, 1, 2):
+            spec = cell.specs[order]
+            cell.spawn_block(order, spec.position, spec.orientation)
+        sim, bodies = cell.sim, cell.blocks["sim"]
+        targets = {o: (cell.specs[o].position, cell.specs[o].orientation) for o in bodies}
+        holds = {o: Suction.fixed_to_world(sim, bodies[o]) for o in (1, 2)}
+        cell.before_step.append(holds[2].apply)
+        weight = cell.specs[2].mass * 9.81
+        if hold == "press":
+            hf = lp_hold_force(partial_structure(structure.raw, (0, 1, 2), [2]), 2)
+            holds[2].press(*hf.world(weight, cell.cfg.scale), ramp_steps=200)
+        cell.step(0.2)
+        pushed = np.array(holds[2].wrench().force)
+        holds[1].release()
+        cell.step(2.0)
+        return measure(sim, bodies, targets, 3e-3, 0.02), pushed, weight
+
+
+def test_arch_state_needs_the_lp_push_not_a_stiff_hold() -> None:
+    # the cause of "step 3 did not stand": a stiff position hold carries block 2's weight and nothing more
+    rigid, pushed, weight = _arch_after_step_3_release("rigid")
+    np.testing.assert_allclose(pushed, (0, 0, -weight), atol=0.01 * weight)  # its weight: no push on block 1
+    assert rigid["displacement_m"][1] > 0.02 and not rigid["stood"]  # block 1 slides down its 60° face
+    pressed, pushed, _ = _arch_after_step_3_release("press")
+    assert pushed[0] < -0.5  # the reaction of pushing block 2 towards +x, into block 1
+    assert pressed["stood"] and pressed["max_displacement_m"] < 2e-3
+
+
 def test_suction_holds_with_weight_and_drops_when_overloaded(tmp_path: Path) -> None:
     client = connect()
     client.setGravity(0, 0, -9.81)
@@ -348,6 +408,35 @@ def test_alternating_arms_release_then_place() -> None:
     assert s2["after_release"]["stood"] and set(s2["hold_wrench"]) == {"0", "1"}
 
 
+def test_arch_gap5_every_step_and_the_arch_stand() -> None:
+    rep = fabricate(ARCH, settings=FabricationSettings(planner="rrt", **FAST))
+    assert rep["completed"] and rep["error"] is None and rep["n_placed"] == 5
+    assert [st["stood"] for st in rep["steps"]] == [True] * 5
+    assert rep["final_stood"] and rep["lp_stable"] is True and rep["agrees_with_lp"] is True
+    assert rep["holds"]["mode"] == "press"
+    assert [st["arm"] for st in rep["steps"]] == [0, 1, 0, 1, 0]
+    assert [st["released"] for st in rep["steps"]] == [None, None, 0, 1, 2]
+    for st in rep["steps"][2:]:  # each release: the other arm first takes up the LP's hold
+        press = st["press"]
+        assert press["applied"] and press["lp_stable"] and press["arm"] == 1 - st["arm"]
+        assert st["after_release"]["stood"]
+    step3 = rep["steps"][3]
+    assert step3["press"]["order"] == 2 and step3["press"]["force_N"][0] > 0.5  # block 2 pushed into block 1
+    assert step3["hold_wrench"]["0"]["mode"] == "press" and step3["hold_wrench"]["1"]["mode"] == "rigid"
+    assert any("arm 0 took up the LP's hold on block 2" in note for note in rep["notes"])
+
+
+def test_arch_gap5_with_rigid_holds_collapses_at_step_3() -> None:
+    # the earlier behaviour, kept as hold="rigid": the LP-stable state after the release falls
+    rep = Fabricator(ARCH, settings=FabricationSettings(planner="rrt", hold="rigid", **FAST)).run()
+    assert [st["stood"] for st in rep["steps"]] == [True, True, True, False]
+    step3 = rep["steps"][3]
+    assert step3["after_release"]["max_displacement_m"] > 0.02  # block 1 slid down its 60° face
+    assert step3["press"]["lp_stable"] is True and step3["press"]["applied"] is False
+    assert rep["error"].startswith("step 3 did not stand") and not rep["final_stood"]
+    assert any("the difference is the hold model" in note for note in rep["notes"])
+
+
 @pytest.mark.parametrize("make", [hourglass_on_ground, hourglass_in_notch])
 def test_hourglass_stands(make) -> None:
     rep = Fabricator(make(), settings=FabricationSettings(planner="rrt", **FAST), lp_check=None).run()
@@ -359,6 +448,10 @@ def test_bad_cell_and_settings_values() -> None:
         CellConfig(scale=0.0)
     with pytest.raises(ValueError, match="joint_speed = -1 is not allowed"):
         FabricationSettings(joint_speed=-1)
+    with pytest.raises(ValueError, match=r"hold = 'soft' is not allowed; use one of \['press', 'rigid'\]"):
+        FabricationSettings(hold="soft")
+    with pytest.raises(ValueError, match="friction_reserve = 1.0 is not allowed"):
+        FabricationSettings(friction_reserve=1.0)
 
 
 # -- command line --------------------------------------------------------------------------------------------

@@ -28,6 +28,8 @@ _LAZY = {
     "plan": "planner",
     "PlanningError": "planner",
     "Suction": "suction",
+    "lp_hold_force": "holds",
+    "HoldForce": "holds",
     "load_structure": "structure",
     "parse_structure": "structure",
     "Structure": "structure",

@@ -7,6 +7,18 @@ with only the other arm holding, (2) picks the new block at its pick station,
 build plane along the prism axis, and (5) holds it while the physics runs.
 At the end both arms release and the structure settles alone. The report
 compares the physics verdict with the LP's.
+
+Holds. An arm holds its block rigidly while it carries and places it. Before
+one arm lets go, the other arm's hold becomes the LP's hold (``hold="press"``,
+the default): the force that the stability LP needs from that arm for the
+state after the release, applied through soft springs
+(:meth:`Suction.press <sb3_span.envs.fabrication.suction.Suction.press>`).
+Meanwhile the releasing arm lowers its block onto the structure (its hold
+ramps to zero) instead of dropping it across the placing clearance.
+The LP models a hold as a force it may choose, so some LP-stable states rely
+on the holding arm pushing its block into the structure. A stiff position hold
+does not push (``hold="rigid"``, the earlier behaviour; see
+:mod:`sb3_span.envs.fabrication.holds` for the 5-hexagon arch that needs it).
 """
 
 from __future__ import annotations
@@ -19,13 +31,16 @@ from typing import Any, Mapping
 import numpy as np
 
 from sb3_span.envs.fabrication.cell import Cell, CellConfig, pick_station
+from sb3_span.envs.fabrication.holds import FRICTION_RESERVE, lp_hold_force, partial_structure, released
 from sb3_span.envs.fabrication.ik import tcp_pose
 from sb3_span.envs.fabrication.motion import ArmMotion, Pose, pick_orientations, place_orientations
 from sb3_span.envs.fabrication.planner import PlanningError, resolve_backend
 from sb3_span.envs.fabrication.report import LPCheck, default_lp_check, lp_verdict, measure
 from sb3_span.envs.fabrication.structure import Structure, load_structure, parse_structure
+from sb3_span.envs.fabrication.suction import GRAVITY
 
 _USE_DEFAULT: Any = object()
+HOLD_MODES = ("press", "rigid")
 
 
 @dataclass(frozen=True)
@@ -47,6 +62,11 @@ class FabricationSettings:
     :param stop_on_failure: stop at the first step that does not stand (the env ends the episode there)
     :param frame_every: capture a frame every n executed path states (0: only at checkpoints)
     :param image_size: (width, height) of rendered frames
+    :param hold: ``"press"``: before an arm lets go, the other arm applies the LP's hold for the state after
+        the release (a force-controlled hold); ``"rigid"``: every hold stays a stiff position hold
+    :param press_stiffness: spring (N/m) of a pressing hold about its starting pose; soft, like a bellows cup
+    :param press_s: simulated seconds of pressing before the other arm lets go
+    :param friction_reserve: μ is reduced by this fraction when the press force is chosen
     """
 
     settle_s: float = 1.0
@@ -64,14 +84,22 @@ class FabricationSettings:
     stop_on_failure: bool = True
     frame_every: int = 0
     image_size: tuple[int, int] = (160, 120)
+    hold: str = "press"
+    press_stiffness: float = 300.0
+    press_s: float = 0.2
+    friction_reserve: float = FRICTION_RESERVE
 
     def __post_init__(self) -> None:
         for name in ("dt", "joint_speed", "approach", "plan_time", "displacement_tol", "rotation_tol"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be > 0")
-        for name in ("settle_s", "hold_s", "final_s"):
+        for name in ("settle_s", "hold_s", "final_s", "press_s", "press_stiffness"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be >= 0")
+        if not 0 <= self.friction_reserve < 1:
+            raise ValueError(f"friction_reserve = {self.friction_reserve!r} is not allowed: it must be in [0, 1)")
+        if self.hold not in HOLD_MODES:
+            raise ValueError(f"hold = {self.hold!r} is not allowed; use one of {list(HOLD_MODES)}")
         resolve_backend(self.planner)
 
 
@@ -110,6 +138,7 @@ class Fabricator:
                                    on_state=self._on_state) for a in (0, 1)]
             self.holding: dict[int, int | None] = {0: None, 1: None}
             self._states = 0
+            self._press_time = 0.0
             steps, error = self._build()
             final = self._final()
             report = self._report(steps, final, error, time.perf_counter() - t0)
@@ -124,7 +153,7 @@ class Fabricator:
                                    "type": block.kind, "arm": block.arm, "support": block.support}
             try:
                 rec["released"] = self.holding[block.arm]
-                rec["after_release"] = self._release(block.arm)
+                rec["after_release"], rec["press"] = self._release(block.arm)
                 self._pick_and_place(order, block.arm)
                 self.cell.step(self.settings.hold_s)
                 rec["after_hold"] = self._measure()
@@ -142,12 +171,16 @@ class Fabricator:
                 return steps, f"step {order} did not stand; later steps were not executed"
         return steps, None
 
-    def _release(self, arm: int) -> dict[str, Any] | None:
-        """Release the arm's block, back the tool off and let the structure settle."""
+    def _release(self, arm: int) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+        """Release the arm's block, back the tool off and let the structure settle.
+
+        :return: the measurement after settling, and the other arm's press (None if it holds nothing)
+        """
         motion = self.arms[arm]
         order = self.holding[arm]
         if order is None:
-            return None
+            return None, None
+        press = self._handover(arm)
         motion.suction.release()
         motion.carried = None
         self.holding[arm] = None
@@ -156,7 +189,59 @@ class Fabricator:
         motion.execute(motion.line(motion.q, retreat, motion.checker(0.001, ignore=[order])))
         motion.suction.restore_contacts()
         self.cell.step(self.settings.settle_s)
-        return self._measure()
+        return self._measure(), press
+
+    def _handover(self, arm: int) -> dict[str, Any] | None:
+        """Before ``arm`` lets go: the other arm takes up the LP's hold and ``arm`` unloads its block.
+
+        With ``hold="press"`` both wrenches ramp over ``press_s``: ``arm`` lowers its block onto the
+        structure (its hold goes to zero) instead of dropping it across the 0.2 mm placing clearance.
+        With ``hold="rigid"`` the arm lets go at once.
+
+        :return: the other arm's press record (None if it holds nothing)
+        """
+        rec = self._press(1 - arm)
+        s, cup = self.settings, self.arms[arm].suction
+        if s.hold == "press" and cup.holding:
+            cup.press(np.zeros(3), np.zeros(3), s.press_stiffness, ramp_steps=self._ramp_steps())
+            self.cell.step(s.press_s)
+            self._press_time += s.press_s
+        return rec
+
+    def _ramp_steps(self) -> int:
+        return int(round(self.settings.press_s / self.settings.dt))
+
+    def _press(self, arm: int) -> dict[str, Any] | None:
+        """Before the other arm lets go: the LP's hold on ``arm``'s block for the state after that release.
+
+        With ``hold="press"`` the arm then ramps to it over ``press_s`` (force-controlled hold; a press
+        already on is given the new force); :meth:`_handover` steps the physics. The record keeps the LP's
+        verdict of that state and the force either way.
+        """
+        order = self.holding[arm]
+        if order is None:
+            return None
+        s = self.settings
+        rec: dict[str, Any] = {"arm": arm, "order": order, "applied": False}
+        state = partial_structure(self.structure.raw, sorted(self.cell.blocks["sim"]), [order])
+        try:
+            hf = lp_hold_force(state, order, s.friction_reserve)
+        except Exception as exc:  # the press is optional physics; the run goes on with a rigid hold
+            rec.update(lp_stable=None, error=f"LP hold force unavailable ({type(exc).__name__}: {exc}); "
+                                             "the hold stayed rigid")
+            return rec
+        rec["lp_stable"] = hf.stable
+        if not hf.stable:
+            rec["error"] = "the LP says the state after the release does not stand; the hold stayed rigid"
+            return rec
+        force, torque = hf.world(self.cell.specs[order].mass * GRAVITY, self.cfg.scale)
+        rec.update(lp_hold=[round(v, 5) for v in hf.force_lp], lp_mu=round(hf.mu, 4),
+                   force_N=[round(float(v), 4) for v in force], torque_Nm=[round(float(v), 5) for v in torque],
+                   block_weight_N=round(self.cell.specs[order].mass * GRAVITY, 4))
+        if s.hold == "press":
+            self.arms[arm].suction.press(force, torque, s.press_stiffness, ramp_steps=self._ramp_steps())
+            rec["applied"] = True
+        return rec
 
     def _pick_and_place(self, order: int, arm: int) -> None:
         motion, spec, c = self.arms[arm], self.cell.specs[order], self.cell.plan
@@ -217,11 +302,13 @@ class Fabricator:
 
     def _final(self) -> dict[str, Any]:
         """Both arms release and back off; the structure settles alone."""
+        self.final_press = None
         for arm in (0, 1):
             order = self.holding[arm]
             if order is None:
                 continue
             motion = self.arms[arm]
+            self.final_press = self._handover(arm) or self.final_press
             motion.suction.release()
             motion.carried = None
             self.holding[arm] = None
@@ -249,7 +336,8 @@ class Fabricator:
             w = self.arms[arm].suction.wrench()
             if w is not None:
                 order = self.holding[arm]
-                out[str(arm)] = {"order": order, "force_N": [round(f, 4) for f in w.force],
+                out[str(arm)] = {"order": order, "mode": self.arms[arm].suction.mode,
+                                 "force_N": [round(f, 4) for f in w.force],
                                  "torque_Nm": [round(m, 5) for m in w.torque],
                                  "block_weight_N": round(self.cell.specs[order].mass * 9.81, 4),
                                  "limit_N": round(self.arms[arm].suction.max_force, 3)}
@@ -269,7 +357,8 @@ class Fabricator:
         s, cfg = self.settings, self.cfg
         completed = error is None and len(steps) == len(self.structure.blocks)
         final_stood = bool(completed and final["stood"])
-        lp, lp_error = lp_verdict(self.structure.raw, self.lp_check)
+        # the final measurement is taken after both arms let go: judge the released structure
+        lp, lp_error = lp_verdict(released(self.structure.raw), self.lp_check)
         stats = [m.stats for m in self.arms]
         placed = sum(1 for st in steps if "error" not in st)
         return {
@@ -283,6 +372,10 @@ class Fabricator:
             "lp_stable": lp,
             "lp_error": lp_error,
             "agrees_with_lp": None if lp is None or not completed else lp == final_stood,
+            "final_press": self.final_press,
+            "holds": {"mode": s.hold, "press_stiffness_N_m": s.press_stiffness, "press_s": s.press_s,
+                      "friction_reserve": s.friction_reserve},
+            "notes": self._notes(steps, error),
             "thresholds": {"displacement_m": s.displacement_tol, "rotation_rad": s.rotation_tol},
             "scale_m": cfg.scale,
             "depth_m": cfg.depth,
@@ -308,7 +401,42 @@ class Fabricator:
         s = self.settings
         releases = sum(1 for st in steps if st.get("after_release") is not None)
         holds = sum(1 for st in steps if st.get("after_hold") is not None)
-        return releases * s.settle_s + holds * s.hold_s + s.final_s
+        return releases * s.settle_s + holds * s.hold_s + self._press_time + s.final_s
+
+    def _notes(self, steps: list[dict[str, Any]], error: str | None) -> list[str]:
+        """Plain-language remarks on how the physics relates to the LP (holds, held marks)."""
+        notes = []
+        held = [b.order for b in self.structure.blocks if b.support == "held"]
+        if held:
+            notes.append(f"the JSON marks blocks {held} as held; both arms let go at the end, so lp_stable is the "
+                         "LP verdict of the released structure")
+        if any((st.get("press") or {}).get("applied") for st in steps):
+            notes.append("hold='press': before each release the other arm took up the LP's hold, a force at its "
+                         "block's centroid, as the LP models holds. A stiff position hold (hold='rigid') pushes "
+                         "only on a block that moves into it, so a state that relies on the holding arm's push "
+                         "falls with it (docs/fabrication.md, 'Why the holding arm presses')")
+        for st in steps:
+            p = st.get("press")
+            if not p or "force_N" not in p:
+                continue
+            f = p["force_N"]
+            hold = (f"F = ({f[0]:+.2f}, {f[2]:+.2f}) N (x, z; block weight {p['block_weight_N']:.2f} N), the "
+                    f"smallest hold the LP needs for the state after the release (at mu = {p['lp_mu']})")
+            head = f"step {st['step']}: before arm {st['arm']} let go of block {st['released']}, "
+            if p["applied"]:
+                what = head + f"arm {p['arm']} took up the LP's hold on block {p['order']}: {hold}"
+                if not st.get("stood"):
+                    what += ("; the step did not stand although the arm applied the LP's hold: a disagreement "
+                             "between the physics and the LP")
+            else:
+                what = (head + f"the LP needs a hold on block {p['order']} from arm {p['arm']} of {hold}; with "
+                        "hold='rigid' the arm holds a position instead")
+                if not st.get("stood"):
+                    what += ("; the step did not stand although the LP says this state stands. A position hold "
+                             "pushes only on a block that moves into it, and this state needs the push: the "
+                             "difference is the hold model, not the LP (use hold='press')")
+            notes.append(what)
+        return notes
 
 
 def fabricate(structure: Structure | Mapping[str, Any] | str | Path, *, cell_config: CellConfig | None = None,

@@ -26,6 +26,8 @@ from sb3_span.envs.fabrication.geometry import (centroid, convex_parts, inset_co
 HULL_MARGIN = 0.001
 #: gap left between designed neighbours so that placing never starts in penetration (a kick)
 CLEARANCE = 2e-4
+#: spinning (torsional) friction per body, as a fraction of the lattice edge length (see create_prism)
+SPINNING_PER_EDGE = 0.1
 
 
 @dataclass(frozen=True)
@@ -165,8 +167,12 @@ def _orient_outward(verts: list[list[float]], idx: list[int]) -> list[int]:
 
 def create_prism(client: object, spec: PrismSpec, *, friction: float, rgba: tuple[float, ...],
                  mesh_dir: Path, position: tuple[float, float, float] | None = None,
-                 orientation: tuple[float, float, float, float] | None = None) -> int:
-    """Create the prism in ``client`` at its designed pose (or ``position``) and return the body id."""
+                 orientation: tuple[float, float, float, float] | None = None, spinning_friction: float = 0.0) -> int:
+    """Create the prism in ``client`` at its designed pose (or ``position``) and return the body id.
+
+    :param spinning_friction: Bullet's torsional friction (m: torque limit per newton of normal force); the
+        cell gives every prism :data:`SPINNING_PER_EDGE` × scale
+    """
     half = spec.depth / 2 - HULL_MARGIN
     polys = _collision_polys(spec, HULL_MARGIN)
     if len(polys) == 1:
@@ -178,7 +184,12 @@ def create_prism(client: object, spec: PrismSpec, *, friction: float, rgba: tupl
     pos = spec.position if position is None else position
     orn = spec.orientation if orientation is None else orientation
     body = client.createMultiBody(spec.mass, col, vis, basePosition=pos, baseOrientation=orn)
-    kwargs = dict(lateralFriction=friction, spinningFriction=0.0, rollingFriction=0.0, restitution=0.0)
+    # Friction anchors keep sticking contacts from drifting. Without them a hexagon clamped by friction
+    # between two parallel faces (the arch's voussoirs) spins about the face normal by about 1 mrad/s.
+    # Bullet's four contact points also give a face contact too little torsional friction when its in-plane
+    # friction is nearly used up; spinning friction adds it (docs/fabrication.md, "Friction").
+    kwargs = dict(lateralFriction=friction, spinningFriction=spinning_friction, rollingFriction=0.0,
+                  restitution=0.0, frictionAnchor=1)
     if spec.mass > 0:
         # the convex-hull inertia is 30-60 % too high: set the analytic one
         kwargs.update(localInertiaDiagonal=list(spec.inertia_diag),

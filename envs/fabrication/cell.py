@@ -19,10 +19,11 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
-from sb3_span.envs.fabrication.blocks import PlaneMap, block_friction, create_prism, prism_spec
+from sb3_span.envs.fabrication.blocks import SPINNING_PER_EDGE, PlaneMap, block_friction, create_prism, prism_spec
 from sb3_span.envs.fabrication.ik import set_joints
 from sb3_span.envs.fabrication.robot import ARM_JOINTS, load_gofa, write_urdf
 from sb3_span.envs.fabrication.structure import Structure, check_scale
@@ -113,6 +114,7 @@ class Cell:
     def __init__(self, structure: Structure, cfg: CellConfig, dt: float = 1e-3, solver_iterations: int = 100) -> None:
         self.cfg, self.structure = cfg, structure
         self.mu, self.friction = structure.mu, block_friction(structure.mu)
+        self.spinning = SPINNING_PER_EDGE * cfg.scale
         self.tmp = Path(tempfile.mkdtemp(prefix="sb3_span_fab_"))
         self.urdf = write_urdf(self.tmp)
         self.plane = self._plane_map(structure, cfg)
@@ -131,6 +133,8 @@ class Cell:
         for r in self.robots["sim"]:
             self.hold_joints(r, HOME_Q)
         self.blocks: dict[str, dict[int, int]] = {"sim": {}, "plan": {}}
+        #: called before every physics step (the force-controlled holds apply their wrench here)
+        self.before_step: list[Callable[[], None]] = []
 
     @staticmethod
     def _plane_map(structure: Structure, cfg: CellConfig) -> PlaneMap:
@@ -143,11 +147,13 @@ class Cell:
         col = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
         vis = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=(0.75, 0.68, 0.55, 1))
         table = client.createMultiBody(0, col, vis, basePosition=(0, 0, -half[2]))
-        client.changeDynamics(table, -1, lateralFriction=self.friction, restitution=0.0)
+        client.changeDynamics(table, -1, lateralFriction=self.friction, restitution=0.0, frictionAnchor=1,
+                              spinningFriction=self.spinning)
         bodies = [table]
         for g in self.structure.ground:
             spec = prism_spec(g.vertices, self.plane, self.cfg.density, static=True)
-            bodies.append(create_prism(client, spec, friction=self.friction, rgba=_GROUND_RGBA, mesh_dir=self.tmp))
+            bodies.append(create_prism(client, spec, friction=self.friction, rgba=_GROUND_RGBA, mesh_dir=self.tmp,
+                                       spinning_friction=self.spinning))
             bodies.append(self._pedestal(client, np.array([self.plane.point(v) for v in g.vertices])))
         return bodies
 
@@ -168,7 +174,8 @@ class Cell:
         for name, client in (("sim", self.sim), ("plan", self.plan)):
             s = spec if name == "sim" else dataclasses.replace(spec, mass=0.0)
             self.blocks[name][order] = create_prism(client, s, friction=self.friction, rgba=_ARM_RGBA[arm],
-                                                    mesh_dir=self.tmp, position=position, orientation=orientation)
+                                                    mesh_dir=self.tmp, position=position, orientation=orientation,
+                                                    spinning_friction=self.spinning)
         return self.blocks["sim"][order]
 
     def hold_joints(self, robot: int, q: tuple | np.ndarray) -> None:
@@ -184,10 +191,16 @@ class Cell:
             pos, orn = self.sim.getBasePositionAndOrientation(body)
             self.plan.resetBasePositionAndOrientation(self.blocks["plan"][order], pos, orn)
 
+    def step_once(self) -> None:
+        """One physics step, after the :attr:`before_step` hooks (external forces last one step only)."""
+        for hook in self.before_step:
+            hook()
+        self.sim.stepSimulation()
+
     def step(self, seconds: float) -> None:
         """Advance the physics by ``seconds`` of simulated time."""
         for _ in range(max(0, int(round(seconds / self.dt)))):
-            self.sim.stepSimulation()
+            self.step_once()
 
     def render(self, width: int = 160, height: int = 120) -> np.ndarray:
         """An RGB frame from the headless tiny renderer, looking at the build plane from the front."""

@@ -34,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", default="160x120", help="frame size WIDTHxHEIGHT (default 160x120)")
     p.add_argument("--frame-every", type=int, default=25, help="frame every n path states (default 25)")
     p.add_argument("--seed", type=int, default=0, help="seed of IK restarts and planners (default 0)")
+    p.add_argument("--holds", default="press", help="press (before one arm lets go, the other applies the "
+                   "LP's hold force) or rigid (stiff position holds throughout) (default press)")
     return p
 
 
@@ -58,7 +60,7 @@ def _run(args: argparse.Namespace) -> int:
 
     settings = FabricationSettings(settle_s=args.settle, hold_s=args.hold, final_s=args.final,
                                    joint_speed=args.speed, planner=args.planner, seed=args.seed,
-                                   frame_every=max(0, args.frame_every), image_size=size)
+                                   frame_every=max(0, args.frame_every), image_size=size, hold=args.holds)
     if importlib.util.find_spec("pybullet") is None:
         raise ValueError("pybullet is not installed: pip install 'sb3-span[fabrication]'")
     rep = fabricate(structure, cell_config=cfg, settings=settings, report=args.report, gif=args.gif,
@@ -67,7 +69,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
           f"{'stood' if rep['final_stood'] else 'did not stand'} "
           f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm); LP: {lp}; "
-          f"{rep['seconds_per_block']:.2f} s per block")
+          f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}")
     if rep["error"]:
         print(f"{PROG}: {rep['error']}", file=sys.stderr)
     return 1 if any("error" in st for st in rep["steps"]) else 0

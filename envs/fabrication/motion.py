@@ -85,6 +85,7 @@ class ArmMotion:
         self.robot, self.plan_robot = cell.robots["sim"][arm], cell.robots["plan"][arm]
         self.ik = IKSolver(cell.plan, self.plan_robot, seed=seed + 17 * arm)
         self.suction = Suction(cell.sim, self.robot)
+        cell.before_step.append(self.suction.apply)
         self.backend, self.plan_time, self.seed = backend, plan_time, seed + 101 * arm
         self.joint_speed, self.on_state = joint_speed, on_state
         self.q = np.array(HOME_Q)
@@ -153,7 +154,7 @@ class ArmMotion:
             self.suction.carry()
             n = max(1, int(math.ceil(float(np.max(np.abs(q - prev))) * steps_per_rad)))
             for _ in range(n):
-                c.sim.stepSimulation()
+                c.step_once()
             self.stats.sim_s += n * c.dt
             prev = q
             if self.on_state is not None:

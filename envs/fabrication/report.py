@@ -23,13 +23,23 @@ LPCheck = Callable[[Mapping[str, Any]], Any]
 
 def measure(sim: object, bodies: Mapping[int, int], targets: Mapping[int, tuple], displacement_tol: float,
             rotation_tol: float) -> dict[str, Any]:
-    """Per-block displacement (m) and rotation (rad) from the designed poses, and the verdict."""
-    disp, rot = [], []
+    """Per-block displacement (m) and rotation (rad) from the designed poses, and the verdict.
+
+    The verdict uses the whole rotation. It is also split into its in-plane part (about the prism axis,
+    world y: what the 2-D design and LP describe) and its out-of-plane part (tilting or spinning about
+    an axis in the build plane), reported for diagnosis only.
+    """
+    from sb3_span.envs.fabrication.suction import rotation_error
+
+    disp, rot, in_plane, out_plane = [], [], [], []
     for order in sorted(bodies):
         pos, orn = sim.getBasePositionAndOrientation(bodies[order])
         tpos, torn = targets[order]
         disp.append(float(np.linalg.norm(np.subtract(pos, tpos))))
         rot.append(orientation_error(orn, torn))
+        vec = rotation_error(torn, orn)
+        in_plane.append(abs(float(vec[1])))
+        out_plane.append(float(np.hypot(vec[0], vec[2])))
     max_d, max_r = max(disp, default=0.0), max(rot, default=0.0)
     return {
         "orders": sorted(bodies),
@@ -37,6 +47,8 @@ def measure(sim: object, bodies: Mapping[int, int], targets: Mapping[int, tuple]
         "rotation_rad": [round(r, 6) for r in rot],
         "max_displacement_m": round(max_d, 6),
         "max_rotation_rad": round(max_r, 6),
+        "max_in_plane_rotation_rad": round(max(in_plane, default=0.0), 6),
+        "max_out_of_plane_rotation_rad": round(max(out_plane, default=0.0), 6),
         "stood": bool(max_d <= displacement_tol and max_r <= rotation_tol),
     }
 
