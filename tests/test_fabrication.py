@@ -490,3 +490,116 @@ def test_cli_bad_input(tmp_path: Path, content: str | None, extra: list[str], me
     assert out.returncode == 2
     assert message in out.stderr and "Traceback" not in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+# -- LP verdict vs physics on hand-built lattice designs; collision-free two-arm gap-3 arch -------------------
+def _lattice(gap: int, *blocks: tuple[str, tuple[int, int]]) -> dict:
+    """A 7 x 5 lattice assembly (centred bases) with ``blocks`` placed in order, arms alternating, all released."""
+    from sb3_span.envs.assembly import Assembly
+
+    asm = Assembly(7, 5, gap)
+    for i, (kind, offset) in enumerate(blocks):
+        asm.place(kind, offset, i % 2, hold=False)
+    return asm.export()
+
+
+def _settle_alone(structure: dict, final_s: float = 1.0) -> dict:
+    """Physics only: every block spawned free at its designed pose, then ``final_s`` s of physics."""
+    from sb3_span.envs.fabrication.cell import Cell
+    from sb3_span.envs.fabrication.holds import released
+    from sb3_span.envs.fabrication.report import measure
+
+    with Cell(parse_structure(released(structure)), CellConfig()) as cell:
+        for order, spec in enumerate(cell.specs):
+            cell.spawn_block(order, spec.position, spec.orientation)
+        targets = {o: (cell.specs[o].position, cell.specs[o].orientation) for o in cell.blocks["sim"]}
+        cell.step(final_s)
+        return measure(cell.sim, cell.blocks["sim"], targets, 3e-3, 0.02)
+
+
+# left base x in [0, 3] (gap 1) or [0, 2] (gap 3), right base from x = 4 (gap 1) or 5 (gap 3); lattice units
+LP_STABLE = {
+    "hexagon_on_left_base": (1, ("hexagon", (2, 1))),
+    "hourglass_on_its_long_edge": (1, ("hourglass-0", (1, 0))),
+    "two_hexagons_stacked": (1, ("hexagon", (2, 1)), ("hexagon", (1, 3))),
+    "hexagon_and_hourglass_bridging_both_bases": (1, ("hexagon", (2, 1)), ("hourglass-0", (3, 0))),
+    "hourglass_and_tilted_hourglass_on_both_bases": (1, ("hourglass-0", (1, 0)), ("hourglass-120", (5, 0))),
+}
+LP_UNSTABLE = {
+    # an hourglass on its narrow end, centroid 0.25 beyond the base's end
+    "hourglass_60_on_narrow_end_beyond_left_base": (1, ("hourglass-60", (4, -1))),
+    "hourglass_120_on_narrow_end_beyond_right_base": (1, ("hourglass-120", (5, 0))),
+    "hourglass_60_beyond_short_base": (3, ("hourglass-60", (3, -1))),
+    # a hexagon resting on a single slanted (60°) face of a hexagon, its centroid beyond the base: cantilever
+    "hexagon_on_slanted_face_beyond_gap_1": (1, ("hexagon", (2, 1)), ("hexagon", (3, 2))),
+    "hexagon_on_slanted_face_beyond_gap_3": (3, ("hexagon", (1, 1)), ("hexagon", (2, 2))),
+    "hexagon_cantilevered_off_an_hourglass": (1, ("hourglass-0", (1, 0)), ("hexagon", (3, 1))),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LP_STABLE))
+def test_lp_stable_design_stands_in_pybullet(name: str) -> None:
+    from sb3_span.envs.polygons import check_structure
+
+    s = _lattice(*LP_STABLE[name])
+    assert check_structure(s)["stable"] is True
+    m = _settle_alone(s)
+    assert m["stood"] and m["max_displacement_m"] < 2e-3
+
+
+@pytest.mark.parametrize("name", sorted(LP_UNSTABLE))
+def test_lp_unstable_design_falls_in_pybullet(name: str) -> None:
+    from sb3_span.envs.polygons import check_structure
+
+    s = _lattice(*LP_UNSTABLE[name])
+    assert check_structure(s)["stable"] is False
+    m = _settle_alone(s)
+    assert not m["stood"]
+
+
+class _CollisionWatch(Fabricator):
+    """A run that records pybullet contact points between the two arms and between an arm and a block.
+
+    Checked after every executed path state (:meth:`Fabricator._on_state`) and every 10th physics step
+    (a :attr:`Cell.before_step` hook, which covers settling, holds and presses). The contact of an arm's
+    suction cup or tool flange with that arm's own current block (the one it picks, holds or has just let
+    go) is the grasp, not a collision.
+    """
+
+    def _on_state(self) -> None:
+        super()._on_state()
+        if not hasattr(self, "hits"):
+            self.hits, self.n_checks, self._k = [], 0, 0
+            self.cell.before_step.append(self._every)
+        self._check()
+
+    def _every(self) -> None:
+        self._k += 1
+        if self._k % 10 == 0:
+            self._check()
+
+    def _own(self, arm: int) -> int | None:
+        mine = [o for o in self.cell.blocks["sim"] if self.structure.blocks[o].arm == arm]
+        return max(mine) if mine else None
+
+    def _check(self) -> None:
+        sim, (r0, r1) = self.cell.sim, self.cell.robots["sim"]
+        self.n_checks += 1
+        self.hits += [("arm-arm", p[3], p[4], p[8]) for p in sim.getContactPoints(r0, r1)]
+        for arm, robot in enumerate((r0, r1)):
+            own = self._own(arm)
+            for order, body in self.cell.blocks["sim"].items():
+                for p in sim.getContactPoints(robot, body):
+                    if order == own and p[3] in (SUCTION_LINK, TCP_LINK):
+                        continue
+                    self.hits.append((f"arm {arm} - block {order}", p[3], p[4], p[8]))
+
+
+def test_two_arm_gap3_arch_has_no_arm_arm_or_arm_structure_collision() -> None:
+    from sb3_span.envs.planner import plan
+
+    fab = _CollisionWatch(plan("Span-v0", 3).structure, settings=FabricationSettings(planner="rrt", **FAST))
+    rep = fab.run()
+    assert rep["completed"] and rep["error"] is None and rep["final_stood"] and rep["lp_stable"] is True
+    assert fab.n_checks > 1000
+    assert fab.hits == []
