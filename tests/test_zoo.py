@@ -192,3 +192,27 @@ def test_stock_rl_zoo_accepts_our_envs(tmp_path):
               "-conf", conf, "-f", "logs", "--eval-freq", -1, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert (tmp_path / "logs" / "ppo" / "Span-Easy-v0_1" / "Span-Easy-v0.zip").exists()
+
+
+def test_stock_algorithms_evaluate_and_params_see_our_extractors(tmp_path):
+    conf = tmp_path / "ppo.yml"
+    conf.write_text("Span-Easy-v0:\n  n_timesteps: 256\n  policy: MultiInputPolicy\n  n_steps: 128\n  batch_size: 64\n")
+    out = run("sb3_span.zoo.train", "--algo", "ppo", "--env", "Span-Easy-v0", "-conf", conf, "-n", 256, "-f", "logs",
+              "--eval-freq", 128, "--eval-episodes", 1,
+              "-params", "policy_kwargs:dict(features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(n_channels=8, n_conv_layers=1, padding=1))",
+              cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]  # an unmasked stock algorithm is evaluated without masks
+
+
+def test_trial_id_converts_stored_parameters():
+    from sb3_span.zoo.algos import register
+
+    register()
+    import rl_zoo3.hyperparams_opt as opt
+
+    stored = {"one_minus_gamma": 0.05, "target_entropy_scale": 0.3, "learning_rate": 1e-3, "batch_size_pow": 6,
+              "buffer_size": 10_000, "learning_starts": 100, "tau": 0.01, "train_freq": 4, "net_arch": "small",
+              "cnn_channels": 16, "cnn_layers": 2}  # what a study stores as a trial's params
+    hp = opt.HYPERPARAMS_CONVERTER["sacd"](stored)
+    assert hp["gamma"] == 0.95 and hp["batch_size"] == 64 and hp["target_entropy"] == "auto_0.300"
+    assert hp["policy_kwargs"]["features_extractor_kwargs"]["n_channels"] == 16

@@ -83,8 +83,42 @@ def sample_ppo_mask_params(trial, n_actions: int, n_envs: int, additional_args: 
     }
 
 
-def _identity(params: dict[str, Any]) -> dict[str, Any]:
-    return dict(params)
+def _converter(sampler):
+    """Hyperparameters from a stored trial's raw parameters (``--trial-id``): replay the sampler on them."""
+
+    def convert(params: dict[str, Any]) -> dict[str, Any]:
+        import optuna
+
+        return sampler(optuna.trial.FixedTrial(dict(params)), 0, 1, {})
+
+    return convert
+
+
+def _accepts_masks(model) -> bool:
+    import inspect
+
+    return "action_masks" in inspect.signature(model.predict).parameters
+
+
+def mask_aware_evaluate_policy(model, env, *args, **kwargs):
+    """``evaluate_policy`` that passes action masks to models that take them (ours, MaskablePPO) and calls
+    SB3's plain version for the others (stock rl-zoo algorithms keep working)."""
+    from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable
+    from stable_baselines3.common.evaluation import evaluate_policy as plain
+
+    return (maskable if _accepts_masks(model) else plain)(model, env, *args, **kwargs)
+
+
+def mask_aware_eval_callback(*args, **kwargs):
+    """rl-zoo's ``EvalCallback``, masked when the model takes masks (decided when training starts)."""
+    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
+
+    class MaskAwareEvalCallback(MaskableEvalCallback):
+        def _init_callback(self) -> None:
+            super()._init_callback()
+            self.use_masking = _accepts_masks(self.model)
+
+    return MaskAwareEvalCallback(*args, **kwargs)
 
 
 def register() -> None:
@@ -97,8 +131,6 @@ def register() -> None:
     import rl_zoo3.exp_manager
     import rl_zoo3.hyperparams_opt as opt
     import stable_baselines3.common.callbacks as sb3_callbacks
-    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
-    from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable_evaluate_policy
 
     import sb3_span  # noqa: F401  (registers the env ids)
     from sb3_span.common import extractors
@@ -106,13 +138,19 @@ def register() -> None:
     rl_zoo3.ALGOS.update(algorithm_classes())  # one dict object shared by train, enjoy and exp_manager
     opt.HYPERPARAMS_SAMPLER.update(sacd=sample_sacd_params, a2c_mask=sample_a2c_mask_params,
                                    ppo_mask=sample_ppo_mask_params)
-    opt.HYPERPARAMS_CONVERTER.update(sacd=_identity, a2c_mask=_identity, ppo_mask=_identity)
-    # The zoo evaluates policy_kwargs strings in exp_manager's namespace: give our extractors names there.
+    opt.HYPERPARAMS_CONVERTER.update(sacd=_converter(sample_sacd_params), a2c_mask=_converter(sample_a2c_mask_params),
+                                     ppo_mask=_converter(sample_ppo_mask_params))
+    # The zoo evaluates YAML strings in exp_manager's namespace and -params values in rl_zoo3.utils': give our
+    # extractors names in both.
+    import rl_zoo3.utils
+
     for name in ("TriangleGridCNN", "TriangleGraphExtractor"):
         setattr(rl_zoo3.exp_manager, name, getattr(extractors, name))
-    # Evaluation with masks: the zoo's EvalCallback and Optuna's TrialEvalCallback (through evaluate_policy).
-    rl_zoo3.exp_manager.EvalCallback = MaskableEvalCallback
-    sb3_callbacks.evaluate_policy = maskable_evaluate_policy
+        setattr(rl_zoo3.utils, name, getattr(extractors, name))
+    # Evaluation with masks (when the model takes them): the zoo's EvalCallback, and Optuna's
+    # TrialEvalCallback through SB3's evaluate_policy.
+    rl_zoo3.exp_manager.EvalCallback = mask_aware_eval_callback
+    sb3_callbacks.evaluate_policy = mask_aware_evaluate_policy
     from sb3_span.zoo.resume import patch_experiment_manager
 
     patch_experiment_manager()  # checkpoints with replay buffers, -i keeps the step count

@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--learning-starts", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("-f", "--log-folder", default="logs/exp1")
-    p.add_argument("--out", type=Path, default=Path("docs/experiments/exp1"))
+    p.add_argument("--out", type=Path, default=Path("out/experiments"), help="table and figures (default out/experiments)")
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
     import torch
 

@@ -138,6 +138,7 @@ class _EpisodeMetrics:
         formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
         self.logger = configure(str(folder / "IndependentSACD" / "team") if folder else None, formats)
         self.success: dict[str, float] = {}
+        self.counts: dict[str, int] = {}  # episodes per termination reason so far
         self.episodes: list[dict[str, Any]] = []  # saved as episodes.json (the monitor file of this runner)
 
     def __call__(self, runner, infos: dict[str, dict]) -> None:
@@ -147,7 +148,8 @@ class _EpisodeMetrics:
         for key in (f"gap_{info['gap']}", info["category"]):
             self.success[key] = self.success.get(key, 0.0) + 0.01 * (float(info["is_success"]) - self.success.get(key, 0.0))
             self.logger.record(f"span/success_rate_{key}", self.success[key])
-        self.logger.record("span/termination_" + str(info["termination"]), 1)
+        self.counts[str(info["termination"])] = self.counts.get(str(info["termination"]), 0) + 1
+        self.logger.record("span/termination_" + str(info["termination"]), self.counts[str(info["termination"])])
         if runner.episodes % 50 == 0:
             self.logger.dump(runner.num_timesteps)
 

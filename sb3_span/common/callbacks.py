@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections import defaultdict
+from collections import defaultdict, deque
 from typing import Any
 
 import numpy as np
@@ -17,7 +17,7 @@ class SpanMetricsCallback(BaseCallback):
 
     * ``span/success_rate_gap_<g>`` and ``span/success_rate_<category>``: the paper's exponential moving
       average ``s <- (1 - ema) s + ema [success]`` over finished episodes of that gap / category;
-    * ``span/episode_length``, ``span/blocks_used`` (means over the episodes finished since the last dump),
+    * ``span/episode_length``, ``span/blocks_used`` (means over the last 100 finished episodes),
       ``span/collapses``, ``span/truncations``, ``span/dead_ends``, ``span/invalid_actions`` (totals);
     * ``eval/greedy_success_<category>``: every ``eval_freq`` steps, greedy masked episodes on every gap of
       each category;
@@ -43,8 +43,8 @@ class SpanMetricsCallback(BaseCallback):
         self.success_gap: dict[int, float] = defaultdict(float)
         self.success_category: dict[str, float] = defaultdict(float)
         self.counts: dict[str, int] = defaultdict(int)
-        self._lengths: list[int] = []
-        self._blocks: list[int] = []
+        self._lengths: deque[int] = deque(maxlen=100)
+        self._blocks: deque[int] = deque(maxlen=100)
         self._last_structure: dict[str, Any] | None = None
         self._last_title = ""
         self._eval_env = None
@@ -74,9 +74,9 @@ class SpanMetricsCallback(BaseCallback):
         self._blocks.append(int(info.get("n_blocks", 0)))
         if "episode" in info:
             self._lengths.append(int(info["episode"]["l"]))
-        self.logger.record("span/blocks_used", float(np.mean(self._blocks[-100:])))
+        self.logger.record("span/blocks_used", float(np.mean(self._blocks)))
         if self._lengths:
-            self.logger.record("span/episode_length", float(np.mean(self._lengths[-100:])))
+            self.logger.record("span/episode_length", float(np.mean(self._lengths)))
         if "final_structure" in info:
             self._last_structure = info["final_structure"]
             self._last_title = f"gap {gap}: {termination}, {info.get('n_blocks')} blocks, step {self.num_timesteps}"
