@@ -2,16 +2,32 @@
 
 Iterative deepening on the number of blocks, depth-first inside each bound, over the same
 :class:`~sb3_span.envs.task.SpanTask` the environments use (alternating arms, the release check at every
-step, the support rule), with
+step, the support rule, the success test), with
 
-* an admissible bound: a block can shrink the free distance between the two sides by at most its diameter,
-  so at least ``ceil(distance / diameter)`` more blocks are needed;
-* duplicate-state detection through a canonical key (blocks, holds, whose turn, and the support of the
-  next placement), remembering the largest remaining budget each state was explored with;
-* children ordered by the distance they leave (closest first), so the first solution comes early.
+* an admissible bound from a **lattice relaxation**: every placement that fits the empty grid (grounds
+  only) is a node of a graph, and two placements are joined when they share a side without overlapping.
+  Linking the two sides needs at least as many more blocks as the shortest path in that graph between the
+  placements that touch one side and those that touch the other (a path ignores stability and the blocks
+  already there, so it never overestimates). With ``support="last"`` the path must start at the last
+  block; with ``support="any"`` at any piece of either side;
+* children pruned *before* they are played: a child whose bound exceeds the budget left is never applied,
+  so it costs no LP; children that land the same block at the same place (different sides against
+  different supports) are played once;
+* duplicate-state detection through a canonical key (the free blocks, the block each arm holds), with the
+  largest budget each state was explored with; a child already explored with at least its budget is
+  skipped before it is played;
+* the release check is shared by all children of a state (the acting arm lets go before it places), so a
+  state whose release collapses is abandoned after one LP; and a child's own release (the other arm
+  letting go while the new block is held) is probed on the LP model alone, before the child is played:
+  most children die there, and they cost one LP instead of a full step and its undo;
+* stability verdicts are cached by the canonical key of the configuration (blocks, held blocks), so a
+  configuration reached again, in a later bound or by another order, costs no LP;
+* children ordered by their bound, then lowest first.
 
-Among minimum-block designs the secondary objective is the largest stability margin of the final
-structure (up to ``max_solutions`` designs are compared).
+Among minimum-block designs (up to ``max_solutions`` of them) the secondary objective is the largest
+stability margin :math:`\\lambda^*` of the final structure, then the largest minimum margin over the
+construction steps (holds as in the env). Every returned design is replayed on the task without the
+verdict cache before it is reported.
 """
 
 from __future__ import annotations
@@ -22,31 +38,59 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy import sparse
 
-from sb3_span.envs import lattice as lt
 from sb3_span.envs.constants import SUCCESS
 from sb3_span.envs.task import SpanTask
+
+_UNREACHABLE = np.iinfo(np.int32).max // 2
+#: Env keyword arguments that do not change the rules (accepted by :func:`plan` and ignored).
+ENV_ONLY_KWARGS = ("render_mode", "invalid_action", "compute_margin")
 
 
 @dataclass
 class PlanResult:
-    """Outcome of :func:`plan`."""
+    """Outcome of :func:`plan`.
+
+    ``proven`` is True only when the search ran to completion: then ``n_blocks`` is the minimum (or, when
+    nothing was found, no design exists within ``max_blocks``) and every minimum-block design the search
+    enumerated (up to ``max_solutions``) was compared for the margin. When a time or node limit stops the
+    search, ``proven`` is False and ``stop_reason`` says which limit; ``lower_bound`` still holds: every
+    bound below it was searched completely, so no design has fewer blocks. A design found before the stop
+    is returned (``found`` True); iterative deepening only finds designs at the current bound, so its
+    ``n_blocks`` equals ``lower_bound`` (the minimum), but fewer designs were compared for the margin.
+    """
 
     gap: int
     found: bool
-    proven: bool  # True: no design with fewer blocks exists (and, if not found, none within max_blocks)
+    proven: bool
     n_blocks: int | None
     actions: list[int] = field(default_factory=list)  # centralised action numbers, replayable in the env
-    margin: float | None = None
+    margin: float | None = None  # lambda* of the final (freestanding) structure
+    min_step_margin: float | None = None  # smallest lambda* over the construction steps, holds as in the env
+    step_margins: list[float] = field(default_factory=list)  # lambda* after each step (inf: held or jammed)
+    lower_bound: int = 1  # proven: no design with fewer blocks exists
+    candidates: int = 0  # minimum-block designs compared for the margin
+    first_design_s: float | None = None  # seconds until the first minimum-block design was found
     nodes: int = 0
     lp_calls: int = 0
     wall_s: float = 0.0
+    cpu_s: float = 0.0  # process CPU time (wall_s also counts waiting for a shared CPU)
     stop_reason: str = "done"  # "done", "time_limit", "node_limit"
     structure: dict[str, Any] | None = None
 
+    @property
+    def optimal(self) -> bool:
+        """A design was found and no design with fewer blocks exists (even if the tie-break was cut short)."""
+        return self.found and self.n_blocks == self.lower_bound
+
     def summary(self) -> dict[str, Any]:
-        d = {k: getattr(self, k) for k in ("gap", "found", "proven", "n_blocks", "margin", "nodes", "lp_calls", "stop_reason")}
+        keys = ("gap", "found", "proven", "n_blocks", "lower_bound", "margin", "min_step_margin", "candidates",
+                "nodes", "lp_calls", "stop_reason")
+        d = {k: getattr(self, k) for k in keys}
+        d["first_design_s"] = None if self.first_design_s is None else round(self.first_design_s, 3)
         d["wall_s"] = round(self.wall_s, 3)
+        d["cpu_s"] = round(self.cpu_s, 3)
         return d
 
 
@@ -54,151 +98,451 @@ class _Stop(Exception):
     pass
 
 
+class _Relaxation:
+    """The lattice relaxation of one gap: placements on the empty grid, side-sharing adjacency, BFS."""
+
+    def __init__(self, task: SpanTask) -> None:
+        s = task.asm.structure
+        nc, nr = s.n_cols, s.n_rows
+        self.shift = 8  # offsets of on-grid placements lie in [-shift, n + shift)
+        n_types = len(task.shapes)
+        self.pid = np.full((n_types, nc + 2 * self.shift, nr + 2 * self.shift), -1, dtype=np.int64)
+        types, offs = [], []
+        for t, shape in enumerate(task.shapes):
+            c = shape.cell_array
+            ox, oy = np.meshgrid(np.arange(-c[:, 0].min(), nc - c[:, 0].max()),
+                                 np.arange(-c[:, 1].min(), nr - c[:, 1].max()), indexing="ij")
+            ox, oy = ox.ravel(), oy.ravel()
+            cells = c[None] + np.stack([ox, oy, np.zeros_like(ox)], -1)[:, None]
+            free = (s.occ[cells[..., 0], cells[..., 1], cells[..., 2]] < 0).all(-1)  # off the grounds
+            for x, y in zip(ox[free], oy[free]):
+                self.pid[t, x + self.shift, y + self.shift] = len(types)
+                types.append(t)
+                offs.append((int(x), int(y)))
+        self.n = len(types)
+        self.types = np.array(types, dtype=np.int64)
+        self.offsets = np.array(offs, dtype=np.int64).reshape(-1, 2)
+        # height of each placement's centroid (child ordering: lowest first)
+        from sb3_span.envs import lattice as lt
+
+        cy = np.array([shape.centroid()[1] for shape in task.shapes])
+        self.height = cy[self.types] + lt.to_real(self.offsets.astype(float))[:, 1] if self.n else np.zeros(0)
+        # side-sharing, non-overlapping neighbours: relative offsets per type pair, then every placement
+        rows, cols = [], []
+        for t1, s1 in enumerate(task.shapes):
+            own = {tuple(c) for c in s1.cell_array.tolist()}
+            nb = s1.outer_sides[0]
+            src = np.flatnonzero(self.types == t1)
+            for t2, s2 in enumerate(task.shapes):
+                deltas = set()
+                for nx, ny, no in nb.tolist():
+                    for cx, cy2, co in s2.cells:
+                        if co != no:
+                            continue
+                        d = (nx - cx, ny - cy2)
+                        if not any((x + d[0], y + d[1], o) in own for x, y, o in s2.cells):
+                            deltas.add(d)
+                for dx, dy in sorted(deltas):
+                    q = self.lookup(np.full(len(src), t2), self.offsets[src] + np.array([dx, dy]))
+                    ok = q >= 0
+                    rows.append(src[ok])
+                    cols.append(q[ok])
+        r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+        c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+        self.adj = sparse.csr_matrix((np.ones(len(r), np.int8), (r, c)), shape=(self.n, self.n))
+        self.adj.sum_duplicates()
+        self.adj.data[:] = 1
+        # placements that share a side with each ground base
+        self.touch_base = np.zeros((2, self.n), dtype=bool)
+        for t, shape in enumerate(task.shapes):
+            idx = np.flatnonzero(self.types == t)
+            if not len(idx):
+                continue
+            nbc = shape.outer_sides[0][None] + np.concatenate([self.offsets[idx], np.zeros((len(idx), 1), np.int64)], 1)[:, None]
+            inside = (nbc[..., 0] >= 0) & (nbc[..., 0] < nc) & (nbc[..., 1] >= 0) & (nbc[..., 1] < nr)
+            other = np.full(inside.shape, -1, dtype=np.int64)
+            other[inside] = s.occ[nbc[..., 0][inside], nbc[..., 1][inside], nbc[..., 2][inside]]
+            for b in range(2):
+                self.touch_base[b, idx] = (other == b).any(-1)
+
+    def lookup(self, types: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """Placement ids of ``(type, offset)`` pairs (-1 where the placement is not on the empty grid)."""
+        x, y = offsets[:, 0] + self.shift, offsets[:, 1] + self.shift
+        ok = (x >= 0) & (x < self.pid.shape[1]) & (y >= 0) & (y < self.pid.shape[2])
+        out = np.full(len(types), -1, dtype=np.int64)
+        out[ok] = self.pid[types[ok], x[ok], y[ok]]
+        return out
+
+    def neighbours(self, pids) -> np.ndarray:
+        """Boolean mask of the placements sharing a side with any of ``pids``."""
+        mask = np.zeros(self.n, dtype=bool)
+        if len(pids):
+            mask[self.adj[list(pids)].indices] = True
+        return mask
+
+    def bfs(self, sources: np.ndarray, max_depth: int) -> np.ndarray:
+        """Path length from the nearest source (0 on sources), up to ``max_depth`` (beyond: unreachable)."""
+        dist = np.full(self.n, _UNREACHABLE, dtype=np.int64)
+        frontier = sources.copy()
+        dist[frontier] = 0
+        seen = frontier.copy()
+        for d in range(1, max_depth + 1):
+            if not frontier.any():
+                break
+            nxt = np.zeros(self.n, dtype=bool)
+            nxt[self.adj[np.flatnonzero(frontier)].indices] = True
+            nxt &= ~seen
+            dist[nxt] = d
+            seen |= nxt
+            frontier = nxt
+        return dist
+
+
 class Planner:
-    """Complete search over a :class:`~sb3_span.envs.task.SpanTask` (see the module docstring)."""
+    """Complete search over a :class:`~sb3_span.envs.task.SpanTask` (see the module docstring).
+
+    :param time_limit: seconds per :meth:`plan` call (the search stops and reports ``"time_limit"``)
+    :param node_limit: search states per :meth:`plan` call (``"node_limit"``)
+    :param max_solutions: minimum-block designs collected for the margin tie-break
+    """
 
     def __init__(self, task: SpanTask, time_limit: float = 60.0, node_limit: int = 2_000_000, max_solutions: int = 20):
-        for name, v in (("time_limit", time_limit), ("node_limit", node_limit), ("max_solutions", max_solutions)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-                raise ValueError(f"{name}={v!r} must be a positive number")
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.number)) or not time_limit > 0:
+            raise ValueError(f"time_limit={time_limit!r} must be a positive number of seconds")
+        for name, v in (("node_limit", node_limit), ("max_solutions", max_solutions)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name}={v!r} must be an integer >= 1")
         self.task = task
         self.time_limit, self.node_limit, self.max_solutions = float(time_limit), int(node_limit), int(max_solutions)
-        self.diameter = max(_diameter(s) for s in task.shapes)
-        self._vertices = [lt.to_real(s.vertex_array.astype(float)) for s in task.shapes]
+        self._relax: dict[int, _Relaxation] = {}
 
+    # ------------------------------------------------------------------ entry point
     def plan(self, gap: int, max_blocks: int | None = None) -> PlanResult:
+        """Fewest-block design for ``gap`` with at most ``max_blocks`` blocks (default: the task's ``max_steps``)."""
+        from sb3_span.envs.assembly import max_gap
+
         task = self.task
+        if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(task.n_cols):
+            raise ValueError(f"gap={gap!r} does not fit a grid of {task.n_cols} columns; "
+                             f"allowed: integers 1..{max_gap(task.n_cols)}")
         limit = task.max_steps if max_blocks is None else max_blocks
         if isinstance(limit, bool) or not isinstance(limit, (int, np.integer)) or limit < 1:
             raise ValueError(f"max_blocks={max_blocks!r} must be an integer >= 1")
-        limit = min(int(limit), task.max_steps)
+        gap, limit = int(gap), min(int(limit), task.max_steps)
         task.reset(gap)
         self._t0, self.nodes, self._lp0 = time.perf_counter(), 0, _solves(task)
+        cpu0 = time.process_time()
+        relax = self._relax.get(gap)
+        if relax is None:
+            relax = self._relax[gap] = _Relaxation(task)
+        self.relax = relax
+        self._target = None
+        if task.support == "last":  # the chain grows from the start base's block towards the other base
+            self._target = relax.bfs(relax.touch_base[0 if task.start == "right" else 1], task.max_steps + 1)
         result = PlanResult(gap=gap, found=False, proven=False, n_blocks=None)
+        self._pids: list[int] = []  # placement id of each block, in placement order
+        self._verdicts: dict[tuple, Any] = {}
+        self._geo: dict[int, tuple] = {}
+        self._solutions: list[list[int]] = []
+        root = self._root_bound(limit)
+        bound = result.lower_bound = root if root < _UNREACHABLE else limit + 1
+        self._install_cache()
         try:
-            for bound in range(max(1, self._lower_bound()), limit + 1):
+            for bound in range(bound, limit + 1):
                 self._seen: dict[tuple, int] = {}
-                self._solutions: list[list[int]] = []
-                self._search(bound, [])
+                self._search(bound, [], None)
                 if self._solutions:
-                    self._finish(result, bound, proven=True)
                     break
-            else:
-                result.proven = True  # exhausted every bound up to the limit
+                result.lower_bound = bound + 1  # every design with <= bound blocks refuted
+            result.proven = True
         except _Stop as stop:
             result.stop_reason = str(stop)
-            if self._solutions:
-                self._finish(result, len(self._solutions[0]), proven=True)  # optimal depth, fewer compared
+        finally:
+            self._remove_cache()
+        if self._solutions:
+            self._finish(result, bound)
+            result.proven = result.proven and result.found
+            result.first_design_s = self._first_s
         result.nodes, result.lp_calls = self.nodes, _solves(task) - self._lp0
         result.wall_s = time.perf_counter() - self._t0
+        result.cpu_s = time.process_time() - cpu0
         task.reset(gap)
         return result
 
+    # ------------------------------------------------------------------ bounds
+    def _root_bound(self, limit: int) -> int:
+        relax, task = self.relax, self.task
+        if task.support == "last":
+            start = 1 if task.start == "right" else 0
+            d = self._target[relax.touch_base[start]]
+        else:
+            d = relax.bfs(relax.touch_base[0], limit + 1)[relax.touch_base[1]]
+        return 1 + int(d.min()) if len(d) and d.min() < _UNREACHABLE else _UNREACHABLE
+
+    def _any_bounds(self, budget: int) -> tuple[int, np.ndarray, np.ndarray] | None:
+        """Support "any": (bound of this state, path lengths to the left / right side's touching placements)."""
+        task, relax = self.task, self.relax
+        comp = task.asm.structure.components()
+        if comp[0] == comp[1]:
+            return None
+        sides = []
+        for root in (comp[0], comp[1]):
+            near = relax.touch_base[0].copy() if root == comp[0] else relax.touch_base[1].copy()
+            near |= relax.neighbours([self._pids[i - 2] for i in range(2, len(comp)) if comp[i] == root])
+            sides.append(near)
+        d_left = relax.bfs(sides[0], budget)
+        d_right = relax.bfs(sides[1], budget)
+        reach = d_left[sides[1]]
+        node = 1 + int(reach.min()) if len(reach) and reach.min() < _UNREACHABLE else _UNREACHABLE
+        return node, np.where(sides[0], 0, d_left), np.where(sides[1], 0, d_right)
+
     # ------------------------------------------------------------------ search
-    def _search(self, budget: int, path: list[int]) -> None:
+    def _state_key(self) -> tuple:
+        held = self.task.asm.held
+        h = tuple(self._pids[held[a] - 2] if a in held else -1 for a in (0, 1))
+        return frozenset(self._pids) - set(h), h[0], h[1]
+
+    def _search(self, budget: int, path: list[int], key: tuple | None) -> None:
         self.nodes += 1
         if self.nodes > self.node_limit:
             raise _Stop("node_limit")
         if time.perf_counter() - self._t0 > self.time_limit:
             raise _Stop("time_limit")
-        if self._lower_bound() > budget:
-            return
-        key = self._key()
+        key = self._state_key() if key is None else key
         if self._seen.get(key, -1) >= budget:
             return
         self._seen[key] = budget
         task = self.task
+        asm = task.asm
         arm = task.acting_arm
-        children = []
-        comp = task.asm.structure.components()
-        for sub in np.flatnonzero(task.placement_mask()):
-            children.append((self._distance_after(int(sub), comp), int(sub)))
-        for _, sub in sorted(children):
-            out = task.apply({arm: sub})
-            action = arm * task.n_sub + sub
-            if out.termination == SUCCESS:
-                self._solutions.append(path + [action])
-                stop = len(self._solutions) >= self.max_solutions
-            elif not out.terminated and budget > 1:
-                self._search(budget - 1, path + [action])
-                stop = len(self._solutions) >= self.max_solutions
+        prev = asm.held.get(arm)
+        if prev is not None and not self._stands(arm):  # every child releases this block first
+            self._seen[key] = _UNREACHABLE
+            return
+        subs = np.flatnonzero(task.placement_mask())
+        if not len(subs):
+            return
+        pids = self._child_pids(subs)
+        pids, first = np.unique(pids, return_index=True)  # same block at the same place: one child
+        subs = subs[first]
+        if task.support == "last":
+            rem = self._target[pids]
+        else:
+            info = self._any_bounds(budget)
+            if info is None:
+                rem = np.zeros(len(pids), dtype=np.int64)
             else:
-                stop = False
+                node, d_left, d_right = info
+                if node > budget:
+                    return
+                # a block joined to the right side still needs a path to the left side, and vice versa;
+                # one that touches both links them
+                on_right, on_left = d_right[pids] == 0, d_left[pids] == 0
+                rem = np.where(on_right & on_left, 0, np.minimum(node, np.where(on_right, d_left[pids], d_right[pids])))
+        keep = np.flatnonzero(rem <= budget - 1)
+        if not len(keep):
+            return
+        order = keep[np.lexsort((self.relax.height[pids[keep]], rem[keep]))]
+        free, h0, h1 = key
+        free_after = free | {self._pids[prev - 2]} if prev is not None else free
+        children = []
+        for j in order:
+            pid = int(pids[j])
+            child = (free_after, pid, h1) if arm == 0 else (free_after, h0, pid)
+            if self._seen.get(child, -1) < budget - 1:
+                children.append((pid, int(subs[j]), child, bool(rem[j] > 0)))
+        if budget > 1 and (1 - arm) in asm.held:
+            children = self._probe_children(arm, children)
+        for pid, sub, child, _ in children:
+            self._pids.append(pid)
+            out = task.apply({arm: sub})
+            path.append(arm * task.n_sub + sub)
+            if out.termination == SUCCESS:
+                if not self._solutions:
+                    self._first_s = time.perf_counter() - self._t0
+                self._solutions.append(list(path))
+            elif not out.terminated and budget > 1:
+                self._search(budget - 1, path, child)
+            path.pop()
             task.undo(out)
-            if stop:
+            self._pids.pop()
+            if len(self._solutions) >= self.max_solutions:
                 return
 
-    def _lower_bound(self) -> int:
+    def _stands(self, arm: int) -> bool:
+        """Does the structure stand once ``arm`` lets go of its block (the other arm's hold kept)?"""
         asm = self.task.asm
-        if asm.linked():
-            return 0
-        return max(1, math.ceil(asm.free_distance() / self.diameter - 1e-9))
+        piece = asm.release(arm)
+        stands = asm.check().stable is True
+        asm.hold(arm, piece)
+        return stands
 
-    def _distance_after(self, sub: int, comp: np.ndarray) -> float:
-        """Free distance after a placement, from geometry alone (ordering heuristic: no LP work)."""
+    def _probe_children(self, arm: int, children: list) -> list:
+        """Drop the children whose own first release would collapse, without playing them.
+
+        A child's first move is the other arm letting go of its block while ``arm`` holds the new one, so
+        its verdict is one LP on this structure plus the new block. The probe adds the block to the LP model
+        alone (contacts read off the occupancy grid, as :class:`~sb3_span.envs.structure.Structure` does),
+        solves, and removes it; the verdict goes into the cache, where the child finds it. Children that
+        link the two sides are kept: they may succeed without a further release.
+        """
+        asm = self.task.asm
+        model, occ = asm.model, asm.structure.occ
+        released = [asm.held[a] for a in (arm, 1 - arm) if a in asm.held]
+        for piece in released:
+            model.hold(piece, False)
+        base = frozenset(self._pids)
+        kept = []
+        try:
+            for item in children:
+                pid, _, child, unlinked = item
+                if not unlinked:
+                    kept.append(item)
+                    continue
+                key = (base | {pid}, frozenset((pid,)))
+                verdict = self._verdicts.get(key)
+                if verdict is None:
+                    weight, centroid, sides = self._geometry(pid)
+                    contacts = [(int(occ[x, y, o]), e0, e1, n) for (x, y, o), e0, e1, n in sides if occ[x, y, o] >= 0]
+                    idx = model.add_block(weight, centroid, contacts)
+                    model.hold(idx, True)
+                    verdict = self._verdicts[key] = model.check()
+                    model.remove_last()
+                if verdict.stable is True:
+                    kept.append(item)
+                else:
+                    self._seen[child] = _UNREACHABLE
+        finally:
+            for piece in released:
+                model.hold(piece, True)
+        return kept
+
+    def _geometry(self, pid: int) -> tuple:
+        """Weight, centroid and outer sides (neighbour cell on the grid, end points, normal into the block)."""
+        geo = self._geo.get(pid)
+        if geo is None:
+            from sb3_span.envs import lattice as lt
+
+            shape = self.task.shapes[int(self.relax.types[pid])]
+            off = self.relax.offsets[pid]
+            nb_rel, ends_rel, normals = shape.outer_sides
+            nb = nb_rel + np.array([off[0], off[1], 0])
+            ends = ends_rel + lt.to_real(off.astype(float))
+            s = self.task.asm.structure
+            inside = lt.in_grid(nb, s.n_cols, s.n_rows)
+            sides = [(tuple(int(v) for v in nb[h]), tuple(ends[h][0]), tuple(ends[h][1]), tuple(-normals[h]))
+                     for h in np.flatnonzero(inside)]
+            geo = self._geo[pid] = (shape.weight, shape.centroid() + lt.to_real(off.astype(float)), sides)
+        return geo
+
+    def _child_pids(self, subs: np.ndarray) -> np.ndarray:
+        """Placement id of each legal sub-action (vectorised :meth:`SpanTask.placement`)."""
         task = self.task
-        s = task.asm.structure
-        t, off = task.placement(sub)
-        root = comp[task.slot_piece(task.decode_sub(sub)[0])]
-        if comp[0] == comp[1] or root not in (comp[0], comp[1]):
-            return task.asm.free_distance()
-        other = comp[1] if root == comp[0] else comp[0]
-        pts = self._vertices[t] + lt.to_real(np.array(off, dtype=float))
-        far = np.concatenate([p.vertices_real for i, p in enumerate(s.pieces) if comp[i] == other])
-        return min(task.asm.free_distance(), float(np.sqrt(((pts[:, None] - far[None]) ** 2).sum(-1)).min()))
+        slot, t, k, i_sup, i_new = np.unravel_index(subs, task.sub_shape)
+        piece = np.full(len(subs), task.last_piece) if task.support == "last" else slot
+        targets = np.stack(task._targets)
+        off = targets[piece, k, i_sup, :2] - task._side_cell[t, k, i_new]
+        pids = self.relax.lookup(t, off)
+        assert (pids >= 0).all(), "a legal placement is missing from the lattice relaxation"
+        return pids
 
-    def _key(self) -> tuple:
-        task = self.task
-        s = task.asm.structure
-        held = {piece: arm for arm, piece in task.asm.held.items()}
-        blocks = frozenset((p.shape.name, p.offset, held.get(i, -1)) for i, p in enumerate(s.pieces) if not p.is_ground)
-        last = s.pieces[task.last_piece]
-        return blocks, task.acting_arm, (last.shape.name, last.offset) if task.support == "last" else None
+    # ------------------------------------------------------------------ LP verdict cache
+    def _install_cache(self) -> None:
+        asm = self.task.asm
+        check, pids, cache = asm.check, self._pids, self._verdicts
 
-    def _finish(self, result: PlanResult, n_blocks: int, proven: bool) -> None:
-        best, best_margin = None, -math.inf
+        def cached_check():
+            n = len(asm.structure.pieces) - 2
+            if n > len(pids):  # a block the search did not place (the task's own lookahead): no key for it
+                return check()
+            key = (frozenset(pids[:n]), frozenset(pids[p - 2] for p in asm.held.values()))
+            verdict = cache.get(key)
+            if verdict is None:
+                verdict = cache[key] = check()
+            return verdict
+
+        asm.check = cached_check  # instance attribute: shadows Assembly.check while the search runs
+
+    def _remove_cache(self) -> None:
+        self.task.asm.__dict__.pop("check", None)
+
+    # ------------------------------------------------------------------ tie-break and result
+    def _finish(self, result: PlanResult, n_blocks: int) -> None:
+        best, best_key = None, None
         for actions in self._solutions:
-            margin = self._replay_margin(actions)
-            if margin > best_margin:
-                best, best_margin = actions, margin
-        result.found, result.proven, result.n_blocks = True, proven and result.stop_reason == "done", n_blocks
-        result.actions, result.margin = best, (None if best_margin == -math.inf else best_margin)
+            scores = self._replay(actions)
+            if scores is None:  # pragma: no cover - a cached verdict disagreed with a fresh LP
+                continue
+            steps = [m for m in scores if m is not None]
+            final, lowest = scores[-1], (min(steps) if steps else None)
+            key = (_num(final), _num(lowest))
+            if best_key is None or key > best_key:
+                best, best_key = actions, key
+                result.margin, result.min_step_margin, result.step_margins = final, lowest, steps
+            result.candidates += 1
+        if best is None:  # pragma: no cover
+            return
+        result.found, result.n_blocks, result.actions = True, n_blocks, best
         self._replay(best)
         result.structure = self.task.asm.export()
 
-    def _replay(self, actions: list[int]) -> None:
+    def _replay(self, actions: list[int]) -> list[float | None] | None:
+        """Play a plan on the task (fresh LPs): the margin after each step, None if the plan fails."""
         task = self.task
         task.reset(task.gap)
+        margins = []
+        out = None
         for a in actions:
             arm, sub = divmod(a, task.n_sub)
-            task.apply({arm: sub})
+            if not task.placement_mask()[sub] or arm != task.acting_arm:
+                return None
+            out = task.apply({arm: sub})
+            if out.terminated and out.termination != SUCCESS:
+                return None
+            margins.append(task.margin())
+        if out is None or out.termination != SUCCESS:
+            return None
+        return margins
 
-    def _replay_margin(self, actions: list[int]) -> float:
-        self._replay(actions)
-        m = self.task.margin()
-        return -math.inf if m is None else m
+
+def _num(v: float | None) -> float:
+    return -math.inf if v is None else v
 
 
 def _solves(task: SpanTask) -> int:
     return sum(a.model.n_solves for a, *_ in task._assemblies.values())
 
 
-def _diameter(shape) -> float:
-    v = lt.to_real(np.array(shape.boundary(), dtype=float))
-    return float(np.sqrt(((v[:, None] - v[None]) ** 2).sum(-1)).max())
-
-
-def plan(env_id: str, gap: int, max_blocks: int | None = None, time_limit: float = 60.0, node_limit: int = 2_000_000,
-         max_solutions: int = 20, **env_kwargs: Any) -> PlanResult:
-    """Fewest-block design for ``gap`` under the rules of a registered env id (kwargs override its defaults)."""
+def make_task(env_id: str, **env_kwargs: Any) -> SpanTask:
+    """The :class:`~sb3_span.envs.task.SpanTask` of a registered env id (kwargs override its defaults)."""
     from sb3_span.envs.registration import ENV_IDS
 
     if env_id not in ENV_IDS:
         raise ValueError(f"unknown env id {env_id!r}; allowed: {', '.join(ENV_IDS)}")
-    kwargs = {**ENV_IDS[env_id], **env_kwargs}
-    task = SpanTask(**kwargs)
+    kwargs = {**ENV_IDS[env_id], **{k: v for k, v in env_kwargs.items() if k not in ENV_ONLY_KWARGS}}
+    code = SpanTask.__init__.__code__
+    allowed = set(code.co_varnames[1:code.co_argcount])
+    unknown = set(kwargs) - allowed
+    if unknown:
+        raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | set(ENV_ONLY_KWARGS))}")
+    return SpanTask(**kwargs)
+
+
+def plan(env_id: str, gap: int, max_blocks: int | None = None, time_limit: float = 60.0, node_limit: int = 2_000_000,
+         max_solutions: int = 20, **env_kwargs: Any) -> PlanResult:
+    """Fewest-block design for ``gap`` under the rules of a registered env id (kwargs override its defaults).
+
+    :param env_id: a registered id (its grid, blocks, support rule, layout, LP settings and ``max_steps``)
+    :param gap: any gap the grid holds (1..``n_cols - 2``), not only the id's training range
+    :param max_blocks: block limit (default and cap: the env's ``max_steps``)
+    :param time_limit: seconds; the search then stops with ``stop_reason="time_limit"``
+    :param node_limit: search states; the search then stops with ``stop_reason="node_limit"``
+    :param max_solutions: minimum-block designs compared for the margin tie-break
+    :raises ValueError: unknown id or keyword, a gap the grid cannot hold, a limit < 1
+    """
     from sb3_span.envs.assembly import max_gap
 
+    task = make_task(env_id, **env_kwargs)
     if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(task.n_cols):
         raise ValueError(f"gap={gap!r} does not fit {env_id}'s grid; allowed: integers 1..{max_gap(task.n_cols)}")
     return Planner(task, time_limit, node_limit, max_solutions).plan(int(gap), max_blocks)
