@@ -1,4 +1,5 @@
-"""MaskableA2C: SB3 A2C equivalence, defaults, masked learning, paper exploration, evaluation, save/load, errors."""
+"""MaskableA2C: SB3 A2C equivalence, defaults, masked learning, exact masking (also with MaskablePPO), paper exploration,
+evaluation, save/load, every registered env, errors."""
 
 import gymnasium as gym
 import numpy as np
@@ -6,6 +7,7 @@ import pytest
 import torch as th
 from gymnasium import spaces
 from sb3_contrib import MaskablePPO
+from sb3_contrib.common.maskable.buffers import MaskableDictRolloutBufferSamples
 from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable_evaluate_policy
 from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
 from stable_baselines3 import A2C
@@ -13,7 +15,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
-from toy_envs import Corridor, MaskedBanditEnv, MaskedCorridorEnv
+from stable_baselines3.common.vec_env import DummyVecEnv
+from toy_envs import Corridor, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, registered_env_groups
 
 from sb3_span import MaskableA2C
 from sb3_span.a2c_mask import MultiInputPolicy
@@ -108,6 +111,129 @@ def test_policies_mask_maskable_ppo_through_the_observation():
     assert eval_env.n_invalid == 0
 
 
+def rollout_batch(n: int = 40, n_actions: int = 6, route: str = "obs", seed: int = 0) -> tuple[MaskableDictRolloutBufferSamples, th.Tensor]:
+    """Random masks (action 5 masked everywhere, rows with one valid action) in the observation (``route="obs"``),
+    as explicit rollout masks (``"explicit"``) or split between both (``"both"``, combined by AND), valid taken
+    actions, random advantages and returns. :return: the batch and the combined validity."""
+    rng = np.random.default_rng(seed)
+    valid = rng.random((n, n_actions)) < 0.5
+    valid[:, 5] = False
+    valid[np.arange(n), rng.integers(0, 5, n)] = True
+    valid[:3] = np.eye(n_actions, dtype=bool)[[0, 2, 4]]
+    obs_mask, explicit = valid.copy(), np.ones_like(valid)
+    if route == "explicit":
+        obs_mask, explicit = explicit, obs_mask
+    elif route == "both":
+        extra = rng.random(valid.shape) < 0.5  # obs mask = valid | extra, explicit = valid | ~extra
+        obs_mask, explicit = valid | extra, valid | ~extra
+    actions = np.array([rng.choice(np.flatnonzero(row)) for row in valid])
+    obs = {
+        "observation": th.as_tensor(rng.integers(0, 2, (n, 2, 2, 2)), dtype=th.float32),
+        "action_mask": th.as_tensor(obs_mask, dtype=th.float32),
+    }
+    floats = lambda values: th.as_tensor(values, dtype=th.float32)  # noqa: E731
+    data = MaskableDictRolloutBufferSamples(
+        observations=obs,
+        actions=floats(actions).reshape(-1, 1),
+        old_values=floats(rng.normal(size=n)),
+        old_log_prob=floats(np.log(1.0 / valid.sum(axis=1))),
+        advantages=floats(rng.normal(size=n)),
+        returns=floats(rng.normal(size=n)),
+        action_masks=floats(explicit),
+    )
+    return data, th.as_tensor(valid)
+
+
+@pytest.mark.parametrize("route", ["obs", "explicit", "both"])
+@pytest.mark.parametrize("algo, kwargs", [(MaskableA2C, dict(ent_coef=0.01, use_rms_prop=False)), (MaskableA2C, dict(ent_coef=0.01)),
+                                          (MaskablePPO, dict(n_steps=64, batch_size=40, n_epochs=1, ent_coef=0.01))],
+                         ids=["a2c_adam", "a2c_rmsprop", "ppo"])
+def test_masked_logits_get_zero_probability_and_zero_gradient(algo, kwargs, route):
+    # sb3-contrib masks after normalising the logits, which leaves ~1e-9 gradients on masked logits (Adam
+    # turns them into real steps); this package's policies must give exact zeros
+    model = algo(MultiInputPolicy, MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu", **kwargs)
+    model.set_logger(configure(None, []))
+    data, valid = rollout_batch(route=route)
+    with th.no_grad():
+        probs = model.policy.get_distribution(data.observations, data.action_masks).distribution.probs
+    assert th.all(probs[~valid] == 0.0) and th.allclose(probs.sum(dim=1), th.ones(len(valid)))
+    logits_grads: list[th.Tensor] = []
+
+    def keep_grad(module, inputs, output):
+        if output.requires_grad:
+            output.register_hook(lambda grad: logits_grads.append(grad.clone()))
+
+    handle = model.policy.action_net.register_forward_hook(keep_grad)
+    head = model.policy.action_net
+    before = head.weight.detach().clone(), head.bias.detach().clone()
+    model.rollout_buffer.get = lambda batch_size=None: iter([data])  # type: ignore[method-assign]
+    model.train()  # the algorithm's own loss (policy, value and entropy terms) and optimizer step
+    handle.remove()
+    assert len(logits_grads) == 1
+    grad = logits_grads[0]
+    assert th.all(grad[~valid] == 0.0)  # exactly zero, not merely small
+    assert th.any(grad[valid] != 0.0)
+    # Action 5 is never valid: no gradient reaches its output weights, and the optimizer leaves them alone
+    assert th.all(head.weight.grad[5] == 0.0) and head.bias.grad[5] == 0.0
+    assert th.equal(head.weight[5], before[0][5]) and head.bias[5] == before[1][5]
+    assert not th.equal(head.weight, before[0])
+
+
+def test_all_zero_mask_at_a_state_acted_on_raises():
+    model = MaskableA2C("MultiInputPolicy", MaskedBanditEnv(n_actions=6), seed=0, device="cpu")
+    masks = np.ones((3, 6), dtype=bool)
+    masks[1] = False
+    obs = {"observation": np.zeros((3, 2, 2, 2), dtype=np.uint8), "action_mask": np.ones((3, 6), dtype=np.int8)}
+    for deterministic in (False, True):
+        with pytest.raises(ValueError, match=r"no valid action \(all zero\) in row\(s\) \[1\] of a batch of 3"):
+            model.predict(obs, deterministic=deterministic, action_masks=masks)
+    obs["action_mask"][2] = 0
+    with pytest.raises(ValueError, match="only allowed at terminal states"):
+        model.predict(obs)
+    # Rollouts on a faulty env (method and observation routes) refuse it too
+    for policy, dict_obs in (("MultiInputPolicy", True), ("MlpPolicy", False)):
+        env = EmptyMaskBanditEnv(dict_obs=dict_obs)
+        with pytest.raises(ValueError, match="no valid action"):
+            MaskableA2C(policy, env, seed=0, device="cpu").learn(5)
+        assert env.n_steps == 0
+    # MultiDiscrete: every sub-action needs a valid choice
+    multi = MaskableA2C("MlpPolicy", multi_discrete_env(), seed=0, device="cpu")
+    grid = np.zeros((2, 2, 2, 2), dtype=np.uint8)
+    action, _ = multi.predict(grid, action_masks=np.array([[1, 0, 0, 0, 1], [0, 1, 1, 0, 0]], dtype=bool))
+    assert action.tolist() == [[0, 2], [1, 0]]
+    with pytest.raises(ValueError, match=r"row\(s\) \[1\]"):
+        multi.predict(grid, action_masks=np.array([[1, 0, 0, 0, 1], [1, 1, 0, 0, 0]], dtype=bool))
+
+
+def test_missing_masks_raise_where_masking_is_promised():
+    # learn(use_masking=True), the default, needs masks: a Box env without action_masks() has none
+    with pytest.raises(ValueError, match="does not support action masking"):
+        MaskableA2C("MlpPolicy", Corridor(dict_obs=False), seed=0, device="cpu").learn(10)
+    MaskableA2C("MlpPolicy", Corridor(dict_obs=False), seed=0, device="cpu").learn(10, use_masking=False)  # plain A2C
+    # An observation space with an "action_mask" key promises masks: an observation without it is an error
+    model = MaskableA2C("MultiInputPolicy", MaskedBanditEnv(n_actions=6), seed=0, device="cpu")
+    grid = np.zeros((2, 2, 2), dtype=np.uint8)
+    for action_masks in (None, np.ones(6, dtype=bool)):
+        with pytest.raises(ValueError, match="observation space has an 'action_mask' key.*has none"):
+            model.predict({"observation": grid}, action_masks=action_masks)
+    # A Box observation without masks promises nothing: predict acts unmasked, as in sb3-contrib
+    box = MaskableA2C("MlpPolicy", MaskedBanditEnv(dict_obs=False), seed=0, device="cpu")
+    assert 0 <= int(box.predict(grid, action_masks=None)[0]) < 6
+
+
+@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=lambda ids: ids[0] if len(ids) == 1 else f"{ids[0]}+{len(ids) - 1}")
+def test_trains_on_every_registered_env(env_ids):
+    # One copy of each id of a group (same spaces) in one vector env, 64 steps each; a masked action raises
+    import sb3_span
+
+    assert sb3_span.MaskableA2C is MaskableA2C
+    venv = DummyVecEnv([lambda env_id=env_id: Monitor(gym.make(env_id, invalid_action="raise")) for env_id in env_ids])
+    model = sb3_span.MaskableA2C("MultiInputPolicy", venv, n_steps=8, policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
+    model.learn(64 * len(env_ids))
+    assert model.num_timesteps == 64 * len(env_ids) and model._n_updates == 8
+    assert venv.env_method("get_total_steps") == [64] * len(env_ids)
+
+
 def test_save_load_identical_predictions(tmp_path):
     env = MaskedCorridorEnv(**CORRIDOR)
     model = MaskableA2C("MultiInputPolicy", env, exploration_epsilon=0.05, exploration_greedy=True, seed=0, device="cpu")
@@ -143,7 +269,11 @@ def test_bad_arguments_raise():
         MaskableA2C("MlpPolicy", gym.make("Pendulum-v1"))
     with pytest.raises(ValueError, match="policy from sb3_span.a2c_mask.policies, got MaskableMultiInputActorCriticPolicy"):
         MaskableA2C(MaskableMultiInputActorCriticPolicy, MaskedBanditEnv(), exploration_epsilon=0.1)
-    multi_discrete = MaskedBanditEnv(dict_obs=False)
-    multi_discrete.action_space = spaces.MultiDiscrete([2, 3])
     with pytest.raises(ValueError, match="exploration_epsilon > 0 needs a Discrete action space, got MultiDiscrete"):
-        MaskableA2C("MlpPolicy", multi_discrete, exploration_epsilon=0.1)
+        MaskableA2C("MlpPolicy", multi_discrete_env(), exploration_epsilon=0.1)
+
+
+def multi_discrete_env() -> MaskedBanditEnv:
+    env = MaskedBanditEnv(dict_obs=False)
+    env.action_space = spaces.MultiDiscrete([2, 3])
+    return env

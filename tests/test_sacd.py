@@ -1,4 +1,5 @@
-"""SACD: masked learning, mask safety, per-state target entropy, exact critic target, save/load, evaluation, errors."""
+"""SACD: masked learning, mask safety (zero probability and gradient), per-state target entropy, exact critic target,
+save/load, evaluation, every registered env, errors."""
 
 import math
 
@@ -6,13 +7,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from gymnasium import spaces
 from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable_evaluate_policy
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
-from toy_envs import Corridor, DropMaskKey, MaskedBanditEnv, MaskedCorridorEnv
+from stable_baselines3.common.vec_env import DummyVecEnv
+from toy_envs import Corridor, DropMaskKey, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, registered_env_groups
 
 from sb3_span import SACD
 from sb3_span.common.buffers import MaskableDictReplayBuffer, MaskableReplayBuffer
@@ -108,9 +111,44 @@ def test_predict_respects_masks():
     dict_model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
     actions, _ = dict_model.predict({"observation": obs, "action_mask": masks.astype(np.int8)})  # mask read from obs
     assert masks[np.arange(500), actions].all()
-    # An all-zero mask (end of a PettingZoo game) counts as all-valid instead of producing NaN
-    action, _ = model.predict(obs[0], action_masks=np.zeros(6, dtype=bool))
-    assert 0 <= int(action) < 6
+
+
+
+def test_all_zero_mask_at_a_state_acted_on_raises():
+    # Only terminal states may have no valid action, and they are never acted on: acting on one is an error
+    model = SACD("MlpPolicy", MaskedBanditEnv(n_actions=6, dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
+    masks = np.ones((4, 6), dtype=bool)
+    masks[2] = False
+    for deterministic in (False, True):
+        with pytest.raises(ValueError, match=r"no valid action \(all zero\) in row\(s\) \[2\] of a batch of 4"):
+            model.predict(np.zeros((4, 2, 2, 2), dtype=np.uint8), deterministic=deterministic, action_masks=masks)
+    dict_model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
+    obs = {"observation": np.zeros((2, 2, 2), dtype=np.uint8), "action_mask": np.zeros(6, dtype=np.int8)}
+    with pytest.raises(ValueError, match="only allowed at terminal states"):
+        dict_model.predict(obs)
+    obs["action_mask"][3] = 1  # AND of two non-empty masks that leaves nothing valid
+    with pytest.raises(ValueError, match="no valid action"):
+        dict_model.predict(obs, action_masks=np.eye(6, dtype=bool)[0])
+    # A faulty env: warm-up (uniform valid actions) and policy steps both refuse the all-zero mask
+    for learning_starts, policy in ((100, "MultiInputPolicy"), (0, "MultiInputPolicy"), (100, "MlpPolicy"), (0, "MlpPolicy")):
+        env = EmptyMaskBanditEnv(dict_obs=policy == "MultiInputPolicy")
+        model = SACD(policy, env, learning_starts=learning_starts, policy_kwargs=dict(net_arch=[16]), seed=0)
+        with pytest.raises(ValueError, match="no valid action"):
+            model.learn(5)
+        assert env.n_steps == 0
+
+
+def test_observation_without_declared_mask_key_raises():
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
+    grid = np.zeros((2, 2, 2), dtype=np.uint8)
+    for action_masks in (None, np.ones(6, dtype=bool)):
+        with pytest.raises(ValueError, match="observation space has an 'action_mask' key.*has none \\(keys \\['observation'\\]\\)"):
+            model.predict({"observation": grid}, action_masks=action_masks)
+    # Nothing promises masking for a Box observation without action_masks: SACD is then plain discrete SAC
+    box_model = SACD("MlpPolicy", Corridor(dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
+    assert not isinstance(box_model.replay_buffer, MaskableReplayBuffer)
+    action, _ = box_model.predict(Corridor(dict_obs=False).grid_for(0), action_masks=None)
+    assert 0 <= int(action) < 3
 
 
 @pytest.mark.parametrize("target_entropy, scale", [("auto", 0.89), ("auto_0.5", 0.5), ("auto_1", 1.0)])
@@ -142,6 +180,58 @@ def batch(next_masks: list[list[int]], dones: list[float], rewards: list[float])
     obs = {"observation": th.zeros((n, 2, 2, 2)), "action_mask": th.tensor(next_masks, dtype=th.int8)}
     column = lambda values: th.tensor(values, dtype=th.float32).reshape(-1, 1)  # noqa: E731
     return DictReplayBufferSamples(obs, th.zeros((n, 1)), obs, column(dones), column(rewards))
+
+
+def masked_batch(n: int = 48, n_actions: int = 6, seed: int = 0) -> tuple[DictReplayBufferSamples, th.Tensor]:
+    """Random masks at s and s' (action 5 masked everywhere, rows with a single valid action, an all-zero
+    terminal next mask), valid taken actions, random rewards. :return: the batch and the validity at s."""
+    rng = np.random.default_rng(seed)
+    masks = rng.random((n, n_actions)) < 0.5
+    masks[:, 5] = False
+    masks[np.arange(n), rng.integers(0, 5, n)] = True
+    masks[:4] = np.eye(n_actions, dtype=bool)[[0, 1, 2, 3]]  # single valid action
+    next_masks = np.roll(masks, 1, axis=0)
+    next_masks[-1] = False
+    actions = np.array([rng.choice(np.flatnonzero(row)) for row in masks])
+    dones = np.zeros(n)
+    dones[-1] = 1.0
+    grid = lambda: th.as_tensor(rng.integers(0, 2, (n, 2, 2, 2)), dtype=th.float32)  # noqa: E731
+    obs = {"observation": grid(), "action_mask": th.as_tensor(masks, dtype=th.float32)}
+    next_obs = {"observation": grid(), "action_mask": th.as_tensor(next_masks, dtype=th.float32)}
+    column = lambda values: th.as_tensor(values, dtype=th.float32).reshape(-1, 1)  # noqa: E731
+    data = DictReplayBufferSamples(obs, column(actions), next_obs, column(dones), column(rng.normal(size=n)))
+    return data, th.as_tensor(masks)
+
+
+@pytest.mark.parametrize("ent_coef", ["auto", 0.2])
+def test_masked_logits_get_zero_probability_and_zero_gradient(ent_coef):
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=ent_coef, policy_kwargs=dict(net_arch=[16]), seed=0)
+    model.set_logger(configure(None, []))
+    data, valid = masked_batch()
+    with th.no_grad():
+        log_probs = model.actor.action_log_probs(data.observations, model.actor.valid_actions(data.observations))
+    assert th.all(log_probs.exp()[~valid] == 0.0) and th.allclose(log_probs.exp().sum(dim=1), th.ones(len(valid)))
+    # One real update on this batch; the hook keeps the gradient of the actor's raw logits at s
+    logits_grads: list[th.Tensor] = []
+
+    def keep_grad(module, inputs, output):
+        if output.requires_grad:
+            output.register_hook(lambda grad: logits_grads.append(grad.clone()))
+
+    handle = model.actor.logits_net.register_forward_hook(keep_grad)
+    head = model.actor.logits_net[-1]
+    before = head.weight.detach().clone(), head.bias.detach().clone()
+    model.replay_buffer.sample = lambda batch_size, env=None: data  # type: ignore[method-assign]
+    model.train(gradient_steps=1, batch_size=len(valid))
+    handle.remove()
+    assert len(logits_grads) == 1
+    grad = logits_grads[0]
+    assert th.all(grad[~valid] == 0.0)  # exactly zero, not merely small
+    assert th.any(grad[valid] != 0.0)
+    # Action 5 is never valid: its output weights get no gradient, so Adam leaves them untouched
+    assert th.all(head.weight.grad[5] == 0.0) and head.bias.grad[5] == 0.0
+    assert th.equal(head.weight[5], before[0][5]) and head.bias[5] == before[1][5]
+    assert not th.equal(head.weight, before[0])
 
 
 def test_critic_target_matches_hand_computation():
@@ -261,6 +351,10 @@ def test_logger_keys_and_tensorboard_name(tmp_path):
         (dict(ent_coef="auto_-1"), "ent_coef must be 'auto'.*got 'auto_-1'"),
         (dict(ent_coef=None), "ent_coef must be .*got None"),
         (dict(target_update_interval=0), "target_update_interval must be an integer >= 1, got 0"),
+        (dict(target_entropy="auto_-0.5"), "scale in \\(0, 1\\].*got 'auto_-0.5'"),
+        (dict(target_entropy="auto_0"), "scale in \\(0, 1\\].*got 'auto_0'"),
+        (dict(target_entropy="auto_nan"), "got 'auto_nan'"),
+        (dict(target_entropy=float("nan")), "a float must be finite, got nan"),
     ],
 )
 def test_bad_arguments_raise(kwargs, match):
@@ -273,3 +367,23 @@ def test_non_discrete_action_space_raises():
         SACD("MlpPolicy", gym.make("Pendulum-v1"))
     with pytest.raises(ValueError, match="only supports Discrete"):
         SACD("MlpPolicy", "Pendulum-v1")
+    for space in (spaces.MultiDiscrete([2, 3]), spaces.MultiBinary(3)):
+        env = MaskedBanditEnv(dict_obs=False)
+        env.action_space = space
+        with pytest.raises(ValueError, match=f"SACD only supports Discrete action spaces, got {type(space).__name__}"):
+            SACD("MlpPolicy", env)
+
+
+@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=lambda ids: ids[0] if len(ids) == 1 else f"{ids[0]}+{len(ids) - 1}")
+def test_trains_on_every_registered_env(env_ids):
+    # One copy of each id of a group (same spaces) in one vector env: 64 steps each, warm-up then policy;
+    # invalid_action="raise" makes any masked action fail the test
+    import sb3_span
+
+    assert sb3_span.SACD is SACD
+    venv = DummyVecEnv([lambda env_id=env_id: Monitor(gym.make(env_id, invalid_action="raise")) for env_id in env_ids])
+    model = sb3_span.SACD("MultiInputPolicy", venv, learning_starts=24 * len(env_ids), batch_size=16, buffer_size=1000,
+                          policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
+    model.learn(64 * len(env_ids))
+    assert model.num_timesteps == 64 * len(env_ids) and model._n_updates > 0
+    assert venv.env_method("get_total_steps") == [64] * len(env_ids)

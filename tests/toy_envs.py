@@ -188,3 +188,30 @@ class DropMaskKey(gym.ObservationWrapper):
 
     def observation(self, observation: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         return {key: value for key, value in observation.items() if key != "action_mask"}
+
+
+class EmptyMaskBanditEnv(MaskedBanditEnv):
+    """A faulty :class:`MaskedBanditEnv`: its (non-terminal) first state has an all-zero mask."""
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.mask[:] = 0
+        return self._obs(), {"action_mask": self.mask.copy()}
+
+
+def registered_env_groups() -> list[tuple[str, ...]]:
+    """
+    Every id of :data:`sb3_span.envs.ENV_IDS`, grouped by observation and action spaces (one group can train
+    a single model on a vector env with one copy of each id: the ids of a group share one step budget).
+
+    :return: tuples of env ids, in registration order
+    """
+    import sb3_span.envs
+
+    groups: dict[tuple[Any, ...], list[str]] = {}
+    for env_id in sb3_span.envs.ENV_IDS:
+        env = gym.make(env_id)
+        key = (str(env.observation_space), str(env.action_space))
+        env.close()
+        groups.setdefault(key, []).append(env_id)
+    return [tuple(ids) for ids in groups.values()]

@@ -6,6 +6,9 @@
    without an ``action_masks()`` method can still be trained.
 2. **Paper-style exploration** in :meth:`forward` (the rollout action only): with probability epsilon a
    uniform *valid* action, else the policy's argmax (``exploration_greedy``) or a sample.
+3. **Exact masking**: invalid logits are masked before the distribution normalises them, so they get exactly
+   zero probability *and* exactly zero gradient (sb3-contrib's masking leaves rounding-size gradients), and
+   acting on a state whose mask is all zero raises a ``ValueError`` instead of sampling an invalid action.
 
 These policies also work with sb3-contrib's ``MaskablePPO``.
 """
@@ -21,15 +24,17 @@ from sb3_contrib.common.maskable.policies import (
     MaskableActorCriticPolicy,
     MaskableMultiInputActorCriticPolicy,
 )
+from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.type_aliases import PyTorchObs
 
-from sb3_span.common.masking import mask_dims, resolve_action_masks
+from sb3_span.common.masking import HUGE_NEG, check_mask_key, mask_chunks, mask_dims, resolve_action_masks
 
 
 class ObservationMaskMixin:
     """Mixin for ``MaskableActorCriticPolicy`` subclasses: observation masks and epsilon-greedy rollouts."""
 
     action_space: spaces.Space
+    observation_space: spaces.Space
     device: th.device
     exploration_epsilon: float = 0.0
     exploration_greedy: bool = False
@@ -48,28 +53,52 @@ class ObservationMaskMixin:
         self.exploration_epsilon = float(epsilon)
         self.exploration_greedy = bool(greedy)
 
-    def _masks(self, obs: PyTorchObs, action_masks: np.ndarray | th.Tensor | None) -> th.Tensor | None:
-        return resolve_action_masks(obs, action_masks, mask_dims(self.action_space), self.device)
+    def _masks(
+        self, obs: PyTorchObs, action_masks: np.ndarray | th.Tensor | None, acting: bool = False
+    ) -> th.Tensor | None:
+        """
+        Observation and explicit masks combined by AND; when ``acting``, an all-zero mask is an error.
+        A Dict observation without the ``"action_mask"`` key that its space declares is an error.
+        """
+        check_mask_key(self.observation_space, obs)
+        on_empty = "raise" if acting else "all_valid"
+        chunks = mask_chunks(self.action_space)
+        return resolve_action_masks(obs, action_masks, mask_dims(self.action_space), self.device, on_empty, chunks)
+
+    def _latents(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        """:return: the actor and critic latents, as in ``MaskableActorCriticPolicy.forward``."""
+        policy: MaskableActorCriticPolicy = self  # type: ignore[assignment]
+        features = policy.extract_features(obs)  # type: ignore[arg-type]
+        if policy.share_features_extractor:
+            return policy.mlp_extractor(features)
+        pi_features, vf_features = features
+        return policy.mlp_extractor.forward_actor(pi_features), policy.mlp_extractor.forward_critic(vf_features)
+
+    def _masked_distribution(self, latent_pi: th.Tensor, masks: th.Tensor | None) -> MaskableDistribution:
+        """
+        The action distribution with the invalid logits masked *before* the distribution normalises them.
+
+        sb3-contrib normalises the raw logits (a log-sum-exp over all of them, masked ones included) and masks
+        afterwards: the masked logits then get rounding-size gradients (about 1e-9) instead of exact zeros,
+        which Adam's per-parameter scaling turns into real updates of their weights.
+        """
+        policy: MaskableActorCriticPolicy = self  # type: ignore[assignment]
+        logits = policy.action_net(latent_pi)
+        if masks is not None:
+            huge_neg = th.as_tensor(HUGE_NEG, dtype=logits.dtype, device=logits.device)
+            logits = th.where(masks.reshape(logits.shape), logits, huge_neg)
+        distribution = policy.action_dist.proba_distribution(action_logits=logits)  # type: ignore[attr-defined]
+        if masks is not None:
+            distribution.apply_masking(masks)
+        return distribution
 
     def forward(
         self, obs: th.Tensor, deterministic: bool = False, action_masks: np.ndarray | None = None
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        masks = self._masks(obs, action_masks)
-        if self.exploration_epsilon == 0.0 and not self.exploration_greedy:
-            return super().forward(obs, deterministic, masks)  # type: ignore[misc]
-        # Same as the parent's forward, with the exploration applied before the log-probability
-        policy: MaskableActorCriticPolicy = self  # type: ignore[assignment]
-        features = policy.extract_features(obs)
-        if policy.share_features_extractor:
-            latent_pi, latent_vf = policy.mlp_extractor(features)
-        else:
-            pi_features, vf_features = features
-            latent_pi = policy.mlp_extractor.forward_actor(pi_features)
-            latent_vf = policy.mlp_extractor.forward_critic(vf_features)
-        values = policy.value_net(latent_vf)
-        distribution = policy._get_action_dist_from_latent(latent_pi)
-        if masks is not None:
-            distribution.apply_masking(masks)
+        masks = self._masks(obs, action_masks, acting=True)
+        latent_pi, latent_vf = self._latents(obs)
+        values = self.value_net(latent_vf)  # type: ignore[attr-defined]
+        distribution = self._masked_distribution(latent_pi, masks)
         actions = distribution.get_actions(deterministic=deterministic or self.exploration_greedy)
         if self.exploration_epsilon > 0.0:
             actions = self._explore(actions, masks)
@@ -86,10 +115,18 @@ class ObservationMaskMixin:
     def evaluate_actions(
         self, obs: th.Tensor, actions: th.Tensor, action_masks: th.Tensor | None = None
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
-        return super().evaluate_actions(obs, actions, self._masks(obs, action_masks))  # type: ignore[misc]
+        masks = self._masks(obs, action_masks)
+        latent_pi, latent_vf = self._latents(obs)
+        distribution = self._masked_distribution(latent_pi, masks)
+        log_prob = distribution.log_prob(actions)
+        values = self.value_net(latent_vf)  # type: ignore[attr-defined]
+        return values, log_prob, distribution.entropy()
 
     def get_distribution(self, obs: PyTorchObs, action_masks: np.ndarray | None = None) -> MaskableDistribution:
-        return super().get_distribution(obs, self._masks(obs, action_masks))  # type: ignore[misc]
+        masks = self._masks(obs, action_masks, acting=True)  # used by predict()
+        policy: MaskableActorCriticPolicy = self  # type: ignore[assignment]
+        features = BaseModel.extract_features(policy, obs, policy.pi_features_extractor)
+        return self._masked_distribution(policy.mlp_extractor.forward_actor(features), masks)
 
 
 class MaskableA2CPolicy(ObservationMaskMixin, MaskableActorCriticPolicy):

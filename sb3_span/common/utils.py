@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from gymnasium import spaces
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.base_class import maybe_make_env
@@ -37,7 +39,8 @@ def parse_target_entropy(target_entropy: str | float) -> tuple[str, float]:
     """
     Parse SACD's ``target_entropy`` argument.
 
-    :param target_entropy: ``'auto'``, ``'auto_<scale>'`` (scale in (0, 1]) or a float (absolute nats)
+    :param target_entropy: ``'auto'``, ``'auto_<scale>'`` (scale in (0, 1]: a scale <= 0 would drive the
+        temperature to 0, i.e. no entropy regularisation at all) or a finite float (absolute nats)
     :return: ``("scale", s)`` for a per-state target s * log(n_valid), or ``("absolute", value)``
     """
     allowed = "'auto', 'auto_<scale>' with scale in (0, 1] (per-state scale * log(n_valid)) or a float (absolute nats)"
@@ -54,4 +57,6 @@ def parse_target_entropy(target_entropy: str | float) -> tuple[str, float]:
         raise ValueError(f"target_entropy must be {allowed}, got {target_entropy!r}")
     if isinstance(target_entropy, bool) or not isinstance(target_entropy, (int, float)):
         raise ValueError(f"target_entropy must be {allowed}, got {target_entropy!r}")
+    if not math.isfinite(target_entropy):
+        raise ValueError(f"target_entropy must be {allowed}; a float must be finite, got {target_entropy!r}")
     return "absolute", float(target_entropy)

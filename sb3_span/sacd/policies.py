@@ -23,14 +23,16 @@ from stable_baselines3.common.torch_layers import (
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_span.common.masking import HUGE_NEG, all_valid, resolve_action_masks
+from sb3_span.common.masking import HUGE_NEG, all_valid, check_mask_key, resolve_action_masks
 
 
 MaybeMasks = np.ndarray | th.Tensor | None
 
 
-def _valid_or_all(obs: PyTorchObs, action_masks: MaybeMasks, n_actions: int, device: th.device) -> th.Tensor:
-    valid = resolve_action_masks(obs, action_masks, n_actions, device)
+def _valid_or_all(
+    obs: PyTorchObs, action_masks: MaybeMasks, n_actions: int, device: th.device, on_empty: str = "all_valid"
+) -> th.Tensor:
+    valid = resolve_action_masks(obs, action_masks, n_actions, device, on_empty=on_empty)
     if valid is None:
         batch_size = next(iter(obs.values())).shape[0] if isinstance(obs, dict) else obs.shape[0]
         valid = all_valid(batch_size, n_actions, device)
@@ -83,9 +85,15 @@ class Actor(BasePolicy):
         )
         return data
 
-    def valid_actions(self, obs: PyTorchObs, action_masks: MaybeMasks = None) -> th.Tensor:
-        """:return: boolean validity of every action, shape ``(batch, n_actions)`` (all True without masks)."""
-        return _valid_or_all(obs, action_masks, self.n_actions, self.device)
+    def valid_actions(self, obs: PyTorchObs, action_masks: MaybeMasks = None, on_empty: str = "all_valid") -> th.Tensor:
+        """
+        :param obs: observation batch (its ``"action_mask"`` key, if any, is used)
+        :param action_masks: explicit masks, combined with the observation's by AND
+        :param on_empty: a row without any valid action is all-valid (``"all_valid"``: learning, terminal
+            next states) or an error (``"raise"``: acting)
+        :return: boolean validity of every action, shape ``(batch, n_actions)`` (all True without masks)
+        """
+        return _valid_or_all(obs, action_masks, self.n_actions, self.device, on_empty)
 
     def action_log_probs(self, obs: PyTorchObs, valid: th.Tensor) -> th.Tensor:
         """
@@ -100,7 +108,8 @@ class Actor(BasePolicy):
     def forward(
         self, obs: PyTorchObs, deterministic: bool = False, action_masks: MaybeMasks = None
     ) -> th.Tensor:
-        log_probs = self.action_log_probs(obs, self.valid_actions(obs, action_masks))
+        # Acting: an all-zero mask is an error here (only terminal states, never acted on, may have one)
+        log_probs = self.action_log_probs(obs, self.valid_actions(obs, action_masks, on_empty="raise"))
         if deterministic:
             return th.argmax(log_probs, dim=1)
         return th.distributions.Categorical(logits=log_probs).sample()
@@ -337,7 +346,10 @@ class SACDPolicy(BasePolicy):
         :param deterministic: whether to return the masked argmax instead of a sample
         :param action_masks: optional masks (``True``/1 = valid), combined with an observation mask by AND
         :return: the model's action and the (unchanged) state
+        :raises ValueError: if a state to act on has an all-zero mask, or if the observation space has an
+            ``"action_mask"`` key that a Dict observation lacks
         """
+        check_mask_key(self.observation_space, observation)
         self.set_training_mode(False)
         if isinstance(observation, tuple) and len(observation) == 2 and isinstance(observation[1], dict):
             raise ValueError(

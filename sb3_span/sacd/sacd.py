@@ -22,11 +22,19 @@ from sb3_span.common.buffers import (
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
-from sb3_span.common.masking import MASK_KEY, has_mask_key, sample_valid_action
+from sb3_span.common.masking import MASK_KEY, has_mask_key, masked_probs, sample_valid_action
 from sb3_span.common.utils import check_action_space, parse_target_entropy
 from sb3_span.sacd.policies import Actor, CnnPolicy, DiscreteCritic, MlpPolicy, MultiInputPolicy, SACDPolicy
 
 SelfSACD = TypeVar("SelfSACD", bound="SACD")
+
+
+def _min_q(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
+    """Element-wise minimum over the critics (``th.minimum``: ``th.stack(...).min(dim=0)`` is ~100x slower on CPU)."""
+    out = q_values[0]
+    for q in q_values[1:]:
+        out = th.minimum(out, q)
+    return out
 
 
 class SACD(OffPolicyAlgorithm):
@@ -40,7 +48,10 @@ class SACD(OffPolicyAlgorithm):
     masks of ``s`` and ``s'``, and plain SB3 evaluation is masked too) or from an ``action_masks()`` env
     method (they are then stored by :class:`~sb3_span.common.buffers.MaskableReplayBuffer`). Masks are applied
     to the policy at ``s`` (actor and temperature losses, sampling) and at ``s'`` (critic target); a masked
-    action is never sampled, warm-up included.
+    action is never sampled, warm-up included. Acting on a state whose mask is all zero raises a ``ValueError``
+    (only terminal states may have one; inside the critic target such a next state counts as all-valid), and so
+    does a Dict observation without the ``"action_mask"`` key that the observation space declares. Without any
+    mask (Box observation, no ``action_masks()``) SACD is plain discrete SAC.
 
     :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy)
     :param env: The environment to learn from (if registered in Gym, can be str); Discrete actions only
@@ -64,7 +75,8 @@ class SACD(OffPolicyAlgorithm):
         counted over the whole run (SB3's SAC counts inside one ``train()`` call, see SB3 #2158)
     :param target_entropy: target entropy when learning ``ent_coef``: ``'auto'`` (per state,
         0.89 * log(number of valid actions), as CleanRL's scale), ``'auto_<scale>'`` (per state,
-        scale * log(number of valid actions)) or a float (absolute value in nats, as the paper's 1.8)
+        scale * log(number of valid actions), scale in (0, 1]) or a finite float (absolute value in nats, as the
+        paper's 1.8)
     :param huber_loss: use the Huber loss (delta = 1, as the paper) instead of the squared error for the critics
     :param max_grad_norm: clip the gradient norm of the actor and critic updates (None: no clipping;
         the paper clips the actor at 2)
@@ -235,8 +247,8 @@ class SACD(OffPolicyAlgorithm):
         :return: targets of shape ``(batch, 1)``
         """
         next_log_probs = self.actor.action_log_probs(replay_data.next_observations, next_valid)
-        next_q = th.min(th.stack(self.critic_target(replay_data.next_observations, next_valid)), dim=0).values
-        soft_q = next_log_probs.exp() * (next_q - ent_coef * next_log_probs)
+        next_q = _min_q(self.critic_target(replay_data.next_observations, next_valid))
+        soft_q = masked_probs(next_log_probs, next_valid) * (next_q - ent_coef * next_log_probs)
         next_v = th.where(next_valid, soft_q, th.zeros_like(soft_q)).sum(dim=1, keepdim=True)
         not_done = 1.0 - replay_data.dones
         if self.paper_mode:
@@ -272,7 +284,7 @@ class SACD(OffPolicyAlgorithm):
             next_valid = self.actor.valid_actions(replay_data.next_observations, next_masks)
 
             log_probs = self.actor.action_log_probs(replay_data.observations, valid)
-            probs = log_probs.exp()
+            probs = masked_probs(log_probs, valid)
             entropy = -th.where(valid, probs * log_probs, th.zeros_like(probs)).sum(dim=1)
             target_entropy = self.target_entropy_for(valid)
 
@@ -299,7 +311,7 @@ class SACD(OffPolicyAlgorithm):
 
             # Expectation over actions instead of reparameterisation; Q is a constant for the actor
             with th.no_grad():
-                min_q = th.min(th.stack(self.critic(replay_data.observations, valid)), dim=0).values
+                min_q = _min_q(self.critic(replay_data.observations, valid))
             per_action = probs * (ent_coef * log_probs - min_q)
             actor_loss = th.where(valid, per_action, th.zeros_like(per_action)).sum(dim=1).mean()
             self._step(self.actor.optimizer, actor_loss, self.actor.parameters())
