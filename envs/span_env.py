@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import InvalidAction
 
-from sb3_span.envs.assembly import N_ARMS, max_gap
+from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, SUCCESS, TRUNCATED
 from sb3_span.envs.task import CHANNELS, SpanTask
 
@@ -78,12 +78,7 @@ class SpanningEnv(gym.Env):
         gap = options.pop("gap", None)
         if options:
             raise ValueError(f"unknown reset options {sorted(options)}; allowed: ['gap']")
-        if gap is None:
-            lo, hi = self.task.gap_range
-            gap = int(self.np_random.integers(lo, hi + 1))
-        elif isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.task.n_cols):
-            raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.task.n_cols)}")
-        self.task.reset(int(gap))
+        self.task.reset(self.task.choose_gap(gap, self.np_random))
         self._update_mask()
         return self._obs(), self._info(None)
 

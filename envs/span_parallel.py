@@ -19,7 +19,7 @@ from gymnasium.error import InvalidAction
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
-from sb3_span.envs.assembly import N_ARMS, max_gap
+from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import CATEGORIES_EXP1, COLLISION, DEAD_END, INVALID, SUCCESS, TRUNCATED
 from sb3_span.envs.registration import EXPERIMENT_1
 from sb3_span.envs.task import CHANNELS, SpanTask
@@ -78,12 +78,7 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
         gap = options.pop("gap", None)
         if options:  # PettingZoo's parallel_api_test passes arbitrary options, so only warn
             gym_logger.warn(f"ignoring unknown reset options {sorted(options)}; known: ['gap']")
-        if gap is None:
-            lo, hi = self.task.gap_range
-            gap = int(self.np_random.integers(lo, hi + 1))
-        elif isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.task.n_cols):
-            raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.task.n_cols)}")
-        self.task.reset(int(gap))
+        self.task.reset(self.task.choose_gap(gap, self.np_random))
         self.agents = list(AGENTS)
         self._update_mask()
         return self._observations(), {a: self._info(None) for a in self.agents}

@@ -169,6 +169,14 @@ class SpanTask:
             self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
         self._distance = self.asm.free_distance()
 
+    def choose_gap(self, gap, rng: np.random.Generator) -> int:
+        """The episode's gap: ``gap`` if given (validated against the grid), else drawn from the range."""
+        if gap is None:
+            return int(rng.integers(self.gap_range[0], self.gap_range[1] + 1))
+        if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.n_cols):
+            raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.n_cols)}")
+        return int(gap)
+
     def category(self, gap: int) -> str:
         for name, (lo, hi) in self.categories.items():
             if lo <= gap <= hi:

@@ -18,19 +18,9 @@ _EPS = 1e-9
 _EXACT_LIMIT = 14
 
 
-def signed_area(poly: np.ndarray) -> float:
-    """Shoelace area: positive for counter-clockwise vertices."""
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
-def centroid(poly: np.ndarray) -> np.ndarray:
-    """Area centroid of a simple polygon."""
-    x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    a = 0.5 * cross.sum()
-    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
+# The simulator's shoelace area and area centroid (one implementation for the LP and the physics).
+from sb3_span.envs.polygons import polygon_centroid as centroid  # noqa: E402
+from sb3_span.envs.polygons import signed_area  # noqa: E402
 
 
 def second_moments(poly: np.ndarray) -> tuple[float, float, float]:
