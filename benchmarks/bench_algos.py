@@ -10,17 +10,20 @@ Three parts, each printing its figures (``all`` runs them in turn):
     ``TriangleGridCNN`` vs ``TriangleGraphExtractor``: forward + backward time of the extractor alone on one
     batch of ``SpanHourglass-v0`` observations (default and matched-size configs), and their ratio.
 ``learn``
-    SACD on ``Span-Easy-v0`` from the ``Span-Easy-v0`` entry of ``zoo/hyperparams/sacd.yml`` (``--set`` overrides
-    single hyperparameters), stopping as soon as greedy masked episodes reach ``--target`` success (gaps 1 and 2,
-    ``--episodes`` each, seeds 0..n-1), checked every ``--check-every`` steps up to ``--cap`` steps. Prints the
-    steps and the wall-clock time it took (training only, and with the checks).
+    SACD on ``Span-Easy-v0`` from the ``Span-Easy-v0`` entry of ``zoo/hyperparams/sacd.yml``, changed by a
+    ``--preset`` (``zoo``: as is; ``zoo_alpha``: initial temperature 0.1; ``fast``: that and an 8-channel CNN) and
+    by ``--set`` overrides, until greedy masked episodes reach ``--target`` success (gaps 1 and 2, ``--episodes``
+    each, seeds 0..n-1), checked every ``--check-every`` steps up to ``--cap`` steps (``--confirm k``: k more
+    checks after the first success, to see whether it lasts). Prints the steps and the wall-clock time it took
+    (training only, the checks excluded). The env is deterministic given the gap, so the greedy episodes of one
+    gap all give the same result: >= 0.9 means both gaps solved.
 
 Examples::
 
     python benchmarks/bench_algos.py grad --threads 1 2
     python benchmarks/bench_algos.py extractors
-    python benchmarks/bench_algos.py learn --seeds 0 1 2
-    python benchmarks/bench_algos.py learn --preset fast --seeds 0 1 2
+    python benchmarks/bench_algos.py learn --seeds 0 1 2 --cap 12000 --confirm 1
+    python benchmarks/bench_algos.py learn --preset fast --seeds 0 1 2 3 4 --confirm 3
     python benchmarks/bench_algos.py learn --set train_freq=8 --set "policy_kwargs=dict(net_arch=[64])"
 
 Not a test: numbers depend on the machine and on what else runs on it (compare ratios within one run).
