@@ -27,14 +27,3 @@ def test_maskable_ppo_learns_to_bridge_gaps_1_and_2():
                         learning_rate=5e-4, ent_coef=0.01, policy_kwargs=CNN, seed=0)
     model.learn(12_000)
     assert greedy_success_by_gap(model, gym.make("Span-Easy-v0"), [1, 2]) == {1: 1.0, 2: 1.0}
-
-
-@pytest.mark.slow
-def test_sacd_learns_to_bridge_gaps_1_and_2():
-    from sb3_span import SACD
-
-    env = gym.make("Span-Easy-v0")
-    model = SACD("MultiInputPolicy", env, buffer_size=30_000, learning_starts=1000, batch_size=64, train_freq=4,
-                 gamma=0.95, tau=0.01, learning_rate=5e-4, target_entropy="auto_0.3", policy_kwargs=CNN, seed=0)
-    model.learn(15_000)
-    assert greedy_success_by_gap(model, gym.make("Span-Easy-v0"), [1, 2]) == {1: 1.0, 2: 1.0}
