@@ -16,7 +16,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
-from toy_envs import Corridor, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, registered_env_groups
+from toy_envs import Corridor, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, group_id, registered_env_groups
 
 from sb3_span import MaskableA2C
 from sb3_span.a2c_mask import MultiInputPolicy
@@ -111,7 +111,9 @@ def test_policies_mask_maskable_ppo_through_the_observation():
     assert eval_env.n_invalid == 0
 
 
-def rollout_batch(n: int = 40, n_actions: int = 6, route: str = "obs", seed: int = 0) -> tuple[MaskableDictRolloutBufferSamples, th.Tensor]:
+def rollout_batch(
+    n: int = 40, n_actions: int = 6, route: str = "obs", seed: int = 0
+) -> tuple[MaskableDictRolloutBufferSamples, th.Tensor]:
     """Random masks (action 5 masked everywhere, rows with one valid action) in the observation (``route="obs"``),
     as explicit rollout masks (``"explicit"``) or split between both (``"both"``, combined by AND), valid taken
     actions, random advantages and returns. :return: the batch and the combined validity."""
@@ -221,7 +223,7 @@ def test_missing_masks_raise_where_masking_is_promised():
     assert 0 <= int(box.predict(grid, action_masks=None)[0]) < 6
 
 
-@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=lambda ids: ids[0] if len(ids) == 1 else f"{ids[0]}+{len(ids) - 1}")
+@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=group_id)
 def test_trains_on_every_registered_env(env_ids):
     # One copy of each id of a group (same spaces) in one vector env, 64 steps each; a masked action raises
     import sb3_span

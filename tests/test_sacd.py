@@ -15,7 +15,15 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 from stable_baselines3.common.vec_env import DummyVecEnv
-from toy_envs import Corridor, DropMaskKey, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, registered_env_groups
+from toy_envs import (
+    Corridor,
+    DropMaskKey,
+    EmptyMaskBanditEnv,
+    MaskedBanditEnv,
+    MaskedCorridorEnv,
+    group_id,
+    registered_env_groups,
+)
 
 from sb3_span import SACD
 from sb3_span.common.buffers import MaskableDictReplayBuffer, MaskableReplayBuffer
@@ -142,7 +150,7 @@ def test_observation_without_declared_mask_key_raises():
     model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
     grid = np.zeros((2, 2, 2), dtype=np.uint8)
     for action_masks in (None, np.ones(6, dtype=bool)):
-        with pytest.raises(ValueError, match="observation space has an 'action_mask' key.*has none \\(keys \\['observation'\\]\\)"):
+        with pytest.raises(ValueError, match=r"observation space has an 'action_mask' key.*has none \(keys \['observation'\]\)"):
             model.predict({"observation": grid}, action_masks=action_masks)
     # Nothing promises masking for a Box observation without action_masks: SACD is then plain discrete SAC
     box_model = SACD("MlpPolicy", Corridor(dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
@@ -374,7 +382,7 @@ def test_non_discrete_action_space_raises():
             SACD("MlpPolicy", env)
 
 
-@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=lambda ids: ids[0] if len(ids) == 1 else f"{ids[0]}+{len(ids) - 1}")
+@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=group_id)
 def test_trains_on_every_registered_env(env_ids):
     # One copy of each id of a group (same spaces) in one vector env: 64 steps each, warm-up then policy;
     # invalid_action="raise" makes any masked action fail the test

@@ -215,3 +215,8 @@ def registered_env_groups() -> list[tuple[str, ...]]:
         env.close()
         groups.setdefault(key, []).append(env_id)
     return [tuple(ids) for ids in groups.values()]
+
+
+def group_id(env_ids: tuple[str, ...]) -> str:
+    """:return: a pytest id for a group of :func:`registered_env_groups`: its first id, and how many more."""
+    return env_ids[0] if len(env_ids) == 1 else f"{env_ids[0]}+{len(env_ids) - 1}"

@@ -1,6 +1,9 @@
 # sb3-span's masked discrete SAC (SACD) on the sb3-span environments (rl-zoo format).
 Span-Easy-v0: &span
   n_timesteps: !!float 3e4
+  # alpha starts at 0.1: from 1.0 (SB3's "auto") Adam needs thousands of updates to bring it to the scale of
+  # these rewards (measured: median 6 min to 0.9 greedy success vs 42 s; benchmarks/bench_algos.py learn)
+  ent_coef: auto_0.1
   policy: MultiInputPolicy
   n_envs: 1
   buffer_size: 30000
