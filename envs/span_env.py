@@ -114,6 +114,14 @@ class SpanningEnv(gym.Env):
         """Legal actions now (bool, shape (N,)): the acting arm's legal placements."""
         return self._mask.copy()
 
+    def set_training_gaps(self, gaps) -> None:
+        """Draw the gaps of later resets from ``gaps`` only (a curriculum; ``None``: the whole gap range).
+
+        ``VecEnv.env_method("set_training_gaps", gaps)`` reaches it through the wrappers; see
+        :class:`sb3_span.common.curriculum.GapCurriculumCallback`.
+        """
+        self.task.set_training_gaps(gaps)
+
     def render(self):
         """RGB array of the structure ("rgb_array"), or draw it in a window ("human")."""
         if self.render_mode is None:

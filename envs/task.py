@@ -103,6 +103,7 @@ class SpanTask:
         Assembly(self.n_cols, self.n_rows, self.gap_range[0], layout, **self.lp_params)  # validates the rest
         self.rewards = Rewards.from_kwargs(rewards)
         self.categories = _check_categories(categories, self.gap_range)
+        self.training_gaps: tuple[int, ...] | None = None
         self.mask_unstable = bool(mask_unstable)
         self._build_action_table()
         self.asm: Assembly | None = None
@@ -169,9 +170,30 @@ class SpanTask:
             self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
         self._distance = self.asm.free_distance()
 
+    def set_training_gaps(self, gaps) -> None:
+        """Restrict the gaps drawn at reset to ``gaps`` (a curriculum); ``None`` draws from the whole range again.
+
+        Gaps given explicitly to :meth:`choose_gap` (``reset(options={"gap": g})``) are not affected.
+        """
+        if gaps is None:
+            self.training_gaps = None
+            return
+        try:
+            values = [int(g) for g in gaps]
+            ok = len(values) > 0 and all(not isinstance(g, bool) and int(g) == g for g in gaps)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok or not all(self.gap_range[0] <= g <= self.gap_range[1] for g in values):
+            raise ValueError(f"training gaps {gaps!r} are not allowed; allowed: a non-empty list of integers in "
+                             f"{self.gap_range[0]}..{self.gap_range[1]} (the env's gap_range), or None")
+        self.training_gaps = tuple(sorted(set(values)))
+
     def choose_gap(self, gap, rng: np.random.Generator) -> int:
-        """The episode's gap: ``gap`` if given (validated against the grid), else drawn from the range."""
+        """The episode's gap: ``gap`` if given (validated against the grid), else drawn uniformly from the
+        training gaps (:meth:`set_training_gaps`) or, without them, from the gap range."""
         if gap is None:
+            if self.training_gaps is not None:
+                return int(self.training_gaps[int(rng.integers(len(self.training_gaps)))])
             return int(rng.integers(self.gap_range[0], self.gap_range[1] + 1))
         if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.n_cols):
             raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.n_cols)}")

@@ -1,182 +1,425 @@
-"""Experiment harnesses of the paper, at a budget you choose: ``python -m sb3_span.zoo.experiments exp1|exp2``.
+"""``sb3-span-experiment``: the paper's two experiments, resumable, with their curves and results tables.
 
-``exp1`` (the paper's section 4.1, Figure 6): centralised SACD (one agent, both arms, ``Span-v0`` rules) vs
-decentralised SACD (one independent SACD per arm, ``span_parallel_v0``), hexagons, any support, gaps 1-5,
-categories easy (1-2) and hard (3-5). Both runs go through ``sb3-span-train`` (rl-zoo layout in
-``--log-folder``); the harness then draws the success-rate EMA per category against environment steps and
-writes a Markdown table with the final EMAs and greedy success per gap (``--out``).
+``sb3-span-experiment exp1|exp2 [--setups ...] [--seeds ...] [-n STEPS]`` trains every (setup, seed) that is not
+finished yet through ``sb3-span-train`` and then writes the report; ``--report-only`` skips the training.
 
-``exp2`` (section 4.2, Figures 10 and 14): each of ``--algos`` (default sacd, a2c_mask, ppo_mask) on
-``SpanHourglass-v0`` (hexagons and hourglasses, last-block rule, gaps 1-19) for each of ``--seeds``, with
-checkpoints every ``--save-freq`` steps so a run can be continued (``sb3-span-train -i``); then greedy
-success per category over ``--episodes-per-gap`` episodes per gap, the Figure-14 robustness test (success
-when the first action is forced to each legal non-greedy choice) and the success curves (``sb3-span-plot``).
+* ``exp1`` (paper section 4.1, Figure 6): ``Span-v0`` rules (hexagons, any support) on gaps 1-5, categories easy
+  (1-2) and hard (3-5). Setups: ``sacd``, ``a2c_mask``, ``ppo_mask`` (centralised: one agent drives both arms)
+  and ``decentralised`` (one independent SACD per arm on ``span_parallel_v0``).
+* ``exp2`` (section 4.2, Figures 10 and 14): ``SpanHourglass-v0`` (hexagons and hourglasses, last-block rule,
+  gaps 1-19). Setups ``sacd`` (``zoo/hyperparams/exp2_sacd.yml``: the paper's training, a small CNN),
+  ``sacd_extras`` (``exp2_sacd_extras.yml``: plus a gap curriculum and the planner's designs as
+  demonstrations), ``a2c_mask`` and ``ppo_mask`` (their default hyperparameter files).
+
+Layout: ``<log-folder>/<setup>/seed<k>/`` is the rl-zoo log folder of one (setup, seed). A run that was
+stopped continues from its newest checkpoint with ``sb3-span-train -i`` (model, replay buffer, step count) in a
+new rl-zoo run folder; the report joins the chained folders. A run counts as finished when its saved model has
+at least ``-n`` steps. The report (``--out``) holds ``results.md`` (per setup and seed: training steps, wall
+time, greedy success per category over ``--episodes-per-gap`` episodes per gap, the Figure-14 forced-first-
+action success), ``results.json``, ``success_rate.png`` (the paper's success EMA per category, mean and min-max
+band over seeds) and ``structures_<setup>.png`` (the greedy structures of seed 0, one per gap).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
+import shlex
 import sys
+import time
+import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-CATEGORIES = {"easy": (1, 2), "hard": (3, 5)}
+HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
+_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 
-def _centralised(args) -> Path:
-    from rl_zoo3.utils import get_latest_run_id
+@dataclass(frozen=True)
+class Experiment:
+    """One of the paper's experiments: the env and the categories it reports."""
 
+    env_id: str
+    env_kwargs: dict[str, Any]
+    categories: dict[str, tuple[int, int]]
+    setups: dict[str, dict[str, Any]] = field(default_factory=dict)
+    default_steps: int = 20_000
+    robust_gaps: tuple[int, ...] = ()
+
+    @property
+    def gaps(self) -> range:
+        lo = min(r[0] for r in self.categories.values())
+        hi = max(r[1] for r in self.categories.values())
+        return range(lo, hi + 1)
+
+
+# exp2's CNN for every algorithm (what exp2_sacd.yml uses): the default 32-64-channel CNNs are too slow here
+SMALL_CNN = ("policy_kwargs:dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs="
+             "dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))")
+EXP1_CATEGORIES = {"easy": (1, 2), "hard": (3, 5)}
+EXPERIMENTS = {
+    "exp1": Experiment(
+        "Span-v0", {"gap_range": (1, 5), "categories": EXP1_CATEGORIES}, EXP1_CATEGORIES,
+        setups={"sacd": {"algo": "sacd"}, "a2c_mask": {"algo": "a2c_mask"}, "ppo_mask": {"algo": "ppo_mask"},
+                "decentralised": {"algo": "sacd", "marl": "independent"}},
+        default_steps=20_000, robust_gaps=(1, 2, 3, 4, 5)),
+    "exp2": Experiment(
+        "SpanHourglass-v0", {},
+        {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)},
+        setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
+                "sacd_extras": {"algo": "sacd", "conf": "exp2_sacd_extras.yml"},
+                "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]}, "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
+        default_steps=200_000, robust_gaps=tuple(range(1, 20))),
+}
+
+
+# ---------------------------------------------------------------------------------------------- runs on disk
+def _env_name(exp: Experiment, setup: dict[str, Any]) -> str:
+    return "span_parallel_v0" if setup.get("marl") else exp.env_id
+
+
+def run_folders(seed_dir: Path, algo: str, env_name: str) -> list[Path]:
+    """The chained rl-zoo run folders of one (setup, seed), oldest first."""
+    base = seed_dir / algo
+    found = [(int(d.name.rsplit("_", 1)[1]), d) for d in base.glob(f"{env_name}_*")
+             if d.is_dir() and d.name.rsplit("_", 1)[1].isdigit()]
+    return [d for _, d in sorted(found)]
+
+
+def saved_steps(model_zip: Path) -> int:
+    """``num_timesteps`` stored in an SB3 model zip (read from its ``data`` entry, without loading torch)."""
+    with zipfile.ZipFile(model_zip) as zf:
+        return int(json.loads(zf.read("data"))["num_timesteps"])
+
+
+def _final_model(run: Path, env_name: str, marl: bool) -> Path | None:
+    if marl:
+        return run if (run / "marl.json").exists() else None
+    path = run / f"{env_name}.zip"
+    return path if path.exists() else None
+
+
+def _marl_steps(run: Path) -> int:
+    episodes = json.loads((run / "episodes.json").read_text())
+    return int(episodes[-1]["steps"]) if episodes else 0
+
+
+def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[int, Path | None, Path | None]:
+    """(steps done, final model or None, newest checkpoint or None) of one (setup, seed)."""
+    runs = run_folders(seed_dir, algo, env_name)
+    if not runs:
+        return 0, None, None
+    final = _final_model(runs[-1], env_name, marl)
+    if final is not None:
+        return (_marl_steps(runs[-1]) if marl else saved_steps(final)), final, None
+    checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob("rl_model_*_steps.zip")
+                   if (m := _CHECKPOINT.search(p.name))]
+    if not checkpoints:
+        return 0, None, None
+    steps, path = max(checkpoints)
+    return steps, None, path
+
+
+def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
+                  resume_from: Path | None = None) -> list[str]:
+    """The ``sb3-span-train`` arguments of one (setup, seed); ``steps`` are the steps still to train."""
+    setup = exp.setups[setup_name]
+    argv = ["--algo", setup["algo"], "-n", str(steps), "--seed", str(seed), "-f", str(log_folder / setup_name / f"seed{seed}")]
+    if setup.get("marl"):
+        argv = ["--marl", setup["marl"], *argv, "--verbose", "0"]
+    else:
+        argv += ["--env", exp.env_id, "--eval-freq", "-1", "--save-freq", str(save_freq), "--num-threads", "1",
+                 "--log-interval", "-1"]
+    if "conf" in setup:
+        argv += ["-conf", str(HYPERPARAMS / setup["conf"])]
+    if exp.env_kwargs:
+        argv += ["--env-kwargs", *(f"{k}:{v!r}".replace(" ", "") for k, v in exp.env_kwargs.items())]
+    if setup.get("params"):
+        argv += ["-params", *setup["params"]]
+    if resume_from is not None:
+        argv += ["-i", str(resume_from)]
+    return argv
+
+
+def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int) -> int:
     from sb3_span.zoo import train
 
-    kwargs = ["--env-kwargs", "gap_range:(1,5)", "categories:{'easy':(1,2),'hard':(3,5)}"]
-    rc = train.main(["--algo", "sacd", "--env", "Span-v0", "-n", str(args.n_timesteps), "--seed", str(args.seed),
-                     "-f", args.log_folder, "--eval-freq", "-1", "--num-threads", "1", "--log-interval", "-1",
-                     "-params", f"learning_starts:{args.learning_starts}", *kwargs])
-    if rc:
-        raise SystemExit(rc)
-    base = Path(args.log_folder) / "sacd"
-    return base / f"Span-v0_{get_latest_run_id(str(base), 'Span-v0')}"
-
-
-def _decentralised(args) -> Path:
-    from rl_zoo3.utils import get_latest_run_id
-
-    from sb3_span.zoo import train
-
-    rc = train.main(["--marl", "independent", "-n", str(args.n_timesteps), "--seed", str(args.seed), "-f", args.log_folder,
-                     "--env-kwargs", "gap_range:(1,5)", "--verbose", "0", "-params", f"learning_starts:{args.learning_starts}"])
-    if rc:
-        raise SystemExit(rc)
-    base = Path(args.log_folder) / "sacd"
-    return base / f"span_parallel_v0_{get_latest_run_id(str(base), 'span_parallel_v0')}"
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("experiment", choices=["exp1", "exp2"])
-    p.add_argument("--algos", nargs="+", default=["sacd", "a2c_mask", "ppo_mask"], help="exp2: algorithms")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="exp2: seeds")
-    p.add_argument("--episodes-per-gap", type=int, default=50, help="exp2: greedy episodes per gap")
-    p.add_argument("--save-freq", type=int, default=10_000, help="exp2: checkpoint frequency")
-    p.add_argument("-n", "--n-timesteps", type=int, default=20_000, help="env steps per setup")
-    p.add_argument("--learning-starts", type=int, default=1000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("-f", "--log-folder", default="logs/exp1")
-    p.add_argument("--out", type=Path, default=Path("out/experiments"), help="table and figures (default out/experiments)")
-    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
-    import torch
-
-    torch.set_num_threads(1)
-    if args.experiment == "exp2":
-        return _exp2(args)
-    central = _centralised(args)
-    decentral = _decentralised(args)
-    args.out.mkdir(parents=True, exist_ok=True)
-    table = _report(central, decentral, args)
-    (args.out / "results.md").write_text(table)
-    print(table)
+    for name in setups:
+        setup = exp.setups[name]
+        for seed in seeds:
+            seed_dir = log_folder / name / f"seed{seed}"
+            done, final, checkpoint = run_status(seed_dir, setup["algo"], _env_name(exp, setup), bool(setup.get("marl")))
+            if final is not None and (done >= steps or setup.get("marl")):
+                print(f"== {name} seed {seed}: finished ({done} steps) ==", flush=True)
+                continue
+            if final is not None:
+                raise SystemExit(f"{seed_dir}: the saved model has {done} < {steps} steps and no checkpoint to continue "
+                                 "from; continue it by hand with sb3-span-train -i, or delete the folder")
+            argv = train_command(exp, name, seed, steps - done, log_folder, save_freq, checkpoint)
+            print(f"== {name} seed {seed}: sb3-span-train {shlex.join(argv)} ==", flush=True)
+            seed_dir.mkdir(parents=True, exist_ok=True)
+            with open(seed_dir / "commands.txt", "a") as fh:
+                fh.write("sb3-span-train " + shlex.join(argv) + "\n")
+            start = time.time()
+            rc = train.main(argv)
+            if rc:
+                return rc
+            with open(seed_dir / "train_wall.txt", "a") as fh:
+                fh.write(f"{time.time() - start:.1f}\n")
     return 0
 
 
-def _report(central: Path, decentral: Path, args) -> str:
+# ---------------------------------------------------------------------------------------------- report
+def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[np.ndarray, float]:
+    """Episodes (steps, gap, success) of the chained runs of one (setup, seed) and their training wall time (s).
+
+    A continued run starts at its checkpoint's step count: episodes the earlier folder logged after that
+    checkpoint were trained over again and are dropped.
+    """
+    import pandas as pd
+
+    from sb3_span.zoo.plot import load_episodes
+
+    runs = run_folders(seed_dir, algo, env_name)
+    if marl:
+        data = json.loads((runs[-1] / "episodes.json").read_text())
+        rows = np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
+        return rows, _recorded_wall(seed_dir)
+    parts, wall = [], 0.0
+    for i, run in enumerate(runs):
+        episodes = load_episodes(run)
+        offset = 0
+        args_file = run / exp_args_name(run)
+        if i and args_file is not None and args_file.exists():
+            m = _CHECKPOINT.search(args_file.read_text())
+            offset = int(m.group(1)) if m else 0
+        episodes[:, 0] += offset
+        if parts:
+            parts[-1] = parts[-1][parts[-1][:, 0] <= offset]
+        parts.append(episodes)
+        wall += max(float(pd.read_csv(f, skiprows=1)["t"].max()) for f in run.glob("*.monitor.csv"))
+    recorded = _recorded_wall(seed_dir)
+    return np.concatenate(parts), (recorded if np.isfinite(recorded) else wall)
+
+
+def _recorded_wall(seed_dir: Path) -> float:
+    """Seconds the harness's ``sb3-span-train`` calls took (``train_wall.txt``), NaN without a record."""
+    path = seed_dir / "train_wall.txt"
+    values = [float(v) for v in path.read_text().split()] if path.exists() else []
+    return float(sum(values)) if values else float("nan")
+
+
+def exp_args_name(run: Path) -> str:
+    """rl-zoo's record of a run's command line (``<env>/args.yml``)."""
+    return f"{run.name.rsplit('_', 1)[0]}/args.yml"
+
+
+def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool) -> dict[str, Any]:
+    """Greedy success per gap and category; with ``first_actions`` the Figure-14 test on ``exp.robust_gaps``."""
     import gymnasium as gym
+
+    from sb3_span.zoo.evaluation import greedy_episode
+
+    env = gym.make(exp.env_id, **exp.env_kwargs)
+    per_gap, designs = {}, {}
+    for gap in exp.gaps:
+        results = [greedy_episode(model, env, gap, seed=k) for k in range(episodes_per_gap)]
+        per_gap[gap] = float(np.mean([r["is_success"] for r in results]))
+        designs[gap] = {"actions": results[0]["actions"], "success": bool(results[0]["is_success"]),
+                        "blocks": int(results[0].get("n_blocks", 0)), "termination": results[0].get("termination")}
+    out: dict[str, Any] = {"per_gap": per_gap, "designs": designs}
+    out["per_category"] = {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}
+    if first_actions:
+        forced: dict[str, list[bool]] = {c: [] for c in exp.categories}
+        for gap in exp.robust_gaps:
+            obs, _ = env.reset(seed=0, options={"gap": gap})
+            mask = env.unwrapped.action_masks()
+            greedy = int(np.asarray(model.predict(obs, deterministic=True, action_masks=mask)[0]).reshape(-1)[0])
+            category = env.unwrapped.task.category(gap)
+            for a in np.flatnonzero(mask):
+                if int(a) != greedy:
+                    forced[category].append(bool(greedy_episode(model, env, gap, seed=0, first_action=int(a))["is_success"]))
+        out["forced_first_action"] = {c: (float(np.mean(v)) if v else float("nan"), len(v)) for c, v in forced.items()}
+    return out
+
+
+def evaluate_marl(exp: Experiment, run: Path, episodes_per_gap: int) -> dict[str, Any]:
+    from sb3_span.zoo.marl import enjoy_marl
+
+    rows = enjoy_marl(run, list(exp.gaps), episodes_per_gap, 0, None, False)
+    per_gap = {g: float(np.mean([r["success"] for r in rows if r["gap"] == g])) for g in exp.gaps}
+    return {"per_gap": per_gap, "designs": {},
+            "per_category": {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}}
+
+
+def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
+           first_actions: bool) -> str:
+    """Evaluate every finished (setup, seed), draw the curves and structures, write results.md/json."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from sb3_span.sacd import SACD
-    from sb3_span.zoo.evaluation import greedy_success_by_gap
-    from sb3_span.zoo.marl import enjoy_marl
-    from sb3_span.zoo.plot import load_episodes, success_ema
+    from sb3_span.zoo.algos import algorithm_classes
+    from sb3_span.zoo.plot import success_ema
 
-    curves = {"centralised": load_episodes(central), "decentralised": _marl_episodes(decentral)}
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    final = {}
-    for name, episodes in curves.items():
-        for ax, (cat, rng) in zip(axes, CATEGORIES.items()):
-            x, y = success_ema(episodes, rng)
-            ax.plot(x, y, label=name)
-            ax.set_title(f"{cat}: gaps {rng[0]}-{rng[1]}")
-            final[(name, cat)] = float(y[-1]) if len(y) else 0.0
-    for ax in axes:
+    exp = EXPERIMENTS[exp_name]
+    out.mkdir(parents=True, exist_ok=True)
+    classes = algorithm_classes()
+    results: list[dict[str, Any]] = []
+    fig, axes = plt.subplots(1, len(exp.categories), figsize=(4.2 * len(exp.categories), 3.3), squeeze=False)
+    for name in setups:
+        setup = exp.setups[name]
+        marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
+        curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {c: [] for c in exp.categories}
+        for seed in seeds:
+            seed_dir = log_folder / name / f"seed{seed}"
+            steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
+            model_path = final or checkpoint
+            if model_path is None:
+                print(f"{name} seed {seed}: no model in {seed_dir}, left out", file=sys.stderr)
+                continue
+            t0 = time.time()
+            if marl:
+                row = evaluate_marl(exp, final, episodes_per_gap)
+            else:
+                row = evaluate(exp, classes[setup["algo"]].load(model_path, device="cpu"), episodes_per_gap, first_actions)
+            episodes, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl)
+            for c, rng in exp.categories.items():
+                x, y = success_ema(episodes, rng)
+                if len(x):
+                    curves[c].append((x, y))
+            row.update(setup=name, seed=seed, steps=steps, finished=final is not None, wall_s=wall,
+                       model=str(model_path), eval_s=time.time() - t0,
+                       commands=(seed_dir / "commands.txt").read_text().splitlines() if (seed_dir / "commands.txt").exists() else [])
+            results.append(row)
+            print(f"{name} seed {seed}: {steps} steps, greedy {row['per_category']}", flush=True)
+            if seed == seeds[0] and row["designs"]:
+                _draw_structures(exp, row["designs"], out / f"structures_{name}.png", f"{name}, seed {seed}, {steps} steps")
+        for ax, (c, rng) in zip(axes[0], exp.categories.items()):
+            if not curves[c]:
+                continue
+            grid = np.linspace(0, min(x[-1] for x, _ in curves[c]), 300)
+            ys = np.stack([np.interp(grid, x, y) for x, y in curves[c]])
+            line, = ax.plot(grid, ys.mean(0), label=f"{name} ({len(curves[c])} seed{'s' * (len(curves[c]) > 1)})")
+            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.2)
+            ax.set_title(f"{c}: gaps {rng[0]}-{rng[1]}")
+    for ax in axes[0]:
         ax.set_xlabel("environment steps")
         ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=8)
-    axes[0].set_ylabel("success rate (EMA, 0.99)")
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("training success (EMA 0.99)")
     fig.tight_layout()
-    fig.savefig(args.out / "success_rate.png", dpi=90)
-    env = gym.make("Span-v0", gap_range=(1, 5))
-    greedy_c = greedy_success_by_gap(SACD.load(central / "Span-v0.zip"), env, range(1, 6))
-    rows = enjoy_marl(decentral, list(range(1, 6)), 1, args.seed, None, False)
-    greedy_d = {r["gap"]: float(r["success"]) for r in rows}
-    lines = [f"Budget: {args.n_timesteps} env steps per setup, seed {args.seed}, SACD with the `Span-Easy-v0` "
-             "hyperparameters of `zoo/hyperparams/sacd.yml` (centralised) and its `span_parallel_v0` entry "
-             "(decentralised, one SACD per arm).", "",
-             "| setup | success EMA easy (1-2) | success EMA hard (3-5) | greedy success per gap 1..5 |",
-             "|---|---|---|---|"]
-    for name, greedy in (("centralised", greedy_c), ("decentralised", greedy_d)):
-        per_gap = " ".join(f"{int(greedy[g])}" for g in range(1, 6))
-        lines.append(f"| {name} | {final[(name, 'easy')]:.2f} | {final[(name, 'hard')]:.2f} | {per_gap} |")
-    return "\n".join(lines) + "\n"
+    fig.savefig(out / "success_rate.png", dpi=90)
+    plt.close(fig)
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
+    table = results_table(exp, results, episodes_per_gap)
+    (out / "results.md").write_text(table)
+    return table
 
 
-def _exp2(args) -> int:
+def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_gap: int) -> str:
+    """Markdown: one row per (setup, seed), greedy success per category; Figure-14 columns when measured."""
+    cats = list(exp.categories)
+    robust = any("forced_first_action" in r for r in results)
+    head = ["setup", "seed", "steps", "wall (min)", *(f"{c} ({lo}-{hi})" for c, (lo, hi) in exp.categories.items())]
+    if robust:
+        head += [f"forced 1st action: {c}" for c in cats]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in results:
+        wall = "n/a" if not np.isfinite(r["wall_s"]) else f"{r['wall_s'] / 60:.0f}"
+        steps = f"{r['steps']:,}" + ("" if r["finished"] else " (checkpoint)")
+        cells = [r["setup"], str(r["seed"]), steps, wall, *(f"{r['per_category'][c]:.2f}" for c in cats)]
+        if robust:
+            ff = r.get("forced_first_action", {})
+            cells += [f"{ff[c][0]:.2f} ({ff[c][1]})" if c in ff and ff[c][1] else "-" for c in cats]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", f"Greedy success: mean over the gaps of a category of the success over {episodes_per_gap} greedy "
+              "masked episodes per gap. Forced first action (Figure 14): success when the first action is forced "
+              "to each legal non-greedy choice (number of such episodes in brackets)."]
+    per_gap = ["", "Greedy success per gap:", "", "| setup | seed | " + " | ".join(str(g) for g in exp.gaps) + " |",
+               "|---|---|" + "---|" * len(exp.gaps)]
+    for r in results:
+        per_gap.append(f"| {r['setup']} | {r['seed']} | " + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
+    return "\n".join(lines + per_gap) + "\n"
+
+
+def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: Path, title: str) -> None:
+    """The greedy structure of every gap (replayed from its actions) in one picture."""
     import gymnasium as gym
-    from rl_zoo3.utils import get_latest_run_id
+    import matplotlib.pyplot as plt
 
-    from sb3_span.zoo import plot, train
-    from sb3_span.zoo.algos import algorithm_classes
-    from sb3_span.zoo.evaluation import greedy_episode
+    env = gym.make(exp.env_id, render_mode="rgb_array", **exp.env_kwargs)
+    gaps = sorted(designs)
+    cols = min(5, len(gaps))
+    rows = -(-len(gaps) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.3 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, gap in zip(axes.flat, gaps):
+        env.reset(seed=0, options={"gap": gap})
+        frame = env.render()
+        for a in designs[gap]["actions"]:
+            _, _, terminated, truncated, _ = env.step(a)
+            frame = env.render()
+            if terminated or truncated:
+                break
+        ax.imshow(frame)
+        d = designs[gap]
+        ax.set_title(f"gap {gap} ({exp_category(exp, gap)}): {'success' if d['success'] else d['termination']}, "
+                     f"{d['blocks']} blocks", fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    env.close()
 
-    env_id = "SpanHourglass-v0"
-    args.out.mkdir(parents=True, exist_ok=True)
-    lines = [f"Budget: {args.n_timesteps} env steps per run; {args.episodes_per_gap} greedy episodes per gap.", "",
-             "| algo | seed | easy | intermediate | hard | extreme | forced first action (Fig. 14) |", "|---|---|---|---|---|---|---|"]
-    for algo in args.algos:
-        for seed in args.seeds:
-            rc = train.main(["--algo", algo, "--env", env_id, "-n", str(args.n_timesteps), "--seed", str(seed),
-                             "-f", args.log_folder, "--eval-freq", "-1", "--save-freq", str(args.save_freq),
-                             "--num-threads", "1", "--log-interval", "-1"])
-            if rc:
-                return rc
-            base = Path(args.log_folder) / algo
-            run = base / f"{env_id}_{get_latest_run_id(str(base), env_id)}"
-            model = algorithm_classes()[algo].load(run / f"{env_id}.zip")
-            env = gym.make(env_id)
-            task = env.unwrapped.task
-            per_cat = {c: [] for c in task.categories}
-            for gap in range(task.gap_range[0], task.gap_range[1] + 1):
-                for k in range(args.episodes_per_gap):
-                    per_cat[task.category(gap)].append(greedy_episode(model, env, gap, seed=k)["is_success"])
-            robust = _forced_first_action(model, env, greedy_episode)
-            cells = " | ".join(f"{np.mean(per_cat[c]):.2f}" for c in ("easy", "intermediate", "hard", "extreme"))
-            lines.append(f"| {algo} | {seed} | {cells} | {robust:.2f} |")
-    plot.main(["--algo", *args.algos, "--env", env_id, "-f", args.log_folder, "-o", str(args.out / "success_rate.png")])
-    (args.out / "results.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+
+def exp_category(exp: Experiment, gap: int) -> str:
+    for c, (lo, hi) in exp.categories.items():
+        if lo <= gap <= hi:
+            return c
+    return "other"
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="sb3-span-experiment", description=__doc__.splitlines()[0])
+    p.add_argument("experiment", choices=sorted(EXPERIMENTS))
+    p.add_argument("--setups", nargs="+", help="setups to run (default: every setup of the experiment)")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("-n", "--n-timesteps", type=int, help="environment steps per run (default: exp1 20000, exp2 200000)")
+    p.add_argument("--save-freq", type=int, default=10_000, help="checkpoint every this many steps (default 10000)")
+    p.add_argument("-f", "--log-folder", type=Path, help="default logs/<experiment>")
+    p.add_argument("--out", type=Path, help="report folder (default out/<experiment>)")
+    p.add_argument("--episodes-per-gap", type=int, default=50, help="greedy episodes per gap in the report (default 50)")
+    p.add_argument("--no-forced-first-action", action="store_true", help="skip the Figure-14 test")
+    p.add_argument("--report-only", action="store_true", help="evaluate what is on disk, train nothing")
+    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    exp = EXPERIMENTS[args.experiment]
+    setups = args.setups or list(exp.setups)
+    unknown = [s for s in setups if s not in exp.setups]
+    if unknown:
+        p.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
+    steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
+    for flag, value in (("-n", steps), ("--save-freq", args.save_freq), ("--episodes-per-gap", args.episodes_per_gap)):
+        if value < 1:
+            p.error(f"{flag} {value} is not allowed; allowed: an integer >= 1")
+    log_folder = args.log_folder or Path("logs") / args.experiment
+    out = args.out or Path("out") / args.experiment
+    import torch
+
+    torch.set_num_threads(1)
+    if not args.report_only:
+        rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
+        if rc:
+            return rc
+    print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action))
     return 0
-
-
-def _forced_first_action(model, env, greedy_episode, gaps=(8, 10, 14)) -> float:
-    """Success rate over episodes whose first action is forced to each legal non-greedy choice (Figure 14)."""
-    results = []
-    for gap in gaps:
-        obs, _ = env.reset(seed=0, options={"gap": gap})
-        mask = env.unwrapped.action_masks()
-        greedy, _ = model.predict(obs, deterministic=True, action_masks=mask)
-        for a in np.flatnonzero(mask):
-            if int(a) != int(np.asarray(greedy).reshape(-1)[0]):
-                results.append(greedy_episode(model, env, gap, seed=0, first_action=int(a))["is_success"])
-    return float(np.mean(results)) if results else float("nan")
-
-
-def _marl_episodes(run: Path) -> np.ndarray:
-    """(steps, gap, success) per finished episode of the independent runner, from its TensorBoard-free log."""
-    data = json.loads((run / "episodes.json").read_text())
-    return np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
 
 
 if __name__ == "__main__":

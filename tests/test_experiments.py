@@ -1,0 +1,85 @@
+"""sb3-span-experiment: run bookkeeping (finished / continue from a checkpoint), chained runs, the report."""
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_span.zoo import experiments as ex
+
+
+def _monitor(run: Path, rows):
+    run.mkdir(parents=True, exist_ok=True)
+    lines = ['#{"t_start": 0, "env_id": "SpanHourglass-v0"}', "r,l,t,is_success,gap"]
+    lines += [f"0.0,{l},{t},{s},{g}" for l, t, s, g in rows]
+    (run / "0.monitor.csv").write_text("\n".join(lines) + "\n")
+
+
+def _model_zip(path: Path, steps: int):
+    with zipfile.ZipFile(path, "w") as zf:
+        zf.writestr("data", json.dumps({"num_timesteps": steps}))
+
+
+def test_status_of_a_run_killed_after_a_checkpoint_and_its_continuation(tmp_path):
+    seed_dir = tmp_path / "sacd" / "seed0"
+    first = seed_dir / "sacd" / "SpanHourglass-v0_1"
+    # 4 episodes of 5 steps; checkpoint at 10 steps; killed at 20 steps (no final model)
+    _monitor(first, [(5, 1.0, True, 1), (5, 2.0, False, 2), (5, 3.0, True, 3), (5, 4.0, True, 4)])
+    _model_zip(first / "rl_model_10_steps.zip", 10)
+    assert ex.run_status(seed_dir, "sacd", "SpanHourglass-v0", False) == (10, None, first / "rl_model_10_steps.zip")
+    exp = ex.EXPERIMENTS["exp2"]
+    argv = ex.train_command(exp, "sacd", 0, 30 - 10, tmp_path, 10, first / "rl_model_10_steps.zip")
+    assert argv[argv.index("-n") + 1] == "20"
+    assert argv[argv.index("-i") + 1] == str(first / "rl_model_10_steps.zip")
+    assert argv[argv.index("-f") + 1] == str(seed_dir)
+    assert argv[argv.index("-conf") + 1].endswith("exp2_sacd.yml")
+    # the continuation: rl-zoo records the checkpoint in args.yml; it logs from step 10 on
+    second = seed_dir / "sacd" / "SpanHourglass-v0_2"
+    _monitor(second, [(5, 1.5, True, 5), (5, 3.0, True, 6), (10, 5.0, False, 7)])
+    (second / "SpanHourglass-v0").mkdir()
+    (second / "SpanHourglass-v0" / "args.yml").write_text(f"!!python/object/apply:collections.OrderedDict\n"
+                                                         f"- - - trained_agent\n    - {first}/rl_model_10_steps.zip\n")
+    _model_zip(second / "SpanHourglass-v0.zip", 30)
+    assert ex.run_status(seed_dir, "sacd", "SpanHourglass-v0", False) == (30, second / "SpanHourglass-v0.zip", None)
+    episodes, wall = ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)
+    # episodes after the checkpoint in the first folder (steps 15, 20) were trained over again: dropped
+    np.testing.assert_array_equal(episodes[:, 0], [5, 10, 15, 20, 30])
+    np.testing.assert_array_equal(episodes[:, 1], [1, 2, 5, 6, 7])
+    assert wall == pytest.approx(4.0 + 5.0)  # monitor wall time of both folders (no harness record)
+    (seed_dir / "train_wall.txt").write_text("100.5\n20.0\n")
+    assert ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)[1] == pytest.approx(120.5)
+
+
+def test_no_runs_yet(tmp_path):
+    assert ex.run_status(tmp_path, "sacd", "Span-v0", False) == (0, None, None)
+
+
+def test_decentralised_command_uses_the_parallel_env():
+    exp = ex.EXPERIMENTS["exp1"]
+    argv = ex.train_command(exp, "decentralised", 2, 500, Path("logs/exp1"), 100)
+    assert argv[:2] == ["--marl", "independent"]
+    assert "gap_range:(1,5)" in argv and "--env" not in argv
+
+
+def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path, capsys):
+    args = ["exp1", "--setups", "ppo_mask", "--seeds", "0", "-n", "64", "-f", str(tmp_path / "logs"),
+            "--out", str(tmp_path / "out"), "--episodes-per-gap", "1"]
+    assert ex.main(args) == 0
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert len(results) == 1 and results[0]["setup"] == "ppo_mask" and results[0]["finished"]
+    assert set(results[0]["per_gap"]) == {"1", "2", "3", "4", "5"}
+    table = (tmp_path / "out" / "results.md").read_text()
+    assert "| ppo_mask | 0 |" in table and "forced 1st action: hard" in table
+    assert (tmp_path / "out" / "success_rate.png").stat().st_size > 0
+    assert (tmp_path / "out" / "structures_ppo_mask.png").stat().st_size > 0
+    capsys.readouterr()
+    assert ex.main(args) == 0
+    assert "ppo_mask seed 0: finished" in capsys.readouterr().out
+
+
+def test_unknown_setup_is_named(capsys):
+    with pytest.raises(SystemExit):
+        ex.main(["exp1", "--setups", "sacd_extras"])
+    assert "unknown setups ['sacd_extras'] for exp1; allowed: sacd, a2c_mask, ppo_mask, decentralised" in capsys.readouterr().err

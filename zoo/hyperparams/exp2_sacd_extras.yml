@@ -1,0 +1,34 @@
+# Experiment 2 with the extras the issue allows on top of the paper's training (the env's rules are the paper's):
+# * a curriculum over gaps (sb3_span.common.curriculum): gaps 1..4 first, one more gap each time the last 20
+#   training episodes at the widest gap succeeded >= 60 %;
+# * the exact planner's designs for every gap as demonstrations in the replay buffer at the start
+#   (sb3_span.common.demonstrations; plans from docs/planner_results/SpanHourglass-v0/plans.json, so run from
+#   the repository root), 10 copies each. The agent is still evaluated greedily on its own.
+# Everything else as exp2_sacd.yml.
+SpanHourglass-v0:
+  n_timesteps: !!float 2e5
+  policy: MultiInputPolicy
+  ent_coef: auto_0.1
+  target_entropy: auto_0.3
+  n_envs: 1
+  buffer_size: 100000
+  learning_starts: 1000
+  batch_size: 64
+  train_freq: 4
+  gradient_steps: 1
+  gamma: 0.95
+  tau: 0.01
+  learning_rate: !!float 5e-4
+  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))"
+  monitor_kwargs: "dict(info_keywords=('is_success', 'gap'))"
+  callback:
+    - sb3_span.common.callbacks.SpanMetricsCallback:
+        image_freq: 5000
+    - sb3_span.common.curriculum.GapCurriculumCallback:
+        start: 4
+        threshold: 0.6
+        window: 20
+        verbose: 1
+    - sb3_span.common.demonstrations.PlanDemonstrationsCallback:
+        plans: docs/planner_results/SpanHourglass-v0/plans.json
+        repeats: 10
