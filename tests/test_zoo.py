@@ -110,6 +110,10 @@ def test_marl_independent_and_shared(tmp_path):
     out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "success per gap: 1:" in out.stdout and (run_dir / "enjoy" / "gap01_ep0.png").exists()
+    out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "--first-action", 3,
+              "--stochastic", cwd=tmp_path)
+    assert out.returncode == 2
+    assert "--first-action, --stochastic not supported with --env span_parallel_v0" in out.stderr
 
     out = run("sb3_span.zoo.train", "--marl", "shared", "--algo", "ppo_mask", "-n", 256, "-f", "logs",
               "--env-kwargs", "gap_range:(1,2)", "-params", "n_steps:64", "batch_size:64", "--seed", 3, cwd=tmp_path)

@@ -74,6 +74,15 @@ def run(args: argparse.Namespace) -> int:
 
     register()
     if args.env == "span_parallel_v0":
+        unsupported = [flag for flag, used in (("--first-action", args.first_action is not None),
+                                               ("--compare-optimal", args.compare_optimal),
+                                               ("--stochastic", args.stochastic), ("--load-best", args.load_best),
+                                               ("--load-checkpoint", args.load_checkpoint is not None),
+                                               ("--load-last-checkpoint", args.load_last_checkpoint)) if used]
+        if unsupported:
+            print(f"sb3-span-enjoy: error: {', '.join(unsupported)} not supported with --env span_parallel_v0 "
+                  "(decentralised runs are replayed greedily from their final save)", file=sys.stderr)
+            return 2
         return _run_marl(args)
     try:
         _, model_path, log_path = get_model_path(args.exp_id, args.folder, args.algo, args.env, args.load_best,
