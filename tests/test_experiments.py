@@ -81,5 +81,5 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
 
 def test_unknown_setup_is_named(capsys):
     with pytest.raises(SystemExit):
-        ex.main(["exp1", "--setups", "sacd_extras"])
-    assert "unknown setups ['sacd_extras'] for exp1; allowed: sacd, a2c_mask, ppo_mask, decentralised" in capsys.readouterr().err
+        ex.main(["exp1", "--setups", "sacd_demos"])
+    assert "unknown setups ['sacd_demos'] for exp1; allowed: sacd, a2c_mask, ppo_mask, decentralised" in capsys.readouterr().err

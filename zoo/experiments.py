@@ -8,8 +8,8 @@ finished yet through ``sb3-span-train`` and then writes the report; ``--report-o
   and ``decentralised`` (one independent SACD per arm on ``span_parallel_v0``).
 * ``exp2`` (section 4.2, Figures 10 and 14): ``SpanHourglass-v0`` (hexagons and hourglasses, last-block rule,
   gaps 1-19). Setups ``sacd`` (``zoo/hyperparams/exp2_sacd.yml``: the paper's training, a small CNN),
-  ``sacd_extras`` (``exp2_sacd_extras.yml``: plus a gap curriculum and the planner's designs as
-  demonstrations), ``a2c_mask`` and ``ppo_mask`` (their default hyperparameter files).
+  ``sacd_demos`` (``exp2_sacd_demos.yml``: plus the planner's designs as replay-buffer demonstrations),
+  ``a2c_mask`` and ``ppo_mask`` (their default hyperparameter files with exp2's small CNN).
 
 Layout: ``<log-folder>/<setup>/seed<k>/`` is the rl-zoo log folder of one (setup, seed). A run that was
 stopped continues from its newest checkpoint with ``sb3-span-train -i`` (model, replay buffer, step count) in a
@@ -71,7 +71,7 @@ EXPERIMENTS = {
         "SpanHourglass-v0", {},
         {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)},
         setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
-                "sacd_extras": {"algo": "sacd", "conf": "exp2_sacd_extras.yml"},
+                "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]}, "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
         default_steps=200_000, robust_gaps=tuple(range(1, 20))),
 }

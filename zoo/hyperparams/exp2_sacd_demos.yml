@@ -1,10 +1,10 @@
-# Experiment 2 with the extras the issue allows on top of the paper's training (the env's rules are the paper's):
-# * a curriculum over gaps (sb3_span.common.curriculum): gaps 1..4 first, one more gap each time the last 20
-#   training episodes at the widest gap succeeded >= 60 %;
-# * the exact planner's designs for every gap as demonstrations in the replay buffer at the start
-#   (sb3_span.common.demonstrations; plans from docs/planner_results/SpanHourglass-v0/plans.json, so run from
-#   the repository root), 10 copies each. The agent is still evaluated greedily on its own.
-# Everything else as exp2_sacd.yml.
+# Experiment 2 with an extra the issue allows on top of the paper's training (the env's rules are the paper's):
+# the exact planner's design for every gap 1-19 goes into the replay buffer as demonstrations when training starts
+# (sb3_span.common.demonstrations; plans from docs/planner_results/SpanHourglass-v0/plans.json, so run from the
+# repository root), 10 copies each (1,550 transitions). The agent is still evaluated greedily on its own.
+# Everything else as exp2_sacd.yml (gaps drawn uniformly: a strict gap curriculum, GapCurriculumCallback with
+# start 4 / threshold 0.6 / window 20, stalled 12k steps at gap 7 in a trial while the uniform run went on to
+# gaps 12-15, so it is not used here).
 SpanHourglass-v0:
   n_timesteps: !!float 2e5
   policy: MultiInputPolicy
@@ -24,11 +24,6 @@ SpanHourglass-v0:
   callback:
     - sb3_span.common.callbacks.SpanMetricsCallback:
         image_freq: 5000
-    - sb3_span.common.curriculum.GapCurriculumCallback:
-        start: 4
-        threshold: 0.6
-        window: 20
-        verbose: 1
     - sb3_span.common.demonstrations.PlanDemonstrationsCallback:
         plans: docs/planner_results/SpanHourglass-v0/plans.json
         repeats: 10
