@@ -42,7 +42,8 @@ def test_status_of_a_run_killed_after_a_checkpoint_and_its_continuation(tmp_path
     (second / "SpanHourglass-v0" / "args.yml").write_text(f"!!python/object/apply:collections.OrderedDict\n"
                                                          f"- - - trained_agent\n    - {first}/rl_model_10_steps.zip\n")
     _model_zip(second / "SpanHourglass-v0.zip", 30)
-    assert ex.run_status(seed_dir, "sacd", "SpanHourglass-v0", False) == (30, second / "SpanHourglass-v0.zip", None)
+    assert ex.run_status(seed_dir, "sacd", "SpanHourglass-v0", False) == (30, second / "SpanHourglass-v0.zip",
+                                                                          first / "rl_model_10_steps.zip")
     episodes, wall = ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)
     # episodes after the checkpoint in the first folder (steps 15, 20) were trained over again: dropped
     np.testing.assert_array_equal(episodes[:, 0], [5, 10, 15, 20, 30])
@@ -50,6 +51,25 @@ def test_status_of_a_run_killed_after_a_checkpoint_and_its_continuation(tmp_path
     assert wall == pytest.approx(4.0 + 5.0)  # monitor wall time of both folders (no harness record)
     (seed_dir / "train_wall.txt").write_text("100.5\n20.0\n")
     assert ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)[1] == pytest.approx(120.5)
+
+
+def test_a_run_stopped_with_ctrl_c_continues_from_its_newest_checkpoint(tmp_path, monkeypatch):
+    from sb3_span.zoo import train
+
+    run = tmp_path / "sacd" / "seed0" / "sacd" / "SpanHourglass-v0_1"
+    _monitor(run, [(5, 1.0, True, 1)])
+    _model_zip(run / "rl_model_20_steps.zip", 20)
+    _model_zip(run / "rl_model_40_steps.zip", 40)
+    _model_zip(run / "SpanHourglass-v0.zip", 47)  # rl-zoo saves the model when Ctrl-C stops it
+    calls = []
+    monkeypatch.setattr(train, "main", lambda argv: calls.append(argv) or 0)
+    assert ex.train_all(ex.EXPERIMENTS["exp2"], ["sacd"], [0], 100, tmp_path, 20) == 0
+    argv = calls[0]
+    assert argv[argv.index("-i") + 1] == str(run / "rl_model_40_steps.zip") and argv[argv.index("-n") + 1] == "60"
+    assert "-i" in (tmp_path / "sacd" / "seed0" / "commands.txt").read_text()
+    calls.clear()
+    assert ex.train_all(ex.EXPERIMENTS["exp2"], ["sacd"], [0], 47, tmp_path, 20) == 0
+    assert calls == []  # 47 steps reached: finished
 
 
 def test_no_runs_yet(tmp_path):

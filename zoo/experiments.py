@@ -109,19 +109,21 @@ def _marl_steps(run: Path) -> int:
 
 
 def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[int, Path | None, Path | None]:
-    """(steps done, final model or None, newest checkpoint or None) of one (setup, seed)."""
+    """(steps, final model or None, newest checkpoint or None) of one (setup, seed).
+
+    ``steps`` are those of the final model of the newest run folder when it has one (also a run stopped with
+    Ctrl-C, which rl-zoo saves), else those of the newest checkpoint.
+    """
     runs = run_folders(seed_dir, algo, env_name)
     if not runs:
         return 0, None, None
-    final = _final_model(runs[-1], env_name, marl)
-    if final is not None:
-        return (_marl_steps(runs[-1]) if marl else saved_steps(final)), final, None
     checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob("rl_model_*_steps.zip")
                    if (m := _CHECKPOINT.search(p.name))]
-    if not checkpoints:
-        return 0, None, None
-    steps, path = max(checkpoints)
-    return steps, None, path
+    newest = max(checkpoints)[1] if checkpoints else None
+    final = _final_model(runs[-1], env_name, marl)
+    if final is not None:
+        return (_marl_steps(runs[-1]) if marl else saved_steps(final)), final, newest
+    return (max(checkpoints)[0] if checkpoints else 0), None, newest
 
 
 def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
@@ -156,9 +158,13 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
             if final is not None and (done >= steps or setup.get("marl")):
                 print(f"== {name} seed {seed}: finished ({done} steps) ==", flush=True)
                 continue
-            if final is not None:
+            if final is not None and checkpoint is None:
                 raise SystemExit(f"{seed_dir}: the saved model has {done} < {steps} steps and no checkpoint to continue "
                                  "from; continue it by hand with sb3-span-train -i, or delete the folder")
+            if checkpoint is not None:
+                # a stopped run (final model saved on Ctrl-C, or none) continues from its newest checkpoint: only
+                # a checkpoint has the replay buffer of its step
+                done = saved_steps(checkpoint)
             argv = train_command(exp, name, seed, steps - done, log_folder, save_freq, checkpoint)
             print(f"== {name} seed {seed}: sb3-span-train {shlex.join(argv)} ==", flush=True)
             seed_dir.mkdir(parents=True, exist_ok=True)
@@ -279,7 +285,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         for seed in seeds:
             seed_dir = log_folder / name / f"seed{seed}"
             steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
-            model_path = final or checkpoint
+            model_path = final or checkpoint  # the newest model: a finished or stopped run's, else a checkpoint
             if model_path is None:
                 print(f"{name} seed {seed}: no model in {seed_dir}, left out", file=sys.stderr)
                 continue
