@@ -347,11 +347,25 @@ def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_g
     lines += ["", f"Greedy success: mean over the gaps of a category of the success over {episodes_per_gap} greedy "
               "masked episodes per gap. Forced first action (Figure 14): success when the first action is forced "
               "to each legal non-greedy choice (number of such episodes in brackets)."]
-    per_gap = ["", "Greedy success per gap:", "", "| setup | seed | " + " | ".join(str(g) for g in exp.gaps) + " |",
-               "|---|---|" + "---|" * len(exp.gaps)]
+    per_gap = ["", "Greedy success per gap, and the blocks of the greedy structure (the first episode) next to the "
+               "exact planner's minimum:", "",
+               "| setup | seed | | " + " | ".join(str(g) for g in exp.gaps) + " |", "|---|---|---|" + "---|" * len(exp.gaps)]
     for r in results:
-        per_gap.append(f"| {r['setup']} | {r['seed']} | " + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
+        per_gap.append(f"| {r['setup']} | {r['seed']} | success | " + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
+        if r["designs"]:
+            per_gap.append(f"| | | blocks | " + " | ".join(str(r["designs"][g]["blocks"]) for g in exp.gaps) + " |")
+    minimum = planner_minimum(exp.env_id)
+    if minimum:
+        per_gap.append("| planner | | min blocks | " + " | ".join(str(minimum.get(g, "-")) for g in exp.gaps) + " |")
     return "\n".join(lines + per_gap) + "\n"
+
+
+def planner_minimum(env_id: str) -> dict[int, int]:
+    """Fewest blocks per gap from the committed planner results (``docs/planner_results/<env>/plans.json``), if present."""
+    path = HYPERPARAMS.parent.parent / "docs" / "planner_results" / env_id / "plans.json"
+    if not path.exists():
+        return {}
+    return {int(p["gap"]): int(p["n_blocks"]) for p in json.loads(path.read_text())["plans"] if p.get("found")}
 
 
 def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: Path, title: str) -> None:
