@@ -36,7 +36,7 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "_generated", "_ext", "experiments/*/results.md", "tutorials/GALLERY_HEADER.rst", "sg_execution_times.rst",
+exclude_patterns = ["_build", "_generated", "_ext", "experiments/*/results.md", "experiments/*/summary.md", "tutorials/GALLERY_HEADER.rst", "sg_execution_times.rst",
                     "Thumbs.db", ".DS_Store"]
 templates_path: list[str] = []
 

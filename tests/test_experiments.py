@@ -92,6 +92,8 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     assert set(results[0]["per_gap"]) == {"1", "2", "3", "4", "5"}
     table = (tmp_path / "out" / "results.md").read_text()
     assert "| ppo_mask | 0 |" in table and "forced 1st action: hard" in table
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "| ppo_mask | 1 | " in summary and "| paper: centralised SAC (~136k steps) |  |  |  | 0.96 | 0.57 |" in summary
     assert (tmp_path / "out" / "success_rate.png").stat().st_size > 0
     assert (tmp_path / "out" / "structures_ppo_mask.png").stat().st_size > 0
     capsys.readouterr()

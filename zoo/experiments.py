@@ -49,6 +49,8 @@ class Experiment:
     setups: dict[str, dict[str, Any]] = field(default_factory=dict)
     default_steps: int = 20_000
     robust_gaps: tuple[int, ...] = ()
+    # rows the summary table quotes for comparison: label -> category -> text
+    reference: dict[str, dict[str, str]] = field(default_factory=dict)
 
     @property
     def gaps(self) -> range:
@@ -66,14 +68,22 @@ EXPERIMENTS = {
         "Span-v0", {"gap_range": (1, 5), "categories": EXP1_CATEGORIES}, EXP1_CATEGORIES,
         setups={"sacd": {"algo": "sacd"}, "a2c_mask": {"algo": "a2c_mask"}, "ppo_mask": {"algo": "ppo_mask"},
                 "decentralised": {"algo": "sacd", "marl": "independent"}},
-        default_steps=20_000, robust_gaps=(1, 2, 3, 4, 5)),
+        default_steps=20_000, robust_gaps=(1, 2, 3, 4, 5),
+        reference={"paper: centralised SAC (~136k steps)": {"easy": "0.96", "hard": "0.57"},
+                   "paper: decentralised SAC": {"easy": "1.0", "hard": "0"}}),
     "exp2": Experiment(
         "SpanHourglass-v0", {},
         {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)},
         setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
                 "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]}, "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
-        default_steps=200_000, robust_gaps=tuple(range(1, 20))),
+        default_steps=200_000, robust_gaps=tuple(range(1, 20)),
+        reference={"paper: SAC (~600k steps, training success)": {"easy": "0.48-0.7", "intermediate": "0.49",
+                                                                   "hard": "0.2", "extreme": "0.02"},
+                   "paper: A2C (~600k steps)": {"easy": "learned after ~400k", "intermediate": "0", "hard": "0",
+                                                "extreme": "0"},
+                   "target (issue #9), greedy": {"easy": ">= 0.95", "intermediate": ">= 0.9", "hard": ">= 0.6",
+                                                 "extreme": ">= 0.3"}}),
 }
 
 
@@ -325,7 +335,29 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
     table = results_table(exp, results, episodes_per_gap)
     (out / "results.md").write_text(table)
+    (out / "summary.md").write_text(summary_table(exp, results))
     return table
+
+
+def summary_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
+    """Markdown: one row per setup (mean and min-max of the greedy success over its seeds), then the references."""
+    cats = list(exp.categories)
+    head = ["setup", "seeds", "steps", "wall (min)", *(f"{c} ({lo}-{hi})" for c, (lo, hi) in exp.categories.items())]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for setup in dict.fromkeys(r["setup"] for r in results):
+        rows = [r for r in results if r["setup"] == setup]
+        walls = [r["wall_s"] for r in rows if np.isfinite(r["wall_s"])]
+        cells = [setup, str(len(rows)), f"{int(np.mean([r['steps'] for r in rows])):,}",
+                 f"{np.mean(walls) / 60:.0f}" if walls else "n/a"]
+        for c in cats:
+            v = [r["per_category"][c] for r in rows]
+            cells.append(f"{np.mean(v):.2f}" + (f" ({min(v):.2f}-{max(v):.2f})" if len(v) > 1 else ""))
+        lines.append("| " + " | ".join(cells) + " |")
+    for label, values in exp.reference.items():
+        lines.append("| " + " | ".join([label, "", "", "", *(values.get(c, "") for c in cats)]) + " |")
+    lines += ["", "Ours: greedy success of the final models (mean over seeds, min-max in brackets); steps and wall "
+              "time per run (mean)."]
+    return "\n".join(lines) + "\n"
 
 
 def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_gap: int) -> str:
