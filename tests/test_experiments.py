@@ -51,6 +51,10 @@ def test_status_of_a_run_killed_after_a_checkpoint_and_its_continuation(tmp_path
     assert wall == pytest.approx(4.0 + 5.0)  # monitor wall time of both folders (no harness record)
     (seed_dir / "train_wall.txt").write_text("100.5\n20.0\n")
     assert ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)[1] == pytest.approx(120.5)
+    # a checkpoint being evaluated: the episodes and the clock stop at its step
+    episodes, wall = ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False, upto=20)
+    np.testing.assert_array_equal(episodes[:, 0], [5, 10, 15, 20])
+    assert wall == pytest.approx(4.0 + 3.0)  # the first folder whole, the second up to step 20
 
 
 def test_a_run_stopped_with_ctrl_c_continues_from_its_newest_checkpoint(tmp_path, monkeypatch):

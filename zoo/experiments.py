@@ -190,36 +190,52 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
 
 
 # ---------------------------------------------------------------------------------------------- report
-def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[np.ndarray, float]:
+def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
+                    upto: int | None = None) -> tuple[np.ndarray, float]:
     """Episodes (steps, gap, success) of the chained runs of one (setup, seed) and their training wall time (s).
 
     A continued run starts at its checkpoint's step count: episodes the earlier folder logged after that
-    checkpoint were trained over again and are dropped.
+    checkpoint were trained over again and are dropped. ``upto`` (the step of the checkpoint being
+    evaluated) drops the episodes after it too. The wall time is the harness's record of its
+    ``sb3-span-train`` calls when there is one and ``upto`` is not given, else the Monitor's clock: all of
+    every earlier folder, the last one up to its last episode kept.
     """
     import pandas as pd
-
-    from sb3_span.zoo.plot import load_episodes
 
     runs = run_folders(seed_dir, algo, env_name)
     if marl:
         data = json.loads((runs[-1] / "episodes.json").read_text())
         rows = np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
         return rows, _recorded_wall(seed_dir)
-    parts, wall = [], 0.0
+    parts: list[np.ndarray] = []  # rows (steps, gap, success, t) per run folder
+    wall = 0.0
     for i, run in enumerate(runs):
-        episodes = load_episodes(run)
+        files = sorted(run.glob("*.monitor.csv"))
+        if not files:
+            raise ValueError(f"no *.monitor.csv in {run}")
+        df = pd.concat([pd.read_csv(f, skiprows=1) for f in files]).sort_values("t")
+        missing = {"is_success", "gap"} - set(df.columns)
+        if missing:
+            raise ValueError(f"{run} lacks the Monitor columns {sorted(missing)}; train with "
+                             "monitor_kwargs: dict(info_keywords=('is_success', 'gap'))")
         offset = 0
         args_file = run / exp_args_name(run)
-        if i and args_file is not None and args_file.exists():
+        if i and args_file.exists():
             m = _CHECKPOINT.search(args_file.read_text())
             offset = int(m.group(1)) if m else 0
-        episodes[:, 0] += offset
+        rows = np.stack([df["l"].cumsum().to_numpy() + offset, df["gap"].to_numpy(),
+                         df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
         if parts:
+            # the time an earlier folder trained past its checkpoint was spent all the same: it counts
+            wall += float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
             parts[-1] = parts[-1][parts[-1][:, 0] <= offset]
-        parts.append(episodes)
-        wall += max(float(pd.read_csv(f, skiprows=1)["t"].max()) for f in run.glob("*.monitor.csv"))
+        parts.append(rows)
+    if upto is not None:
+        parts[-1] = parts[-1][parts[-1][:, 0] <= upto]
+    wall += float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
     recorded = _recorded_wall(seed_dir)
-    return np.concatenate(parts), (recorded if np.isfinite(recorded) else wall)
+    episodes = np.concatenate(parts)[:, :3]
+    return episodes, (recorded if np.isfinite(recorded) and upto is None else wall)
 
 
 def _recorded_wall(seed_dir: Path) -> float:
@@ -304,7 +320,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
                 row = evaluate_marl(exp, final, episodes_per_gap)
             else:
                 row = evaluate(exp, classes[setup["algo"]].load(model_path, device="cpu"), episodes_per_gap, first_actions)
-            episodes, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl)
+            episodes, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
             for c, rng in exp.categories.items():
                 x, y = success_ema(episodes, rng)
                 if len(x):
