@@ -103,6 +103,12 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     capsys.readouterr()
     assert ex.main(args) == 0
     assert "ppo_mask seed 0: finished" in capsys.readouterr().out
+    from sb3_span.zoo import plot
+
+    png = tmp_path / "curves.png"
+    assert plot.main(["--experiment", "exp1", "-f", str(tmp_path / "logs"), "--setups", "ppo_mask", "--seeds", "0",
+                      "-o", str(png)]) == 0
+    assert png.stat().st_size > 0
 
 
 def test_unknown_setup_is_named(capsys):

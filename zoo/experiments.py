@@ -288,26 +288,72 @@ def evaluate_marl(exp: Experiment, run: Path, episodes_per_gap: int) -> dict[str
             "per_category": {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}}
 
 
-def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
-           first_actions: bool) -> str:
-    """Evaluate every finished (setup, seed), draw the curves and structures, write results.md/json."""
+def seed_curves(exp: Experiment, setup_name: str, seeds: list[int], log_folder: Path) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """The training success EMA per category of each seed of a setup (chained runs joined), ``category -> [(x, y)]``."""
+    from sb3_span.zoo.plot import success_ema
+
+    setup = exp.setups[setup_name]
+    marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
+    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {c: [] for c in exp.categories}
+    for seed in seeds:
+        seed_dir = log_folder / setup_name / f"seed{seed}"
+        steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
+        if final is None and checkpoint is None:
+            continue
+        episodes, _ = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
+        for c, rng in exp.categories.items():
+            x, y = success_ema(episodes, rng)
+            if len(x):
+                curves[c].append((x, y))
+    return curves
+
+
+def draw_curves(exp: Experiment, setups: list[str], seeds: list[int], log_folder: Path, path: Path) -> None:
+    """The paper's Figures 6 / 10: training success per category against steps, mean and min-max band over seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    fig, axes = plt.subplots(1, len(exp.categories), figsize=(4.2 * len(exp.categories), 3.3), squeeze=False)
+    drawn = 0
+    for name in setups:
+        curves = seed_curves(exp, name, seeds, log_folder)
+        for ax, (c, rng) in zip(axes[0], exp.categories.items()):
+            ax.set_title(f"{c}: gaps {rng[0]}-{rng[1]}")
+            if not curves[c]:
+                continue
+            grid = np.linspace(0, min(x[-1] for x, _ in curves[c]), 300)
+            ys = np.stack([np.interp(grid, x, y) for x, y in curves[c]])
+            line, = ax.plot(grid, ys.mean(0), label=f"{name} ({len(curves[c])} seed{'s' * (len(curves[c]) > 1)})")
+            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.2)
+            drawn += 1
+    if not drawn:
+        plt.close(fig)
+        raise ValueError(f"no training runs of {setups} (seeds {seeds}) in {log_folder}")
+    for ax in axes[0]:
+        ax.set_xlabel("environment steps")
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("training success (EMA 0.99)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
+           first_actions: bool) -> str:
+    """Evaluate every finished (setup, seed), draw the curves and structures, write results.md/json."""
     from sb3_span.zoo.algos import algorithm_classes
-    from sb3_span.zoo.plot import success_ema
 
     exp = EXPERIMENTS[exp_name]
     out.mkdir(parents=True, exist_ok=True)
     classes = algorithm_classes()
     results: list[dict[str, Any]] = []
-    fig, axes = plt.subplots(1, len(exp.categories), figsize=(4.2 * len(exp.categories), 3.3), squeeze=False)
     for name in setups:
         setup = exp.setups[name]
         marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
-        curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {c: [] for c in exp.categories}
         for seed in seeds:
             seed_dir = log_folder / name / f"seed{seed}"
             steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
@@ -320,11 +366,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
                 row = evaluate_marl(exp, final, episodes_per_gap)
             else:
                 row = evaluate(exp, classes[setup["algo"]].load(model_path, device="cpu"), episodes_per_gap, first_actions)
-            episodes, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
-            for c, rng in exp.categories.items():
-                x, y = success_ema(episodes, rng)
-                if len(x):
-                    curves[c].append((x, y))
+            _, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
             row.update(setup=name, seed=seed, steps=steps, finished=final is not None, wall_s=wall,
                        model=str(model_path), eval_s=time.time() - t0,
                        commands=(seed_dir / "commands.txt").read_text().splitlines() if (seed_dir / "commands.txt").exists() else [])
@@ -332,22 +374,8 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
             print(f"{name} seed {seed}: {steps} steps, greedy {row['per_category']}", flush=True)
             if seed == seeds[0] and row["designs"]:
                 _draw_structures(exp, row["designs"], out / f"structures_{name}.png", f"{name}, seed {seed}, {steps} steps")
-        for ax, (c, rng) in zip(axes[0], exp.categories.items()):
-            if not curves[c]:
-                continue
-            grid = np.linspace(0, min(x[-1] for x, _ in curves[c]), 300)
-            ys = np.stack([np.interp(grid, x, y) for x, y in curves[c]])
-            line, = ax.plot(grid, ys.mean(0), label=f"{name} ({len(curves[c])} seed{'s' * (len(curves[c]) > 1)})")
-            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.2)
-            ax.set_title(f"{c}: gaps {rng[0]}-{rng[1]}")
-    for ax in axes[0]:
-        ax.set_xlabel("environment steps")
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("training success (EMA 0.99)")
-    fig.tight_layout()
-    fig.savefig(out / "success_rate.png", dpi=90)
-    plt.close(fig)
+    if results:
+        draw_curves(exp, setups, seeds, log_folder, out / "success_rate.png")
     (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
     table = results_table(exp, results, episodes_per_gap)
     (out / "results.md").write_text(table)

@@ -55,7 +55,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--exp-ids", type=int, nargs="+", help="runs to use (default: every <env>_<id> run of each algo)")
     p.add_argument("--ema", type=float, default=0.01)
     p.add_argument("-o", "--output", type=Path, default=Path("success_rate.png"))
+    p.add_argument("--experiment", choices=["exp1", "exp2"],
+                   help="plot the runs of sb3-span-experiment instead: -f is its log folder (default logs/<experiment>), "
+                        "--setups and --seeds select the curves (--algo and --env are ignored)")
+    p.add_argument("--setups", nargs="+", help="with --experiment: setups (default: all)")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="with --experiment: seeds (default 0 1 2)")
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    if args.experiment:
+        return _plot_experiment(args, p)
     import gymnasium as gym
     import matplotlib
 
@@ -99,6 +106,25 @@ def main(argv: list[str] | None = None) -> int:
     fig.tight_layout()
     args.output.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.output, dpi=90)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _plot_experiment(args, parser) -> int:
+    """The curves of ``sb3-span-experiment`` runs (chained continuations joined, one band per setup)."""
+    from sb3_span.zoo.experiments import EXPERIMENTS, draw_curves
+
+    exp = EXPERIMENTS[args.experiment]
+    setups = args.setups or list(exp.setups)
+    unknown = [s for s in setups if s not in exp.setups]
+    if unknown:
+        parser.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
+    folder = Path(args.folder) if args.folder != "logs" else Path("logs") / args.experiment
+    try:
+        draw_curves(exp, setups, args.seeds, folder, args.output)
+    except ValueError as exc:
+        print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
+        return 2
     print(f"wrote {args.output}")
     return 0
 
