@@ -315,6 +315,8 @@ def draw_curves(exp: Experiment, setups: list[str], seeds: list[int], log_folder
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from sb3_span.zoo.plot import band, save_success_figure
+
     fig, axes = plt.subplots(1, len(exp.categories), figsize=(4.2 * len(exp.categories), 3.3), squeeze=False)
     drawn = 0
     for name in setups:
@@ -323,22 +325,12 @@ def draw_curves(exp: Experiment, setups: list[str], seeds: list[int], log_folder
             ax.set_title(f"{c}: gaps {rng[0]}-{rng[1]}")
             if not curves[c]:
                 continue
-            grid = np.linspace(0, min(x[-1] for x, _ in curves[c]), 300)
-            ys = np.stack([np.interp(grid, x, y) for x, y in curves[c]])
-            line, = ax.plot(grid, ys.mean(0), label=f"{name} ({len(curves[c])} seed{'s' * (len(curves[c]) > 1)})")
-            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.2)
+            band(ax, curves[c], f"{name} ({len(curves[c])} seed{'s' * (len(curves[c]) > 1)})")
             drawn += 1
     if not drawn:
         plt.close(fig)
         raise ValueError(f"no training runs of {setups} (seeds {seeds}) in {log_folder}")
-    for ax in axes[0]:
-        ax.set_xlabel("environment steps")
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("training success (EMA 0.99)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
+    save_success_figure(fig, axes, path)
     plt.close(fig)
 
 

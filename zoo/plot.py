@@ -93,21 +93,31 @@ def main(argv: list[str] | None = None) -> int:
             curves = [(x, y) for x, y in curves if len(x)]
             if not curves:
                 continue
-            grid = np.linspace(0, min(x[-1] for x, _ in curves), 200)
-            ys = np.stack([np.interp(grid, x, y) for x, y in curves])
-            line, = ax.plot(grid, ys.mean(0), label=f"{algo} ({len(curves)} run{'s' * (len(curves) > 1)})")
-            ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.25)
+            band(ax, curves, f"{algo} ({len(curves)} run{'s' * (len(curves) > 1)})")
             ax.set_title(f"{cat}: gaps {rng[0]}-{rng[1]}")
+    save_success_figure(fig, axes, args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def band(ax, curves: list[tuple[np.ndarray, np.ndarray]], label: str) -> None:
+    """Mean of the curves on a common step grid, with their min-max band (the paper's Figure 10 style)."""
+    grid = np.linspace(0, min(x[-1] for x, _ in curves), 300)
+    ys = np.stack([np.interp(grid, x, y) for x, y in curves])
+    line, = ax.plot(grid, ys.mean(0), label=label)
+    ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.25)
+
+
+def save_success_figure(fig, axes, path: Path) -> None:
+    """Common axes of the success-rate figures, then save (creating the folder)."""
     for ax in axes[0]:
         ax.set_xlabel("environment steps")
         ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=8)
-    axes[0][0].set_ylabel("success rate (EMA)")
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("training success (EMA)")
     fig.tight_layout()
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.output, dpi=90)
-    print(f"wrote {args.output}")
-    return 0
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
 
 
 def _plot_experiment(args, parser) -> int:
