@@ -49,6 +49,8 @@ def test_status_of_a_run_killed_after_a_checkpoint_and_its_continuation(tmp_path
     np.testing.assert_array_equal(episodes[:, 0], [5, 10, 15, 20, 30])
     np.testing.assert_array_equal(episodes[:, 1], [1, 2, 5, 6, 7])
     assert wall == pytest.approx(4.0 + 5.0)  # monitor wall time of both folders (no harness record)
+    (seed_dir / "train_wall.txt").write_text("20.0\n")  # only the continuation went through the harness
+    assert ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)[1] == pytest.approx(9.0)
     (seed_dir / "train_wall.txt").write_text("100.5\n20.0\n")
     assert ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)[1] == pytest.approx(120.5)
     # a checkpoint being evaluated: the episodes and the clock stop at its step

@@ -233,16 +233,19 @@ def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
     if upto is not None:
         parts[-1] = parts[-1][parts[-1][:, 0] <= upto]
     wall += float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
-    recorded = _recorded_wall(seed_dir)
+    recorded = _recorded_wall(seed_dir, len(runs))
     episodes = np.concatenate(parts)[:, :3]
     return episodes, (recorded if np.isfinite(recorded) and upto is None else wall)
 
 
-def _recorded_wall(seed_dir: Path) -> float:
-    """Seconds the harness's ``sb3-span-train`` calls took (``train_wall.txt``), NaN without a record."""
+def _recorded_wall(seed_dir: Path, n_runs: int | None = None) -> float:
+    """Seconds the harness's ``sb3-span-train`` calls took (``train_wall.txt``); NaN without a record, or when
+    the record does not cover all ``n_runs`` run folders (a run started by hand or killed)."""
     path = seed_dir / "train_wall.txt"
     values = [float(v) for v in path.read_text().split()] if path.exists() else []
-    return float(sum(values)) if values else float("nan")
+    if not values or (n_runs is not None and len(values) != n_runs):
+        return float("nan")
+    return float(sum(values))
 
 
 def exp_args_name(run: Path) -> str:
