@@ -146,13 +146,19 @@ def test_continue_with_i_keeps_step_count_and_replay_buffer(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     first = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
     assert (first / "rl_model_replay_buffer_200_steps.pkl").exists()
-    out = run("sb3_span.zoo.train", *common, "-n", 100, "-i", first / "rl_model_200_steps.zip", cwd=tmp_path)
+    # checkpoints keep coming in the continued run (its model must stay picklable while it learns)
+    out = run("sb3_span.zoo.train", *common, "-n", 100, "--save-freq", 50, "-i", first / "rl_model_200_steps.zip",
+              cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Loading replay buffer" in out.stdout
     from sb3_span import SACD
 
-    model = SACD.load(tmp_path / "logs" / "sacd" / "Span-Easy-v0_2" / "Span-Easy-v0.zip")
+    second = tmp_path / "logs" / "sacd" / "Span-Easy-v0_2"
+    model = SACD.load(second / "Span-Easy-v0.zip")
     assert model.num_timesteps == 300  # 200 from the checkpoint + 100 more
+    # saved at the end of the rollout after step 250 (train_freq 4): step 252
+    assert SACD.load(second / "rl_model_252_steps.zip").num_timesteps == 252
+    assert "learn" not in model.__dict__
 
 
 def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):

@@ -91,12 +91,24 @@ def patch_experiment_manager() -> None:
     def learn(self, model):
         if not self.trained_agent:
             return learn_original(self, model)
-        bound = model.learn
-        model.learn = lambda total_timesteps, **kw: bound(total_timesteps, reset_num_timesteps=False, **kw)
+        # patch the class for the duration of the call: an instance attribute would be pickled by every
+        # model.save() during learning (checkpoints), closure and env included (HiGHS objects do not pickle)
+        cls = type(model)
+        own = cls.__dict__.get("learn")
+        inherited = cls.learn
+
+        def keep_steps(self, total_timesteps, **kw):
+            kw["reset_num_timesteps"] = False
+            return inherited(self, total_timesteps, **kw)
+
+        cls.learn = keep_steps
         try:
             return learn_original(self, model)
         finally:
-            del model.learn  # an instance attribute would be pickled into the saved model
+            if own is None:
+                del cls.learn
+            else:
+                cls.learn = own
 
     em.ExperimentManager._load_pretrained_agent = _load_pretrained_agent
     em.ExperimentManager.learn = learn
