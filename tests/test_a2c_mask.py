@@ -16,6 +16,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
+from masked_update import assert_masked_logits_frozen
 from toy_envs import Corridor, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, group_id, registered_env_groups
 
 from sb3_span import MaskableA2C
@@ -159,26 +160,9 @@ def test_masked_logits_get_zero_probability_and_zero_gradient(algo, kwargs, rout
     with th.no_grad():
         probs = model.policy.get_distribution(data.observations, data.action_masks).distribution.probs
     assert th.all(probs[~valid] == 0.0) and th.allclose(probs.sum(dim=1), th.ones(len(valid)))
-    logits_grads: list[th.Tensor] = []
-
-    def keep_grad(module, inputs, output):
-        if output.requires_grad:
-            output.register_hook(lambda grad: logits_grads.append(grad.clone()))
-
-    handle = model.policy.action_net.register_forward_hook(keep_grad)
-    head = model.policy.action_net
-    before = head.weight.detach().clone(), head.bias.detach().clone()
     model.rollout_buffer.get = lambda batch_size=None: iter([data])  # type: ignore[method-assign]
-    model.train()  # the algorithm's own loss (policy, value and entropy terms) and optimizer step
-    handle.remove()
-    assert len(logits_grads) == 1
-    grad = logits_grads[0]
-    assert th.all(grad[~valid] == 0.0)  # exactly zero, not merely small
-    assert th.any(grad[valid] != 0.0)
-    # Action 5 is never valid: no gradient reaches its output weights, and the optimizer leaves them alone
-    assert th.all(head.weight.grad[5] == 0.0) and head.bias.grad[5] == 0.0
-    assert th.equal(head.weight[5], before[0][5]) and head.bias[5] == before[1][5]
-    assert not th.equal(head.weight, before[0])
+    # the algorithm's own loss (policy, value and entropy terms) and optimizer step
+    assert_masked_logits_frozen(model.policy.action_net, model.policy.action_net, valid, model.train)
 
 
 def test_all_zero_mask_at_a_state_acted_on_raises():

@@ -15,6 +15,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 from stable_baselines3.common.vec_env import DummyVecEnv
+from masked_update import assert_masked_logits_frozen
 from toy_envs import (
     Corridor,
     DropMaskKey,
@@ -219,27 +220,10 @@ def test_masked_logits_get_zero_probability_and_zero_gradient(ent_coef):
     with th.no_grad():
         log_probs = model.actor.action_log_probs(data.observations, model.actor.valid_actions(data.observations))
     assert th.all(log_probs.exp()[~valid] == 0.0) and th.allclose(log_probs.exp().sum(dim=1), th.ones(len(valid)))
-    # One real update on this batch; the hook keeps the gradient of the actor's raw logits at s
-    logits_grads: list[th.Tensor] = []
-
-    def keep_grad(module, inputs, output):
-        if output.requires_grad:
-            output.register_hook(lambda grad: logits_grads.append(grad.clone()))
-
-    handle = model.actor.logits_net.register_forward_hook(keep_grad)
-    head = model.actor.logits_net[-1]
-    before = head.weight.detach().clone(), head.bias.detach().clone()
+    # One real update on this batch, the gradient of the actor's raw logits at s kept by a hook
     model.replay_buffer.sample = lambda batch_size, env=None: data  # type: ignore[method-assign]
-    model.train(gradient_steps=1, batch_size=len(valid))
-    handle.remove()
-    assert len(logits_grads) == 1
-    grad = logits_grads[0]
-    assert th.all(grad[~valid] == 0.0)  # exactly zero, not merely small
-    assert th.any(grad[valid] != 0.0)
-    # Action 5 is never valid: its output weights get no gradient, so Adam leaves them untouched
-    assert th.all(head.weight.grad[5] == 0.0) and head.bias.grad[5] == 0.0
-    assert th.equal(head.weight[5], before[0][5]) and head.bias[5] == before[1][5]
-    assert not th.equal(head.weight, before[0])
+    assert_masked_logits_frozen(model.actor.logits_net, model.actor.logits_net[-1], valid,
+                                lambda: model.train(gradient_steps=1, batch_size=len(valid)))
 
 
 def test_critic_target_matches_hand_computation():
