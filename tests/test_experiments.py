@@ -117,3 +117,20 @@ def test_unknown_setup_is_named(capsys):
     with pytest.raises(SystemExit):
         ex.main(["exp1", "--setups", "sacd_demos"])
     assert "unknown setups ['sacd_demos'] for exp1; allowed: sacd, a2c_mask, ppo_mask, decentralised" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag", ["-n", "--save-freq", "--episodes-per-gap"])
+def test_non_positive_counts_are_named(flag, capsys):
+    with pytest.raises(SystemExit):
+        ex.main(["exp1", flag, "0"])
+    assert f"{flag} 0 is not allowed; allowed: an integer >= 1" in capsys.readouterr().err
+
+
+def test_plot_experiment_names_bad_setups_and_empty_folders(tmp_path, capsys):
+    from sb3_span.zoo import plot
+
+    with pytest.raises(SystemExit):
+        plot.main(["--experiment", "exp2", "--setups", "decentralised"])
+    assert "unknown setups ['decentralised'] for exp2; allowed: sacd, sacd_demos, a2c_mask, ppo_mask" in capsys.readouterr().err
+    assert plot.main(["--experiment", "exp1", "-f", str(tmp_path), "-o", str(tmp_path / "x.png")]) == 2
+    assert "no training runs of" in capsys.readouterr().err
