@@ -104,7 +104,9 @@ class SpanningEnv(gym.Env):
         truncated = not terminated and task.n_steps >= task.max_steps
         if truncated:
             termination = TRUNCATED
-        if terminated or truncated:
+        if terminated:
+            # Nothing can follow a terminal state. A truncated one keeps its real mask: off-policy learners
+            # bootstrap from it, and an all-zero mask there would let them bootstrap over illegal actions.
             self._mask[:] = False
         if self.render_mode == "human":
             self.render()

@@ -169,10 +169,12 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
         obs = self._observations()
         agents = list(self.agents)
         infos = {a: self._info(termination) for a in agents}
-        if terminated or truncated:
+        if terminated:
+            # A truncated episode keeps its real mask in the last observation: learners bootstrap from it
             self._mask[:] = 0
             self._mask[-1] = 1
             obs = self._observations()
+        if terminated or truncated:
             self.agents = []
         return (obs, {a: float(reward) for a in agents}, {a: terminated for a in agents},
                 {a: truncated for a in agents}, infos)

@@ -269,3 +269,19 @@ def test_maskable_ppo_runs_unchanged():
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, action_masks=env.unwrapped.action_masks(), deterministic=True)
     assert obs["action_mask"][int(action)] == 1
+
+
+def test_truncated_step_keeps_the_real_mask():
+    # Off-policy learners bootstrap from a truncated transition's next state: its mask must be the legal one
+    env = gym.make("Span-v0", max_steps=2)
+    env.reset(seed=0, options={"gap": 7})
+    for cx in (1.5, 13.5):
+        obs, _, term, trunc, _ = env.step(find_action(env, "hexagon", HEX_ROW1(cx)))
+    assert trunc and not term
+    expected = env.unwrapped.task.placement_mask()
+    n_sub = env.unwrapped.task.n_sub
+    arm = env.unwrapped.task.acting_arm
+    assert expected.any()
+    np.testing.assert_array_equal(obs["action_mask"][arm * n_sub:(arm + 1) * n_sub], expected.astype(np.int8))
+    assert not obs["action_mask"][(1 - arm) * n_sub:(2 - arm) * n_sub].any()
+    np.testing.assert_array_equal(env.unwrapped.action_masks(), obs["action_mask"].astype(bool))

@@ -117,3 +117,15 @@ def test_a_structure_built_jointly_equals_the_same_built_turn_by_turn():
     shapes = lambda d: sorted(tuple(map(tuple, b["vertices"])) for b in d["blocks"])  # noqa: E731
     assert shapes(joint) == shapes(turn_by_turn)
     assert check_structure(joint)["stable"] is check_structure(turn_by_turn)["stable"] is True
+
+
+def test_truncated_step_keeps_the_real_mask():
+    env = span_parallel_v0.parallel_env(max_steps=1)
+    env.reset(seed=0, options={"gap": 7})
+    obs, rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
+                                            "arm_1": env.keep_holding})
+    assert trunc["arm_0"] and not term["arm_0"] and info["arm_0"]["termination"] == "truncated"
+    legal = env.task.placement_mask()
+    assert legal.any()
+    for agent in ("arm_0", "arm_1"):
+        np.testing.assert_array_equal(obs[agent]["action_mask"][:-1], legal.astype(obs[agent]["action_mask"].dtype))
