@@ -152,6 +152,22 @@ def test_bad_observations_raise():
         TriangleGridCNN(lattice_space(n_y=3, n_x=4))
     with pytest.raises(ValueError, match="readout must be 'flatten' or 'mean_max', got 'sum'"):
         TriangleGraphExtractor(lattice_space(), readout="sum")
+    for bad in (0, 1.5, True, "2"):
+        with pytest.raises(ValueError, match=f"first_stride must be an integer >= 1, got {bad!r}"):
+            TriangleGridCNN(lattice_space(), first_stride=bad)
+    with pytest.raises(ValueError, match="stride must be an integer >= 1, got 0"):
+        TriangleGridCNN(lattice_space(), stride=0)
+
+
+def test_first_stride_subsamples_the_first_convolution():
+    space = spaces.Box(0, 1, (22, 20, 30), np.uint8)  # the SpanHourglass-v0 grid
+    cnn = TriangleGridCNN(space, n_channels=4, n_conv_layers=2, padding=1, first_stride=2, stride=1)
+    x = th.rand(3, 22, 20, 30)
+    assert cnn.feature_maps(x).shape == (3, 4, 10, 15)  # ceil(20 / 2) x ceil(30 / 2), kept by the second conv
+    # the first layer is the plain convolution read at every second row and column
+    first = cnn.cnn[0]
+    dense = th.nn.functional.conv2d(x, first.weight, first.bias, stride=1, padding=1)
+    th.testing.assert_close(first(x), dense[:, :, ::2, ::2])
 
 
 EXTRACTORS = [

@@ -347,6 +347,7 @@ def test_logger_keys_and_tensorboard_name(tmp_path):
         (dict(target_entropy="auto_0"), "scale in \\(0, 1\\].*got 'auto_0'"),
         (dict(target_entropy="auto_nan"), "got 'auto_nan'"),
         (dict(target_entropy=float("nan")), "a float must be finite, got nan"),
+        (dict(reuse_critic_q="yes"), "reuse_critic_q must be True or False, got 'yes'"),
     ],
 )
 def test_bad_arguments_raise(kwargs, match):
@@ -379,3 +380,41 @@ def test_trains_on_every_registered_env(env_ids):
     model.learn(64 * len(env_ids))
     assert model.num_timesteps == 64 * len(env_ids) and model._n_updates > 0
     assert venv.env_method("get_total_steps") == [64] * len(env_ids)
+
+
+def _critic_calls(model: SACD) -> list[int]:
+    calls = [0]
+    model.critic.register_forward_hook(lambda *_: calls.__setitem__(0, calls[0] + 1))
+    return calls
+
+
+class CriticLrSACD(SACD):
+    """SACD whose critic learns at its own rate ``critic_lr`` (0: the critic step changes nothing)."""
+
+    critic_lr = 0.0
+
+    def _update_learning_rate(self, optimizers):
+        super()._update_learning_rate(optimizers)
+        for group in self.critic.optimizer.param_groups:
+            group["lr"] = self.critic_lr
+
+
+def test_reuse_critic_q_saves_a_critic_pass_and_equals_a_second_pass_of_an_unchanged_critic():
+    def trained(reuse: bool, critic_lr: float):
+        kwargs = {**LEARN_KWARGS, "learning_starts": 1000}
+        model = CriticLrSACD("MultiInputPolicy", MaskedCorridorEnv(), seed=3, reuse_critic_q=reuse, **kwargs)
+        model.critic_lr = critic_lr
+        model.learn(300)  # warm-up only (no update yet): fills the buffer
+        calls = _critic_calls(model)
+        np.random.seed(0)  # the same replay batch
+        model.train(gradient_steps=1, batch_size=64)
+        return [p.detach().clone() for p in model.actor.parameters()], calls[0]
+
+    # an unchanged critic (lr 0) gives the same Q before and after its step: the same actor update
+    (fresh, fresh_calls), (reused, reused_calls) = trained(False, 0.0), trained(True, 0.0)
+    assert (fresh_calls, reused_calls) == (2, 1)  # critic loss (+ actor loss) passes; the target net is another module
+    for a, b in zip(fresh, reused):
+        th.testing.assert_close(a, b)
+    # a critic that moves gives the actor other Q-values: the option changes what it claims to change
+    (fresh, _), (reused, _) = trained(False, 1e-1), trained(True, 1e-1)
+    assert any(not th.allclose(a, b) for a, b in zip(fresh, reused))

@@ -56,6 +56,8 @@ class TriangleGridCNN(BaseFeaturesExtractor):
     :param n_conv_layers: number of conv layers (the paper: 1 + L)
     :param kernel_size: conv kernel size
     :param stride: stride of the conv layers after the first (the paper's s)
+    :param first_stride: stride of the first conv layer (1 as the paper; 2 computes it at a quarter of the
+        positions, which is most of the extractor's cost on a 20x30 grid, see benchmarks/bench_train.py)
     :param padding: zero padding of every conv layer (the paper: 0)
     :param batch_norm: BatchNorm2d on the conv output (the paper's ``SAC_batch_norm``)
     """
@@ -70,22 +72,26 @@ class TriangleGridCNN(BaseFeaturesExtractor):
         stride: int = 1,
         padding: int = 0,
         batch_norm: bool = False,
+        first_stride: int = 1,
     ):
         grid = grid_space(observation_space)
         if n_conv_layers < 1:
             raise ValueError(f"n_conv_layers must be >= 1, got {n_conv_layers}")
+        for name, value in (("stride", stride), ("first_stride", first_stride)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         super().__init__(observation_space, features_dim)
         n_in, height, width = grid.shape
         layers: list[nn.Module] = []
         for idx in range(n_conv_layers):
-            layer_stride = 1 if idx == 0 else stride
+            layer_stride = first_stride if idx == 0 else stride
             layers += [nn.Conv2d(n_in if idx == 0 else n_channels, n_channels, kernel_size, layer_stride, padding), nn.ReLU()]
             height = (height + 2 * padding - kernel_size) // layer_stride + 1
             width = (width + 2 * padding - kernel_size) // layer_stride + 1
             if height < 1 or width < 1:
                 raise ValueError(
                     f"grid {grid.shape[1]}x{grid.shape[2]} (Y x X) is too small for {n_conv_layers} conv layers "
-                    f"(kernel {kernel_size}, stride {stride}, padding {padding}): use fewer layers or padding"
+                    f"(kernel {kernel_size}, strides {first_stride}/{stride}, padding {padding}): use fewer layers or padding"
                 )
         if batch_norm:
             layers.append(nn.BatchNorm2d(n_channels))

@@ -83,6 +83,9 @@ class SACD(OffPolicyAlgorithm):
     :param paper_mode: reproduce the paper's target quirk: a terminal next state gets V = alpha * H_target(s')
         instead of 0 (the paper's relu/elu temperature and unmasked dueling mean are not reproduced)
     :param value_lower_bound: clamp V(s') from below before bootstrapping (the paper uses -2); None: no clamp
+    :param reuse_critic_q: the actor loss uses the (detached) Q-values of the critic-loss forward pass, taken
+        before the critic step, instead of a second critic pass after it (CleanRL's order); saves about 10 %
+        of an update
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -128,6 +131,7 @@ class SACD(OffPolicyAlgorithm):
         max_grad_norm: float | None = None,
         paper_mode: bool = False,
         value_lower_bound: float | None = None,
+        reuse_critic_q: bool = False,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -144,6 +148,8 @@ class SACD(OffPolicyAlgorithm):
             raise ValueError(f"target_update_interval must be an integer >= 1, got {target_update_interval!r}")
         if max_grad_norm is not None and max_grad_norm <= 0:
             raise ValueError(f"max_grad_norm must be positive or None, got {max_grad_norm}")
+        if not isinstance(reuse_critic_q, bool):
+            raise ValueError(f"reuse_critic_q must be True or False, got {reuse_critic_q!r}")
         parse_target_entropy(target_entropy)  # fail early on a malformed value
         self._check_ent_coef(ent_coef)
         env = check_action_space(env, (spaces.Discrete,), "SACD", verbose)
@@ -180,6 +186,7 @@ class SACD(OffPolicyAlgorithm):
         self.max_grad_norm = max_grad_norm
         self.paper_mode = paper_mode
         self.value_lower_bound = value_lower_bound
+        self.reuse_critic_q = reuse_critic_q
         self.log_ent_coef: th.Tensor | None = None
         self.ent_coef_optimizer: th.optim.Adam | None = None
         # Masks used to pick the last actions (action_masks() route), handed to the replay buffer
@@ -303,15 +310,19 @@ class SACD(OffPolicyAlgorithm):
             with th.no_grad():
                 target_q = self._target_q_values(replay_data, next_valid, ent_coef)
             actions = replay_data.actions.long().reshape(-1, 1)
-            current_q = [q.gather(1, actions) for q in self.critic(replay_data.observations, valid)]
+            all_q = self.critic(replay_data.observations, valid)
+            current_q = [q.gather(1, actions) for q in all_q]
             loss_fn = F.smooth_l1_loss if self.huber_loss else F.mse_loss
             critic_loss = 0.5 * sum(loss_fn(q, target_q) for q in current_q)
             assert isinstance(critic_loss, th.Tensor)
             self._step(self.critic.optimizer, critic_loss, self.critic.parameters())
 
             # Expectation over actions instead of reparameterisation; Q is a constant for the actor
-            with th.no_grad():
-                min_q = _min_q(self.critic(replay_data.observations, valid))
+            if self.reuse_critic_q:
+                min_q = _min_q(tuple(q.detach() for q in all_q))
+            else:
+                with th.no_grad():
+                    min_q = _min_q(self.critic(replay_data.observations, valid))
             per_action = probs * (ent_coef * log_probs - min_q)
             actor_loss = th.where(valid, per_action, th.zeros_like(per_action)).sum(dim=1).mean()
             self._step(self.actor.optimizer, actor_loss, self.actor.parameters())
