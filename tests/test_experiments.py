@@ -134,3 +134,37 @@ def test_plot_experiment_names_bad_setups_and_empty_folders(tmp_path, capsys):
     assert "unknown setups ['decentralised'] for exp2; allowed: sacd, sacd_demos, a2c_mask, ppo_mask" in capsys.readouterr().err
     assert plot.main(["--experiment", "exp1", "-f", str(tmp_path), "-o", str(tmp_path / "x.png")]) == 2
     assert "no training runs of" in capsys.readouterr().err
+
+
+def test_jobs_train_seeds_at_once_in_separate_processes(tmp_path, capsys):
+    logs = tmp_path / "logs"
+    args = ["exp1", "--setups", "ppo_mask", "--seeds", "0", "1", "-n", "256", "-f", str(logs), "--jobs", "2",
+            "--train-only"]
+    assert ex.main(args) == 0
+    assert not (tmp_path / "out").exists()  # --train-only writes no report
+    spans = []
+    for seed in (0, 1):
+        seed_dir = logs / "ppo_mask" / f"seed{seed}"
+        steps, final, _ = ex.run_status(seed_dir, "ppo_mask", "Span-v0", False)
+        assert final is not None and steps >= 256
+        assert "--num-threads 1" in (seed_dir / "commands.txt").read_text()
+        assert (seed_dir / "train.log").stat().st_size > 0
+        monitor = next(seed_dir.glob("ppo_mask/Span-v0_1/*.monitor.csv"))
+        start = json.loads(monitor.read_text().splitlines()[0][1:])["t_start"]
+        spans.append((start, start + float(monitor.read_text().splitlines()[-1].split(",")[2])))
+    # the two runs overlapped in time: they ran side by side, not one after the other
+    assert spans[0][0] < spans[1][1] and spans[1][0] < spans[0][1]
+    capsys.readouterr()
+    assert ex.main(args) == 0
+    out = capsys.readouterr().out
+    assert "ppo_mask seed 0: done" in out and "ppo_mask seed 1: done" in out
+    assert "seed 1: finished (" in (logs / "ppo_mask" / "seed1" / "train.log").read_text()  # not trained again
+
+
+@pytest.mark.parametrize("flags, message", [(["--jobs", "0"], "--jobs 0 is not allowed"),
+                                            (["--report-only", "--train-only"], "exclude each other")])
+def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        ex.main(["exp1", *flags])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err

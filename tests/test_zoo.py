@@ -159,6 +159,16 @@ def test_continue_with_i_keeps_step_count_and_replay_buffer(tmp_path):
     # saved at the end of the rollout after step 250 (train_freq 4): step 252
     assert SACD.load(second / "rl_model_252_steps.zip").num_timesteps == 252
     assert "learn" not in model.__dict__
+    # the TensorBoard statistics continue too: the continued run's totals are the checkpoint's plus its own
+    import pandas as pd
+
+    before = SACD.load(first / "rl_model_200_steps.zip").span_metrics_state
+    after = model.span_metrics_state
+    new_episodes = len(pd.read_csv(next(second.glob("*.monitor.csv")), skiprows=1))
+    assert before["counts"]["episodes"] > 0 and new_episodes > 0
+    assert after["counts"]["episodes"] == before["counts"]["episodes"] + new_episodes
+    assert after["counts"]["collapses"] >= before["counts"]["collapses"]
+    assert set(after["success_category"]) >= set(before["success_category"])
 
 
 def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):
@@ -226,3 +236,17 @@ def test_trial_id_converts_stored_parameters():
     hp = opt.HYPERPARAMS_CONVERTER["sacd"](stored)
     assert hp["gamma"] == 0.95 and hp["batch_size"] == 64 and hp["target_entropy"] == "auto_0.300"
     assert hp["policy_kwargs"]["features_extractor_kwargs"]["n_channels"] == 16
+
+
+def test_train_defaults_to_one_torch_thread_unless_asked():
+    from sb3_span.zoo.cli_args import flag_value
+    from sb3_span.zoo.train import build_argv
+
+    # rl-zoo applies --num-threads with torch.set_num_threads before it builds the model
+    assert flag_value(build_argv(["--algo", "sacd"]), "--num-threads") == "1"
+    assert flag_value(build_argv(["--num-threads", "2"]), "--num-threads") == "2"
+    assert flag_value(build_argv(["--num-threads=3"]), "--num-threads") == "3"
+    import rl_zoo3.train
+    import inspect
+
+    assert "th.set_num_threads(args.num_threads)" in inspect.getsource(rl_zoo3.train.train)

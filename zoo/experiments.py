@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import shlex
 import sys
@@ -187,6 +188,34 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
             with open(seed_dir / "train_wall.txt", "a") as fh:
                 fh.write(f"{time.time() - start:.1f}\n")
     return 0
+
+
+def train_parallel(exp_name: str, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int,
+                   jobs: int) -> int:
+    """Train every (setup, seed) as its own ``sb3-span-experiment --train-only`` process, ``jobs`` at a time.
+
+    Each process is resumable as a sequential run is (it continues from its newest checkpoint) and writes its
+    output to ``<log-folder>/<setup>/seed<k>/train.log``. :return: 0, or the first non-zero exit status.
+    """
+    import subprocess
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(pair: tuple[str, int]) -> int:
+        name, seed = pair
+        seed_dir = log_folder / name / f"seed{seed}"
+        seed_dir.mkdir(parents=True, exist_ok=True)
+        cmd = [sys.executable, "-m", "sb3_span.zoo.experiments", exp_name, "--setups", name, "--seeds", str(seed),
+               "-n", str(steps), "--save-freq", str(save_freq), "-f", str(log_folder), "--jobs", "1", "--train-only"]
+        print(f"== {name} seed {seed}: started, output in {seed_dir / 'train.log'} ==", flush=True)
+        with open(seed_dir / "train.log", "a") as log:
+            rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+        print(f"== {name} seed {seed}: {'done' if rc == 0 else f'exit status {rc}'} ==", flush=True)
+        return rc
+
+    pairs = [(name, seed) for name in setups for seed in seeds]
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        codes = list(pool.map(one, pairs))
+    return next((rc for rc in codes if rc), 0)
 
 
 # ---------------------------------------------------------------------------------------------- report
@@ -490,6 +519,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes-per-gap", type=int, default=50, help="greedy episodes per gap in the report (default 50)")
     p.add_argument("--no-forced-first-action", action="store_true", help="skip the Figure-14 test")
     p.add_argument("--report-only", action="store_true", help="evaluate what is on disk, train nothing")
+    p.add_argument("--train-only", action="store_true", help="train what is not finished, write no report")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                   help="(setup, seed) runs trained at once, each its own process with one torch thread "
+                        "(default: the number of cores)")
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
     exp = EXPERIMENTS[args.experiment]
     setups = args.setups or list(exp.setups)
@@ -497,7 +530,10 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         p.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
     steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
-    for flag, value in (("-n", steps), ("--save-freq", args.save_freq), ("--episodes-per-gap", args.episodes_per_gap)):
+    if args.report_only and args.train_only:
+        p.error("--report-only and --train-only exclude each other")
+    for flag, value in (("-n", steps), ("--save-freq", args.save_freq), ("--episodes-per-gap", args.episodes_per_gap),
+                        ("--jobs", args.jobs)):
         if value < 1:
             p.error(f"{flag} {value} is not allowed; allowed: an integer >= 1")
     log_folder = args.log_folder or Path("logs") / args.experiment
@@ -506,9 +542,14 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     if not args.report_only:
-        rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
+        if args.jobs > 1 and len(setups) * len(args.seeds) > 1:
+            rc = train_parallel(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.jobs)
+        else:
+            rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
         if rc:
             return rc
+    if args.train_only:
+        return 0
     print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action))
     return 0
 

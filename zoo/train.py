@@ -1,7 +1,10 @@
 """``sb3-span-train``: rl-zoo's ``train`` with sb3-span's algorithms, envs and hyperparameter files.
 
 Every rl-zoo flag keeps its meaning. Defaults that differ: ``--algo sacd``, ``--env Span-Easy-v0``,
-``--conf-file`` = ``sb3_span/zoo/hyperparams/<algo>.yml``, ``--tensorboard-log tensorboard/``.
+``--conf-file`` = ``sb3_span/zoo/hyperparams/<algo>.yml``, ``--tensorboard-log tensorboard/`` and
+``--num-threads 1`` (rl-zoo leaves torch's default, one thread per core: on this project's 2-core machines a
+second thread made every SACD update 1.3-4.7x slower whenever another job ran, see docs/modules/sacd.md; a
+second core serves a second seed better).
 Extra: ``--marl independent|shared`` trains the decentralised setup (two arms, PettingZoo env).
 """
 
@@ -14,6 +17,7 @@ from sb3_span.zoo.cli_args import flag_value, pop_flag, with_default
 DEFAULT_ALGO = "sacd"
 DEFAULT_ENV = "Span-Easy-v0"
 DEFAULT_TB = "tensorboard/"
+DEFAULT_THREADS = "1"
 
 
 def build_argv(argv: list[str]) -> list[str]:
@@ -25,6 +29,7 @@ def build_argv(argv: list[str]) -> list[str]:
     algo = flag_value(argv, "--algo")
     if flag_value(argv, "-conf", "--conf-file") is None and algo in OUR_ALGOS:
         argv += ["--conf-file", str(default_conf_file(algo))]
+    argv = with_default(argv, DEFAULT_THREADS, "--num-threads")
     return with_default(argv, DEFAULT_TB, "-tb", "--tensorboard-log")
 
 
