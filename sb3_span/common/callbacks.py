@@ -11,6 +11,9 @@ from stable_baselines3.common.logger import Image
 
 from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
 
+#: Model attribute holding :meth:`SpanMetricsCallback.state_dict` (saved with the model by SB3).
+STATE_ATTRIBUTE = "span_metrics_state"
+
 
 class SpanMetricsCallback(BaseCallback):
     """Logs what the paper reports, next to SB3's standard keys (which stay as they are).
@@ -23,6 +26,10 @@ class SpanMetricsCallback(BaseCallback):
       each category;
     * ``span/last_structure``: every ``image_freq`` steps, a picture of the last finished structure
       (success or failure).
+
+    A continued run (``sb3-span-train -i``) is one history: the moving averages, totals and means are kept on
+    the model (attribute ``span_metrics_state``, saved with every checkpoint as SB3 saves its own episode
+    buffers) and taken up again when training starts from a model that has them.
 
     :param ema: weight of the newest episode in the moving averages (0.01 in the paper)
     :param image_freq: steps between structure pictures (0: never)
@@ -49,6 +56,25 @@ class SpanMetricsCallback(BaseCallback):
         self._last_title = ""
         self._eval_env = None
 
+    def state_dict(self) -> dict[str, Any]:
+        """:return: the statistics that continue across a resumed run, as JSON-friendly values."""
+        return {"success_gap": [[g, v] for g, v in sorted(self.success_gap.items())],
+                "success_category": dict(self.success_category), "counts": dict(self.counts),
+                "lengths": list(self._lengths), "blocks": list(self._blocks)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Take up the statistics of :meth:`state_dict` (a checkpoint's)."""
+        self.success_gap.update({int(g): float(v) for g, v in state["success_gap"]})
+        self.success_category.update({str(c): float(v) for c, v in state["success_category"].items()})
+        self.counts.update({str(k): int(v) for k, v in state["counts"].items()})
+        self._lengths.extend(int(v) for v in state["lengths"])
+        self._blocks.extend(int(v) for v in state["blocks"])
+
+    def _on_training_start(self) -> None:
+        state = getattr(self.model, STATE_ATTRIBUTE, None)
+        if state:
+            self.load_state_dict(state)
+
     def _on_step(self) -> bool:
         for done, info in zip(self.locals["dones"], self.locals["infos"]):
             # a shared-policy MARL VecEnv reports each episode once per agent: count it once
@@ -67,6 +93,7 @@ class SpanMetricsCallback(BaseCallback):
         self.success_category[category] += self.ema * (success - self.success_category[category])
         self.logger.record(f"span/success_rate_gap_{gap}", self.success_gap[gap])
         self.logger.record(f"span/success_rate_{category}", self.success_category[category])
+        self.counts["episodes"] += 1
         termination = info.get("termination")
         for key, name in ((COLLAPSE, "collapses"), (TRUNCATED, "truncations"), (DEAD_END, "dead_ends"), (INVALID, "invalid_actions")):
             self.counts[name] += termination == key
@@ -80,6 +107,8 @@ class SpanMetricsCallback(BaseCallback):
         if "final_structure" in info:
             self._last_structure = info["final_structure"]
             self._last_title = f"gap {gap}: {termination}, {info.get('n_blocks')} blocks, step {self.num_timesteps}"
+        # on the model, so that every checkpoint saves it (a few hundred numbers)
+        setattr(self.model, STATE_ATTRIBUTE, self.state_dict())
 
     def _log_picture(self) -> None:
         from sb3_span.envs.assembly import Assembly
