@@ -142,10 +142,12 @@ def test_bad_flags_exit_nonzero_with_a_message(tmp_path, module, args, message):
 def test_continue_with_i_keeps_step_count_and_replay_buffer(tmp_path):
     common = ["--algo", "sacd", "--env", "Span-Easy-v0", "-f", "logs", "--eval-freq", -1,
               "-params", "learning_starts:50", "batch_size:32"]
-    out = run("sb3_span.zoo.train", *common, "-n", 300, "--save-freq", 100, cwd=tmp_path)
+    out = run("sb3_span.zoo.train", *common, "-n", 250, "--save-freq", 100, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     first = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
-    assert (first / "rl_model_replay_buffer_200_steps.pkl").exists()
+    # models of every checkpoint, the replay buffer of the newest only (the one a run continues from)
+    assert (first / "rl_model_100_steps.zip").exists() and (first / "rl_model_200_steps.zip").exists()
+    assert sorted(p.name for p in first.glob("*replay_buffer*")) == ["rl_model_replay_buffer_200_steps.pkl"]
     # checkpoints keep coming in the continued run (its model must stay picklable while it learns)
     out = run("sb3_span.zoo.train", *common, "-n", 100, "--save-freq", 50, "-i", first / "rl_model_200_steps.zip",
               cwd=tmp_path)

@@ -32,11 +32,19 @@ def _atomic(save, path: str) -> None:
 
 class ResumableCheckpointCallback(CheckpointCallback):
     """:class:`~stable_baselines3.common.callbacks.CheckpointCallback` that also saves the replay buffer
-    (when the model has one) and never leaves half-written files under their final names."""
+    (when the model has one) and never leaves half-written files under their final names.
+
+    Only the newest ``keep_replay_buffers`` replay buffers stay on disk (a run continues from its newest
+    checkpoint; older model checkpoints are kept, they are small): an experiment-2 buffer of 100,000
+    transitions is 2.7 GB, and five of them per run filled the disk.
+    """
 
     def __init__(self, save_freq: int, save_path: str, name_prefix: str = "rl_model", save_replay_buffer: bool = True,
-                 save_vecnormalize: bool = False, verbose: int = 0) -> None:
+                 save_vecnormalize: bool = False, verbose: int = 0, keep_replay_buffers: int = 1) -> None:
+        if isinstance(keep_replay_buffers, bool) or not isinstance(keep_replay_buffers, int) or keep_replay_buffers < 1:
+            raise ValueError(f"keep_replay_buffers must be an integer >= 1, got {keep_replay_buffers!r}")
         super().__init__(save_freq, save_path, name_prefix, save_replay_buffer, save_vecnormalize, verbose)
+        self.keep_replay_buffers = keep_replay_buffers
 
     def _on_step(self) -> bool:
         # SB3 calls on_step before it stores the step's transition: save once the rollout is complete
@@ -59,6 +67,14 @@ class ResumableCheckpointCallback(CheckpointCallback):
             print(f"Saving model checkpoint to {model_path}")
         if self.save_vecnormalize and self.model.get_vec_normalize_env() is not None:
             _atomic(self.model.get_vec_normalize_env().save, self._checkpoint_path("vecnormalize_", extension="pkl"))
+        self._prune_replay_buffers()
+
+    def _prune_replay_buffers(self) -> None:
+        pattern = re.compile(rf"{re.escape(self.name_prefix)}_replay_buffer_(\d+)_steps\.pkl$")
+        found = sorted((int(m.group(1)), path) for path in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*")
+                       if (m := pattern.search(path.name)))
+        for _, path in found[:-self.keep_replay_buffers]:
+            path.unlink()
 
 
 def checkpoint_replay_buffer(trained_agent: str) -> Path | None:
