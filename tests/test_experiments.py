@@ -168,3 +168,49 @@ def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
         ex.main(["exp1", *flags])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def _args_yml(run: Path, trained_agent: str):
+    folder = run / run.name.rsplit("_", 1)[0]
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "args.yml").write_text("!!python/object/apply:collections.OrderedDict\n- - - algo\n    - sacd\n"
+                                     f"  - - trained_agent\n    - {trained_agent}\n")
+
+
+def test_plot_joins_continued_runs_into_one_history_and_keeps_the_longer_seed(tmp_path, capsys):
+    from sb3_span.zoo import plot
+    from sb3_span.zoo.run_folders import chain_episodes, run_chains
+
+    base = tmp_path / "logs" / "sacd"
+    first, second, other = (base / f"Span-Easy-v0_{i}" for i in (1, 2, 3))
+    _monitor(first, [(100, 1, 1, 1), (100, 2, 0, 2), (100, 3, 1, 1)])  # (l, t, success, gap): steps 100, 200, 300
+    _args_yml(first, "''")
+    _monitor(second, [(50, 4, 1, 2), (50, 5, 1, 1)])  # continued from step 200: steps 250, 300
+    _args_yml(second, str(first / "rl_model_200_steps.zip"))
+    _monitor(other, [(150, 1, 0, 1)] * 6)  # another seed, from scratch, to step 900
+    _args_yml(other, "''")
+    chains = run_chains([first, second, other])
+    assert [[(run.name, start) for run, start in chain] for chain in chains] == [
+        [("Span-Easy-v0_1", 0), ("Span-Easy-v0_2", 200)], [("Span-Easy-v0_3", 0)]]
+    episodes = chain_episodes(chains[0])
+    np.testing.assert_array_equal(episodes[:, 0], [100, 200, 250, 300])  # step 300 of the first folder: redone
+    np.testing.assert_array_equal(episodes[:, 2], [1, 0, 1, 1])
+    png = tmp_path / "curves.png"
+    assert plot.main(["--algo", "sacd", "--env", "Span-Easy-v0", "-f", str(tmp_path / "logs"), "-o", str(png)]) == 0
+    assert png.stat().st_size > 0
+    # two histories, and the band runs to the longer one's end, where only that one counts
+    grid, mean, low, high = plot.band_values([(np.array([0.0, 300.0]), np.array([1.0, 1.0])),
+                                              (np.array([0.0, 900.0]), np.array([0.0, 0.0]))])
+    assert grid[-1] == 900
+    assert mean[0] == 0.5 and (low[0], high[0]) == (0.0, 1.0)
+    assert mean[-1] == 0.0 and low[-1] == high[-1] == 0.0
+
+
+def test_a_seed_folder_with_two_unrelated_histories_is_refused(tmp_path):
+    seed_dir = tmp_path / "sacd" / "seed0"
+    for i in (1, 2):
+        run = seed_dir / "sacd" / f"SpanHourglass-v0_{i}"
+        _monitor(run, [(10, 1, 1, 1)])
+        _args_yml(run, "''")
+    with pytest.raises(ValueError, match="2 separate training histories"):
+        ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)

@@ -25,19 +25,18 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shlex
 import sys
 import time
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sb3_span.zoo.run_folders import CHECKPOINT, load_episodes, run_chains, saved_steps
+
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
-_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 
 @dataclass(frozen=True)
@@ -101,12 +100,6 @@ def run_folders(seed_dir: Path, algo: str, env_name: str) -> list[Path]:
     return [d for _, d in sorted(found)]
 
 
-def saved_steps(model_zip: Path) -> int:
-    """``num_timesteps`` stored in an SB3 model zip (read from its ``data`` entry, without loading torch)."""
-    with zipfile.ZipFile(model_zip) as zf:
-        return int(json.loads(zf.read("data"))["num_timesteps"])
-
-
 def _final_model(run: Path, env_name: str, marl: bool) -> Path | None:
     if marl:
         return run if (run / "marl.json").exists() else None
@@ -129,7 +122,7 @@ def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[in
     if not runs:
         return 0, None, None
     checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob("rl_model_*_steps.zip")
-                   if (m := _CHECKPOINT.search(p.name))]
+                   if (m := CHECKPOINT.search(p.name))]
     newest = max(checkpoints)[1] if checkpoints else None
     final = _final_model(runs[-1], env_name, marl)
     if final is not None:
@@ -229,36 +222,21 @@ def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
     ``sb3-span-train`` calls when there is one and ``upto`` is not given, else the Monitor's clock: all of
     every earlier folder, the last one up to its last episode kept.
     """
-    import pandas as pd
-
     runs = run_folders(seed_dir, algo, env_name)
     if marl:
         data = json.loads((runs[-1] / "episodes.json").read_text())
         rows = np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
         return rows, _recorded_wall(seed_dir)
-    parts: list[np.ndarray] = []  # rows (steps, gap, success, t) per run folder
-    wall = 0.0
-    for i, run in enumerate(runs):
-        files = sorted(run.glob("*.monitor.csv"))
-        if not files:
-            raise ValueError(f"no *.monitor.csv in {run}")
-        df = pd.concat([pd.read_csv(f, skiprows=1) for f in files]).sort_values("t")
-        missing = {"is_success", "gap"} - set(df.columns)
-        if missing:
-            raise ValueError(f"{run} lacks the Monitor columns {sorted(missing)}; train with "
-                             "monitor_kwargs: dict(info_keywords=('is_success', 'gap'))")
-        offset = 0
-        args_file = run / exp_args_name(run)
-        if i and args_file.exists():
-            m = _CHECKPOINT.search(args_file.read_text())
-            offset = int(m.group(1)) if m else 0
-        rows = np.stack([df["l"].cumsum().to_numpy() + offset, df["gap"].to_numpy(),
-                         df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
-        if parts:
-            # the time an earlier folder trained past its checkpoint was spent all the same: it counts
-            wall += float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
-            parts[-1] = parts[-1][parts[-1][:, 0] <= offset]
-        parts.append(rows)
+    chains = run_chains(runs)
+    if len(chains) != 1:
+        starts = [chain[0][0].name for chain in chains]
+        raise ValueError(f"{seed_dir} holds {len(chains)} separate training histories (starting at {starts}); "
+                         "one (setup, seed) folder holds one run and its continuations (sb3-span-train -i)")
+    parts = [load_episodes(run, offset) for run, offset in chains[0]]  # rows (steps, gap, success, t)
+    # the time an earlier folder trained past its checkpoint was spent all the same: it counts
+    wall = sum(float(part[:, 3].max()) for part in parts[:-1] if len(part))
+    for i, (_, offset) in enumerate(chains[0][1:]):
+        parts[i] = parts[i][parts[i][:, 0] <= offset]
     if upto is not None:
         parts[-1] = parts[-1][parts[-1][:, 0] <= upto]
     wall += float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
@@ -275,11 +253,6 @@ def _recorded_wall(seed_dir: Path, n_runs: int | None = None) -> float:
     if not values or (n_runs is not None and len(values) != n_runs):
         return float("nan")
     return float(sum(values))
-
-
-def exp_args_name(run: Path) -> str:
-    """rl-zoo's record of a run's command line (``<env>/args.yml``)."""
-    return f"{run.name.rsplit('_', 1)[0]}/args.yml"
 
 
 def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool) -> dict[str, Any]:

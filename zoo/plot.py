@@ -4,8 +4,11 @@ Reads ``<folder>/<algo>/<env>_<id>/*.monitor.csv`` (episodes with their ``is_suc
 our hyperparameter files ask the Monitor to record), computes the paper's moving average
 ``s <- 0.99 s + 0.01 [success]`` per difficulty category against environment steps, and writes a PNG.
 Every run of an algorithm (one per seed) enters its curve: the line is the mean over runs and the shaded
-band spans their minimum to maximum, as in the paper's Figure 10. Several ``--algo`` share the axes. rl-zoo's own ``plot_train`` still works
-on the same folders for rewards.
+band spans their minimum to maximum, as in the paper's Figure 10. A run continued with ``sb3-span-train -i``
+from a checkpoint of another run folder is one history with it (joined at the checkpoint's step, the earlier
+folder's episodes after that step dropped: they were trained over again), not another seed. Where runs end
+at different steps the band covers the runs still going. Several ``--algo`` share the axes. rl-zoo's own
+``plot_train`` still works on the same folders for rewards.
 """
 
 from __future__ import annotations
@@ -16,25 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def load_episodes(run_dir: Path) -> np.ndarray:
-    """Episodes of all monitor files of a run as rows (steps_so_far, gap, success), sorted by wall time."""
-    import pandas as pd
-
-    files = sorted(run_dir.glob("*.monitor.csv"))
-    if not files:
-        raise ValueError(f"no *.monitor.csv in {run_dir}")
-    frames = []
-    for f in files:
-        df = pd.read_csv(f, skiprows=1)
-        missing = {"is_success", "gap"} - set(df.columns)
-        if missing:
-            raise ValueError(f"{f} lacks the columns {sorted(missing)}; train with "
-                             "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)")
-        frames.append(df)
-    df = pd.concat(frames).sort_values("t")
-    steps = df["l"].cumsum().to_numpy()
-    return np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy()], axis=1)
+from sb3_span.zoo.run_folders import chain_episodes, run_chains
 
 
 def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
@@ -84,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if not ids:
                 raise ValueError(f"no runs of {algo} on {args.env} in {base}")
-            runs = [load_episodes(base / f"{args.env}_{i}") for i in ids]
+            runs = [chain_episodes(chain) for chain in run_chains([base / f"{args.env}_{i}" for i in ids])]
         except (ValueError, FileNotFoundError) as exc:
             print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
             return 2
@@ -93,19 +78,27 @@ def main(argv: list[str] | None = None) -> int:
             curves = [(x, y) for x, y in curves if len(x)]
             if not curves:
                 continue
-            band(ax, curves, f"{algo} ({len(curves)} run{'s' * (len(curves) > 1)})")
+            band(ax, curves, f"{algo} ({len(curves)} run{'s' * (len(curves) > 1)})")  # runs: histories (seeds)
             ax.set_title(f"{cat}: gaps {rng[0]}-{rng[1]}")
     save_success_figure(fig, axes, args.output)
     print(f"wrote {args.output}")
     return 0
 
 
+def band_values(curves: list[tuple[np.ndarray, np.ndarray]], n_points: int = 300) -> tuple[np.ndarray, ...]:
+    """:return: (steps, mean, min, max) of the curves on a common grid up to the longest curve; at each step only
+    the curves that reach it count (a shorter run is not stretched, nor does it cut the others)."""
+    grid = np.linspace(0, max(x[-1] for x, _ in curves), n_points)
+    ys = np.ma.masked_array(np.stack([np.interp(grid, x, y) for x, y in curves]),
+                            mask=np.stack([grid > x[-1] for x, _ in curves]))
+    return grid, ys.mean(0).filled(np.nan), ys.min(0).filled(np.nan), ys.max(0).filled(np.nan)
+
+
 def band(ax, curves: list[tuple[np.ndarray, np.ndarray]], label: str) -> None:
     """Mean of the curves on a common step grid, with their min-max band (the paper's Figure 10 style)."""
-    grid = np.linspace(0, min(x[-1] for x, _ in curves), 300)
-    ys = np.stack([np.interp(grid, x, y) for x, y in curves])
-    line, = ax.plot(grid, ys.mean(0), label=label)
-    ax.fill_between(grid, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.25)
+    grid, mean, low, high = band_values(curves)
+    line, = ax.plot(grid, mean, label=label)
+    ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.25)
 
 
 def save_success_figure(fig, axes, path: Path) -> None:

@@ -6,7 +6,7 @@
 # start 4 / threshold 0.6 / window 20, stalled 12k steps at gap 7 in a trial while the uniform run went on to
 # gaps 12-15, so it is not used here).
 SpanHourglass-v0:
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 1e5
   policy: MultiInputPolicy
   ent_coef: auto_0.1
   target_entropy: auto_0.3
@@ -14,12 +14,13 @@ SpanHourglass-v0:
   buffer_size: 100000
   learning_starts: 1000
   batch_size: 64
-  train_freq: 4
+  train_freq: 8
   gradient_steps: 1
   gamma: 0.95
   tau: 0.01
   learning_rate: !!float 5e-4
-  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))"
+  reuse_critic_q: true
+  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, first_stride=2, stride=1, features_dim=128))"
   monitor_kwargs: "dict(info_keywords=('is_success', 'gap'))"
   callback:
     - sb3_span.common.callbacks.SpanMetricsCallback:
