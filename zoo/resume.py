@@ -19,7 +19,8 @@ from pathlib import Path
 
 from stable_baselines3.common.callbacks import CheckpointCallback
 
-_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+from sb3_span.zoo.run_folders import CHECKPOINT
+
 
 
 def _atomic(save, path: str) -> None:
@@ -79,7 +80,7 @@ class ResumableCheckpointCallback(CheckpointCallback):
 
 def checkpoint_replay_buffer(trained_agent: str) -> Path | None:
     """The replay buffer saved with checkpoint ``trained_agent`` (``rl_model_<N>_steps.zip``), if any."""
-    m = _CHECKPOINT.search(str(trained_agent))
+    m = CHECKPOINT.search(str(trained_agent))
     if not m:
         return None
     path = Path(trained_agent).parent / f"rl_model_replay_buffer_{m.group(1)}_steps.pkl"
