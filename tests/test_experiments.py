@@ -111,6 +111,22 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     assert plot.main(["--experiment", "exp1", "-f", str(tmp_path / "logs"), "--setups", "ppo_mask", "--seeds", "0",
                       "-o", str(png)]) == 0
     assert png.stat().st_size > 0
+    # ship the agent, then the report from the shipped files alone gives the same table
+    agents = tmp_path / "agents"
+    assert ex.main([*args[:-4], "--export-agents", str(agents), "--train-only"]) == 0
+    target = agents / "ppo_mask" / "Span-v0_1"
+    assert json.loads((agents / "index.json").read_text())["exp1/ppo_mask/seed0"]["path"] == "ppo_mask/Span-v0_1"
+    assert {"Span-v0.zip", "history.csv", "Span-v0"} <= {p.name for p in target.iterdir()}
+    assert (target / "Span-v0.zip").stat().st_size < (tmp_path / results[0]["model"]).stat().st_size
+    import shutil
+
+    shutil.rmtree(tmp_path / "logs")
+    again = tmp_path / "again"
+    assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "0", "--report-only", "--agents", str(agents),
+                    "--out", str(again), "--episodes-per-gap", "1"]) == 0
+    shipped = json.loads((again / "results.json").read_text())[0]
+    assert shipped["per_gap"] == results[0]["per_gap"] and shipped["steps"] == results[0]["steps"]
+    assert (again / "success_rate.png").stat().st_size > 0
 
 
 def test_unknown_setup_is_named(capsys):

@@ -255,6 +255,35 @@ def _recorded_wall(seed_dir: Path, n_runs: int | None = None) -> float:
     return float(sum(values))
 
 
+@dataclass
+class History:
+    """What the report needs of one trained (setup, seed): its newest model, training episodes and cost."""
+
+    setup: str
+    seed: int
+    model: Path  #: the final model (decentralised: the run folder), else the newest checkpoint
+    steps: int
+    finished: bool
+    episodes: np.ndarray  #: rows (steps, gap, success) of the training episodes, continued runs joined
+    wall_s: float
+    commands: list[str] = field(default_factory=list)
+
+
+def logged_history(exp: Experiment, setup_name: str, seed: int, log_folder: Path) -> History | None:
+    """The :class:`History` of one (setup, seed) in an experiment log folder; None before its first model."""
+    setup = exp.setups[setup_name]
+    marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
+    seed_dir = log_folder / setup_name / f"seed{seed}"
+    steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
+    model = final or checkpoint
+    if model is None:
+        return None
+    episodes, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
+    commands = seed_dir / "commands.txt"
+    return History(setup_name, seed, model, steps, final is not None, episodes, wall,
+                   commands.read_text().splitlines() if commands.exists() else [])
+
+
 def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool) -> dict[str, Any]:
     """Greedy success per gap and category; with ``first_actions`` the Figure-14 test on ``exp.robust_gaps``."""
     import gymnasium as gym
@@ -293,28 +322,22 @@ def evaluate_marl(exp: Experiment, run: Path, episodes_per_gap: int) -> dict[str
             "per_category": {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}}
 
 
-def seed_curves(exp: Experiment, setup_name: str, seeds: list[int], log_folder: Path) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
-    """The training success EMA per category of each seed of a setup (chained runs joined), ``category -> [(x, y)]``."""
+def seed_curves(exp: Experiment, histories: list[History]) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """The training success EMA per category of each history, ``category -> [(x, y)]``."""
     from sb3_span.zoo.plot import success_ema
 
-    setup = exp.setups[setup_name]
-    marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
     curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {c: [] for c in exp.categories}
-    for seed in seeds:
-        seed_dir = log_folder / setup_name / f"seed{seed}"
-        steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
-        if final is None and checkpoint is None:
-            continue
-        episodes, _ = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
+    for history in histories:
         for c, rng in exp.categories.items():
-            x, y = success_ema(episodes, rng)
+            x, y = success_ema(history.episodes, rng)
             if len(x):
                 curves[c].append((x, y))
     return curves
 
 
-def draw_curves(exp: Experiment, setups: list[str], seeds: list[int], log_folder: Path, path: Path) -> None:
-    """The paper's Figures 6 / 10: training success per category against steps, mean and min-max band over seeds."""
+def draw_curves(exp: Experiment, histories: list[History], path: Path) -> None:
+    """The paper's Figures 6 / 10: training success per category against steps, mean and min-max band over the
+    seeds of each setup."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -324,8 +347,8 @@ def draw_curves(exp: Experiment, setups: list[str], seeds: list[int], log_folder
 
     fig, axes = plt.subplots(1, len(exp.categories), figsize=(4.2 * len(exp.categories), 3.3), squeeze=False)
     drawn = 0
-    for name in setups:
-        curves = seed_curves(exp, name, seeds, log_folder)
+    for name in dict.fromkeys(h.setup for h in histories):
+        curves = seed_curves(exp, [h for h in histories if h.setup == name])
         for ax, (c, rng) in zip(axes[0], exp.categories.items()):
             ax.set_title(f"{c}: gaps {rng[0]}-{rng[1]}")
             if not curves[c]:
@@ -334,45 +357,54 @@ def draw_curves(exp: Experiment, setups: list[str], seeds: list[int], log_folder
             drawn += 1
     if not drawn:
         plt.close(fig)
-        raise ValueError(f"no training runs of {setups} (seeds {seeds}) in {log_folder}")
+        raise ValueError("no training episodes to draw")
     save_success_figure(fig, axes, path)
     plt.close(fig)
 
 
+def collect_histories(exp: Experiment, setups: list[str], seeds: list[int], log_folder: Path,
+                      agents: Path | None = None, exp_name: str = "") -> list[History]:
+    """The histories of every (setup, seed) that has a model: from the log folder, or from shipped agents."""
+    from sb3_span.zoo.trained_agents import shipped_history
+
+    histories = []
+    for name in setups:
+        for seed in seeds:
+            history = (shipped_history(agents, exp_name, name, seed) if agents is not None
+                       else logged_history(exp, name, seed, log_folder))
+            if history is None:
+                print(f"{name} seed {seed}: no model in {agents or log_folder}, left out", file=sys.stderr)
+                continue
+            histories.append(history)
+    return histories
+
+
 def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
-           first_actions: bool) -> str:
-    """Evaluate every finished (setup, seed), draw the curves and structures, write results.md/json."""
+           first_actions: bool, agents: Path | None = None) -> str:
+    """Evaluate every (setup, seed) with a model, draw the curves and structures, write results.md/json and
+    summary.md; ``agents``: read the shipped agents of a trained-agents folder instead of ``log_folder``."""
     from sb3_span.zoo.algos import algorithm_classes
 
     exp = EXPERIMENTS[exp_name]
     out.mkdir(parents=True, exist_ok=True)
     classes = algorithm_classes()
+    histories = collect_histories(exp, setups, seeds, log_folder, agents, exp_name)
     results: list[dict[str, Any]] = []
-    for name in setups:
-        setup = exp.setups[name]
-        marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
-        for seed in seeds:
-            seed_dir = log_folder / name / f"seed{seed}"
-            steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
-            model_path = final or checkpoint  # the newest model: a finished or stopped run's, else a checkpoint
-            if model_path is None:
-                print(f"{name} seed {seed}: no model in {seed_dir}, left out", file=sys.stderr)
-                continue
-            t0 = time.time()
-            if marl:
-                row = evaluate_marl(exp, final, episodes_per_gap)
-            else:
-                row = evaluate(exp, classes[setup["algo"]].load(model_path, device="cpu"), episodes_per_gap, first_actions)
-            _, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
-            row.update(setup=name, seed=seed, steps=steps, finished=final is not None, wall_s=wall,
-                       model=str(model_path), eval_s=time.time() - t0,
-                       commands=(seed_dir / "commands.txt").read_text().splitlines() if (seed_dir / "commands.txt").exists() else [])
-            results.append(row)
-            print(f"{name} seed {seed}: {steps} steps, greedy {row['per_category']}", flush=True)
-            if seed == seeds[0] and row["designs"]:
-                _draw_structures(exp, row["designs"], out / f"structures_{name}.png", f"{name}, seed {seed}, {steps} steps")
+    for h in histories:
+        setup = exp.setups[h.setup]
+        t0 = time.time()
+        if setup.get("marl"):
+            row = evaluate_marl(exp, h.model, episodes_per_gap)
+        else:
+            row = evaluate(exp, classes[setup["algo"]].load(h.model, device="cpu"), episodes_per_gap, first_actions)
+        row.update(setup=h.setup, seed=h.seed, steps=h.steps, finished=h.finished, wall_s=h.wall_s, model=str(h.model),
+                   eval_s=time.time() - t0, commands=h.commands)
+        results.append(row)
+        print(f"{h.setup} seed {h.seed}: {h.steps} steps, greedy {row['per_category']}", flush=True)
+        if h.seed == seeds[0] and row["designs"]:
+            _draw_structures(exp, row["designs"], out / f"structures_{h.setup}.png", f"{h.setup}, seed {h.seed}, {h.steps} steps")
     if results:
-        draw_curves(exp, setups, seeds, log_folder, out / "success_rate.png")
+        draw_curves(exp, histories, out / "success_rate.png")
     (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
     table = results_table(exp, results, episodes_per_gap)
     (out / "results.md").write_text(table)
@@ -493,6 +525,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-forced-first-action", action="store_true", help="skip the Figure-14 test")
     p.add_argument("--report-only", action="store_true", help="evaluate what is on disk, train nothing")
     p.add_argument("--train-only", action="store_true", help="train what is not finished, write no report")
+    p.add_argument("--agents", type=Path, metavar="DIR",
+                   help="with --report-only: evaluate the shipped agents of DIR (its index.json, e.g. zoo/trained_agents) "
+                        "instead of the log folder")
+    p.add_argument("--export-agents", type=Path, metavar="DIR",
+                   help="after training: ship the final policy of every (setup, seed) into DIR in rl-zoo's "
+                        "trained-agents layout (e.g. zoo/trained_agents)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="(setup, seed) runs trained at once, each its own process with one torch thread "
                         "(default: the number of cores)")
@@ -505,6 +543,10 @@ def main(argv: list[str] | None = None) -> int:
     steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
     if args.report_only and args.train_only:
         p.error("--report-only and --train-only exclude each other")
+    if args.agents is not None and not args.report_only:
+        p.error("--agents DIR reads shipped agents: it needs --report-only")
+    if args.agents is not None and not (args.agents / "index.json").exists():
+        p.error(f"--agents {args.agents}: no index.json there (a folder written by --export-agents)")
     for flag, value in (("-n", steps), ("--save-freq", args.save_freq), ("--episodes-per-gap", args.episodes_per_gap),
                         ("--jobs", args.jobs)):
         if value < 1:
@@ -521,9 +563,19 @@ def main(argv: list[str] | None = None) -> int:
             rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
         if rc:
             return rc
+    if args.export_agents is not None:
+        from sb3_span.zoo.trained_agents import export_agents
+
+        try:
+            written = export_agents(args.experiment, setups, args.seeds, log_folder, args.export_agents)
+        except ValueError as exc:
+            print(f"sb3-span-experiment: error: {exc}", file=sys.stderr)
+            return 2
+        print(f"shipped {len(written)} agents to {args.export_agents}: {', '.join(written)}")
     if args.train_only:
         return 0
-    print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action))
+    print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action,
+                 args.agents))
     return 0
 
 

@@ -115,7 +115,7 @@ def save_success_figure(fig, axes, path: Path) -> None:
 
 def _plot_experiment(args, parser) -> int:
     """The curves of ``sb3-span-experiment`` runs (chained continuations joined, one band per setup)."""
-    from sb3_span.zoo.experiments import EXPERIMENTS, draw_curves
+    from sb3_span.zoo.experiments import EXPERIMENTS, collect_histories, draw_curves
 
     exp = EXPERIMENTS[args.experiment]
     setups = args.setups or list(exp.setups)
@@ -124,7 +124,10 @@ def _plot_experiment(args, parser) -> int:
         parser.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
     folder = Path(args.folder) if args.folder != "logs" else Path("logs") / args.experiment
     try:
-        draw_curves(exp, setups, args.seeds, folder, args.output)
+        histories = collect_histories(exp, setups, args.seeds, folder)
+        if not histories:
+            raise ValueError(f"no training runs of {setups} (seeds {args.seeds}) in {folder}")
+        draw_curves(exp, histories, args.output)
     except ValueError as exc:
         print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,104 @@
+"""Trained agents shipped with the project, in rl-baselines3-zoo's ``rl-trained-agents`` layout.
+
+``<folder>/<algo>/<env>_<k>/<env>.zip`` is the final model of one training run with its optimiser *states*
+emptied (the policy's weights only, loadable with ``<Algo>.load`` and by ``sb3-span-enjoy -f <folder>
+--exp-id k``: a few MB instead of 11, and no replay buffer), ``<env>/config.yml`` and ``<env>/args.yml`` are
+rl-zoo's records of the run (hyperparameters; command line, env kwargs included), and ``history.csv`` holds
+its training episodes (``steps,gap,success``, continued runs joined) for the curves. ``index.json`` maps each
+experiment run ``<experiment>/<setup>/seed<k>`` to its folder with its step count, wall time and commands,
+so that ``sb3-span-experiment ... --report-only --agents <folder>`` regenerates the tables and curves.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_span.zoo.experiments import EXPERIMENTS, History, logged_history, run_folders
+
+INDEX = "index.json"
+#: Optimiser entries of an SB3 zip: their per-parameter states (Adam moments) are dropped, param groups kept.
+_OPTIMISER_SUFFIX = "optimizer.pth"
+
+
+def policy_only(model_zip: Path, target: Path) -> None:
+    """Write ``model_zip`` to ``target`` with every optimiser's state emptied (a fresh optimiser on load)."""
+    import torch as th
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    partial = target.with_suffix(".partial.zip")
+    with zipfile.ZipFile(model_zip) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename.endswith(_OPTIMISER_SUFFIX):
+                state = th.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+                buffer = io.BytesIO()
+                th.save({"state": {}, "param_groups": state["param_groups"]}, buffer)
+                data = buffer.getvalue()
+            dst.writestr(item.filename, data)
+    partial.replace(target)  # never a half-written agent under its final name
+
+
+def _read_index(folder: Path) -> dict[str, Any]:
+    path = folder / INDEX
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def _free_id(folder: Path, algo: str, env_name: str, taken: set[str]) -> str:
+    k = 1
+    while (folder / algo / f"{env_name}_{k}").exists() or f"{algo}/{env_name}_{k}" in taken:
+        k += 1
+    return f"{algo}/{env_name}_{k}"
+
+
+def export_agents(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, folder: Path) -> list[str]:
+    """Ship the final model of every finished centralised (setup, seed) of ``log_folder`` into ``folder``.
+
+    An agent already in the index keeps its folder (it is overwritten). :return: the folders written.
+    """
+    exp = EXPERIMENTS[exp_name]
+    index = _read_index(folder)
+    written = []
+    for name in setups:
+        setup = exp.setups[name]
+        if setup.get("marl"):
+            raise ValueError(f"setup {name!r} is decentralised (a pair of models per run): exporting it is not supported")
+        for seed in seeds:
+            history = logged_history(exp, name, seed, log_folder)
+            if history is None or not history.finished:
+                raise ValueError(f"{exp_name} {name} seed {seed} has no finished run in {log_folder}: train it first")
+            key = f"{exp_name}/{name}/seed{seed}"
+            env_name = exp.env_id
+            path = index.get(key, {}).get("path") or _free_id(folder, setup["algo"], env_name,
+                                                                 {v["path"] for v in index.values()})
+            target = folder / path
+            policy_only(history.model, target / f"{env_name}.zip")
+            run = run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1]
+            (target / env_name).mkdir(parents=True, exist_ok=True)
+            for record in ("config.yml", "args.yml"):
+                shutil.copyfile(run / env_name / record, target / env_name / record)
+            np.savetxt(target / "history.csv", history.episodes, fmt="%d", delimiter=",", header="steps,gap,success",
+                       comments="")
+            index[key] = {"path": path, "steps": history.steps, "wall_s": history.wall_s, "commands": history.commands}
+            written.append(path)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / INDEX).write_text(json.dumps(dict(sorted(index.items())), indent=1) + "\n")
+    return written
+
+
+def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> History | None:
+    """The :class:`~sb3_span.zoo.experiments.History` of a shipped agent, or None when the index lacks it."""
+    entry = _read_index(folder).get(f"{exp_name}/{setup_name}/seed{seed}")
+    if entry is None:
+        return None
+    target = folder / entry["path"]
+    env_name = entry["path"].split("/", 1)[1].rsplit("_", 1)[0]
+    episodes = np.loadtxt(target / "history.csv", delimiter=",", skiprows=1, ndmin=2)
+    return History(setup_name, seed, target / f"{env_name}.zip", int(entry["steps"]), True, episodes,
+                   float(entry["wall_s"]), list(entry.get("commands", [])))
