@@ -230,3 +230,12 @@ def test_a_seed_folder_with_two_unrelated_histories_is_refused(tmp_path):
         _args_yml(run, "''")
     with pytest.raises(ValueError, match="2 separate training histories"):
         ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)
+
+
+def test_summary_gives_min_median_max_over_seeds():
+    exp = ex.EXPERIMENTS["exp1"]
+    rows = [{"setup": "sacd", "seed": k, "steps": 100, "wall_s": 60.0 * (k + 1),
+             "per_category": {"easy": e, "hard": h}} for k, (e, h) in enumerate([(1.0, 0.0), (0.5, 1 / 3), (1.0, 1.0)])]
+    table = ex.summary_table(exp, rows)
+    assert "| sacd | 3 | 100 | 2 | 0.50 / 1.00 / 1.00 | 0.00 / 0.33 / 1.00 |" in table
+    assert "| sacd | 1 | 100 | 1 | 1.00 | 0.00 |" in ex.summary_table(exp, rows[:1])

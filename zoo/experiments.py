@@ -4,7 +4,8 @@
 finished yet through ``sb3-span-train`` and then writes the report; ``--report-only`` skips the training.
 
 * ``exp1`` (paper section 4.1, Figure 6): ``Span-v0`` rules (hexagons, any support) on gaps 1-5, categories easy
-  (1-2) and hard (3-5). Setups: ``sacd``, ``a2c_mask``, ``ppo_mask`` (centralised: one agent drives both arms)
+  (1-2) and hard (3-5). Setups: ``sacd`` (``zoo/hyperparams/exp1_sacd.yml``), ``a2c_mask``, ``ppo_mask``
+  (centralised: one agent drives both arms)
   and ``decentralised`` (one independent SACD per arm on ``span_parallel_v0``).
 * ``exp2`` (section 4.2, Figures 10 and 14): ``SpanHourglass-v0`` (hexagons and hourglasses, last-block rule,
   gaps 1-19). Setups ``sacd`` (``zoo/hyperparams/exp2_sacd.yml``: the paper's training, a small CNN),
@@ -59,18 +60,20 @@ class Experiment:
         return range(lo, hi + 1)
 
 
-# exp2's CNN for every algorithm (what exp2_sacd.yml uses): the default 32-64-channel CNNs are too slow here
+# exp2's small CNN for the on-policy baselines (exp2_sacd.yml's up to commit 6b33baf): the default 32-64-channel
+# CNNs are too slow here
 SMALL_CNN = ("policy_kwargs:dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs="
              "dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))")
 EXP1_CATEGORIES = {"easy": (1, 2), "hard": (3, 5)}
 EXPERIMENTS = {
     "exp1": Experiment(
         "Span-v0", {"gap_range": (1, 5), "categories": EXP1_CATEGORIES}, EXP1_CATEGORIES,
-        setups={"sacd": {"algo": "sacd"}, "a2c_mask": {"algo": "a2c_mask"}, "ppo_mask": {"algo": "ppo_mask"},
+        setups={"sacd": {"algo": "sacd", "conf": "exp1_sacd.yml"}, "a2c_mask": {"algo": "a2c_mask"}, "ppo_mask": {"algo": "ppo_mask"},
                 "decentralised": {"algo": "sacd", "marl": "independent"}},
         default_steps=20_000, robust_gaps=(1, 2, 3, 4, 5),
         reference={"paper: centralised SAC (~136k steps)": {"easy": "0.96", "hard": "0.57"},
-                   "paper: decentralised SAC": {"easy": "1.0", "hard": "0"}}),
+                   "paper: decentralised SAC": {"easy": "1.0", "hard": "0"},
+                   "target (issue #14), centralised, minimum over 3 seeds": {"easy": ">= 0.96", "hard": ">= 0.57"}}),
     "exp2": Experiment(
         "SpanHourglass-v0", {},
         {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)},
@@ -82,8 +85,8 @@ EXPERIMENTS = {
                                                                    "hard": "0.2", "extreme": "0.02"},
                    "paper: A2C (~600k steps)": {"easy": "learned after ~400k", "intermediate": "0", "hard": "0",
                                                 "extreme": "0"},
-                   "target (issue #9), greedy": {"easy": ">= 0.95", "intermediate": ">= 0.9", "hard": ">= 0.6",
-                                                 "extreme": ">= 0.3"}}),
+                   "target (issue #14), greedy, minimum over 5 seeds": {
+                       "easy": ">= 0.95", "intermediate": ">= 0.9", "hard": ">= 0.6", "extreme": ">= 0.3 (median >= 0.6)"}}),
 }
 
 
@@ -424,12 +427,12 @@ def summary_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
                  f"{np.mean(walls) / 60:.0f}" if walls else "n/a"]
         for c in cats:
             v = [r["per_category"][c] for r in rows]
-            cells.append(f"{np.mean(v):.2f}" + (f" ({min(v):.2f}-{max(v):.2f})" if len(v) > 1 else ""))
+            cells.append(f"{min(v):.2f} / {np.median(v):.2f} / {max(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
     for label, values in exp.reference.items():
         lines.append("| " + " | ".join([label, "", "", "", *(values.get(c, "") for c in cats)]) + " |")
-    lines += ["", "Ours: greedy success of the final models (mean over seeds, min-max in brackets); steps and wall "
-              "time per run (mean)."]
+    lines += ["", "Ours: greedy success of the final models, min / median / max over the seeds (one value for a single "
+              "seed); steps and wall time per run (mean)."]
     return "\n".join(lines) + "\n"
 
 
