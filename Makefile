@@ -32,6 +32,7 @@ docs: venv
 bench: venv
 	$(PY) benchmarks/bench_stability.py
 	$(PY) benchmarks/bench_env.py
+	$(PY) benchmarks/bench_train.py
 
 clean:
 	rm -rf $(VENV) docs/_build out
