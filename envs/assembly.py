@@ -7,6 +7,7 @@ It also holds the ground layouts and the JSON export / import of lattice structu
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -150,11 +151,9 @@ class Assembly:
     def export(self) -> dict[str, Any]:
         """This structure in the stability CLI's JSON form (held blocks marked ``"held"``)."""
         m = self.model
-        blocks: list[dict[str, Any]] = []
-        for piece in self.structure.pieces[:2]:
-            for cell in piece.cells:
-                verts = lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float))
-                blocks.append({"vertices": _rounded(verts), "support": "ground"})
+        # the ground triangles depend on the layout, width and gap only: computed once (most of an export's cost)
+        ground = _ground_triangles(self.layout, self.structure.n_cols, self.structure.n_rows, self.gap)
+        blocks: list[dict[str, Any]] = [{"vertices": [list(v) for v in verts], "support": "ground"} for verts in ground]
         held = set(self.held.values())
         for idx in self.blocks:
             piece = self.structure.pieces[idx]
@@ -181,6 +180,16 @@ class Assembly:
             if b.get("support") == "held":
                 asm.hold(int(b["arm"]), 2 + int(b["order"]))
         return asm
+
+
+@functools.lru_cache(maxsize=128)
+def _ground_triangles(layout: str, n_cols: int, n_rows: int, gap: int) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """Rounded real vertices of every ground cell of a layout, built as :class:`Assembly` builds its bases."""
+    structure = Structure(n_cols, n_rows)
+    for x0, width in base_widths(layout, n_cols, gap):
+        structure.add_ground(width, x0)
+    return tuple(tuple(map(tuple, _rounded(lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float)))))
+                 for piece in structure.pieces for cell in piece.cells)
 
 
 def _rounded(v: np.ndarray) -> list[list[float]]:

@@ -121,6 +121,22 @@ def test_export_is_the_cli_form_and_round_trips():
     assert check_structure(asm.export())["stable"] is True
 
 
+def test_exported_ground_is_every_base_cell_and_each_export_is_its_own_copy():
+    from sb3_span.envs import lattice as lt
+
+    for layout, n_cols, gap in (("centred", 15, 3), ("long_left", 30, 11)):
+        asm = Assembly(n_cols, 20, gap, layout)
+        ground = [b["vertices"] for b in asm.export()["blocks"] if b["support"] == "ground"]
+        cells = [c for piece in asm.structure.pieces[:2] for c in piece.cells]
+        assert len(ground) == len(cells) == n_cols - gap
+        for verts, cell in zip(ground, cells):
+            expected = lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float))
+            np.testing.assert_allclose(verts, expected, atol=1e-12)
+        first = asm.export()
+        first["blocks"][0]["vertices"][0][0] = 99.0  # a consumer that edits its copy
+        assert asm.export()["blocks"][0]["vertices"][0][0] != 99.0
+
+
 def test_import_rejects_non_lattice_polygons():
     asm = Assembly(15, 8, 3)
     asm.place("hexagon", (4, 1), 0)
