@@ -208,7 +208,8 @@ def test_plot_joins_continued_runs_into_one_history_and_keeps_the_longer_seed(tm
     chains = run_chains([first, second, other])
     assert [[(run.name, start) for run, start in chain] for chain in chains] == [
         [("Span-Easy-v0_1", 0), ("Span-Easy-v0_2", 200)], [("Span-Easy-v0_3", 0)]]
-    episodes = chain_episodes(chains[0])
+    episodes, walls = chain_episodes(chains[0])
+    assert walls == [3.0, 5.0]  # each folder's Monitor time, the first's past step 200 included
     np.testing.assert_array_equal(episodes[:, 0], [100, 200, 250, 300])  # step 300 of the first folder: redone
     np.testing.assert_array_equal(episodes[:, 2], [1, 0, 1, 1])
     png = tmp_path / "curves.png"

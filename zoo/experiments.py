@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_span.zoo.run_folders import CHECKPOINT, load_episodes, run_chains, saved_steps
+from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, run_chains, saved_steps
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 
@@ -235,17 +235,9 @@ def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
         starts = [chain[0][0].name for chain in chains]
         raise ValueError(f"{seed_dir} holds {len(chains)} separate training histories (starting at {starts}); "
                          "one (setup, seed) folder holds one run and its continuations (sb3-span-train -i)")
-    parts = [load_episodes(run, offset) for run, offset in chains[0]]  # rows (steps, gap, success, t)
-    # the time an earlier folder trained past its checkpoint was spent all the same: it counts
-    wall = sum(float(part[:, 3].max()) for part in parts[:-1] if len(part))
-    for i, (_, offset) in enumerate(chains[0][1:]):
-        parts[i] = parts[i][parts[i][:, 0] <= offset]
-    if upto is not None:
-        parts[-1] = parts[-1][parts[-1][:, 0] <= upto]
-    wall += float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
+    episodes, walls = chain_episodes(chains[0], upto)
     recorded = _recorded_wall(seed_dir, len(runs))
-    episodes = np.concatenate(parts)[:, :3]
-    return episodes, (recorded if np.isfinite(recorded) and upto is None else wall)
+    return episodes[:, :3], (recorded if np.isfinite(recorded) and upto is None else float(sum(walls)))
 
 
 def _recorded_wall(seed_dir: Path, n_runs: int | None = None) -> float:

@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if not ids:
                 raise ValueError(f"no runs of {algo} on {args.env} in {base}")
-            runs = [chain_episodes(chain) for chain in run_chains([base / f"{args.env}_{i}" for i in ids])]
+            runs = [chain_episodes(chain)[0] for chain in run_chains([base / f"{args.env}_{i}" for i in ids])]
         except (ValueError, FileNotFoundError) as exc:
             print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
             return 2

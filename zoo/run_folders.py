@@ -79,12 +79,22 @@ def run_chains(runs: list[Path]) -> list[list[tuple[Path, int]]]:
     return chains
 
 
-def chain_episodes(chain: list[tuple[Path, int]]) -> np.ndarray:
-    """Episodes (steps, gap, success, wall time) of one history: each folder's after the next one's start dropped."""
+def chain_episodes(chain: list[tuple[Path, int]], upto: int | None = None) -> tuple[np.ndarray, list[float]]:
+    """Episodes of one history and the wall time each of its folders trained.
+
+    :param upto: drop the episodes after this step too (a checkpoint being evaluated)
+    :return: rows (steps, gap, success, wall time) with each folder's episodes after the next one's start
+        dropped (they were trained over again), and per folder the Monitor time of its last episode (all of it,
+        the time past the next folder's start included: it was spent all the same)
+    """
     parts = [load_episodes(run, offset) for run, offset in chain]
+    walls = [float(part[:, 3].max()) if len(part) else 0.0 for part in parts]
     for i in range(len(parts) - 1):
         parts[i] = parts[i][parts[i][:, 0] <= chain[i + 1][1]]
-    return np.concatenate(parts)
+    if upto is not None:
+        parts[-1] = parts[-1][parts[-1][:, 0] <= upto]
+        walls[-1] = float(parts[-1][:, 3].max()) if len(parts[-1]) else 0.0
+    return np.concatenate(parts), walls
 
 
 def saved_steps(model_zip: Path) -> int:
