@@ -113,7 +113,15 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     assert png.stat().st_size > 0
     # ship the agent, then the report from the shipped files alone gives the same table
     agents = tmp_path / "agents"
-    assert ex.main([*args[:-4], "--export-agents", str(agents), "--train-only"]) == 0
+    assert ex.main([*args[:-4], "--export-agents", str(agents)]) == 0
+    # exporting never trains, whatever -n says: no continued run folder appears
+    more = ["exp1", "--setups", "ppo_mask", "--seeds", "0", "-n", "100000", "-f", str(tmp_path / "logs")]
+    assert ex.main([*more, "--export-agents", str(agents)]) == 0
+    assert [d.name for d in (tmp_path / "logs" / "ppo_mask" / "seed0" / "ppo_mask").iterdir()] == ["Span-v0_1"]
+    capsys.readouterr()
+    assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "1", "-f", str(tmp_path / "logs"),
+                    "--export-agents", str(agents)]) == 2
+    assert "ppo_mask seed 1 has no finished run" in capsys.readouterr().err
     target = agents / "ppo_mask" / "Span-v0_1"
     assert json.loads((agents / "index.json").read_text())["exp1/ppo_mask/seed0"]["path"] == "ppo_mask/Span-v0_1"
     assert {"Span-v0.zip", "history.csv", "Span-v0"} <= {p.name for p in target.iterdir()}
@@ -178,7 +186,9 @@ def test_jobs_train_seeds_at_once_in_separate_processes(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("flags, message", [(["--jobs", "0"], "--jobs 0 is not allowed"),
-                                            (["--report-only", "--train-only"], "exclude each other")])
+                                            (["--report-only", "--train-only"], "exclude each other"),
+                                            (["--export-agents", "x", "--train-only"], "exclude each other"),
+                                            (["--agents", "x"], "it needs --report-only")])
 def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
     with pytest.raises(SystemExit) as exc:
         ex.main(["exp1", *flags])

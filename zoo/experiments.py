@@ -80,7 +80,7 @@ EXPERIMENTS = {
         setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
                 "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]}, "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
-        default_steps=200_000, robust_gaps=tuple(range(1, 20)),
+        default_steps=100_000, robust_gaps=tuple(range(1, 20)),
         reference={"paper: SAC (~600k steps, training success)": {"easy": "0.48-0.7", "intermediate": "0.49",
                                                                    "hard": "0.2", "extreme": "0.02"},
                    "paper: A2C (~600k steps)": {"easy": "learned after ~400k", "intermediate": "0", "hard": "0",
@@ -512,7 +512,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("experiment", choices=sorted(EXPERIMENTS))
     p.add_argument("--setups", nargs="+", help="setups to run (default: every setup of the experiment)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("-n", "--n-timesteps", type=int, help="environment steps per run (default: exp1 20000, exp2 200000)")
+    p.add_argument("-n", "--n-timesteps", type=int, help="environment steps per run (default: exp1 20000, exp2 100000)")
     p.add_argument("--save-freq", type=int, default=10_000, help="checkpoint every this many steps (default 10000)")
     p.add_argument("-f", "--log-folder", type=Path, help="default logs/<experiment>")
     p.add_argument("--out", type=Path, help="report folder (default out/<experiment>)")
@@ -524,8 +524,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="with --report-only: evaluate the shipped agents of DIR (its index.json, e.g. zoo/trained_agents) "
                         "instead of the log folder")
     p.add_argument("--export-agents", type=Path, metavar="DIR",
-                   help="after training: ship the final policy of every (setup, seed) into DIR in rl-zoo's "
-                        "trained-agents layout (e.g. zoo/trained_agents)")
+                   help="ship the final policy of every finished (setup, seed) into DIR in rl-zoo's trained-agents "
+                        "layout (e.g. zoo/trained_agents), then stop: trains nothing, writes no report")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="(setup, seed) runs trained at once, each its own process with one torch thread "
                         "(default: the number of cores)")
@@ -536,8 +536,8 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         p.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
     steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
-    if args.report_only and args.train_only:
-        p.error("--report-only and --train-only exclude each other")
+    if sum(map(bool, (args.report_only, args.train_only, args.export_agents))) > 1:
+        p.error("--report-only, --train-only and --export-agents exclude each other")
     if args.agents is not None and not args.report_only:
         p.error("--agents DIR reads shipped agents: it needs --report-only")
     if args.agents is not None and not (args.agents / "index.json").exists():
@@ -551,6 +551,8 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
+    if args.export_agents is not None:
+        return _export(args.experiment, setups, args.seeds, log_folder, args.export_agents)
     if not args.report_only:
         if args.jobs > 1 and len(setups) * len(args.seeds) > 1:
             rc = train_parallel(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.jobs)
@@ -558,19 +560,22 @@ def main(argv: list[str] | None = None) -> int:
             rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
         if rc:
             return rc
-    if args.export_agents is not None:
-        from sb3_span.zoo.trained_agents import export_agents
-
-        try:
-            written = export_agents(args.experiment, setups, args.seeds, log_folder, args.export_agents)
-        except ValueError as exc:
-            print(f"sb3-span-experiment: error: {exc}", file=sys.stderr)
-            return 2
-        print(f"shipped {len(written)} agents to {args.export_agents}: {', '.join(written)}")
     if args.train_only:
         return 0
     print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action,
                  args.agents))
+    return 0
+
+
+def _export(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, folder: Path) -> int:
+    from sb3_span.zoo.trained_agents import export_agents
+
+    try:
+        written = export_agents(exp_name, setups, seeds, log_folder, folder)
+    except ValueError as exc:
+        print(f"sb3-span-experiment: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"shipped {len(written)} agents to {folder}: {', '.join(written)}")
     return 0
 
 
