@@ -1,0 +1,70 @@
+"""The agents shipped in zoo/trained_agents/: each loads, its saved env kwargs build its env, and its greedy
+episodes give the per-gap success that the experiment pages report for it."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+import torch as th
+
+import sb3_span  # noqa: F401  (registers the env ids)
+from sb3_span.zoo.algos import algorithm_classes
+from sb3_span.zoo.enjoy import saved_env_kwargs
+from sb3_span.zoo.evaluation import greedy_episode
+from sb3_span.zoo.experiments import EXPERIMENTS
+
+ROOT = Path(__file__).resolve().parents[1]
+AGENTS = ROOT / "zoo" / "trained_agents"
+INDEX = json.loads((AGENTS / "index.json").read_text())
+#: The headline rows of the experiment pages: every seed of them must be shipped.
+HEADLINES = {"exp2": ("sacd_demos", range(5)), "exp1": ("sacd", range(3))}
+
+th.set_num_threads(1)
+
+
+def _reported(exp_name: str, setup: str, seed: int) -> dict:
+    results = json.loads((ROOT / "docs" / "experiments" / exp_name / "results.json").read_text())
+    return next(r for r in results if r["setup"] == setup and r["seed"] == seed)
+
+
+def test_every_headline_seed_is_shipped():
+    for exp_name, (setup, seeds) in HEADLINES.items():
+        for seed in seeds:
+            assert f"{exp_name}/{setup}/seed{seed}" in INDEX, (exp_name, setup, seed)
+
+
+@pytest.mark.parametrize("key", sorted(INDEX))
+def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
+    exp_name, setup_name, seed = key.split("/")
+    exp, entry = EXPERIMENTS[exp_name], INDEX[key]
+    algo, env_name = entry["path"].split("/")[0], entry["path"].split("/")[1].rsplit("_", 1)[0]
+    folder = AGENTS / entry["path"]
+    assert env_name == exp.env_id and algo == exp.setups[setup_name]["algo"]
+    kwargs = saved_env_kwargs(folder, env_name)
+    assert kwargs == exp.env_kwargs  # the run's env, as rl-zoo recorded it
+    env = gym.make(env_name, **kwargs)
+    model = algorithm_classes()[algo].load(folder / f"{env_name}.zip", device="cpu")
+    assert model.observation_space == env.observation_space and model.action_space == env.action_space
+    assert model.num_timesteps == entry["steps"]
+    assert (folder / f"{env_name}.zip").stat().st_size < 8_000_000  # policy only: no buffer, no optimiser moments
+    reported = _reported(exp_name, setup_name, int(seed[len("seed"):]))
+    for gap in exp.gaps:  # the env is deterministic given the gap: one greedy episode per gap is the result
+        assert float(greedy_episode(model, env, gap, seed=0)["is_success"]) == reported["per_gap"][str(gap)], gap
+
+
+def test_enjoy_replays_a_shipped_agent_without_training(tmp_path):
+    key = "exp2/sacd_demos/seed0"
+    exp_id = INDEX[key]["path"].rsplit("_", 1)[1]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    out = subprocess.run([sys.executable, "-m", "sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "SpanHourglass-v0",
+                          "-f", str(AGENTS), "--exp-id", exp_id, "--gaps", "1", "11", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=300, env=env, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-3000:]
+    reported = _reported("exp2", "sacd_demos", 0)["per_gap"]
+    wins = {gap: int(reported[gap]) for gap in ("1", "11")}
+    assert f"success per gap: 1: {wins['1']}/1, 11: {wins['11']}/1" in out.stdout
+    assert (tmp_path / "gap01_ep0.png").exists() and (tmp_path / "gap11_ep0.gif").exists()
