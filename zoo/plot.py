@@ -19,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_span.zoo.run_folders import chain_episodes, run_chains
+from sb3_span.zoo.run_folders import chain_episodes, load_episodes, run_chains
+
+__all__ = ["band", "band_values", "load_episodes", "main", "save_success_figure", "success_ema"]
 
 
 def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = 0.01) -> tuple[np.ndarray, np.ndarray]:

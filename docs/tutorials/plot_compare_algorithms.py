@@ -30,7 +30,8 @@ import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD, MaskableA2C
 from sb3_span.common.extractors import TriangleGridCNN
 from sb3_span.zoo.evaluation import greedy_success_by_gap
-from sb3_span.zoo.plot import load_episodes, success_ema
+from sb3_span.zoo.plot import success_ema
+from sb3_span.zoo.run_folders import load_episodes
 
 FAST = os.environ.get("SB3_SPAN_DOCS_FAST") == "1"
 STEPS = 768 if FAST else 3072  # a multiple of MaskablePPO's rollout (4 envs x 64 steps): equal budgets
@@ -70,8 +71,8 @@ for name, (algo, n_envs, kwargs) in ALGORITHMS.items():
 # %%
 # Success while training
 # ----------------------
-# :func:`~sb3_span.zoo.plot.load_episodes` reads the Monitor files of a run as rows (steps so far, gap,
-# success); :func:`~sb3_span.zoo.plot.success_ema` computes the paper's moving average over the episodes of a
+# :func:`~sb3_span.zoo.run_folders.load_episodes` reads the Monitor files of a run as rows (steps so far, gap,
+# success, wall time); :func:`~sb3_span.zoo.plot.success_ema` computes the paper's moving average over the episodes of a
 # range of gaps. This is the success of the *exploring* policy, the paper's curve.
 
 episodes = {name: load_episodes(folder) for name, folder in folders.items()}
