@@ -188,7 +188,8 @@ def test_jobs_train_seeds_at_once_in_separate_processes(tmp_path, capsys):
 @pytest.mark.parametrize("flags, message", [(["--jobs", "0"], "--jobs 0 is not allowed"),
                                             (["--report-only", "--train-only"], "exclude each other"),
                                             (["--export-agents", "x", "--train-only"], "exclude each other"),
-                                            (["--agents", "x"], "it needs --report-only")])
+                                            (["--agents", "x"], "it needs --report-only"),
+                                            (["--report-only", "--agents", "nowhere"], "no index.json there")])
 def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
     with pytest.raises(SystemExit) as exc:
         ex.main(["exp1", *flags])

@@ -252,3 +252,11 @@ def test_train_defaults_to_one_torch_thread_unless_asked():
     import inspect
 
     assert "th.set_num_threads(args.num_threads)" in inspect.getsource(rl_zoo3.train.train)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_checkpoints_keep_at_least_one_replay_buffer(bad):
+    from sb3_span.zoo.resume import ResumableCheckpointCallback
+
+    with pytest.raises(ValueError, match=f"keep_replay_buffers must be an integer >= 1, got {bad!r}"):
+        ResumableCheckpointCallback(100, "ckpt", keep_replay_buffers=bad)
