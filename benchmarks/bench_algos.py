@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import sys
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -55,9 +56,13 @@ ZOO_ONLY = ("n_timesteps", "policy", "n_envs", "monitor_kwargs", "callback", "en
 NAMESPACE = {"dict": dict, "TriangleGridCNN": TriangleGridCNN, "TriangleGraphExtractor": TriangleGraphExtractor, "nn": th.nn}
 
 
-def zoo_entry(env_id: str) -> dict[str, Any]:
-    """:return: the SACD keyword arguments of ``env_id`` in ``zoo/hyperparams/sacd.yml`` (policy_kwargs evaluated)."""
-    entry = dict(yaml.safe_load(HYPERPARAMS.read_text())[env_id])
+def zoo_entry(env_id: str, path: Path = HYPERPARAMS) -> dict[str, Any]:
+    """:return: the SACD keyword arguments of ``env_id`` in a zoo YAML file (default ``zoo/hyperparams/sacd.yml``),
+    policy_kwargs evaluated."""
+    entries = yaml.safe_load(path.read_text())
+    if not isinstance(entries, dict) or env_id not in entries:
+        raise SystemExit(f"{Path(sys.argv[0]).name}: error: {path} has no {env_id!r} entry")
+    entry = dict(entries[env_id])
     kwargs = {k: v for k, v in entry.items() if k not in ZOO_ONLY}
     if isinstance(kwargs.get("policy_kwargs"), str):
         kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], NAMESPACE)  # noqa: S307  (our own YAML)

@@ -42,19 +42,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
-import yaml
+from bench_algos import zoo_entry  # the zoo-entry reader of the sibling benchmark (benchmarks/ is on sys.path)
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.monitor import Monitor
 
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD
-from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN
+from sb3_span.common.extractors import TriangleGridCNN
 
 ENV_ID = "SpanHourglass-v0"
 CURRENT = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams" / "exp2_sacd.yml"
-#: Keys of a zoo entry that are not SACD arguments.
-ZOO_ONLY = ("n_timesteps", "policy", "n_envs", "monitor_kwargs", "callback", "env_kwargs", "env_wrapper", "normalize")
-NAMESPACE = {"dict": dict, "TriangleGridCNN": TriangleGridCNN, "TriangleGraphExtractor": TriangleGraphExtractor, "nn": th.nn}
 #: exp2_sacd.yml's SACD settings up to commit 6b33baf (the recipe of the single-seed results).
 PREVIOUS: dict[str, Any] = dict(
     ent_coef="auto_0.1", target_entropy="auto_0.3", buffer_size=100_000, learning_starts=1000, batch_size=64,
@@ -62,17 +59,6 @@ PREVIOUS: dict[str, Any] = dict(
     policy_kwargs=dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN,
                        features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, stride=2,
                                                       features_dim=128)))
-
-
-def recipe_from_yaml(path: Path) -> dict[str, Any]:
-    """:return: the SACD keyword arguments of the ``SpanHourglass-v0`` entry of a zoo YAML file."""
-    entries = yaml.safe_load(path.read_text())
-    if not isinstance(entries, dict) or ENV_ID not in entries:
-        raise SystemExit(f"bench_train.py: error: {path} has no {ENV_ID!r} entry")
-    kwargs = {k: v for k, v in entries[ENV_ID].items() if k not in ZOO_ONLY}
-    if isinstance(kwargs.get("policy_kwargs"), str):
-        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], NAMESPACE)  # noqa: S307  (our own YAML files)
-    return kwargs
 
 
 def build(recipe: dict[str, Any], seed: int) -> SACD:
@@ -133,8 +119,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.profile_steps < 0:
         p.error(f"--profile-steps must be >= 0, got {args.profile_steps}")
     th.set_num_threads(args.threads)
-    recipes = {"previous (exp2_sacd.yml at 6b33baf)": PREVIOUS, f"current ({CURRENT.name})": recipe_from_yaml(CURRENT)}
-    recipes.update({f"{path}": recipe_from_yaml(path) for path in args.conf})
+    recipes = {"previous (exp2_sacd.yml at 6b33baf)": PREVIOUS, f"current ({CURRENT.name})": zoo_entry(ENV_ID, CURRENT)}
+    recipes.update({f"{path}": zoo_entry(ENV_ID, path) for path in args.conf})
     print(f"== SACD training throughput on {ENV_ID}, {args.threads} torch thread(s), {args.steps} steady-state steps "
           f"x {args.repeats} interleaved repeats per recipe ==", flush=True)
     models = {name: build(recipe, args.seed) for name, recipe in recipes.items()}

@@ -22,7 +22,6 @@ from stable_baselines3.common.callbacks import CheckpointCallback
 from sb3_span.zoo.run_folders import CHECKPOINT
 
 
-
 def _atomic(save, path: str) -> None:
     path = str(path)
     stem, ext = os.path.splitext(path)
