@@ -34,13 +34,23 @@ CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
 
 @dataclass(frozen=True)
 class Rewards:
-    """Reward weights (defaults: the paper code's large configuration)."""
+    """Reward weights (defaults: the paper code's large configuration).
+
+    ``closer_per_width`` and ``success_per_block`` are off (0) by default, so the paper's rules stay the
+    default; together they make the objective material-aware. The paper's ``closer`` pays
+    the same for every step that shrinks the free gap, so a design of many small steps (a high arch) collects
+    more of it than a short one; ``closer_per_width`` pays per triangle width closed instead, the same total
+    for every design of a gap (potential-based shaping), and ``success_per_block`` lowers the success bonus by
+    its size for each block in the finished design. Neither uses the planner's answer.
+    """
 
     collapse: float = -2.0
     placement: float = -0.2
     closer: float = 0.4
     contact_side: float = 0.05
     success: float = 5.0
+    closer_per_width: float = 0.0  # per triangle width the free gap shrinks (added to `closer`)
+    success_per_block: float = 0.0  # added to `success` per block of the finished design (negative: a cost)
     dead_end: float = -2.0
     collision: float = -2.0  # decentralised env: both arms place overlapping blocks
     keep_holding: float = -0.1  # decentralised env: per arm that keeps holding instead of placing
@@ -325,13 +335,13 @@ class SpanTask:
             out.reward += rw.placement + rw.contact_side * len(asm.structure.contacts_of(idx))
         distance = asm.free_distance()
         if distance < self._distance - 1e-5:
-            out.reward += rw.closer
+            out.reward += rw.closer + rw.closer_per_width * (self._distance - distance)
         self._distance = distance
         if asm.linked() and self._stands_released():
             out.released_at_success = dict(asm.held)
             for arm in list(asm.held):
                 asm.release(arm)
-            out.reward += rw.success
+            out.reward += rw.success + rw.success_per_block * asm.structure.n_blocks
             out.terminated, out.termination = True, SUCCESS
         return out
 

@@ -163,6 +163,25 @@ def test_two_arms_cross_a_gap_of_3_by_alternating_holds():
     assert [b["arm"] for b in blocks] == [0, 1, 0, 1, 0]
 
 
+def test_material_aware_weights_pay_per_width_closed_and_charge_blocks_at_success():
+    """closer_per_width telescopes to 0.4 x gap whatever the steps; success_per_block costs 0.15 per block."""
+    weights = dict(closer=0.0, closer_per_width=0.4, success_per_block=-0.15)
+    env = gym.make("Span-Hard-v0", invalid_action="raise", rewards=weights)
+    env.reset(seed=0, options={"gap": 3})
+    rewards = [env.step(find_action(env, "hexagon", hexagon_offset(cx, row)))[1] for cx, row in ARCH]
+    contacts = [1, 1, 1, 1, 2]
+    assert sum(rewards) == pytest.approx(5 * -0.2 + 0.05 * sum(contacts) + 0.4 * 3 + 5.0 - 0.15 * 5)
+    step_only = [-0.2 + 0.05 * c for c in contacts]
+    assert rewards[0] == pytest.approx(step_only[0])  # the first block does not shrink the gap: nothing for it
+    assert all(r > s for r, s in zip(rewards[1:4], step_only[1:4]))  # each later block closes some width
+    # the last block closes the rest and links the bases: its closing share plus the reduced success bonus
+    closed_last = (rewards[-1] - step_only[-1] - (5.0 - 0.15 * 5)) / 0.4
+    assert 0 < closed_last < 3
+    # the defaults are the paper's: neither weight changes a default episode
+    assert gym.make("Span-v0").unwrapped.task.rewards.closer_per_width == 0.0
+    assert gym.make("Span-v0").unwrapped.task.rewards.success_per_block == 0.0
+
+
 def test_the_arch_fails_if_the_wrong_arm_lets_go():
     """Figure 3, bottom row: without the other arm's hold the half arch cannot stand: collapse, -2."""
     env = gym.make("Span-Hard-v0", invalid_action="raise")
