@@ -24,6 +24,9 @@ SUPPORTS = ("ground", "free", "held")
 TRIANGLE_AREA = math.sqrt(3.0) / 4.0
 DEFAULTS = {"mu": 0.7, "kernel": 0.2, "robot_force": 1000.0, "robot_torque": 0.0}
 _TOL = 1e-7
+#: largest coordinate magnitude accepted (lattice units; a 100-column grid spans 100): beyond it the LP's
+#: moments overflow and HiGHS answers a status that is not a verdict
+MAX_COORD = 1e6
 
 
 @dataclass
@@ -77,6 +80,8 @@ def parse_polygon(raw: Any, where: str) -> np.ndarray:
         raise ValueError(f"{where}: a polygon needs at least 3 vertices, got {len(v)}")
     if not np.isfinite(v).all():
         raise ValueError(f"{where}: vertices must be finite numbers, got {raw!r}")
+    if np.abs(v).max() > MAX_COORD:
+        raise ValueError(f"{where}: a vertex coordinate is {np.abs(v).max():g}; allowed: |x|, |y| <= {MAX_COORD:g}")
     n = len(v)
     if (np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1) < 1e-12).any():
         raise ValueError(f"{where}: repeated consecutive vertex (zero-length edge)")
@@ -115,7 +120,22 @@ def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
         if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not math.isfinite(mass) or mass <= 0:
             raise ValueError(f"block {i}: mass {mass!r} must be a finite number > 0")
         polys.append(Polygon(v, support, float(mass)))
+    _check_no_overlap(polys)
     return {k: float(v) for k, v in params.items()}, polys
+
+
+def _check_no_overlap(polys: list[Polygon]) -> None:
+    """Refuse blocks whose interiors overlap (touching along edges is a contact and allowed)."""
+    from shapely import STRtree
+    from shapely.geometry import Polygon as Shape
+
+    shapes = [Shape(p.vertices) for p in polys]
+    tree = STRtree(shapes)
+    for i, j in zip(*tree.query(shapes, predicate="intersects")):
+        if i < j:
+            area = shapes[i].intersection(shapes[j]).area
+            if area > 1e-9 * min(shapes[i].area, shapes[j].area):
+                raise ValueError(f"blocks {i} and {j} overlap (shared area {area:.3g}); blocks may touch, not overlap")
 
 
 def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:

@@ -8,17 +8,19 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.error import InvalidAction
+from gymnasium.error import InvalidAction, ResetNeeded
 
 from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.task import CHANNELS, SpanTask
+from sb3_span.envs.task_args import check_kwarg_names
 
 INVALID_ACTION_MODES = ("penalize", "raise")
 MARGIN_MODES = ("final", "always", "never")
 
 
-class SpanningEnv(gym.Env):
+class SpanningEnv(ReplayPickle, gym.Env):
     """Two robot arms build a spanning structure between two ground bases; one agent chooses every move.
 
     Arms alternate (arm 0 first). An action places a new block against a support and the acting arm holds
@@ -45,14 +47,13 @@ class SpanningEnv(gym.Env):
 
     def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", compute_margin: str = "final",
                  **task_kwargs: Any) -> None:
+        self._remember_init(render_mode=render_mode, invalid_action=invalid_action, compute_margin=compute_margin,
+                            **task_kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not allowed; allowed: None, {self.metadata['render_modes']}")
         if invalid_action not in INVALID_ACTION_MODES:
             raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: {INVALID_ACTION_MODES}")
-        allowed = set(SpanTask.__init__.__code__.co_varnames[1:SpanTask.__init__.__code__.co_argcount])
-        unknown = set(task_kwargs) - allowed
-        if unknown:
-            raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | {'render_mode', 'invalid_action', 'compute_margin'})}")
+        check_kwarg_names(task_kwargs, ("render_mode", "invalid_action", "compute_margin"))
         self.task = SpanTask(**task_kwargs)
         self.render_mode = render_mode
         self.invalid_action = invalid_action
@@ -69,6 +70,7 @@ class SpanningEnv(gym.Env):
         self.observation_channels = CHANNELS
         self._mask = np.zeros(n, dtype=bool)
         self._window = None
+        self._episode_over = True  # no episode before the first reset
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -78,12 +80,25 @@ class SpanningEnv(gym.Env):
         gap = options.pop("gap", None)
         if options:
             raise ValueError(f"unknown reset options {sorted(options)}; allowed: ['gap']")
-        self.task.reset(self.task.choose_gap(gap, self.np_random))
-        self._update_mask()
+        self._start(self.task.choose_gap(gap, self.np_random))
         return self._obs(), self._info(None)
+
+    def _start(self, gap: int) -> None:
+        self.task.reset(gap)
+        self._update_mask()
+        self._episode_over = False
+        self._remember_reset(gap)
 
     def step(self, action):
         """Place a block with the acting arm (see the class docstring); returns Gymnasium's 5-tuple."""
+        result = self._step(action)
+        self._remember_step(action)  # only steps the env accepted (copies replay them)
+        return result
+
+    def _step(self, action):
+        if self._episode_over:
+            raise ResetNeeded("step() called after the episode ended (terminated or truncated) or before the "
+                              "first reset(); call reset() first")
         self._check_action(action)
         a = int(action)
         task = self.task
@@ -92,6 +107,7 @@ class SpanningEnv(gym.Env):
                 raise InvalidAction(f"action {a} is masked (illegal) now: {self.describe_action(a)}; "
                                     f"use env.action_masks() or the 'action_mask' observation")
             task.n_steps += 1
+            self._episode_over = True
             return self._obs(), float(task.rewards.collapse), True, False, self._info(INVALID)
         arm, sub = divmod(a, task.n_sub)
         out = task.apply({arm: sub})
@@ -104,6 +120,7 @@ class SpanningEnv(gym.Env):
         truncated = not terminated and task.n_steps >= task.max_steps
         if truncated:
             termination = TRUNCATED
+        self._episode_over = terminated or truncated
         if terminated:
             # Nothing can follow a terminal state. A truncated one keeps its real mask: off-policy learners
             # bootstrap from it, and an all-zero mask there would let them bootstrap over illegal actions.

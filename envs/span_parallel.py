@@ -15,19 +15,21 @@ from typing import Any
 import numpy as np
 from gymnasium import logger as gym_logger
 from gymnasium import spaces
-from gymnasium.error import InvalidAction
+from gymnasium.error import InvalidAction, ResetNeeded
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
 from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import CATEGORIES_EXP1, COLLISION, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1
 from sb3_span.envs.task import CHANNELS, SpanTask
+from sb3_span.envs.task_args import check_kwarg_names
 
 AGENTS = tuple(f"arm_{i}" for i in range(N_ARMS))
 
 
-class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
+class raw_env(ReplayPickle, ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
     """Two arms, one agent each, acting simultaneously.
 
     :param render_mode: None or "rgb_array"
@@ -39,14 +41,12 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
     metadata = {"name": "span_parallel_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2}
 
     def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", **task_kwargs: Any) -> None:
+        self._remember_init(render_mode=render_mode, invalid_action=invalid_action, **task_kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not allowed; allowed: None, {self.metadata['render_modes']}")
         if invalid_action not in ("penalize", "raise"):
             raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: ('penalize', 'raise')")
-        allowed = set(SpanTask.__init__.__code__.co_varnames[1:SpanTask.__init__.__code__.co_argcount])
-        unknown = set(task_kwargs) - allowed
-        if unknown:
-            raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | {'render_mode', 'invalid_action'})}")
+        check_kwarg_names(task_kwargs, ("render_mode", "invalid_action"))
         self.task = SpanTask(**{**EXPERIMENT_1, "categories": CATEGORIES_EXP1, **task_kwargs})
         self.render_mode, self.invalid_action = render_mode, invalid_action
         self.possible_agents = list(AGENTS)
@@ -78,15 +78,25 @@ class raw_env(ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
         gap = options.pop("gap", None)
         if options:  # PettingZoo's parallel_api_test passes arbitrary options, so only warn
             gym_logger.warn(f"ignoring unknown reset options {sorted(options)}; known: ['gap']")
-        self.task.reset(self.task.choose_gap(gap, self.np_random))
+        self._start(self.task.choose_gap(gap, self.np_random))
+        return self._observations(), {a: self._info(None) for a in self.agents}
+
+    def _start(self, gap: int) -> None:
+        self.task.reset(gap)
         self.agents = list(AGENTS)
         self._update_mask()
-        return self._observations(), {a: self._info(None) for a in self.agents}
+        self._remember_reset(gap)
 
     def step(self, actions: dict[str, int]):
         """Both arms act at once; returns PettingZoo's per-agent 5-tuple (shared team reward)."""
+        result = self._step(actions)
+        self._remember_step(actions)  # only steps the env accepted (copies replay them)
+        return result
+
+    def _step(self, actions: dict[str, int]):
         if not self.agents:
-            raise ValueError("step() called on a finished episode; call reset() first")
+            when = "on a finished episode" if self.task.asm is not None else "before the first reset()"
+            raise ResetNeeded(f"step() called {when}; call reset() first")
         if set(actions) != set(self.agents):
             raise ValueError(f"actions must have one entry per live agent {self.agents}, got keys {sorted(actions)}")
         task = self.task

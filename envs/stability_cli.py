@@ -1,4 +1,5 @@
-"""``python -m sb3_span.envs.stability check FILE.json``: one JSON verdict line per structure."""
+"""``sb3-span-check FILE.json`` (also ``sb3-span-check check FILE.json`` and ``python -m sb3_span.envs.stability
+check FILE.json``): one JSON verdict line per structure."""
 
 from __future__ import annotations
 
@@ -10,7 +11,10 @@ from sb3_span.envs.polygons import check_structure
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sb3_span.envs.stability",
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] not in ("check", "-h", "--help"):
+        argv = ["check", *argv]  # the documented short form: sb3-span-check FILE.json
+    parser = argparse.ArgumentParser(prog="sb3-span-check",
                                      description="Check the static stability of block structures given as JSON.")
     sub = parser.add_subparsers(dest="command", required=True)
     chk = sub.add_parser("check", help="print one JSON line per structure: {\"stable\": true|false, ...}")
@@ -20,18 +24,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         text = sys.stdin.read() if args.file == "-" else open(args.file, encoding="utf-8").read()
     except OSError as exc:
-        print(f"error: cannot read {args.file!r}: {exc.strerror}", file=sys.stderr)
+        print(f"sb3-span-check: error: cannot read {args.file!r}: {exc.strerror}", file=sys.stderr)
         return 2
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        print(f"error: {args.file!r} is not valid JSON: {exc}", file=sys.stderr)
+        print(f"sb3-span-check: error: {args.file!r} is not valid JSON: {exc}", file=sys.stderr)
         return 2
     structures = data if isinstance(data, list) else [data]
     try:
         results = [check_structure(s, margin=args.margin) for s in structures]
     except ValueError as exc:
-        print(f"error: {args.file!r}: {exc}", file=sys.stderr)
+        print(f"sb3-span-check: error: {args.file!r}: {exc}", file=sys.stderr)
         return 2
     for r in results:
         print(json.dumps(r))

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from sb3_span.envs import lattice as lt
-from sb3_span.envs.assembly import N_ARMS, Assembly, base_widths, max_gap
+from sb3_span.envs import task_args as ta
+from sb3_span.envs.assembly import LAYOUTS, N_ARMS, Assembly, base_widths, max_gap
 from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
 from sb3_span.envs.constants import COLLAPSE, SUCCESS
 from sb3_span.envs.structure import PAD, blocked_at
@@ -95,26 +96,20 @@ class SpanTask:
                  max_steps: int = 20, mu: float = 0.7, kernel: float = 0.2, robot_force: float = 1000.0,
                  robot_torque: float = 0.0, rewards: Rewards | dict | None = None,
                  categories: dict[str, tuple[int, int]] | None = None, mask_unstable: bool = False) -> None:
-        if support not in ("any", "last"):
-            raise ValueError(f"support={support!r} is not allowed; allowed: 'any', 'last'")
-        if start not in ("left", "right"):
-            raise ValueError(f"start={start!r} is not allowed; allowed: 'left', 'right'")
-        if not block_types or len(set(block_types)) != len(block_types):
-            raise ValueError(f"block_types must be a non-empty list of distinct names from {BLOCK_TYPES}, got {block_types!r}")
-        self.shapes = [block_shape(t) for t in block_types]
-        self.block_types = tuple(block_types)
-        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-            raise ValueError(f"max_steps={max_steps!r} must be an integer >= 1")
-        self.n_cols, self.n_rows = int(n_cols), int(n_rows)
-        self.gap_range = _check_gap_range(gap_range, self.n_cols, layout)
-        self.support, self.layout, self.start = support, layout, start
-        self.max_steps = int(max_steps)
+        self.n_cols, self.n_rows = ta.check_int("n_cols", n_cols), ta.check_int("n_rows", n_rows)
+        self.max_steps = ta.check_int("max_steps", max_steps)
+        self.support = ta.check_choice("support", support, ("any", "last"))
+        self.layout = ta.check_choice("layout", layout, LAYOUTS)
+        self.start = ta.check_choice("start", start, ("left", "right"))
+        self.block_types = ta.check_block_types(block_types, BLOCK_TYPES)
+        self.shapes = [block_shape(t) for t in self.block_types]
+        self.gap_range = ta.check_gap_range(gap_range, self.n_cols)
         self.lp_params = dict(mu=mu, kernel=kernel, robot_force=robot_force, robot_torque=robot_torque)
-        Assembly(self.n_cols, self.n_rows, self.gap_range[0], layout, **self.lp_params)  # validates the rest
+        Assembly(self.n_cols, self.n_rows, self.gap_range[0], layout, **self.lp_params)  # validates the LP numbers
         self.rewards = Rewards.from_kwargs(rewards)
-        self.categories = _check_categories(categories, self.gap_range)
+        self.categories = ta.check_categories(categories, self.gap_range, self.n_cols)
         self.training_gaps: tuple[int, ...] | None = None
-        self.mask_unstable = bool(mask_unstable)
+        self.mask_unstable = ta.check_flag("mask_unstable", mask_unstable)
         self._build_action_table()
         self.asm: Assembly | None = None
         self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray]]] = {}
@@ -135,6 +130,7 @@ class SpanTask:
             max_sup = max(max(start_w), max_block_sides)
         self.sub_shape = (self.n_slots, len(self.shapes), 6, max_sup, max_block_sides)
         self.n_sub = int(np.prod(self.sub_shape))
+        ta.check_action_count(N_ARMS * self.n_sub, self.sub_shape)  # before the tables below are allocated
         # (k, i_new) -> the side's cell (x, y) relative to the block, per type; -1 sentinel where absent
         self._side_cell = np.full((len(self.shapes), 6, max_block_sides, 2), 0, dtype=np.int64)
         self._side_ok = np.zeros((len(self.shapes), 6, max_block_sides), dtype=bool)
@@ -402,32 +398,3 @@ class SpanTask:
                 "gap_range": list(self.gap_range), "max_steps": self.max_steps, **self.lp_params,
                 "rewards": asdict(self.rewards), "categories": {k: list(v) for k, v in self.categories.items()},
                 "mask_unstable": self.mask_unstable}
-
-
-def _check_gap_range(gap_range, n_cols: int, layout: str) -> tuple[int, int]:
-    try:
-        lo, hi = (int(g) for g in gap_range)
-        ok = all(isinstance(g, (int, np.integer)) and not isinstance(g, bool) for g in gap_range)
-    except (TypeError, ValueError):
-        ok = False
-    if not ok or not 1 <= lo <= hi <= max_gap(n_cols):
-        raise ValueError(f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "
-                         f"allowed: (lo, hi) integers with 1 <= lo <= hi <= {max_gap(n_cols)}")
-    return lo, hi
-
-
-def _check_categories(categories, gap_range: tuple[int, int]) -> dict[str, tuple[int, int]]:
-    if categories is None:
-        return {"all": gap_range}
-    if not isinstance(categories, dict) or not categories:
-        raise ValueError(f"categories must be a dict name -> (lo, hi), got {categories!r}")
-    out = {}
-    for name, rng in categories.items():
-        try:
-            lo, hi = (int(v) for v in rng)
-        except (TypeError, ValueError):
-            raise ValueError(f"category {name!r}: range {rng!r} must be (lo, hi) integers") from None
-        if lo > hi:
-            raise ValueError(f"category {name!r}: range {rng!r} has lo > hi")
-        out[str(name)] = (lo, hi)
-    return out

@@ -1,6 +1,9 @@
 """The centralised Gymnasium environment."""
 
+import copy
 import math
+import pickle
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -34,8 +37,19 @@ def test_env_checkers_accept_every_id(env_id):
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
     env = gym.make(env_id)
-    gym_check(env.unwrapped, skip_render_check=True)
-    sb3_check(gym.make(env_id).unwrapped, warn=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gym_check(env.unwrapped, skip_render_check=True)
+        sb3_check(gym.make(env_id).unwrapped, warn=True)
+    # SB3's checker takes every 3-D Box for an image: the (C, rows, cols) uint8 0/1 grid gets its three image
+    # warnings (bounds not [0, 255], smaller than 36x36, a channel axis it guesses to be last). The grid is not
+    # an image: TriangleGridCNN reads it unnormalised. Exactly those are expected; anything else fails.
+    pinned = ("upper and lower bounds are not in [0, 255]", "minimal resolution for an image is 36x36",
+              "Treating image space as channels-last")
+    messages = [str(w.message) for w in caught]
+    unexpected = [m for m in messages if not any(p in m for p in pinned)]
+    assert not unexpected, unexpected
+    assert all(any(p in m for m in messages) for p in pinned[:2])
 
 
 def rollout(env, seed, n_steps=60):
@@ -229,10 +243,10 @@ def test_invalid_actions():
     (dict(render_mode="ansi"), "render_mode='ansi'"),
     (dict(compute_margin=True), "compute_margin=True"),
     (dict(support="nearest"), "support='nearest'"),
-    (dict(block_types=("hexagon", "cube")), "unknown block type 'cube'"),
+    (dict(block_types=("hexagon", "cube")), "'cube' is not a block type"),
     (dict(max_steps=0), "max_steps=0"),
     (dict(mu=-0.2), "mu=-0.2"),
-    (dict(categories={"easy": (3, 1)}), "lo > hi"),
+    (dict(categories={"easy": (3, 1)}), "lo <= hi"),
 ])
 def test_bad_kwargs(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -22,8 +22,8 @@ from sphinx.pycode import ModuleAnalyzer
 
 #: Meaning of every SpanTask keyword argument (checked against its signature).
 TASK_KWARGS = {
-    "n_cols": "grid width in lattice columns (cells with 0 <= x < n_cols)",
-    "n_rows": "grid height in lattice rows (0 <= y < n_rows); row 0 holds the bases",
+    "n_cols": "grid width in lattice columns (cells with 0 <= x < n_cols); an integer in [3, 100]",
+    "n_rows": "grid height in lattice rows (0 <= y < n_rows); row 0 holds the bases; an integer in [2, 100]",
     "block_types": "block types the agent may place, a subset of "
                    "`hexagon`, `hourglass-0`, `hourglass-60`, `hourglass-120` (in action-encoding order)",
     "support": '`"any"`: a new block goes against any base or placed block (experiment 1); '
@@ -32,13 +32,14 @@ TASK_KWARGS = {
               '`"long_left"`: a long left base and a single right triangle (the paper code\'s experiment-2 grid)',
     "start": 'with `support="last"`: the base the first block goes against (`"left"` or `"right"`)',
     "gap_range": "(lo, hi), inclusive: each reset draws the gap uniformly from it (unless `options={'gap': g}`)",
-    "max_steps": "placements per episode before truncation",
+    "max_steps": "placements per episode before truncation; an integer in [1, 500] (and at most 200,000 actions in all)",
     "mu": "Coulomb friction coefficient of every contact",
     "kernel": "safety kernel κ: fraction of each contact side removed (κ/2 at each end)",
     "robot_force": "bound on each force component of a hold, in block-triangle weights",
     "robot_torque": "bound on the torque of a hold (0: arms apply no torque)",
     "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below)",
-    "categories": "name -> (lo, hi) gap ranges reported as `info['category']` (default: one category `all`)",
+    "categories": "name -> (lo, hi) gap ranges reported as `info['category']`, each inside the gaps the grid holds "
+                  "(default: one category `all`)",
     "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate)",
 }
 
@@ -49,6 +50,10 @@ REWARDS = {
     "closer": "once per step, if the free distance between the two sides strictly decreased",
     "contact_side": "per side of the new block that touches a base or a block",
     "success": "added on success",
+    "closer_per_width": "per triangle width the free distance shrank in the step (0 = off, the paper's rules; "
+                        "material-aware: the same total for every design of a gap)",
+    "success_per_block": "added to the success bonus per block of the finished design (0 = off; negative: a "
+                         "material cost)",
     "dead_end": "added when the acting arm has no legal placement left",
     "collision": "decentralised env: the step's whole reward when both arms place overlapping blocks",
     "keep_holding": "decentralised env: per arm that keeps holding a block instead of placing",

@@ -56,11 +56,13 @@ def _run(args: argparse.Namespace) -> int:
     cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
     structure = load_structure(args.structure)
     size = _size(args.size)
+    if args.frame_every < 0:
+        raise ValueError(f"--frame-every {args.frame_every} is not allowed: 0 (frames at checkpoints only) or more")
     from sb3_span.envs.fabrication.assembly import FabricationSettings, fabricate
 
     settings = FabricationSettings(settle_s=args.settle, hold_s=args.hold, final_s=args.final,
                                    joint_speed=args.speed, planner=args.planner, seed=args.seed,
-                                   frame_every=max(0, args.frame_every), image_size=size, hold=args.holds)
+                                   frame_every=args.frame_every, image_size=size, hold=args.holds)
     if importlib.util.find_spec("pybullet") is None:
         raise ValueError("pybullet is not installed: pip install 'sb3-span[fabrication]'")
     rep = fabricate(structure, cell_config=cfg, settings=settings, report=args.report, gif=args.gif,

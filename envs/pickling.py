@@ -1,0 +1,52 @@
+"""Pickling and deep-copying of the envs: rebuild, then replay the episode.
+
+An env holds a HiGHS model (the stability LP), which cannot be pickled. Like PettingZoo's ``EzPickle`` the
+envs pickle their constructor arguments and build a fresh env from them; unlike it they also keep the
+episode: the gap and the steps since ``reset`` are replayed, so a copy is in the same state as the
+original (same structure, holds, mask, step count and random generator).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+
+class ReplayPickle:
+    """Mixin for an env with ``_start(gap)`` (begin an episode without drawing) and ``step(action)``.
+
+    The env calls :meth:`_remember_init` first thing in ``__init__``, :meth:`_remember_reset` when an
+    episode starts and :meth:`_remember_step` after every step it accepted.
+    """
+
+    _init_kwargs: dict[str, Any]
+    _replay: dict[str, Any] | None
+
+    def _remember_init(self, **kwargs: Any) -> None:
+        self._init_kwargs = kwargs
+        self._replay = None
+
+    def _remember_reset(self, gap: int) -> None:
+        self._replay = {"gap": int(gap), "steps": []}
+
+    def _remember_step(self, action: Any) -> None:
+        if self._replay is not None:
+            self._replay["steps"].append(copy.deepcopy(action))
+
+    def _rng_name(self) -> str:
+        return "_np_random" if hasattr(self, "_np_random") else "np_random"
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"init": self._init_kwargs, "replay": copy.deepcopy(self._replay),
+                "training_gaps": self.task.training_gaps, "rng": copy.deepcopy(getattr(self, self._rng_name(), None))}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init"])
+        if state["training_gaps"] is not None:
+            self.task.set_training_gaps(state["training_gaps"])
+        replay = state["replay"]
+        if replay is not None:
+            self._start(replay["gap"])
+            for action in replay["steps"]:
+                self.step(action)
+        setattr(self, self._rng_name(), state["rng"])

@@ -1,0 +1,118 @@
+"""Checks of the construction game's keyword arguments, shared by both env faces (through :class:`SpanTask`).
+
+Each check names the argument, the value given and what is allowed; nothing is coerced (``n_cols=15.7``
+or ``"15"`` is refused, not turned into 15). Sizes have upper bounds so that a typo cannot ask for a grid
+or an action space that does not fit in memory: the mask and the action table grow with
+``n_slots x block types x 6 x sides x sides`` and every observation carries the mask.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from typing import Any
+
+import numpy as np
+
+#: (lowest, highest) allowed value of the integer size arguments
+INT_LIMITS = {"n_cols": (3, 100), "n_rows": (2, 100), "max_steps": (1, 500)}
+#: largest action space (both arms) a task may have: 2e5 int8 mask entries per observation
+MAX_ACTIONS = 200_000
+
+
+def task_kwarg_names() -> tuple[str, ...]:
+    """Keyword arguments :class:`~sb3_span.envs.task.SpanTask` takes."""
+    from sb3_span.envs.task import SpanTask
+
+    return tuple(p for p in inspect.signature(SpanTask.__init__).parameters if p != "self")
+
+
+def check_kwarg_names(task_kwargs: dict[str, Any], face_kwargs: tuple[str, ...]) -> None:
+    """Refuse keyword arguments neither the task nor the env face takes."""
+    allowed = set(task_kwarg_names())
+    unknown = set(task_kwargs) - allowed
+    if unknown:
+        raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | set(face_kwargs))}")
+
+
+def check_int(name: str, value: Any) -> int:
+    lo, hi = INT_LIMITS[name]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+        raise ValueError(f"{name}={value!r} is not allowed; {name} must be an integer in [{lo}, {hi}]")
+    return int(value)
+
+
+def check_flag(name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}={value!r} is not allowed; {name} must be True or False")
+    return bool(value)
+
+
+def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{name}={value!r} is not allowed; allowed: {', '.join(map(repr, allowed))}")
+    return value
+
+
+def check_block_types(value: Any, known: tuple[str, ...]) -> tuple[str, ...]:
+    if isinstance(value, str) or not isinstance(value, (list, tuple)) or not value:
+        raise ValueError(f"block_types={value!r} is not allowed; it must be a non-empty list of names from {known}, "
+                         f"e.g. ['hexagon']")
+    for name in value:
+        if not isinstance(name, str) or name not in known:
+            raise ValueError(f"block_types={value!r}: {name!r} is not a block type; allowed: {known}")
+    if len(set(value)) != len(value):
+        raise ValueError(f"block_types={value!r} names a type twice; each at most once")
+    return tuple(value)
+
+
+def check_number(name: str, value: Any) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value):
+        raise ValueError(f"{name}={value!r} is not allowed; {name} must be a finite number")
+    return float(value)
+
+
+def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -> dict[str, tuple[int, int]]:
+    """Named gap ranges (default: one category ``"all"``, the gap range).
+
+    Each range must lie inside the gaps the grid holds (``1..n_cols - 2``), not only ``gap_range``:
+    ``reset(options={"gap": g})`` takes any of those, and a sub-range id (``Span-Easy-v0``) reports a wider
+    gap with the paper's category name.
+    """
+    from sb3_span.envs.assembly import max_gap
+
+    if categories is None:
+        return {"all": gap_range}
+    if not isinstance(categories, dict) or not categories:
+        raise ValueError(f"categories must be a non-empty dict name -> (lo, hi), got {categories!r}")
+    out = {}
+    for name, rng in categories.items():
+        ok = isinstance(rng, (list, tuple)) and len(rng) == 2 and all(
+            isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in rng)
+        if not ok:
+            raise ValueError(f"category {name!r}: range {rng!r} must be (lo, hi) integers")
+        lo, hi = int(rng[0]), int(rng[1])
+        if not 1 <= lo <= hi <= max_gap(n_cols):
+            raise ValueError(f"category {name!r}: range {rng!r} must satisfy 1 <= lo <= hi <= {max_gap(n_cols)} "
+                             f"(the gaps a grid of {n_cols} columns holds)")
+        out[str(name)] = (lo, hi)
+    return out
+
+
+def check_action_count(n_actions: int, sub_shape: tuple[int, ...]) -> None:
+    if n_actions > MAX_ACTIONS:
+        raise ValueError(f"these arguments make {n_actions:,} actions (sub-action shape {sub_shape} per arm); at most "
+                         f"{MAX_ACTIONS:,} are allowed: lower max_steps (support='any' has 2 + max_steps slots) "
+                         f"or the block types")
+
+
+def check_gap_range(gap_range: Any, n_cols: int) -> tuple[int, int]:
+    """``(lo, hi)`` integers with ``1 <= lo <= hi <=`` the widest gap ``n_cols`` columns hold."""
+    from sb3_span.envs.assembly import max_gap
+
+    ok = isinstance(gap_range, (list, tuple)) and len(gap_range) == 2 and all(
+        isinstance(g, (int, np.integer)) and not isinstance(g, (bool, np.bool_)) for g in gap_range)
+    if not ok or not 1 <= gap_range[0] <= gap_range[1] <= max_gap(n_cols):
+        raise ValueError(f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "
+                         f"allowed: (lo, hi) integers with 1 <= lo <= hi <= {max_gap(n_cols)}")
+    return int(gap_range[0]), int(gap_range[1])
