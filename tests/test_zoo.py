@@ -97,6 +97,8 @@ def test_optimize_with_shared_sqlite_storage(tmp_path):
 
     study = optuna.load_study(study_name="span", storage=storage)
     assert len(study.trials) == 2 and all(t.state.name in ("COMPLETE", "PRUNED") for t in study.trials)
+    # no empty run folder for sb3-span-enjoy to trip over ("No model found")
+    assert not list((tmp_path / "logs" / "sacd").glob("Span-Easy-v0_*"))
 
 
 def test_marl_independent_and_shared(tmp_path):
@@ -126,7 +128,7 @@ def test_marl_independent_and_shared(tmp_path):
 
 
 @pytest.mark.parametrize("module,args,message", [
-    ("sb3_span.zoo.train", ["--algo", "dqn_masked"], "invalid choice: 'dqn_masked'"),
+    ("sb3_span.zoo.train", ["--algo", "dqn_masked"], "--algo 'dqn_masked' is unknown; allowed:"),
     ("sb3_span.zoo.train", ["--marl", "central"], "--marl 'central' is not allowed"),
     ("sb3_span.zoo.train", ["--marl", "independent", "--algo", "ppo_mask"], "allowed: sacd"),
     ("sb3_span.zoo.enjoy", ["--algo", "sacd", "--env", "Span-Easy-v0", "-f", "nowhere"], "no trained sacd agent"),

@@ -2,7 +2,7 @@
 
 rl-zoo has no plugin mechanism; like its own SBX recipe we extend its global ``ALGOS`` dict (the same
 object in ``rl_zoo3``, ``rl_zoo3.train``, ``rl_zoo3.exp_manager`` and ``rl_zoo3.enjoy``) and its sampler
-tables in place, and make its evaluation callbacks pass action masks.
+tables in place, and install :class:`~sb3_span.zoo.exp_manager.SpanExperimentManager` by name.
 """
 
 from __future__ import annotations
@@ -94,33 +94,6 @@ def _converter(sampler):
     return convert
 
 
-def _accepts_masks(model) -> bool:
-    import inspect
-
-    return "action_masks" in inspect.signature(model.predict).parameters
-
-
-def mask_aware_evaluate_policy(model, env, *args, **kwargs):
-    """``evaluate_policy`` that passes action masks to models that take them (ours, MaskablePPO) and calls
-    SB3's plain version for the others (stock rl-zoo algorithms keep working)."""
-    from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable
-    from stable_baselines3.common.evaluation import evaluate_policy as plain
-
-    return (maskable if _accepts_masks(model) else plain)(model, env, *args, **kwargs)
-
-
-def mask_aware_eval_callback(*args, **kwargs):
-    """rl-zoo's ``EvalCallback``, masked when the model takes masks (decided when training starts)."""
-    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
-
-    class MaskAwareEvalCallback(MaskableEvalCallback):
-        def _init_callback(self) -> None:
-            super()._init_callback()
-            self.use_masking = _accepts_masks(self.model)
-
-    return MaskAwareEvalCallback(*args, **kwargs)
-
-
 def register() -> None:
     """Make rl-zoo know our algorithms, samplers, extractor names and mask-aware evaluation (idempotent)."""
     global _REGISTERED
@@ -130,7 +103,6 @@ def register() -> None:
     import rl_zoo3.callbacks
     import rl_zoo3.exp_manager
     import rl_zoo3.hyperparams_opt as opt
-    import stable_baselines3.common.callbacks as sb3_callbacks
 
     import sb3_span  # noqa: F401  (registers the env ids)
     from sb3_span.common import extractors
@@ -147,13 +119,10 @@ def register() -> None:
     for name in ("TriangleGridCNN", "TriangleGraphExtractor"):
         setattr(rl_zoo3.exp_manager, name, getattr(extractors, name))
         setattr(rl_zoo3.utils, name, getattr(extractors, name))
-    # Evaluation with masks (when the model takes them): the zoo's EvalCallback, and Optuna's
-    # TrialEvalCallback through SB3's evaluate_policy.
-    rl_zoo3.exp_manager.EvalCallback = mask_aware_eval_callback
-    sb3_callbacks.evaluate_policy = mask_aware_evaluate_policy
-    from sb3_span.zoo.resume import patch_experiment_manager
+    # resumable runs, honest interrupts and masked evaluation: an ExperimentManager subclass installed by name
+    from sb3_span.zoo.exp_manager import install
 
-    patch_experiment_manager()  # checkpoints with replay buffers, -i keeps the step count
+    install()
     _REGISTERED = True
 
 

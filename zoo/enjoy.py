@@ -4,23 +4,25 @@ rl-zoo's own ``enjoy`` calls ``predict`` without masks (and may download agents 
 loop over the zoo's log layout, keeping its flags: ``--algo --env -f/--folder --exp-id --load-best
 --load-checkpoint --load-last-checkpoint --seed --env-kwargs --deterministic/--stochastic -n
 --no-render --device``. Extra: ``--gaps``, ``--episodes-per-gap``, ``--first-action`` (the paper's
-Figure 14 robustness test), ``--out``, ``--compare-optimal`` (the exact planner's block count per gap).
+Figure 14 robustness test), ``--out``, ``--compare-optimal`` (the exact planner's
+block count and margin per gap, from the committed planner results when the rules are the env id's).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import pickle
 import sys
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_env_kwargs, check_model_file, parse_store_dict
+
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
-    from rl_zoo3.utils import StoreDict
-
     from sb3_span.zoo.algos import OUR_ALGOS
 
     p = argparse.ArgumentParser(prog="sb3-span-enjoy", description=__doc__.splitlines()[0])
@@ -38,7 +40,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--stochastic", action="store_true", help="sample actions instead of the greedy argmax")
     p.add_argument("--deterministic", action="store_true", help="greedy actions (the default)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--env-kwargs", type=str, nargs="+", action=StoreDict, help="override env kwargs (key:value)")
+    p.add_argument("--env-kwargs", type=str, nargs="+", help="override env kwargs (key:value, values as Python)")
     p.add_argument("--no-render", action="store_true", help="do not write PNG/GIF pictures")
     p.add_argument("--out", type=Path, help="output folder (default: <log path>/enjoy)")
     p.add_argument("--compare-optimal", action="store_true", help="report the planner's minimum block count per gap")
@@ -46,6 +48,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     args = p.parse_args(argv)
     if args.episodes_per_gap < 1:
         p.error(f"--episodes-per-gap {args.episodes_per_gap}: must be >= 1")
+    if args.n_timesteps < 1:
+        p.error(f"-n {args.n_timesteps}: must be >= 1")
     if args.stochastic and args.deterministic:
         p.error("--stochastic and --deterministic exclude each other")
     return args
@@ -73,6 +77,13 @@ def run(args: argparse.Namespace) -> int:
     from sb3_span.zoo.evaluation import greedy_episode
 
     register()
+    try:
+        args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
+        if args.env != "span_parallel_v0":
+            check_env_id(args.env)
+    except UsageError as exc:
+        print(f"sb3-span-enjoy: error: {exc}", file=sys.stderr)
+        return 2
     if args.env == "span_parallel_v0":
         unsupported = [flag for flag, used in (("--first-action", args.first_action is not None),
                                                ("--compare-optimal", args.compare_optimal),
@@ -91,17 +102,20 @@ def run(args: argparse.Namespace) -> int:
     except (AssertionError, ValueError) as exc:
         print(f"sb3-span-enjoy: error: no trained {args.algo} agent for {args.env} in {args.folder!r}: {exc}", file=sys.stderr)
         return 2
-    if not Path(model_path).exists():
-        print(f"sb3-span-enjoy: error: model file {model_path} not found", file=sys.stderr)
+    env_kwargs = {**saved_env_kwargs(Path(log_path), args.env), **args.env_kwargs}
+    try:
+        check_model_file(model_path, "model")
+        check_env_kwargs(args.env, env_kwargs, "--env-kwargs")
+        env = gym.make(args.env, render_mode=None if args.no_render else "rgb_array", **env_kwargs)
+        model = _load_model(algorithm_classes()[args.algo], model_path, args.device, env)
+        gaps = _check_enjoy_args(args, env)
+    except UsageError as exc:
+        print(f"sb3-span-enjoy: error: {exc}", file=sys.stderr)
         return 2
-    env_kwargs = {**saved_env_kwargs(Path(log_path), args.env), **(args.env_kwargs or {})}
-    env = gym.make(args.env, render_mode=None if args.no_render else "rgb_array", **env_kwargs)
-    model = algorithm_classes()[args.algo].load(model_path, device=args.device)
     task = env.unwrapped.task
-    gaps = args.gaps or list(range(task.gap_range[0], task.gap_range[1] + 1))
     out = args.out or Path(log_path) / "enjoy"
     out.mkdir(parents=True, exist_ok=True)
-    optimum = _optimal_blocks(args.env, gaps, env_kwargs) if args.compare_optimal else {}
+    optimum = _optimal_designs(args.env, gaps, env_kwargs) if args.compare_optimal else {}
     print(f"loaded {model_path}")
     results, steps = [], 0
     for gap in gaps:
@@ -116,8 +130,10 @@ def run(args: argparse.Namespace) -> int:
             steps += len(info["actions"])
             row = {"gap": gap, "episode": k, "success": bool(info["is_success"]), "termination": info["termination"],
                    "blocks": info["n_blocks"], "return": round(info["return"], 3)}
+            if info.get("margin") is not None:
+                row["margin"] = round(float(info["margin"]), 4)
             if gap in optimum:
-                row["optimal_blocks"] = optimum[gap]
+                row["optimal_blocks"], row["optimal_margin"] = optimum[gap]
             results.append(row)
             stem = f"gap{gap:02d}_ep{k}"
             (out / f"{stem}.json").write_text(json.dumps(info["final_structure"], indent=1))
@@ -132,9 +148,40 @@ def run(args: argparse.Namespace) -> int:
         if steps >= args.n_timesteps:
             break
     _print_summary(results, task)
+    if optimum:
+        _print_material(results)
     (out / "results.json").write_text(json.dumps(results, indent=1))
     print(f"wrote pictures and structures to {out}")
     return 0
+
+
+def _load_model(cls, path: str, device: str, env):
+    """Load ``path`` as ``cls``; a file SB3 cannot read, or a model for other spaces, is a UsageError."""
+    import zipfile
+
+    try:
+        model = cls.load(path, device=device)
+    except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
+        raise UsageError(f"model {path!r} cannot be loaded as {cls.__name__}: {type(exc).__name__}: {exc}") from None
+    if model.action_space != env.action_space:
+        raise UsageError(f"model {path!r} was trained for {model.action_space}, the env has {env.action_space} "
+                         f"(other env kwargs?)")
+    return model
+
+
+def _check_enjoy_args(args: argparse.Namespace, env) -> list[int]:
+    """The gaps to play; refuses a first action or gap the env does not have."""
+    from sb3_span.envs.assembly import max_gap
+
+    task = env.unwrapped.task
+    n = env.action_space.n
+    if args.first_action is not None and not 0 <= args.first_action < n:
+        raise UsageError(f"--first-action {args.first_action} is outside the action space; allowed: 0..{n - 1}")
+    widest = max_gap(task.n_cols)
+    bad = [g for g in args.gaps or [] if not 1 <= g <= widest]
+    if bad:
+        raise UsageError(f"--gaps {bad}: the grid of {args.env} holds gaps 1..{widest}")
+    return args.gaps or list(range(task.gap_range[0], task.gap_range[1] + 1))
 
 
 def _run_marl(args: argparse.Namespace) -> int:
@@ -158,15 +205,36 @@ def _assembly(structure: dict[str, Any]):
     return Assembly.from_export(structure)
 
 
-def _optimal_blocks(env_id: str, gaps: list[int], env_kwargs: dict[str, Any]) -> dict[int, int]:
+def _optimal_designs(env_id: str, gaps: list[int], env_kwargs: dict[str, Any]) -> dict[int, tuple[int, float | None]]:
+    """gap -> (fewest blocks, margin of the planner's max-margin fewest-block design): the committed planner
+    results when the env's rules are the id's (only reward weights may differ), else planned now (60 s per gap)."""
     from sb3_span.envs.planner import plan
+    from sb3_span.zoo.material import planner_designs, same_rules
 
+    committed = planner_designs(env_id) if same_rules(env_kwargs) else {}
     out = {}
     for gap in gaps:
-        r = plan(env_id, gap, time_limit=60.0, **env_kwargs)
+        if gap in committed:
+            out[gap] = (committed[gap]["n_blocks"], committed[gap]["margin"])
+            continue
+        r = plan(env_id, gap, time_limit=60.0, **{k: v for k, v in env_kwargs.items() if k != "rewards"})
         if r.found:
-            out[gap] = r.n_blocks
+            out[gap] = (r.n_blocks, r.margin)
     return out
+
+
+def _print_material(results: list[dict[str, Any]]) -> None:
+    """Blocks and margins against the planner, per episode, and the mean of blocks / minimum over successes."""
+    print("gap | success | blocks | min blocks | margin | planner margin")
+    for r in results:
+        if "optimal_blocks" not in r:
+            continue
+        m, om = r.get("margin"), r.get("optimal_margin")
+        print(f"{r['gap']} | {'yes' if r['success'] else 'no'} | {r['blocks']} | {r['optimal_blocks']} | "
+              f"{'-' if m is None else f'{m:.3f}'} | {'-' if om is None else f'{om:.3f}'}")
+    ratios = [r["blocks"] / r["optimal_blocks"] for r in results if r["success"] and "optimal_blocks" in r]
+    if ratios:
+        print(f"blocks / minimum over {len(ratios)} successful episodes: mean {sum(ratios) / len(ratios):.3f}")
 
 
 def _print_summary(results: list[dict[str, Any]], task) -> None:

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.zoo.material import fabricate_designs, fabrication_table, material_table, planner_designs
 from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, run_chains, saved_steps
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
@@ -291,8 +292,10 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
     for gap in exp.gaps:
         results = [greedy_episode(model, env, gap, seed=k) for k in range(episodes_per_gap)]
         per_gap[gap] = float(np.mean([r["is_success"] for r in results]))
+        margin = results[0].get("margin")  # lambda* of the freestanding design (successful episodes)
         designs[gap] = {"actions": results[0]["actions"], "success": bool(results[0]["is_success"]),
-                        "blocks": int(results[0].get("n_blocks", 0)), "termination": results[0].get("termination")}
+                        "blocks": int(results[0].get("n_blocks", 0)), "termination": results[0].get("termination"),
+                        "margin": None if margin is None or not np.isfinite(margin) else float(margin)}
     out: dict[str, Any] = {"per_gap": per_gap, "designs": designs}
     out["per_category"] = {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}
     if first_actions:
@@ -376,9 +379,11 @@ def collect_histories(exp: Experiment, setups: list[str], seeds: list[int], log_
 
 
 def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
-           first_actions: bool, agents: Path | None = None) -> str:
-    """Evaluate every (setup, seed) with a model, draw the curves and structures, write results.md/json and
-    summary.md; ``agents``: read the shipped agents of a trained-agents folder instead of ``log_folder``."""
+           first_actions: bool, agents: Path | None = None, fabricate: bool = False) -> str:
+    """Evaluate every (setup, seed) with a model, draw the curves and structures, write results.md/json,
+    summary.md and material.md; ``agents``: read the shipped agents of a trained-agents folder instead of
+    ``log_folder``; ``fabricate``: build every bridged design of each setup's first seed in the pybullet cell
+    (``fabrication_<setup>/`` and ``fabrication_<setup>.md``)."""
     from sb3_span.zoo.algos import algorithm_classes
 
     exp = EXPERIMENTS[exp_name]
@@ -405,6 +410,18 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     table = results_table(exp, results, episodes_per_gap)
     (out / "results.md").write_text(table)
     (out / "summary.md").write_text(summary_table(exp, results))
+    material = material_table(results, exp.env_id, exp.categories)
+    if material:
+        (out / "material.md").write_text(material)
+    if fabricate:
+        for setup in dict.fromkeys(r["setup"] for r in results):
+            first = next(r for r in results if r["setup"] == setup)
+            if not first["designs"]:
+                continue
+            rows = fabricate_designs(exp.env_id, exp.env_kwargs, first["designs"], out / f"fabrication_{setup}")
+            (out / f"fabrication_{setup}.md").write_text(
+                f"Every bridged greedy design of `{setup}` seed {first['seed']} built in the pybullet cell (two GoFa "
+                "arms, suction grippers, `sb3-span-fabricate` defaults):\n\n" + fabrication_table(rows))
     return table
 
 
@@ -463,10 +480,7 @@ def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_g
 
 def planner_minimum(env_id: str) -> dict[int, int]:
     """Fewest blocks per gap from the committed planner results (``docs/planner_results/<env>/plans.json``), if present."""
-    path = HYPERPARAMS.parent.parent / "docs" / "planner_results" / env_id / "plans.json"
-    if not path.exists():
-        return {}
-    return {int(p["gap"]): int(p["n_blocks"]) for p in json.loads(path.read_text())["plans"] if p.get("found")}
+    return {g: p["n_blocks"] for g, p in planner_designs(env_id).items()}
 
 
 def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: Path, title: str) -> None:
@@ -527,6 +541,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--export-agents", type=Path, metavar="DIR",
                    help="ship the final policy of every finished (setup, seed) into DIR in rl-zoo's trained-agents "
                         "layout (e.g. zoo/trained_agents), then stop: trains nothing, writes no report")
+    p.add_argument("--fabricate", action="store_true",
+                   help="with the report: build every bridged design of each setup's first seed in the pybullet cell")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="(setup, seed) runs trained at once, each its own process with one torch thread "
                         "(default: the number of cores)")
@@ -539,6 +555,8 @@ def main(argv: list[str] | None = None) -> int:
     steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
     if sum(map(bool, (args.report_only, args.train_only, args.export_agents))) > 1:
         p.error("--report-only, --train-only and --export-agents exclude each other")
+    if args.fabricate and (args.train_only or args.export_agents):
+        p.error("--fabricate builds the designs of the report: not with --train-only or --export-agents")
     if args.agents is not None and not args.report_only:
         p.error("--agents DIR reads shipped agents: it needs --report-only")
     if args.agents is not None and not (args.agents / "index.json").exists():
@@ -547,6 +565,8 @@ def main(argv: list[str] | None = None) -> int:
                         ("--jobs", args.jobs)):
         if value < 1:
             p.error(f"{flag} {value} is not allowed; allowed: an integer >= 1")
+    if any(seed < 0 for seed in args.seeds) or len(set(args.seeds)) != len(args.seeds):
+        p.error(f"--seeds {' '.join(map(str, args.seeds))} is not allowed; allowed: distinct integers >= 0")
     log_folder = args.log_folder or Path("logs") / args.experiment
     out = args.out or Path("out") / args.experiment
     import torch
@@ -564,7 +584,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.train_only:
         return 0
     print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action,
-                 args.agents))
+                 args.agents, args.fabricate))
     return 0
 
 

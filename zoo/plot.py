@@ -48,6 +48,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--setups", nargs="+", help="with --experiment: setups (default: all)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="with --experiment: seeds (default 0 1 2)")
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    if not 0 < args.ema < 1:
+        p.error(f"--ema {args.ema} is not allowed; allowed: a weight in (0, 1), e.g. 0.01")
+    if any(i < 1 for i in args.exp_ids or []):
+        p.error(f"--exp-ids {args.exp_ids}: run ids are integers >= 1 (the N of <env>_N)")
+    if any(s < 0 for s in args.seeds):
+        p.error(f"--seeds {args.seeds}: seeds are integers >= 0")
     if args.experiment:
         return _plot_experiment(args, p)
     import gymnasium as gym

@@ -1,8 +1,9 @@
 """Exact resumption for rl-zoo runs: atomic checkpoints with their replay buffer, and ``-i`` that continues.
 
 Stock rl-zoo checkpoints only the model, restarts the step count at 0 on ``-i`` and loads a replay buffer
-only from ``replay_buffer.pkl`` (written at the very end of a run). We patch three places so that a run
-killed after a checkpoint can continue exactly from it:
+only from ``replay_buffer.pkl`` (written at the very end of a run). Three changes, made by
+:class:`sb3_span.zoo.exp_manager.SpanExperimentManager`, let a run killed after a checkpoint continue exactly
+from it:
 
 * :class:`ResumableCheckpointCallback` writes ``rl_model_<N>_steps.zip`` and, for off-policy algorithms,
   ``rl_model_replay_buffer_<N>_steps.pkl``, each to a temporary file first and renamed when complete (a run
@@ -84,48 +85,3 @@ def checkpoint_replay_buffer(trained_agent: str) -> Path | None:
         return None
     path = Path(trained_agent).parent / f"rl_model_replay_buffer_{m.group(1)}_steps.pkl"
     return path if path.exists() else None
-
-
-def patch_experiment_manager() -> None:
-    """Apply the three patches to rl-zoo's ExperimentManager (idempotent)."""
-    import rl_zoo3.exp_manager as em
-
-    if getattr(em.ExperimentManager, "_sb3_span_resume", False):
-        return
-    em.CheckpointCallback = ResumableCheckpointCallback
-    load_original = em.ExperimentManager._load_pretrained_agent
-    learn_original = em.ExperimentManager.learn
-
-    def _load_pretrained_agent(self, hyperparams, env):
-        model = load_original(self, hyperparams, env)
-        buffer = checkpoint_replay_buffer(self.trained_agent)
-        if buffer is not None and hasattr(model, "load_replay_buffer"):
-            print(f"Loading replay buffer {buffer}")
-            model.load_replay_buffer(str(buffer))
-        return model
-
-    def learn(self, model):
-        if not self.trained_agent:
-            return learn_original(self, model)
-        # patch the class for the duration of the call: an instance attribute would be pickled by every
-        # model.save() during learning (checkpoints), closure and env included (HiGHS objects do not pickle)
-        cls = type(model)
-        own = cls.__dict__.get("learn")
-        inherited = cls.learn
-
-        def keep_steps(self, total_timesteps, **kw):
-            kw["reset_num_timesteps"] = False
-            return inherited(self, total_timesteps, **kw)
-
-        cls.learn = keep_steps
-        try:
-            return learn_original(self, model)
-        finally:
-            if own is None:
-                del cls.learn
-            else:
-                cls.learn = own
-
-    em.ExperimentManager._load_pretrained_agent = _load_pretrained_agent
-    em.ExperimentManager.learn = learn
-    em.ExperimentManager._sb3_span_resume = True

@@ -5,6 +5,9 @@ Every rl-zoo flag keeps its meaning. Defaults that differ: ``--algo sacd``, ``--
 ``--num-threads 1`` (rl-zoo leaves torch's default, one thread per core: on this project's 2-core machines a
 second thread made every SACD update 1.3-4.7x slower whenever another job ran, see docs/modules/sacd.md; a
 second core serves a second seed better).
+Mistakes on the command line (unknown env id or hyperparameter, bad ``--env-kwargs``, a missing ``-i`` or
+``-conf`` file, ``-n`` below 1) are reported on one line with exit status 2 before anything is written
+(:mod:`sb3_span.zoo.cli_checks`); Ctrl-C saves the model and exits 130.
 Extra: ``--marl independent|shared`` trains the decentralised setup (two arms, PettingZoo env).
 """
 
@@ -42,11 +45,15 @@ def main(argv: list[str] | None = None) -> int:
         return train_marl(marl, argv)
     from sb3_span.zoo.algos import register
 
+    from sb3_span.zoo.exp_manager import TrainingInterrupted
+    from sb3_span.zoo.cli_checks import check_train_argv
+
     register()
     import rl_zoo3.train
 
     try:
         zoo_argv = build_argv(argv)
+        check_train_argv(zoo_argv)
     except ValueError as exc:
         print(f"sb3-span-train: error: {exc}", file=sys.stderr)
         return 2
@@ -54,6 +61,10 @@ def main(argv: list[str] | None = None) -> int:
     sys.argv = ["sb3-span-train", *zoo_argv]
     try:
         rl_zoo3.train.train()
+    except TrainingInterrupted as exc:
+        # 130 = 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
+        print(f"sb3-span-train: {exc}; continue it with -i and its newest checkpoint", file=sys.stderr)
+        return 130
     finally:
         sys.argv = saved
     return 0

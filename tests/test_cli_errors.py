@@ -1,0 +1,189 @@
+"""Every console script refuses what a user can mistype with one line ``sb3-span-X: error: ...`` and exit 2.
+
+The table runs each script's ``main`` in this process (what the console script calls), so it is fast; the
+console scripts themselves, Ctrl-C and ``-optimize`` are run as subprocesses below.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "zoo" / "trained_agents"
+PLANNED = ROOT / "docs" / "planner_results" / "SpanHourglass-v0" / "gap01.json"
+GROUND = {"vertices": [[0, 0], [4, 0], [4, 1], [0, 1]], "support": "ground"}
+
+
+def _files(tmp: Path) -> dict[str, str]:
+    """Bad files of every kind the table refers to as {name}."""
+    (tmp / "empty.zip").write_bytes(b"")
+    good = SHIPPED / "sacd" / "Span-v0_1" / "Span-v0.zip"
+    data = bytearray(good.read_bytes())
+    (tmp / "truncated.zip").write_bytes(bytes(data[: len(data) // 2]))
+    with zipfile.ZipFile(good) as z:  # same size, one stored byte flipped: only the checksum can tell
+        info = z.getinfo("policy.pth")
+    at = info.header_offset + 30 + len(info.filename) + len(info.extra) + 10
+    data[at] ^= 0xFF
+    (tmp / "corrupted.zip").write_bytes(bytes(data))
+    with zipfile.ZipFile(tmp / "notamodel.zip", "w") as z:
+        z.writestr("hello.txt", "hi")
+    for name, folder in (("empty_run", "empty.zip"), ("corrupted_run", "corrupted.zip")):
+        run = tmp / name / "sacd" / "Span-v0_1"
+        run.mkdir(parents=True)
+        (run / "Span-v0.zip").write_bytes((tmp / folder).read_bytes())
+    (tmp / "noentry.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n  n_timesteps: 100\n")
+    (tmp / "misspelt.yml").write_text("Span-v0:\n  policy: MultiInputPolicy\n  n_timesteps: 100\n  bach_size: 32\n")
+    (tmp / "broken.yml").write_text("Span-v0: [unclosed\n")
+    (tmp / "badjson.json").write_text('{"blocks": [')
+    overlap = {"blocks": [GROUND, {"vertices": [[1, 0.5], [2, 0.5], [2, 2], [1, 2]], "support": "free"}]}
+    (tmp / "overlap.json").write_text(json.dumps(overlap))
+    huge = {"blocks": [GROUND, {"vertices": [[1, 1], [1e300, 1], [1e300, 2], [1, 2]], "support": "free"}]}
+    (tmp / "huge.json").write_text(json.dumps(huge))
+    (tmp / "badmu.json").write_text(json.dumps({"mu": -1, "blocks": [GROUND]}))
+    return {p.name.replace(".", "_"): str(p) for p in tmp.iterdir()} | {"shipped": str(SHIPPED), "planned": str(PLANNED)}
+
+
+ENJOY = ["-f", "{shipped}", "--env", "Span-v0", "--exp-id", "1", "--no-render"]
+CASES = [
+    # sb3-span-train
+    ("train", ["--env", "Span-v9"], "--env 'Span-v9' is not a registered environment id; did you mean Span-v0"),
+    ("train", ["--algo", "sacx"], "--algo 'sacx' is unknown; allowed:"),
+    ("train", ["--env", "CartPole-v1"], "has no entry for 'CartPole-v1' (nor 'default')"),
+    ("train", ["--env", "Span-v0", "-n", "-5"], "-n -5 must be an integer >= 1"),
+    ("train", ["--env", "Span-v0", "-n", "0"], "-n 0 must be an integer >= 1"),
+    ("train", ["--env", "Span-v0", "--env-kwargs", "foo:1"], "--env-kwargs for Span-v0: unknown keyword arguments ['foo']"),
+    ("train", ["--env", "Span-v0", "--env-kwargs", "n_cols:15.7"], "n_cols=15.7 is not allowed"),
+    ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range:(1,"], "the value '(1,' is not a Python expression"),
+    ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range"], "--env-kwargs 'gap_range': expected KEY:VALUE"),
+    ("train", ["--env", "Span-v0", "-params", "lerning_rate:0.1"], "-params: unknown hyperparameter(s) ['lerning_rate'] for SACD"),
+    ("train", ["--env", "Span-v0", "-i", "missing.zip"], "-i 'missing.zip': no such file"),
+    ("train", ["--env", "Span-v0", "-i", "{empty_zip}"], "is not a model .zip file"),
+    ("train", ["--env", "Span-v0", "-i", "{truncated_zip}"], "is not a model .zip file"),
+    ("train", ["--env", "Span-v0", "-i", "{corrupted_zip}"], "is damaged"),
+    ("train", ["--env", "Span-v0", "-i", "{notamodel_zip}"], "not a saved SB3 model"),
+    ("train", ["--env", "Span-v0", "-conf", "missing.yml"], "-conf 'missing.yml': no such file"),
+    ("train", ["--env", "Span-v0", "-conf", "{noentry_yml}"], "has no entry for 'Span-v0'"),
+    ("train", ["--env", "Span-v0", "-conf", "{misspelt_yml}"], "unknown hyperparameter(s) ['bach_size'] for SACD"),
+    ("train", ["--env", "Span-v0", "-conf", "{broken_yml}"], "is not valid YAML"),
+    # sb3-span-enjoy
+    ("enjoy", ["--env", "Spam-v0"], "--env 'Spam-v0' is not a registered environment id"),
+    ("enjoy", ["-f", "{empty_run}", "--env", "Span-v0"], "is not a model .zip file (empty, truncated or another format)"),
+    ("enjoy", ["-f", "{corrupted_run}", "--env", "Span-v0"], "is damaged"),
+    ("enjoy", ["-f", "nowhere", "--env", "Span-v0"], "no trained sacd agent for Span-v0 in 'nowhere'"),
+    ("enjoy", [*ENJOY, "--first-action", "99999"], "--first-action 99999 is outside the action space; allowed: 0..1847"),
+    ("enjoy", [*ENJOY, "--env-kwargs", "foo:1"], "unknown keyword arguments ['foo']"),
+    ("enjoy", [*ENJOY, "--env-kwargs", "n_cols:("], "is not a Python expression"),
+    ("enjoy", [*ENJOY, "--env-kwargs", "n_cols:20", "gap_range:(1,5)"], "was trained for Discrete(1848), the env has"),
+    ("enjoy", [*ENJOY, "--gaps", "40"], "--gaps [40]: the grid of Span-v0 holds gaps 1..13"),
+    ("enjoy", [*ENJOY, "-n", "0"], "-n 0: must be >= 1"),
+    ("enjoy", [*ENJOY, "--episodes-per-gap", "0"], "--episodes-per-gap 0: must be >= 1"),
+    # sb3-span-check
+    ("check", ["missing.json"], "cannot read 'missing.json'"),
+    ("check", ["{badjson_json}"], "is not valid JSON"),
+    ("check", ["{overlap_json}"], "blocks 0 and 1 overlap"),
+    ("check", ["{huge_json}"], "a vertex coordinate is 1e+300; allowed: |x|, |y| <= 1e+06"),
+    ("check", ["check", "{badmu_json}"], "mu=-1 is not allowed"),
+    # sb3-span-plot
+    ("plot", ["--ema", "1.5"], "--ema 1.5 is not allowed; allowed: a weight in (0, 1)"),
+    ("plot", ["--ema", "0"], "--ema 0.0 is not allowed"),
+    ("plot", ["--exp-ids", "0"], "run ids are integers >= 1"),
+    ("plot", ["--env", "Spam-v0"], "Spam"),
+    # sb3-span-plan
+    ("plan", ["--gaps", "50"], "gap 50 does not fit Span-v0's grid of 15 columns; allowed: 1..13"),
+    ("plan", ["--gaps", "1", "--time-limit", "-1"], "time_limit=-1.0 must be a positive number"),
+    ("plan", ["--gaps", "1", "--env", "Spam"], "unknown env id 'Spam'"),
+    ("plan", ["--gaps", "1", "--max-blocks", "0"], "--max-blocks 0 must be >= 1"),
+    # sb3-span-experiment
+    ("experiment", ["exp3"], "invalid choice: 'exp3'"),
+    ("experiment", ["exp1", "--seeds", "-1", "--report-only"], "--seeds -1 is not allowed; allowed: distinct integers >= 0"),
+    ("experiment", ["exp1", "--seeds", "0", "0", "--report-only"], "--seeds 0 0 is not allowed"),
+    ("experiment", ["exp1", "--jobs", "0"], "--jobs 0 is not allowed; allowed: an integer >= 1"),
+    ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents nowhere: no index.json there"),
+    # sb3-span-fabricate
+    ("fabricate", ["missing.json"], "structure file 'missing.json' does not exist"),
+    ("fabricate", ["{badjson_json}"], "is not valid JSON"),
+    ("fabricate", ["{planned}", "--scale", "-1"], "scale = -1.0 is not allowed"),
+    ("fabricate", ["{planned}", "--planner", "foo"], "planner 'foo' is not allowed"),
+    ("fabricate", ["{planned}", "--size", "10"], "--size '10' is not allowed"),
+    ("fabricate", ["{planned}", "--frame-every", "-1"], "--frame-every -1 is not allowed"),
+]
+MAINS = {
+    "train": "sb3_span.zoo.train", "enjoy": "sb3_span.zoo.enjoy", "check": "sb3_span.envs.stability",
+    "plot": "sb3_span.zoo.plot", "plan": "sb3_span.envs.planner_cli", "experiment": "sb3_span.zoo.experiments",
+    "fabricate": "sb3_span.envs.fabrication.cli",
+}
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory):
+    return _files(tmp_path_factory.mktemp("bad"))
+
+
+@pytest.mark.parametrize("script,argv,message", CASES, ids=[f"{s}:{' '.join(a)}" for s, a, _ in CASES])
+def test_console_scripts_refuse_bad_input_in_one_line(script, argv, message, bad_files, capsys, tmp_path, monkeypatch):
+    import importlib
+
+    monkeypatch.chdir(tmp_path)  # nothing a refused command might write lands in the checkout
+    main = importlib.import_module(MAINS[script]).main
+    try:
+        rc = main([a.format(**bad_files) for a in argv])
+    except SystemExit as exc:  # argparse's own errors
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert message in err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"sb3-span-{script}: error: "), last
+    assert not list(tmp_path.rglob("*.zip")) and not (tmp_path / "logs").exists()  # no run started
+
+
+def _script(name: str) -> str:
+    return str(Path(sys.executable).parent / f"sb3-span-{name}")
+
+
+def test_the_documented_check_form_works_as_a_console_script(tmp_path):
+    for argv in ([str(PLANNED)], ["check", str(PLANNED), "--margin"]):
+        out = subprocess.run([_script("check"), *argv], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stderr
+        assert json.loads(out.stdout.splitlines()[0])["stable"] is True
+    out = subprocess.run([_script("train"), "--env", "Span-v0", "-n", "-5"], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path)
+    assert out.returncode == 2 and out.stderr.strip() == "sb3-span-train: error: -n -5 must be an integer >= 1 (number of training steps)"
+
+
+def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cmd = [_script("train"), "--env", "Span-Easy-v0", "-n", "100000", "-f", "logs", "--eval-freq", "-1",
+           "--save-freq", "200", "-params", "learning_starts:50", "batch_size:16"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
+    deadline = time.time() + 240
+    while not (run / "rl_model_400_steps.zip").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+    assert proc.poll() is None, proc.stderr.read()[-3000:]
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=240)
+    assert proc.returncode == 130, err[-3000:]
+    assert "sb3-span-train: interrupted at" in err and "continue it with -i" in err
+    assert (run / "Span-Easy-v0.zip").exists()  # saved as rl-zoo does
+    newest = max(run.glob("rl_model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[2]))
+    steps = int(newest.stem.split("_")[2])
+    assert (run / f"rl_model_replay_buffer_{steps}_steps.pkl").exists()
+    out = subprocess.run([_script("train"), "--env", "Span-Easy-v0", "-n", "100", "-f", "logs", "--eval-freq", "-1",
+                          "-i", str(newest), "-params", "learning_starts:50", "batch_size:16"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(tmp_path / "logs" / "sacd" / "Span-Easy-v0_2" / "Span-Easy-v0.zip")
+    assert data["num_timesteps"] == steps + 100  # -i kept the checkpoint's step count

@@ -1,0 +1,164 @@
+"""Checks of command lines before work starts: ``sb3-span-train`` (rl-zoo's flags), ``sb3-span-enjoy`` and the rest.
+
+rl-zoo finds most mistakes late and as tracebacks from deep inside (an unknown ``--env-kwargs`` key fails
+when the first env is built, an unknown ``-params`` key in the model's constructor, a missing ``-i`` file in
+``zipfile``), and it silently ignores ``-n`` values below 1. Each check here names the bad value and what is
+allowed, raised as :class:`UsageError` (the command prints it on one line and exits 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import inspect
+import zipfile
+import zlib
+from pathlib import Path
+from typing import Any
+
+#: hyperparameter keys rl-zoo's ExperimentManager consumes itself (the rest go to the algorithm's constructor)
+ZOO_KEYS = frozenset({"n_timesteps", "policy", "n_envs", "normalize", "normalize_kwargs", "env_wrapper",
+                      "vec_env_wrapper", "callback", "frame_stack", "monitor_kwargs", "env_kwargs", "noise_type",
+                      "noise_std"})
+
+
+class UsageError(ValueError):
+    """A mistyped command line or file: reported as one line, exit status 2."""
+
+
+def _parser() -> argparse.ArgumentParser:
+    # only the flags checked here; rl-zoo parses the whole line again (parse_known_args leaves the rest alone)
+    p = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    p.add_argument("--algo")
+    p.add_argument("--env")
+    p.add_argument("-conf", "--conf-file")
+    p.add_argument("-i", "--trained-agent", default="")
+    p.add_argument("-n", "--n-timesteps")
+    p.add_argument("--env-kwargs", nargs="+")
+    p.add_argument("--eval-env-kwargs", nargs="+")
+    p.add_argument("-params", "--hyperparams", nargs="+")
+    return p
+
+
+def parse_store_dict(flag: str, items: list[str] | None) -> dict[str, Any]:
+    """Values of a ``key:value ...`` flag, evaluated as rl-zoo's ``StoreDict`` does (same namespace)."""
+    import rl_zoo3.utils
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, text = item.partition(":")
+        if not sep or not key:
+            raise UsageError(f"{flag} {item!r}: expected KEY:VALUE (for example gap_range:'(1,5)')")
+        try:
+            out[key] = eval(text, dict(vars(rl_zoo3.utils)))  # noqa: S307 (rl-zoo's own semantics)
+        except Exception as exc:  # any Python error in the user's text
+            raise UsageError(f"{flag} {item!r}: the value {text!r} is not a Python expression ({exc})") from None
+    return out
+
+
+def _positive_int(flag: str, text: str | None) -> None:
+    if text is None:
+        return
+    try:
+        value = int(text)
+    except ValueError:
+        raise UsageError(f"{flag} {text!r} must be an integer >= 1") from None
+    if value < 1:
+        raise UsageError(f"{flag} {value} must be an integer >= 1 (number of training steps)")
+
+
+def check_env_id(env_id: str) -> None:
+    import gymnasium as gym
+
+    if env_id not in gym.registry:
+        close = difflib.get_close_matches(env_id, list(gym.registry), n=3)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        raise UsageError(f"--env {env_id!r} is not a registered environment id{hint}")
+
+
+def hyperparams_entry(conf: str, env_id: str) -> dict[str, Any]:
+    """The entry of ``env_id`` (or ``default``) in a YAML hyperparameter file."""
+    import yaml
+
+    path = Path(conf)
+    if not path.is_file():
+        raise UsageError(f"-conf {conf!r}: no such file")
+    try:
+        table = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise UsageError(f"-conf {conf!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(table, dict):
+        raise UsageError(f"-conf {conf!r} must map env ids to hyperparameters, got {type(table).__name__}")
+    entry = table.get(env_id, table.get("default"))
+    if entry is None:
+        raise UsageError(f"-conf {conf!r} has no entry for {env_id!r} (nor 'default'); it has: {', '.join(map(str, table))}")
+    if not isinstance(entry, dict):
+        raise UsageError(f"-conf {conf!r}: the entry for {env_id!r} must be a mapping, got {entry!r}")
+    return entry
+
+
+def check_hyperparam_keys(algo_class: type, keys, where: str) -> None:
+    """Every key is an argument of the algorithm's constructor or one rl-zoo consumes."""
+    allowed = set(inspect.signature(algo_class.__init__).parameters) - {"self", "env", "kwargs", "args"}
+    unknown = sorted(set(keys) - allowed - ZOO_KEYS)
+    if unknown:
+        raise UsageError(f"{where}: unknown hyperparameter(s) {unknown} for {algo_class.__name__}; allowed: "
+                         f"{sorted(allowed | ZOO_KEYS)}")
+
+
+def check_model_file(path: str | Path, what: str = "-i") -> None:
+    """A readable SB3 model zip (``what`` names the flag or role in the message)."""
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError(f"{what} {str(path)!r}: no such file (a model .zip saved by a run, e.g. rl_model_20000_steps.zip)")
+    if p.suffix != ".zip" or not zipfile.is_zipfile(p):
+        raise UsageError(f"{what} {str(path)!r} is not a model .zip file (empty, truncated or another format)")
+    try:
+        with zipfile.ZipFile(p) as z:
+            names = z.namelist()
+            bad = z.testzip()  # CRC of every member: a truncated or corrupted file fails here
+    except (zipfile.BadZipFile, OSError, EOFError, zlib.error) as exc:
+        raise UsageError(f"{what} {str(path)!r} is damaged: {exc}") from None
+    if bad is not None:
+        raise UsageError(f"{what} {str(path)!r} is damaged: member {bad!r} fails its checksum")
+    if "data" not in names:
+        raise UsageError(f"{what} {str(path)!r} is a zip file but not a saved SB3 model (no 'data' entry)")
+
+
+def check_env_kwargs(env_id: str, kwargs: dict[str, Any], flag: str) -> None:
+    """Build the env once with ``kwargs``: the env's own checks name the bad value."""
+    import gymnasium as gym
+
+    try:
+        env = gym.make(env_id, **kwargs)
+    except (ValueError, TypeError, gym.error.Error) as exc:
+        raise UsageError(f"{flag} for {env_id}: {exc}") from None
+    env.close()
+
+
+def check_train_argv(argv: list[str]) -> None:
+    """Check an ``sb3-span-train`` line (with our defaults filled in); :raises UsageError: the first problem."""
+    import rl_zoo3
+
+    args, _ = _parser().parse_known_args(argv)
+    if args.algo not in rl_zoo3.ALGOS:
+        raise UsageError(f"--algo {args.algo!r} is unknown; allowed: {', '.join(sorted(rl_zoo3.ALGOS))}")
+    check_env_id(args.env)
+    _positive_int("-n", args.n_timesteps)
+    if args.trained_agent:
+        check_model_file(args.trained_agent, "-i")
+    algo_class = rl_zoo3.ALGOS[args.algo]
+    entry: dict[str, Any] = {}
+    if args.conf_file and args.conf_file.endswith((".yml", ".yaml")):
+        entry = hyperparams_entry(args.conf_file, args.env)
+        check_hyperparam_keys(algo_class, entry, f"-conf {args.conf_file} ({args.env})")
+    params = parse_store_dict("-params", args.hyperparams)
+    check_hyperparam_keys(algo_class, params, "-params")
+    cli_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
+    file_kwargs = params.get("env_kwargs", entry.get("env_kwargs")) or {}
+    if not isinstance(file_kwargs, dict):
+        raise UsageError(f"env_kwargs in the hyperparameters must be a mapping, got {file_kwargs!r}")
+    # rl-zoo: command-line env kwargs replace the file's
+    check_env_kwargs(args.env, cli_kwargs or file_kwargs, "--env-kwargs" if cli_kwargs else "env_kwargs")
+    if args.eval_env_kwargs:
+        check_env_kwargs(args.env, parse_store_dict("--eval-env-kwargs", args.eval_env_kwargs), "--eval-env-kwargs")

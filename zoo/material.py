@@ -1,0 +1,158 @@
+"""Material used by greedy designs against the exact planner's minimum, their margins, and how they build.
+
+The planner's committed results (``docs/planner_results/<env>/plans.json``, written by ``sb3-span-plan
+--out``) give the fewest blocks per gap and the stability margin lambda* of its max-margin fewest-block design.
+:func:`material_table` sets a model's greedy designs against them; :func:`fabricate_designs` sends the designs
+through the pybullet cell with both GoFa arms.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+PLANNER_RESULTS = Path(__file__).resolve().parents[1] / "docs" / "planner_results"
+#: env kwargs that do not change the rules the planner solved (rewards only change what an agent prefers)
+RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories"})
+
+
+def planner_designs(env_id: str) -> dict[int, dict[str, Any]]:
+    """gap -> ``{"n_blocks", "margin", "actions", "proven"}`` of the committed planner results ({} if none)."""
+    path = PLANNER_RESULTS / env_id / "plans.json"
+    if not path.exists():
+        return {}
+    return {int(p["gap"]): {"n_blocks": int(p["n_blocks"]), "margin": p.get("margin"), "actions": p["actions"],
+                            "proven": bool(p.get("proven"))}
+            for p in json.loads(path.read_text())["plans"] if p.get("found")}
+
+
+def same_rules(env_kwargs: dict[str, Any]) -> bool:
+    """Whether the committed plans of the env id hold under these kwargs (only reward-like kwargs differ)."""
+    return set(env_kwargs) <= RULE_NEUTRAL_KWARGS
+
+
+def excess_by_category(designs: dict[int, dict[str, Any]], minimum: dict[int, int],
+                       categories: dict[str, tuple[int, int]]) -> dict[str, tuple[float, int]]:
+    """category -> (mean of blocks / minimum over the gaps the design bridges, number of such gaps)."""
+    out = {}
+    for name, (lo, hi) in categories.items():
+        ratios = [designs[g]["blocks"] / minimum[g] for g in range(lo, hi + 1)
+                  if g in designs and g in minimum and designs[g]["success"]]
+        out[name] = (float(np.mean(ratios)) if ratios else float("nan"), len(ratios))
+    return out
+
+
+def _fmt_margin(m: Any) -> str:
+    if m is None or (isinstance(m, float) and not np.isfinite(m)):
+        return "-"
+    return f"{m:.3f}"
+
+
+def material_table(results: list[dict[str, Any]], env_id: str, categories: dict[str, tuple[int, int]],
+                   target: float = 1.10) -> str:
+    """Markdown: per setup the category means of blocks / minimum (min / median / max over seeds), then per gap
+    the minimum, the planner design's margin and every seed's blocks and margin."""
+    plans = planner_designs(env_id)
+    if not plans:
+        return ""
+    minimum = {g: p["n_blocks"] for g, p in plans.items()}
+    cats = list(categories)
+    lines = ["Blocks of the greedy designs against the exact planner's minimum: mean over the gaps a model bridges of "
+             f"blocks / minimum, per category (target: <= {target:.2f}, i.e. mean excess <= {100 * (target - 1):.0f} %), "
+             "min / median / max over the seeds, and in brackets the fewest bridged gaps of a seed.", "",
+             "| setup | seeds | " + " | ".join(f"{c} ({lo}-{hi})" for c, (lo, hi) in categories.items()) + " |",
+             "|---|---|" + "---|" * len(cats)]
+    setups = list(dict.fromkeys(r["setup"] for r in results if r.get("designs")))
+    for setup in setups:
+        rows = [r for r in results if r["setup"] == setup and r.get("designs")]
+        per_seed = [excess_by_category({int(g): d for g, d in r["designs"].items()}, minimum, categories) for r in rows]
+        cells = []
+        for c in cats:
+            v = [e[c][0] for e in per_seed if np.isfinite(e[c][0])]
+            n = min(e[c][1] for e in per_seed)
+            cells.append(f"{min(v):.2f} / {np.median(v):.2f} / {max(v):.2f} ({n})" if v else "- (0)")
+        lines.append(f"| {setup} | {len(rows)} | " + " | ".join(cells) + " |")
+    for setup in setups:
+        rows = [r for r in results if r["setup"] == setup and r.get("designs")]
+        lines += ["", f"Per gap, `{setup}`: blocks of each seed's greedy design (its margin lambda* in brackets; "
+                  "x: not bridged) next to the planner's minimum and the margin of its max-margin fewest-block "
+                  "design.", "",
+                  "| gap | min blocks | planner lambda* | " + " | ".join(f"seed {r['seed']}" for r in rows) + " |",
+                  "|---|---|---|" + "---|" * len(rows)]
+        for g in sorted(plans):
+            cells = []
+            for r in rows:
+                d = {int(k): v for k, v in r["designs"].items()}.get(g)
+                if d is None:
+                    cells.append("-")
+                elif not d["success"]:
+                    cells.append(f"x ({d['termination']})")
+                else:
+                    cells.append(f"{d['blocks']} ({_fmt_margin(d.get('margin'))})")
+            lines.append(f"| {g} | {minimum[g]} | {_fmt_margin(plans[g]['margin'])} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def design_structure(env_id: str, env_kwargs: dict[str, Any], gap: int, actions: list[int]) -> dict[str, Any]:
+    """Replay ``actions`` on ``gap`` and return the final structure in the checker's JSON form."""
+    import gymnasium as gym
+
+    import sb3_span  # noqa: F401
+
+    env = gym.make(env_id, **env_kwargs)
+    env.reset(seed=0, options={"gap": gap})
+    info: dict[str, Any] = {}
+    for a in actions:
+        _, _, terminated, truncated, info = env.step(int(a))
+        if terminated or truncated:
+            break
+    env.close()
+    return info["final_structure"]
+
+
+def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], out: Path,
+                      gif_gaps: int = 2, seed: int = 0) -> list[dict[str, Any]]:
+    """Build every bridged design in the pybullet cell (both GoFa arms, defaults of ``sb3-span-fabricate``).
+
+    Writes ``gapNN.json`` (structure) and ``gapNN_report.json`` per gap, and GIFs of the ``gif_gaps`` widest.
+    :return: one row per gap: completed, stood, max displacement (mm), LP verdict, wall seconds
+    """
+    import time
+
+    from sb3_span.envs.fabrication.assembly import FabricationSettings, fabricate
+    from sb3_span.envs.fabrication.structure import load_structure
+
+    out.mkdir(parents=True, exist_ok=True)
+    bridged = sorted(g for g, d in designs.items() if d["success"])
+    with_gif = set(bridged[-gif_gaps:]) if gif_gaps else set()
+    rows = []
+    for gap in bridged:
+        path = out / f"gap{gap:02d}.json"
+        path.write_text(json.dumps(design_structure(env_id, env_kwargs, gap, designs[gap]["actions"]), indent=1))
+        settings = FabricationSettings(seed=seed, frame_every=25 if gap in with_gif else 0)
+        t0 = time.time()
+        rep = fabricate(load_structure(str(path)), settings=settings, report=str(out / f"gap{gap:02d}_report.json"),
+                        gif=str(out / f"gap{gap:02d}.gif") if gap in with_gif else None)
+        disp = (rep.get("final") or {}).get("max_displacement_m")
+        rows.append({"gap": gap, "blocks": designs[gap]["blocks"], "completed": bool(rep["completed"]),
+                     "placed": rep["n_placed"], "stood": bool(rep["final_stood"]),
+                     "max_displacement_mm": None if disp is None else round(1000 * disp, 3), "lp_stable": rep["lp_stable"],
+                     "wall_s": round(time.time() - t0, 1), "gif": gap in with_gif})
+        print(json.dumps(rows[-1]), flush=True)
+    (out / "fabrication.json").write_text(json.dumps(rows, indent=1))
+    return rows
+
+
+def fabrication_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown of :func:`fabricate_designs` rows."""
+    lines = ["| gap | blocks | completed | stood | max displacement (mm) | LP verdict | wall (s) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lp = {True: "stable", False: "unstable", None: "n/a"}[r["lp_stable"]]
+        disp = "-" if r["max_displacement_mm"] is None else f"{r['max_displacement_mm']:.2f}"
+        lines.append(f"| {r['gap']} | {r['blocks']} | {'yes' if r['completed'] else 'no (' + str(r['placed']) + ')'} | "
+                     f"{'yes' if r['stood'] else 'no'} | {disp} | {lp} | {r['wall_s']:.0f} |")
+    return "\n".join(lines) + "\n"
