@@ -74,6 +74,10 @@ CASES = [
     ("train", ["--env", "Span-v0", "-conf", "{noentry_yml}"], "has no entry for 'Span-v0'"),
     ("train", ["--env", "Span-v0", "-conf", "{misspelt_yml}"], "unknown hyperparameter(s) ['bach_size'] for SACD"),
     ("train", ["--env", "Span-v0", "-conf", "{broken_yml}"], "is not valid YAML"),
+    ("train", ["--marl", "independent", "--env-kwargs", "n_cols:("], "is not a Python expression"),
+    ("train", ["--marl", "independent", "-n", "-5"], "-n -5 must be an integer >= 1"),
+    ("train", ["--marl", "independent", "-params", "lerning_rate:1"], "unknown hyperparameter(s) ['lerning_rate']"),
+    ("train", ["--marl", "independent", "--env-kwargs", "foo:1"], "unknown keyword arguments ['foo']"),
     # sb3-span-enjoy
     ("enjoy", ["--env", "Spam-v0"], "--env 'Spam-v0' is not a registered environment id"),
     ("enjoy", ["-f", "{empty_run}", "--env", "Span-v0"], "is not a model .zip file (empty, truncated or another format)"),

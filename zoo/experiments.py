@@ -81,6 +81,7 @@ EXPERIMENTS = {
         setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
                 "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
                 "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
+                "sacd_material_heavy": {"algo": "sacd", "conf": "exp2_sacd_material_heavy.yml"},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]}, "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
         default_steps=100_000, robust_gaps=tuple(range(1, 20)),
         reference={"paper: SAC (~600k steps, training success)": {"easy": "0.48-0.7", "intermediate": "0.49",

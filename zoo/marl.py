@@ -19,23 +19,23 @@ from typing import Any
 
 import yaml
 
+from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, parse_store_dict
+
 ENV_NAME = "span_parallel_v0"
 MODES = ("independent", "shared")
 
 
 def _parser() -> argparse.ArgumentParser:
-    from rl_zoo3.utils import StoreDict
-
     p = argparse.ArgumentParser(prog="sb3-span-train --marl", description="decentralised training on span_parallel_v0")
     p.add_argument("--algo", default="sacd")
     p.add_argument("--env", default=ENV_NAME, choices=[ENV_NAME])
-    p.add_argument("--env-kwargs", type=str, nargs="+", action=StoreDict, default={})
-    p.add_argument("-n", "--n-timesteps", type=int, default=-1)
+    p.add_argument("--env-kwargs", type=str, nargs="+", default=[])
+    p.add_argument("-n", "--n-timesteps", type=int)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("-f", "--log-folder", default="logs")
     p.add_argument("-tb", "--tensorboard-log", default="tensorboard/")
     p.add_argument("-conf", "--conf-file", help="hyperparameter YAML (default: ours for the algo)")
-    p.add_argument("-params", "--hyperparams", type=str, nargs="+", action=StoreDict, default={})
+    p.add_argument("-params", "--hyperparams", type=str, nargs="+", default=[])
     p.add_argument("--device", default="auto")
     p.add_argument("--verbose", type=int, default=1)
     return p
@@ -88,9 +88,14 @@ def train_marl(mode: str, argv: list[str]) -> int:
         print(f"sb3-span-train: error: --algo {args.algo!r} with --marl {mode}; allowed: {allowed}", file=sys.stderr)
         return 2
     try:
+        if args.n_timesteps is not None and args.n_timesteps < 1:
+            raise UsageError(f"-n {args.n_timesteps} must be an integer >= 1 (number of training steps)")
+        args.hyperparams = parse_store_dict("-params", args.hyperparams)
+        args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
         hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
+        check_hyperparam_keys(classes[args.algo], hp, "-params / -conf")
         env_kwargs = {**hp.pop("env_kwargs", {}), **args.env_kwargs}
-        n_timesteps = int(args.n_timesteps if args.n_timesteps > 0 else hp.pop("n_timesteps"))
+        n_timesteps = int(args.n_timesteps if args.n_timesteps is not None else hp.pop("n_timesteps"))
         hp.pop("n_timesteps", None)
         n_envs = int(hp.pop("n_envs", 1))
         make_env = lambda: span_parallel_v0.parallel_env(**env_kwargs)  # noqa: E731
