@@ -15,7 +15,7 @@ import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span.zoo.algos import algorithm_classes
 from sb3_span.zoo.enjoy import saved_env_kwargs
 from sb3_span.zoo.evaluation import greedy_episode
-from sb3_span.zoo.experiments import EXPERIMENTS
+from sb3_span.zoo.experiments import EXPERIMENTS, setup_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
 AGENTS = ROOT / "zoo" / "trained_agents"
@@ -45,7 +45,7 @@ def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
     folder = AGENTS / entry["path"]
     assert env_name == exp.env_id and algo == exp.setups[setup_name]["algo"]
     kwargs = saved_env_kwargs(folder, env_name)
-    assert kwargs == exp.env_kwargs  # the run's env, as rl-zoo recorded it
+    assert kwargs == setup_env_kwargs(exp, setup_name)  # the run's env, as rl-zoo recorded it
     env = gym.make(env_name, **kwargs)
     model = algorithm_classes()[algo].load(folder / f"{env_name}.zip", device="cpu")
     assert model.observation_space == env.observation_space and model.action_space == env.action_space

@@ -35,7 +35,8 @@ from typing import Any
 
 import numpy as np
 
-from sb3_span.zoo.material import fabricate_designs, fabrication_table, material_table, planner_designs
+from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
+                                  planner_designs)
 from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, run_chains, saved_steps
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
@@ -134,6 +135,20 @@ def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[in
     if final is not None:
         return (_marl_steps(runs[-1]) if marl else saved_steps(final)), final, newest
     return (max(checkpoints)[0] if checkpoints else 0), None, newest
+
+
+def setup_env_kwargs(exp: Experiment, setup_name: str) -> dict[str, Any]:
+    """The env kwargs a setup trains with: the experiment's (passed as ``--env-kwargs``, which replace a
+    hyperparameter file's, as in rl-zoo) or else its hyperparameter file's ``env_kwargs``."""
+    import yaml
+
+    if exp.env_kwargs:
+        return dict(exp.env_kwargs)
+    conf = exp.setups[setup_name].get("conf")
+    if conf is None:
+        return {}
+    entry = yaml.safe_load((HYPERPARAMS / conf).read_text()).get(exp.env_id, {})
+    return dict(entry.get("env_kwargs") or {})
 
 
 def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
@@ -380,10 +395,10 @@ def collect_histories(exp: Experiment, setups: list[str], seeds: list[int], log_
 
 
 def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
-           first_actions: bool, agents: Path | None = None, fabricate: bool = False) -> str:
+           first_actions: bool, agents: Path | None = None, fabricate: tuple[str, ...] = ()) -> str:
     """Evaluate every (setup, seed) with a model, draw the curves and structures, write results.md/json,
     summary.md and material.md; ``agents``: read the shipped agents of a trained-agents folder instead of
-    ``log_folder``; ``fabricate``: build every bridged design of each setup's first seed in the pybullet cell
+    ``log_folder``; ``fabricate``: setups whose first seed's bridged designs are built in the pybullet cell
     (``fabrication_<setup>/`` and ``fabrication_<setup>.md``)."""
     from sb3_span.zoo.algos import algorithm_classes
 
@@ -405,6 +420,9 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         print(f"{h.setup} seed {h.seed}: {h.steps} steps, greedy {row['per_category']}", flush=True)
         if h.seed == seeds[0] and row["designs"]:
             _draw_structures(exp, row["designs"], out / f"structures_{h.setup}.png", f"{h.setup}, seed {h.seed}, {h.steps} steps")
+            if planner_designs(exp.env_id):
+                draw_designs_vs_planner(exp.env_id, exp.env_kwargs, row["designs"], out / f"designs_vs_planner_{h.setup}.png",
+                                        f"{h.setup}, seed {h.seed}: greedy designs (left) and the exact planner's (right)")
     if results:
         draw_curves(exp, histories, out / "success_rate.png")
     (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
@@ -415,7 +433,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     if material:
         (out / "material.md").write_text(material)
     if fabricate:
-        for setup in dict.fromkeys(r["setup"] for r in results):
+        for setup in [s for s in dict.fromkeys(r["setup"] for r in results) if s in fabricate]:
             first = next(r for r in results if r["setup"] == setup)
             if not first["designs"]:
                 continue
@@ -542,8 +560,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--export-agents", type=Path, metavar="DIR",
                    help="ship the final policy of every finished (setup, seed) into DIR in rl-zoo's trained-agents "
                         "layout (e.g. zoo/trained_agents), then stop: trains nothing, writes no report")
-    p.add_argument("--fabricate", action="store_true",
-                   help="with the report: build every bridged design of each setup's first seed in the pybullet cell")
+    p.add_argument("--fabricate", nargs="+", default=[], metavar="SETUP",
+                   help="with the report: build every bridged design of these setups' first seed in the pybullet cell")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="(setup, seed) runs trained at once, each its own process with one torch thread "
                         "(default: the number of cores)")
@@ -558,6 +576,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--report-only, --train-only and --export-agents exclude each other")
     if args.fabricate and (args.train_only or args.export_agents):
         p.error("--fabricate builds the designs of the report: not with --train-only or --export-agents")
+    if set(args.fabricate) - set(setups):
+        p.error(f"--fabricate {' '.join(args.fabricate)}: only setups of this report ({', '.join(setups)})")
     if args.agents is not None and not args.report_only:
         p.error("--agents DIR reads shipped agents: it needs --report-only")
     if args.agents is not None and not (args.agents / "index.json").exists():
@@ -585,7 +605,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.train_only:
         return 0
     print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action,
-                 args.agents, args.fabricate))
+                 args.agents, tuple(args.fabricate)))
     return 0
 
 

@@ -156,3 +156,49 @@ def fabrication_table(rows: list[dict[str, Any]]) -> str:
         lines.append(f"| {r['gap']} | {r['blocks']} | {'yes' if r['completed'] else 'no (' + str(r['placed']) + ')'} | "
                      f"{'yes' if r['stood'] else 'no'} | {disp} | {lp} | {r['wall_s']:.0f} |")
     return "\n".join(lines) + "\n"
+
+
+def _final_frame(env, gap: int, actions: list[int]):
+    env.reset(seed=0, options={"gap": gap})
+    frame = env.render()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(int(a))
+        frame = env.render()
+        if terminated or truncated:
+            break
+    return frame
+
+
+def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], path: Path,
+                            title: str, pairs_per_row: int = 3) -> None:
+    """Every gap's greedy design next to the planner's fewest-block design, in one picture."""
+    import gymnasium as gym
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import sb3_span  # noqa: F401
+
+    plans = planner_designs(env_id)
+    gaps = sorted(g for g in designs if g in plans)
+    env = gym.make(env_id, render_mode="rgb_array", **env_kwargs)
+    rows = -(-len(gaps) // pairs_per_row)
+    fig, axes = plt.subplots(rows, 2 * pairs_per_row, figsize=(2.6 * 2 * pairs_per_row, 1.9 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for k, gap in enumerate(gaps):
+        r, c = divmod(k, pairs_per_row)
+        d = designs[gap]
+        ax = axes[r][2 * c]
+        ax.imshow(_final_frame(env, gap, d["actions"]))
+        outcome = f"{d['blocks']} blocks" if d["success"] else f"{d['termination']}"
+        ax.set_title(f"gap {gap}, agent: {outcome}", fontsize=7)
+        ax = axes[r][2 * c + 1]
+        ax.imshow(_final_frame(env, gap, plans[gap]["actions"]))
+        ax.set_title(f"gap {gap}, planner: {plans[gap]['n_blocks']} blocks", fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    env.close()
