@@ -151,6 +151,24 @@ def setup_env_kwargs(exp: Experiment, setup_name: str) -> dict[str, Any]:
     return dict(entry.get("env_kwargs") or {})
 
 
+def _set_aside_stale_run(seed_dir: Path, algo: str, env_name: str, marl: bool) -> None:
+    """Rename the newest run folder when it holds neither a model nor a checkpoint (a run killed before its
+    first checkpoint): nothing in it can be continued, and left in place its episodes would join the history
+    of the run that starts over. The new name (``<env>_<N>.stale``) is one rl-zoo and the report skip."""
+    runs = run_folders(seed_dir, algo, env_name)
+    if not runs or marl:
+        return
+    newest = runs[-1]
+    if _final_model(newest, env_name, marl) is None and not list(newest.glob("rl_model_*_steps.zip")):
+        target = newest.with_name(newest.name + ".stale")
+        k = 1
+        while target.exists():
+            k += 1
+            target = newest.with_name(f"{newest.name}.stale{k}")
+        newest.rename(target)
+        print(f"== {seed_dir}: {newest.name} has no model and no checkpoint; set aside as {target.name} ==", flush=True)
+
+
 def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
                   resume_from: Path | None = None) -> list[str]:
     """The ``sb3-span-train`` arguments of one (setup, seed); ``steps`` are the steps still to train."""
@@ -179,6 +197,7 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
         setup = exp.setups[name]
         for seed in seeds:
             seed_dir = log_folder / name / f"seed{seed}"
+            _set_aside_stale_run(seed_dir, setup["algo"], _env_name(exp, setup), bool(setup.get("marl")))
             done, final, checkpoint = run_status(seed_dir, setup["algo"], _env_name(exp, setup), bool(setup.get("marl")))
             if final is not None and (done >= steps or setup.get("marl")):
                 print(f"== {name} seed {seed}: finished ({done} steps) ==", flush=True)
@@ -204,6 +223,30 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
     return 0
 
 
+def seed_command(exp_name: str, setup: str, seed: int, steps: int, save_freq: int, log_folder: Path) -> list[str]:
+    """The ``sb3-span-experiment --train-only`` command of one (setup, seed): resumable, one torch thread."""
+    return [sys.executable, "-m", "sb3_span.zoo.experiments", exp_name, "--setups", setup, "--seeds", str(seed),
+            "-n", str(steps), "--save-freq", str(save_freq), "-f", str(log_folder), "--jobs", "1", "--train-only"]
+
+
+def run_logged(cmd: list[str], seed_dir: Path, cwd: str | None = None, die_with_parent: bool = False) -> int:
+    """Run ``cmd`` with its output appended to ``<seed_dir>/train.log``; ``die_with_parent``: the command is
+    killed when this process dies (Linux), so a killed cluster worker leaves no orphan training behind."""
+    import subprocess
+
+    seed_dir.mkdir(parents=True, exist_ok=True)
+    preexec = None
+    if die_with_parent and sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        def preexec() -> None:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+    with open(seed_dir / "train.log", "a") as log:
+        return subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=cwd, preexec_fn=preexec).returncode
+
+
 def train_parallel(exp_name: str, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int,
                    jobs: int) -> int:
     """Train every (setup, seed) as its own ``sb3-span-experiment --train-only`` process, ``jobs`` at a time.
@@ -211,18 +254,13 @@ def train_parallel(exp_name: str, setups: list[str], seeds: list[int], steps: in
     Each process is resumable as a sequential run is (it continues from its newest checkpoint) and writes its
     output to ``<log-folder>/<setup>/seed<k>/train.log``. :return: 0, or the first non-zero exit status.
     """
-    import subprocess
     from concurrent.futures import ThreadPoolExecutor
 
     def one(pair: tuple[str, int]) -> int:
         name, seed = pair
         seed_dir = log_folder / name / f"seed{seed}"
-        seed_dir.mkdir(parents=True, exist_ok=True)
-        cmd = [sys.executable, "-m", "sb3_span.zoo.experiments", exp_name, "--setups", name, "--seeds", str(seed),
-               "-n", str(steps), "--save-freq", str(save_freq), "-f", str(log_folder), "--jobs", "1", "--train-only"]
         print(f"== {name} seed {seed}: started, output in {seed_dir / 'train.log'} ==", flush=True)
-        with open(seed_dir / "train.log", "a") as log:
-            rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+        rc = run_logged(seed_command(exp_name, name, seed, steps, save_freq, log_folder), seed_dir)
         print(f"== {name} seed {seed}: {'done' if rc == 0 else f'exit status {rc}'} ==", flush=True)
         return rc
 
@@ -562,6 +600,9 @@ def main(argv: list[str] | None = None) -> int:
                         "layout (e.g. zoo/trained_agents), then stop: trains nothing, writes no report")
     p.add_argument("--fabricate", nargs="+", default=[], metavar="SETUP",
                    help="with the report: build every bridged design of these setups' first seed in the pybullet cell")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="train every (setup, seed) as a Ray task (one CPU each): local, auto or a cluster address; "
+                        "needs the distributed extra, and a log folder every node sees")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="(setup, seed) runs trained at once, each its own process with one torch thread "
                         "(default: the number of cores)")
@@ -595,8 +636,17 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     if args.export_agents is not None:
         return _export(args.experiment, setups, args.seeds, log_folder, args.export_agents)
+    if args.ray is not None and (args.report_only or args.export_agents):
+        p.error("--ray trains: not with --report-only or --export-agents")
     if not args.report_only:
-        if args.jobs > 1 and len(setups) * len(args.seeds) > 1:
+        if args.ray is not None:
+            from sb3_span.zoo.cluster import train_on_ray
+
+            try:
+                rc = train_on_ray(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.ray)
+            except (ValueError, ConnectionError) as exc:
+                p.error(str(exc))
+        elif args.jobs > 1 and len(setups) * len(args.seeds) > 1:
             rc = train_parallel(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.jobs)
         else:
             rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
