@@ -30,8 +30,8 @@ class ReplayPickle:
         self._replay = {"gap": int(gap), "steps": []}
 
     def _remember_step(self, action: Any) -> None:
-        if self._replay is not None:
-            self._replay["steps"].append(copy.deepcopy(action))
+        if self._replay is not None:  # accepted actions are integers (or agent -> integer): store plain ints
+            self._replay["steps"].append({k: int(v) for k, v in action.items()} if isinstance(action, dict) else int(action))
 
     def _rng_name(self) -> str:
         return "_np_random" if hasattr(self, "_np_random") else "np_random"
