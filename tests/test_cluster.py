@@ -38,10 +38,15 @@ def ray_head():
         yield head
 
 
-def _task_workers() -> list[int]:
-    """PIDs of Ray workers running a training task (Ray titles them ``ray::_train_task``)."""
-    out = subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True).stdout
-    return [int(line.split()[0]) for line in out.splitlines()[1:] if "ray::_train_task" in line]
+def _task_worker(seed: int) -> int | None:
+    """PID of the Ray worker (Ray titles it ``ray::_train_task``) whose training command trains ``seed``."""
+    rows = [line.split(None, 2) for line in subprocess.run(["ps", "-eww", "-o", "pid,ppid,args"], capture_output=True,
+                                                           text=True).stdout.splitlines()[1:]]
+    workers = {int(pid) for pid, _, args in rows if "ray::_train_task" in args}
+    for pid, ppid, args in rows:
+        if int(ppid) in workers and "sb3_span.zoo.experiments" in args and f"--seeds {seed} " in args:
+            return int(ppid)
+    return None
 
 
 @pytest.mark.timeout(1200)
@@ -56,14 +61,16 @@ def test_experiment_grid_on_ray_survives_a_killed_worker(ray_head, tmp_path):
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     seed_dirs = [tmp_path / "logs" / "sacd" / f"seed{s}" for s in (0, 1)]
     deadline = time.time() + 400
-    victim = None
+    victim = killed_seed = None
     while time.time() < deadline and proc.poll() is None:
-        if any(glob.glob(str(d / "sacd" / "Span-v0_1" / "rl_model_*_steps.zip")) for d in seed_dirs):
-            workers = _task_workers()
-            if workers:
-                victim = workers[0]
-                os.kill(victim, signal.SIGKILL)  # the worker dies; Ray runs its task again
-                break
+        for seed, d in enumerate(seed_dirs):
+            if glob.glob(str(d / "sacd" / "Span-v0_1" / "rl_model_*_steps.zip")) and not (d / "sacd" / "Span-v0_1" / "Span-v0.zip").exists():
+                victim, killed_seed = _task_worker(seed), seed
+                if victim is not None:
+                    os.kill(victim, signal.SIGKILL)  # the worker dies after a checkpoint; Ray runs its task again
+                    break
+        if victim is not None:
+            break
         time.sleep(0.5)
     if victim is None:
         proc.kill()
@@ -78,9 +85,9 @@ def test_experiment_grid_on_ray_survives_a_killed_worker(ray_head, tmp_path):
         runs = sorted((d / "sacd").glob("Span-v0_*"))
         finals = [r / "Span-v0.zip" for r in runs if (r / "Span-v0.zip").exists()]
         assert finals and saved_steps(finals[-1]) == steps, (d, runs)
-    # the killed run was continued from its checkpoint (a second sb3-span-train command with -i)
-    commands = [(d / "commands.txt").read_text().splitlines() for d in seed_dirs]
-    assert any(len(c) >= 2 and " -i " in c[-1] for c in commands), commands
+    # the killed run was continued from its checkpoint (a second sb3-span-train command, with -i)
+    commands = (seed_dirs[killed_seed] / "commands.txt").read_text().splitlines()
+    assert len(commands) == 2 and " -i " in commands[1] and " -i " not in commands[0], commands
     summary = (tmp_path / "out" / "results.md").read_text()
     assert "| sacd | 0 |" in summary and "| sacd | 1 |" in summary
 

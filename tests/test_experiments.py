@@ -155,7 +155,7 @@ def test_plot_experiment_names_bad_setups_and_empty_folders(tmp_path, capsys):
 
     with pytest.raises(SystemExit):
         plot.main(["--experiment", "exp2", "--setups", "decentralised"])
-    assert "unknown setups ['decentralised'] for exp2; allowed: sacd, sacd_demos, sacd_material, a2c_mask, ppo_mask" in capsys.readouterr().err
+    assert "unknown setups ['decentralised'] for exp2; allowed: sacd, sacd_demos, sacd_material, sacd_material_heavy, a2c_mask, ppo_mask" in capsys.readouterr().err
     assert plot.main(["--experiment", "exp1", "-f", str(tmp_path), "-o", str(tmp_path / "x.png")]) == 2
     assert "no training runs of" in capsys.readouterr().err
 
