@@ -28,6 +28,36 @@ def test_every_hyperparameter_file_has_every_env_id():
             assert {"n_timesteps", "policy"} <= set(entry), (algo, env_id)
 
 
+HYPERPARAM_ENTRIES = [(f.name, env_id) for f in sorted(ZOO.glob("*.yml"))
+                      for env_id in yaml.safe_load(f.read_text()) if env_id != "span_parallel_v0"]
+
+
+@pytest.mark.parametrize("file,env_id", HYPERPARAM_ENTRIES, ids=[f"{f}:{e}" for f, e in HYPERPARAM_ENTRIES])
+def test_every_hyperparameter_entry_builds_its_model(file, env_id):
+    """Every key is one the algorithm or rl-zoo takes, and the entry builds a model on its env (a misspelt key
+    would otherwise surface only when a run starts)."""
+    import gymnasium as gym
+
+    import rl_zoo3.exp_manager
+
+    from sb3_span.zoo.algos import algorithm_classes, register
+    from sb3_span.zoo.cli_checks import ZOO_KEYS, check_hyperparam_keys
+
+    register()
+    algo = "sacd" if "sacd" in file else file[: -len(".yml")]
+    cls = algorithm_classes()[algo]
+    entry = yaml.load((ZOO / file).read_text(), Loader=yaml.UnsafeLoader)[env_id]
+    check_hyperparam_keys(cls, entry, f"{file}:{env_id}")
+    kwargs = {k: v for k, v in entry.items() if k not in ZOO_KEYS or k == "policy"}
+    if isinstance(kwargs.get("policy_kwargs"), str):  # evaluated in rl-zoo's namespace, as rl-zoo does
+        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], vars(rl_zoo3.exp_manager))  # noqa: S307
+    if "buffer_size" in kwargs:
+        kwargs["buffer_size"] = 100  # the model is only built here: no GB-sized replay buffer
+    env = gym.make(env_id, **(entry.get("env_kwargs") or {}))
+    model = cls(env=env, **kwargs)
+    assert model.action_space == env.action_space
+
+
 def test_train_enjoy_plot_ppo_mask(tmp_path):
     out = run("sb3_span.zoo.train", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-n", 512, "--seed", 0, "-f", "logs",
               "--eval-freq", 256, "--eval-episodes", 2, "--save-freq", 256, "-params", "n_steps:64", "batch_size:64",
