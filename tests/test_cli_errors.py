@@ -119,6 +119,9 @@ CASES = [
     ("fabricate", ["{planned}", "--planner", "foo"], "planner 'foo' is not allowed"),
     ("fabricate", ["{planned}", "--size", "10"], "--size '10' is not allowed"),
     ("fabricate", ["{planned}", "--frame-every", "-1"], "--frame-every -1 is not allowed"),
+    ("fabricate", ["{planned}", "--density", "0"], "density = 0.0 is not allowed: it must be a positive density in kg/m^3"),
+    ("fabricate", ["{planned}", "--settle", "-1"], "settle_s = -1.0 is not allowed: it must be >= 0"),
+    ("fabricate", ["{planned}", "--speed", "0"], "joint_speed = 0.0 is not allowed: it must be > 0"),
 ]
 MAINS = {
     "train": "sb3_span.zoo.train", "enjoy": "sb3_span.zoo.enjoy", "check": "sb3_span.envs.stability",

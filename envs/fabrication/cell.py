@@ -57,8 +57,9 @@ class CellConfig:
     pick_y: float = 0.45
 
     def __post_init__(self) -> None:
-        for name in ("scale", "depth", "density"):
+        for name in ("scale", "depth"):
             check_scale(getattr(self, name), name)
+        check_scale(self.density, "density", "density in kg/m^3")
 
 
 @contextlib.contextmanager

@@ -138,11 +138,11 @@ def _parse_vertices(verts: Any, where: str) -> list[list[float]]:
     return out
 
 
-def check_scale(scale: float, name: str = "scale") -> float:
-    """Return ``scale`` as float, or raise when it is not a positive finite number (metres)."""
+def check_scale(scale: float, name: str = "scale", unit: str = "length in metres") -> float:
+    """Return ``scale`` as float, or raise when it is not a positive finite number (a ``unit``)."""
     value = _number(scale, name)
     if value <= 0:
-        raise ValueError(f"{name} = {value} is not allowed: it must be a positive length in metres")
+        raise ValueError(f"{name} = {value} is not allowed: it must be a positive {unit}")
     return value
 
 
