@@ -1,4 +1,7 @@
-"""Names shared by the environments: termination reasons and difficulty categories."""
+"""Names shared by the environments and the learners: observation keys, termination reasons, categories."""
+
+OBS_KEY = "observation"  #: key of the (C, rows, cols) lattice grid in a Dict observation
+MASK_KEY = "action_mask"  #: key of the int8 action mask in a Dict observation
 
 SUCCESS = "success"  #: an edge-contact chain links the bases and the structure stands with both arms released
 COLLAPSE = "collapse"  #: a release left a structure that the stability LP finds infeasible

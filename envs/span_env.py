@@ -11,7 +11,7 @@ from gymnasium import spaces
 from gymnasium.error import InvalidAction, ResetNeeded
 
 from sb3_span.envs.assembly import N_ARMS
-from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, MASK_KEY, OBS_KEY, SUCCESS, TRUNCATED
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.task import CHANNELS, SpanTask
 from sb3_span.envs.task_args import check_kwarg_names
@@ -64,8 +64,8 @@ class SpanningEnv(ReplayPickle, gym.Env):
         n = self.task.n_actions
         self.action_space = spaces.Discrete(n)
         self.observation_space = spaces.Dict({
-            "observation": spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8),
-            "action_mask": spaces.Box(0, 1, (n,), np.int8),
+            OBS_KEY: spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8),
+            MASK_KEY: spaces.Box(0, 1, (n,), np.int8),
         })
         self.observation_channels = CHANNELS
         self._mask = np.zeros(n, dtype=bool)
@@ -189,7 +189,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         self._mask[arm * n_sub:(arm + 1) * n_sub] = self.task.placement_mask()
 
     def _obs(self) -> dict[str, np.ndarray]:
-        return {"observation": self.task.observation(self.task.acting_arm), "action_mask": self._mask.astype(np.int8)}
+        return {OBS_KEY: self.task.observation(self.task.acting_arm), MASK_KEY: self._mask.astype(np.int8)}
 
     def _info(self, termination: str | None) -> dict[str, Any]:
         task = self.task

@@ -20,7 +20,8 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
 from sb3_span.envs.assembly import N_ARMS
-from sb3_span.envs.constants import CATEGORIES_EXP1, COLLISION, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.constants import (CATEGORIES_EXP1, COLLISION, DEAD_END, INVALID, MASK_KEY, OBS_KEY, SUCCESS,
+                                     TRUNCATED)
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1
 from sb3_span.envs.task import CHANNELS, SpanTask
@@ -54,7 +55,7 @@ class raw_env(ReplayPickle, ParallelEnv):  # noqa: N801  (PettingZoo's module co
         self.keep_holding = self.task.n_sub  # action number of "keep holding"
         n = self.task.n_sub + 1
         grid = spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8)
-        self._obs_space = {a: spaces.Dict({"observation": grid, "action_mask": spaces.Box(0, 1, (n,), np.int8)})
+        self._obs_space = {a: spaces.Dict({OBS_KEY: grid, MASK_KEY: spaces.Box(0, 1, (n,), np.int8)})
                            for a in AGENTS}
         self._act_space = {a: spaces.Discrete(n) for a in AGENTS}
         self.state_space = grid
@@ -167,7 +168,7 @@ class raw_env(ReplayPickle, ParallelEnv):  # noqa: N801  (PettingZoo's module co
         self._mask[-1] = 1  # keep holding (or wait, when holding nothing) is always allowed
 
     def _observations(self) -> dict[str, dict[str, np.ndarray]]:
-        return {a: {"observation": self.task.observation(i), "action_mask": self._mask.copy()}
+        return {a: {OBS_KEY: self.task.observation(i), MASK_KEY: self._mask.copy()}
                 for i, a in enumerate(AGENTS) if a in self.agents}
 
     def _info(self, termination: str | None) -> dict[str, Any]:

@@ -319,6 +319,25 @@ def test_evaluate_policy_masked():
     assert box_env.n_steps == 300 and box_env.n_invalid == 0
 
 
+def test_masked_action_is_a_legal_int_for_one_observation():
+    """The one helper for the predict-to-int idiom: the Dict observation's own mask, or the mask given."""
+    from sb3_contrib import MaskablePPO
+
+    from sb3_span.common.masking import masked_action
+
+    env = MaskedBanditEnv()
+    for model in (SACD("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[16]), seed=0),
+                  MaskablePPO("MultiInputPolicy", env, n_steps=16, batch_size=16, seed=0)):
+        for seed in range(20):
+            obs, _ = env.reset(seed=seed)
+            mask = obs["action_mask"].astype(bool)
+            action = masked_action(model, obs, deterministic=False)
+            assert type(action) is int and mask[action]
+            only = np.zeros_like(mask)
+            only[np.flatnonzero(mask)[-1]] = True  # a stricter mask given explicitly wins
+            assert masked_action(model, obs, only) == int(np.flatnonzero(mask)[-1])
+
+
 def test_logger_keys_and_tensorboard_name(tmp_path):
     env = MaskedBanditEnv()
     model = SACD("MultiInputPolicy", env, learning_starts=20, batch_size=16, seed=0, tensorboard_log=str(tmp_path))

@@ -6,6 +6,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from sb3_span.common.masking import masked_action
+
 
 def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: int | None = None,
                    deterministic: bool = True, frames: list | None = None) -> dict[str, Any]:
@@ -26,8 +28,7 @@ def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: 
                                  f"legal: {np.flatnonzero(mask)[:20].tolist()}...")
             action = first_action
         else:
-            action, _ = model.predict(obs, deterministic=deterministic, action_masks=mask)
-            action = int(np.asarray(action).reshape(-1)[0])
+            action = masked_action(model, obs, mask, deterministic=deterministic)
         obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         actions.append(action)

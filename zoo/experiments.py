@@ -229,20 +229,21 @@ def seed_command(exp_name: str, setup: str, seed: int, steps: int, save_freq: in
             "-n", str(steps), "--save-freq", str(save_freq), "-f", str(log_folder), "--jobs", "1", "--train-only"]
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGKILL when the parent dies (Linux prctl PR_SET_PDEATHSIG)."""
+    import ctypes
+    import signal
+
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)
+
+
 def run_logged(cmd: list[str], seed_dir: Path, cwd: str | None = None, die_with_parent: bool = False) -> int:
     """Run ``cmd`` with its output appended to ``<seed_dir>/train.log``; ``die_with_parent``: the command is
     killed when this process dies (Linux), so a killed cluster worker leaves no orphan training behind."""
     import subprocess
 
     seed_dir.mkdir(parents=True, exist_ok=True)
-    preexec = None
-    if die_with_parent and sys.platform.startswith("linux"):
-        import ctypes
-        import signal
-
-        def preexec() -> None:
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-
+    preexec = _die_with_parent if die_with_parent and sys.platform.startswith("linux") else None
     with open(seed_dir / "train.log", "a") as log:
         return subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=cwd, preexec_fn=preexec).returncode
 
@@ -339,6 +340,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
     """Greedy success per gap and category; with ``first_actions`` the Figure-14 test on ``exp.robust_gaps``."""
     import gymnasium as gym
 
+    from sb3_span.common.masking import masked_action
     from sb3_span.zoo.evaluation import greedy_episode
 
     env = gym.make(exp.env_id, **exp.env_kwargs)
@@ -357,7 +359,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
         for gap in exp.robust_gaps:
             obs, _ = env.reset(seed=0, options={"gap": gap})
             mask = env.unwrapped.action_masks()
-            greedy = int(np.asarray(model.predict(obs, deterministic=True, action_masks=mask)[0]).reshape(-1)[0])
+            greedy = masked_action(model, obs, mask)
             category = env.unwrapped.task.category(gap)
             for a in np.flatnonzero(mask):
                 if int(a) != greedy:

@@ -162,10 +162,10 @@ class _EpisodeMetrics:
 def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed: int, out: Path | None,
                render: bool) -> list[dict[str, Any]]:
     """Greedy episodes of a saved decentralised run (independent or shared); prints success per gap."""
-    import numpy as np
 
     from sb3_span.envs import span_parallel_v0
     from sb3_span.envs.assembly import Assembly
+    from sb3_span.common.masking import masked_action
     from sb3_span.envs.render import render_assembly, save_png
     from sb3_span.marl import IndependentLearners
     from sb3_span.zoo.algos import algorithm_classes
@@ -180,9 +180,7 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
 
         class _Shared:
             def predict(self, observations, deterministic=True):
-                return {a: int(np.asarray(model.predict(o, deterministic=deterministic,
-                                                        action_masks=o["action_mask"].astype(bool))[0]).reshape(-1)[0])
-                        for a, o in observations.items()}
+                return {a: masked_action(model, o, deterministic=deterministic) for a, o in observations.items()}
         policy = _Shared()
     lo, hi = env.task.gap_range
     rows = []

@@ -32,9 +32,8 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_span.common.buffers import MASK_INFO_KEY, NEXT_MASK_INFO_KEY
-from sb3_span.envs.constants import SUCCESS
+from sb3_span.envs.constants import MASK_KEY, SUCCESS
 
-MASK_KEY = "action_mask"
 
 
 def plan_actions(env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, time_limit: float = 60.0,

@@ -16,8 +16,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-#: Key of the lattice grid in the Dict observation.
-OBS_KEY = "observation"
+from sb3_span.envs.constants import OBS_KEY  # the grid's key in the Dict observation, defined with the envs
 
 
 def grid_space(observation_space: gym.Space) -> spaces.Box:

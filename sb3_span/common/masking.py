@@ -31,8 +31,8 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.type_aliases import PyTorchObs
 
-#: Key of the action mask in a Dict observation.
-MASK_KEY = "action_mask"
+from sb3_span.envs.constants import MASK_KEY  # the mask's key in a Dict observation, defined with the envs
+
 #: Logit given to invalid actions; finite (as sb3-contrib's ``HUGE_NEG``) so that 0 * logit stays 0, not NaN.
 HUGE_NEG = -1e8
 #: Accepted values of ``on_empty``.
@@ -192,3 +192,12 @@ def sample_valid_action(action_space: spaces.Discrete, mask: np.ndarray | None) 
     if not mask_int8.any():
         raise_empty_masks(th.ones(1, dtype=th.bool))
     return int(action_space.sample(mask=mask_int8))
+
+
+def masked_action(model, obs: Any, mask: np.ndarray | None = None, deterministic: bool = True) -> int:
+    """One action of ``model`` for one observation as a plain ``int``, masked by ``mask`` (default: the Dict
+    observation's ``"action_mask"``); for models whose ``predict`` takes ``action_masks`` (ours, MaskablePPO)."""
+    if mask is None:
+        mask = np.asarray(obs[MASK_KEY])
+    action, _ = model.predict(obs, deterministic=deterministic, action_masks=np.asarray(mask).astype(bool))
+    return int(np.asarray(action).reshape(-1)[0])

@@ -17,6 +17,9 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.logger import configure
 
+from sb3_span.common.masking import masked_action
+from sb3_span.envs.constants import MASK_KEY
+
 MANIFEST = "marl.json"
 
 
@@ -86,11 +89,10 @@ class IndependentLearners:
 
     def _act(self, agent: str, obs: dict[str, np.ndarray], rng: np.random.Generator) -> int:
         model = self.models[agent]
-        mask = obs["action_mask"].astype(bool)
+        mask = obs[MASK_KEY].astype(bool)
         if model.num_timesteps < model.learning_starts:  # warm-up: uniform over the legal actions only
             return int(rng.choice(np.flatnonzero(mask)))
-        action, _ = model.predict(obs, deterministic=False, action_masks=mask)
-        return int(np.asarray(action).reshape(-1)[0])
+        return masked_action(model, obs, mask, deterministic=False)
 
     def _store(self, agent, obs, next_obs, action, reward, terminated, truncated) -> None:
         model = self.models[agent]
@@ -138,8 +140,5 @@ class IndependentLearners:
 
     def predict(self, observations: dict[str, dict[str, np.ndarray]], deterministic: bool = True) -> dict[str, int]:
         """Masked actions of every live agent."""
-        out = {}
-        for agent, obs in observations.items():
-            action, _ = self.models[agent].predict(obs, deterministic=deterministic, action_masks=obs["action_mask"].astype(bool))
-            out[agent] = int(np.asarray(action).reshape(-1)[0])
-        return out
+        return {agent: masked_action(self.models[agent], obs, deterministic=deterministic)
+                for agent, obs in observations.items()}

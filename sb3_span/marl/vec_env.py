@@ -15,6 +15,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
+from sb3_span.envs.constants import MASK_KEY
+
 
 class PettingZooVecEnv(VecEnv):
     """``n_copies`` copies of a ParallelEnv, each agent one sub-env (sub-env i is agent i % n_agents).
@@ -46,7 +48,7 @@ class PettingZooVecEnv(VecEnv):
         obs, infos = self.venv.reset(seed=self._seed)
         self._seed = None
         self.reset_infos = self._tag([dict(i) for i in infos])
-        self._masks = obs["action_mask"].astype(bool)
+        self._masks = obs[MASK_KEY].astype(bool)
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -58,7 +60,7 @@ class PettingZooVecEnv(VecEnv):
         terms, truncs = np.asarray(terms, bool), np.asarray(truncs, bool)
         for i, info in enumerate(infos):
             info["TimeLimit.truncated"] = bool(truncs[i] and not terms[i])
-        self._masks = obs["action_mask"].astype(bool)
+        self._masks = obs[MASK_KEY].astype(bool)
         return obs, np.asarray(rewards, dtype=np.float32), terms | truncs, infos
 
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
