@@ -112,6 +112,8 @@ CASES = [
     ("experiment", ["exp1", "--seeds", "0", "0", "--report-only"], "--seeds 0 0 is not allowed"),
     ("experiment", ["exp1", "--jobs", "0"], "--jobs 0 is not allowed; allowed: an integer >= 1"),
     ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents nowhere: no index.json there"),
+    ("experiment", ["exp1", "--ray", "local", "--export-agents", "x"], "--ray trains: not with --report-only or --export-agents"),
+    ("experiment", ["exp1", "--ray", "local", "--report-only"], "--ray trains: not with --report-only or --export-agents"),
     # sb3-span-fabricate
     ("fabricate", ["missing.json"], "structure file 'missing.json' does not exist"),
     ("fabricate", ["{badjson_json}"], "is not valid JSON"),

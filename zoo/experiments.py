@@ -621,6 +621,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--fabricate builds the designs of the report: not with --train-only or --export-agents")
     if set(args.fabricate) - set(setups):
         p.error(f"--fabricate {' '.join(args.fabricate)}: only setups of this report ({', '.join(setups)})")
+    if args.ray is not None and (args.report_only or args.export_agents):
+        p.error("--ray trains: not with --report-only or --export-agents")
     if args.agents is not None and not args.report_only:
         p.error("--agents DIR reads shipped agents: it needs --report-only")
     if args.agents is not None and not (args.agents / "index.json").exists():
@@ -638,8 +640,6 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     if args.export_agents is not None:
         return _export(args.experiment, setups, args.seeds, log_folder, args.export_agents)
-    if args.ray is not None and (args.report_only or args.export_agents):
-        p.error("--ray trains: not with --report-only or --export-agents")
     if not args.report_only:
         if args.ray is not None:
             from sb3_span.zoo.cluster import train_on_ray
