@@ -9,7 +9,6 @@ or an action space that does not fit in memory: the mask and the action table gr
 from __future__ import annotations
 
 import inspect
-import math
 from typing import Any
 
 import numpy as np
@@ -66,10 +65,10 @@ def check_block_types(value: Any, known: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(value)
 
 
-def check_number(name: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} is not allowed; {name} must be a finite number")
-    return float(value)
+def _is_int_pair(value: Any) -> bool:
+    """A list or tuple of exactly two integers (numpy integers too; bools are not integers here)."""
+    return isinstance(value, (list, tuple)) and len(value) == 2 and all(
+        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in value)
 
 
 def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -> dict[str, tuple[int, int]]:
@@ -87,9 +86,7 @@ def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -
         raise ValueError(f"categories must be a non-empty dict name -> (lo, hi), got {categories!r}")
     out = {}
     for name, rng in categories.items():
-        ok = isinstance(rng, (list, tuple)) and len(rng) == 2 and all(
-            isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in rng)
-        if not ok:
+        if not _is_int_pair(rng):
             raise ValueError(f"category {name!r}: range {rng!r} must be (lo, hi) integers")
         lo, hi = int(rng[0]), int(rng[1])
         if not 1 <= lo <= hi <= max_gap(n_cols):
@@ -110,9 +107,7 @@ def check_gap_range(gap_range: Any, n_cols: int) -> tuple[int, int]:
     """``(lo, hi)`` integers with ``1 <= lo <= hi <=`` the widest gap ``n_cols`` columns hold."""
     from sb3_span.envs.assembly import max_gap
 
-    ok = isinstance(gap_range, (list, tuple)) and len(gap_range) == 2 and all(
-        isinstance(g, (int, np.integer)) and not isinstance(g, (bool, np.bool_)) for g in gap_range)
-    if not ok or not 1 <= gap_range[0] <= gap_range[1] <= max_gap(n_cols):
+    if not _is_int_pair(gap_range) or not 1 <= gap_range[0] <= gap_range[1] <= max_gap(n_cols):
         raise ValueError(f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "
                          f"allowed: (lo, hi) integers with 1 <= lo <= hi <= {max_gap(n_cols)}")
     return int(gap_range[0]), int(gap_range[1])

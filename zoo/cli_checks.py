@@ -56,15 +56,16 @@ def parse_store_dict(flag: str, items: list[str] | None) -> dict[str, Any]:
     return out
 
 
-def _positive_int(flag: str, text: str | None) -> None:
-    if text is None:
+def check_steps(flag: str, value: str | int | None) -> None:
+    """A number of training steps (``-n``): an integer >= 1, when given."""
+    if value is None:
         return
     try:
-        value = int(text)
+        steps = int(value)
     except ValueError:
-        raise UsageError(f"{flag} {text!r} must be an integer >= 1") from None
-    if value < 1:
-        raise UsageError(f"{flag} {value} must be an integer >= 1 (number of training steps)")
+        raise UsageError(f"{flag} {value!r} must be an integer >= 1") from None
+    if steps < 1:
+        raise UsageError(f"{flag} {steps} must be an integer >= 1 (number of training steps)")
 
 
 def check_env_id(env_id: str) -> None:
@@ -125,15 +126,20 @@ def check_model_file(path: str | Path, what: str = "-i") -> None:
         raise UsageError(f"{what} {str(path)!r} is a zip file but not a saved SB3 model (no 'data' entry)")
 
 
-def check_env_kwargs(env_id: str, kwargs: dict[str, Any], flag: str) -> None:
-    """Build the env once with ``kwargs``: the env's own checks name the bad value."""
+def make_env(env_id: str, kwargs: dict[str, Any], flag: str, **extra: Any):
+    """``gymnasium.make(env_id, **extra, **kwargs)``; the env's own checks of ``kwargs`` (named by ``flag``)
+    become a UsageError."""
     import gymnasium as gym
 
     try:
-        env = gym.make(env_id, **kwargs)
+        return gym.make(env_id, **extra, **kwargs)
     except (ValueError, TypeError, gym.error.Error) as exc:
         raise UsageError(f"{flag} for {env_id}: {exc}") from None
-    env.close()
+
+
+def check_env_kwargs(env_id: str, kwargs: dict[str, Any], flag: str) -> None:
+    """Build the env once with ``kwargs``: the env's own checks name the bad value."""
+    make_env(env_id, kwargs, flag).close()
 
 
 def check_train_argv(argv: list[str]) -> None:
@@ -144,7 +150,7 @@ def check_train_argv(argv: list[str]) -> None:
     if args.algo not in rl_zoo3.ALGOS:
         raise UsageError(f"--algo {args.algo!r} is unknown; allowed: {', '.join(sorted(rl_zoo3.ALGOS))}")
     check_env_id(args.env)
-    _positive_int("-n", args.n_timesteps)
+    check_steps("-n", args.n_timesteps)
     if args.trained_agent:
         check_model_file(args.trained_agent, "-i")
     algo_class = rl_zoo3.ALGOS[args.algo]

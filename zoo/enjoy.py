@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_env_kwargs, check_model_file, parse_store_dict
+from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_model_file, make_env, parse_store_dict
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -105,8 +105,7 @@ def run(args: argparse.Namespace) -> int:
     env_kwargs = {**saved_env_kwargs(Path(log_path), args.env), **args.env_kwargs}
     try:
         check_model_file(model_path, "model")
-        check_env_kwargs(args.env, env_kwargs, "--env-kwargs")
-        env = gym.make(args.env, render_mode=None if args.no_render else "rgb_array", **env_kwargs)
+        env = make_env(args.env, env_kwargs, "--env-kwargs", render_mode=None if args.no_render else "rgb_array")
         model = _load_model(algorithm_classes()[args.algo], model_path, args.device, env)
         gaps = _check_enjoy_args(args, env)
     except UsageError as exc:

@@ -38,6 +38,17 @@ def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: 
             return {**info, "return": total, "actions": actions}
 
 
+def replay_actions(env, gap: int, actions: Iterable[int]) -> dict[str, Any]:
+    """Play ``actions`` on ``gap`` from a reset, stopping where the episode ends; returns the last info (after
+    it, ``env.render()`` draws the structure they built)."""
+    _, info = env.reset(seed=0, options={"gap": gap})
+    for a in actions:
+        _, _, terminated, truncated, info = env.step(int(a))
+        if terminated or truncated:
+            break
+    return info
+
+
 def greedy_success_by_gap(model, env, gaps: Iterable[int], episodes_per_gap: int = 1) -> dict[int, float]:
     """Success rate of greedy masked episodes for each gap."""
     return {int(g): float(np.mean([greedy_episode(model, env, int(g), seed=k)["is_success"]

@@ -19,7 +19,6 @@ from typing import Any
 
 from rl_zoo3.exp_manager import ExperimentManager
 from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
-from stable_baselines3.common.callbacks import CheckpointCallback
 
 from sb3_span.zoo.resume import ResumableCheckpointCallback, checkpoint_replay_buffer
 
@@ -75,11 +74,6 @@ class SpanExperimentManager(ExperimentManager):
 
     interrupted = False
 
-    def create_callbacks(self) -> None:
-        super().create_callbacks()
-        self.callbacks = [ResumableCheckpointCallback(cb.save_freq, cb.save_path, cb.name_prefix, verbose=cb.verbose)
-                          if type(cb) is CheckpointCallback else cb for cb in self.callbacks]
-
     def hyperparameters_optimization(self) -> None:
         try:
             super().hyperparameters_optimization()
@@ -130,11 +124,13 @@ def _remove_model_less_run_folder(path: Path) -> None:
 
 
 def install() -> None:
-    """Make ``rl_zoo3.train`` use :class:`SpanExperimentManager` and the mask-aware evaluation callbacks
+    """Make ``rl_zoo3.train`` use :class:`SpanExperimentManager`, and its set-up the resumable checkpoints and
+    the mask-aware evaluation callbacks
     (name substitution in rl-zoo's modules, as its SBX guide does for algorithms; idempotent)."""
     import rl_zoo3.exp_manager
     import rl_zoo3.train
 
     rl_zoo3.train.ExperimentManager = SpanExperimentManager
+    rl_zoo3.exp_manager.CheckpointCallback = ResumableCheckpointCallback
     rl_zoo3.exp_manager.EvalCallback = MaskAwareEvalCallback
     rl_zoo3.exp_manager.TrialEvalCallback = MaskAwareTrialEvalCallback

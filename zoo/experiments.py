@@ -547,6 +547,8 @@ def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: 
     import gymnasium as gym
     import matplotlib.pyplot as plt
 
+    from sb3_span.zoo.evaluation import replay_actions
+
     env = gym.make(exp.env_id, render_mode="rgb_array", **exp.env_kwargs)
     gaps = sorted(designs)
     cols = min(5, len(gaps))
@@ -555,14 +557,8 @@ def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: 
     for ax in axes.flat:
         ax.axis("off")
     for ax, gap in zip(axes.flat, gaps):
-        env.reset(seed=0, options={"gap": gap})
-        frame = env.render()
-        for a in designs[gap]["actions"]:
-            _, _, terminated, truncated, _ = env.step(a)
-            frame = env.render()
-            if terminated or truncated:
-                break
-        ax.imshow(frame)
+        replay_actions(env, gap, designs[gap]["actions"])
+        ax.imshow(env.render())
         d = designs[gap]
         ax.set_title(f"gap {gap} ({exp_category(exp, gap)}): {'success' if d['success'] else d['termination']}, "
                      f"{d['blocks']} blocks", fontsize=7)

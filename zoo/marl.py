@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, parse_store_dict
+from sb3_span.zoo.cli_checks import check_hyperparam_keys, check_steps, parse_store_dict
 
 ENV_NAME = "span_parallel_v0"
 MODES = ("independent", "shared")
@@ -88,8 +88,7 @@ def train_marl(mode: str, argv: list[str]) -> int:
         print(f"sb3-span-train: error: --algo {args.algo!r} with --marl {mode}; allowed: {allowed}", file=sys.stderr)
         return 2
     try:
-        if args.n_timesteps is not None and args.n_timesteps < 1:
-            raise UsageError(f"-n {args.n_timesteps} must be an integer >= 1 (number of training steps)")
+        check_steps("-n", args.n_timesteps)
         args.hyperparams = parse_store_dict("-params", args.hyperparams)
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
         hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
@@ -162,10 +161,9 @@ class _EpisodeMetrics:
 def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed: int, out: Path | None,
                render: bool) -> list[dict[str, Any]]:
     """Greedy episodes of a saved decentralised run (independent or shared); prints success per gap."""
-
+    from sb3_span.common.masking import masked_action
     from sb3_span.envs import span_parallel_v0
     from sb3_span.envs.assembly import Assembly
-    from sb3_span.common.masking import masked_action
     from sb3_span.envs.render import render_assembly, save_png
     from sb3_span.marl import IndependentLearners
     from sb3_span.zoo.algos import algorithm_classes

@@ -102,13 +102,10 @@ def design_structure(env_id: str, env_kwargs: dict[str, Any], gap: int, actions:
 
     import sb3_span  # noqa: F401
 
+    from sb3_span.zoo.evaluation import replay_actions
+
     env = gym.make(env_id, **env_kwargs)
-    env.reset(seed=0, options={"gap": gap})
-    info: dict[str, Any] = {}
-    for a in actions:
-        _, _, terminated, truncated, info = env.step(int(a))
-        if terminated or truncated:
-            break
+    info = replay_actions(env, gap, actions)
     env.close()
     return info["final_structure"]
 
@@ -158,17 +155,6 @@ def fabrication_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _final_frame(env, gap: int, actions: list[int]):
-    env.reset(seed=0, options={"gap": gap})
-    frame = env.render()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(int(a))
-        frame = env.render()
-        if terminated or truncated:
-            break
-    return frame
-
-
 def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], path: Path,
                             title: str, pairs_per_row: int = 3) -> None:
     """Every gap's greedy design next to the planner's fewest-block design, in one picture."""
@@ -179,6 +165,7 @@ def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: di
     import matplotlib.pyplot as plt
 
     import sb3_span  # noqa: F401
+    from sb3_span.zoo.evaluation import replay_actions
 
     plans = planner_designs(env_id)
     gaps = sorted(g for g in designs if g in plans)
@@ -191,11 +178,13 @@ def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: di
         r, c = divmod(k, pairs_per_row)
         d = designs[gap]
         ax = axes[r][2 * c]
-        ax.imshow(_final_frame(env, gap, d["actions"]))
+        replay_actions(env, gap, d["actions"])
+        ax.imshow(env.render())
         outcome = f"{d['blocks']} blocks" if d["success"] else f"{d['termination']}"
         ax.set_title(f"gap {gap}, agent: {outcome}", fontsize=7)
         ax = axes[r][2 * c + 1]
-        ax.imshow(_final_frame(env, gap, plans[gap]["actions"]))
+        replay_actions(env, gap, plans[gap]["actions"])
+        ax.imshow(env.render())
         ax.set_title(f"gap {gap}, planner: {plans[gap]['n_blocks']} blocks", fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()

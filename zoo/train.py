@@ -44,9 +44,8 @@ def main(argv: list[str] | None = None) -> int:
 
         return train_marl(marl, argv)
     from sb3_span.zoo.algos import register
-
-    from sb3_span.zoo.exp_manager import TrainingInterrupted
     from sb3_span.zoo.cli_checks import check_train_argv
+    from sb3_span.zoo.exp_manager import TrainingInterrupted
 
     register()
     import rl_zoo3.train

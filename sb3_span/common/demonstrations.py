@@ -35,7 +35,6 @@ from sb3_span.common.buffers import MASK_INFO_KEY, NEXT_MASK_INFO_KEY
 from sb3_span.envs.constants import MASK_KEY, SUCCESS
 
 
-
 def plan_actions(env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, time_limit: float = 60.0,
                  plans: str | Path | dict | None = None) -> dict[int, list[int]]:
     """Action sequence of the planner's design for every gap that has one.

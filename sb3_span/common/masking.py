@@ -197,7 +197,6 @@ def sample_valid_action(action_space: spaces.Discrete, mask: np.ndarray | None) 
 def masked_action(model, obs: Any, mask: np.ndarray | None = None, deterministic: bool = True) -> int:
     """One action of ``model`` for one observation as a plain ``int``, masked by ``mask`` (default: the Dict
     observation's ``"action_mask"``); for models whose ``predict`` takes ``action_masks`` (ours, MaskablePPO)."""
-    if mask is None:
-        mask = np.asarray(obs[MASK_KEY])
-    action, _ = model.predict(obs, deterministic=deterministic, action_masks=np.asarray(mask).astype(bool))
+    mask = obs[MASK_KEY] if mask is None else mask
+    action, _ = model.predict(obs, deterministic=deterministic, action_masks=np.asarray(mask, dtype=bool))
     return int(np.asarray(action).reshape(-1)[0])
