@@ -45,6 +45,8 @@ BAD_KWARGS = [
     ("rewards", {"bonus": 1.0}, "unknown reward weights ['bonus']; allowed:"),
     ("rewards", "material", "rewards must be a dict of weights, got 'material'"),
     ("rewards", {"success": "5"}, "reward weight success='5' must be a finite number"),
+    ("rewards", {"closer_per_width": float("nan")}, "reward weight closer_per_width=nan must be a finite number"),
+    ("rewards", {"success_per_block": True}, "reward weight success_per_block=True must be a finite number"),
     ("categories", {"x": (50, 60)}, "category 'x': range (50, 60) must satisfy 1 <= lo <= hi <="),
     ("categories", {"x": (1.5, 2)}, "category 'x': range (1.5, 2) must be (lo, hi) integers"),
     ("categories", [(1, 2)], "categories must be a non-empty dict"),

@@ -114,6 +114,9 @@ CASES = [
     ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents nowhere: no index.json there"),
     ("experiment", ["exp1", "--ray", "local", "--export-agents", "x"], "--ray trains: not with --report-only or --export-agents"),
     ("experiment", ["exp1", "--ray", "local", "--report-only"], "--ray trains: not with --report-only or --export-agents"),
+    ("experiment", ["exp1", "--fabricate", "sacd", "--train-only"], "--fabricate builds the designs of the report"),
+    ("experiment", ["exp2", "--setups", "sacd", "--fabricate", "sacd_demos", "--report-only"],
+     "--fabricate sacd_demos: only setups of this report (sacd)"),
     # sb3-span-fabricate
     ("fabricate", ["missing.json"], "structure file 'missing.json' does not exist"),
     ("fabricate", ["{badjson_json}"], "is not valid JSON"),
