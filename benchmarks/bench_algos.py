@@ -36,7 +36,8 @@ import ast
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -65,7 +66,7 @@ def zoo_entry(env_id: str, path: Path = HYPERPARAMS) -> dict[str, Any]:
     entry = dict(entries[env_id])
     kwargs = {k: v for k, v in entry.items() if k not in ZOO_ONLY}
     if isinstance(kwargs.get("policy_kwargs"), str):
-        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], NAMESPACE)  # noqa: S307  (our own YAML)
+        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], NAMESPACE)
     return kwargs
 
 
@@ -139,8 +140,10 @@ def bench_grad(args: argparse.Namespace) -> None:
     easy = gym.make("Span-Easy-v0")
     print(f"\nSpan-Easy-v0 observations {easy.observation_space['observation'].shape}, {easy.action_space.n} actions, "
           f"batch 64, {args.threads[0]} thread(s):")
-    for name, policy_kwargs in (("zoo Span-Easy-v0 (32 ch x 2 conv, fc 128, [128, 128])", zoo_entry("Span-Easy-v0")["policy_kwargs"]),
-                                ("8 ch x 1 conv, fc 64, [64]", GRAD_CONFIGS["8 ch x 1 conv, fc 64, [64]"])):
+    for name, policy_kwargs in (
+        ("zoo Span-Easy-v0 (32 ch x 2 conv, fc 128, [128, 128])", zoo_entry("Span-Easy-v0")["policy_kwargs"]),
+        ("8 ch x 1 conv, fc 64, [64]", GRAD_CONFIGS["8 ch x 1 conv, fc 64, [64]"]),
+    ):
         rate, n_params = grad_rate(easy, policy_kwargs, 64, args.threads[0], args.fill, args.min_seconds)
         print(f"{name:55s} {n_params:9d} {rate:9.2f} grad steps/s", flush=True)
     th.set_num_threads(args.threads[0])
@@ -182,7 +185,7 @@ def bench_extractors(args: argparse.Namespace) -> None:
         n_params = sum(p.numel() for p in extractor.parameters())
         print(f"{name:45s} {n_params:9d} params  {times[name] * 1e3:9.1f} ms", flush=True)
     names = [name for name, _ in configs]
-    for cnn, graph in zip(names[0::2], names[1::2]):
+    for cnn, graph in zip(names[0::2], names[1::2], strict=True):
         print(f"graph / CNN time: {times[graph] / times[cnn]:5.2f}  ({graph} vs {cnn})")
 
 
@@ -241,7 +244,7 @@ def parse_overrides(pairs: list[str]) -> dict[str, Any]:
             out[key] = ast.literal_eval(value)
         except (ValueError, SyntaxError):
             try:
-                out[key] = eval(value, NAMESPACE)  # noqa: S307  (a benchmark's command line)
+                out[key] = eval(value, NAMESPACE)
             except (NameError, SyntaxError):
                 out[key] = value  # a plain string such as auto_0.1
     return out

@@ -33,9 +33,11 @@ def bench(env_id: str, gaps: list[int], time_limit: float) -> list[dict]:
     for gap in gaps:
         r = planner.plan(gap)
         rows.append({"env": env_id, "gap": gap, "blocks": r.n_blocks if r.found else "-",
-                     "proven": "yes" if r.proven else f"no ({r.stop_reason})", "lower bound": r.lower_bound, "nodes": r.nodes,
+                     "proven": "yes" if r.proven else f"no ({r.stop_reason})", "lower bound": r.lower_bound,
+                     "nodes": r.nodes,
                      "LPs": r.lp_calls, "first s": "-" if r.first_design_s is None else f"{r.first_design_s:.2f}",
-                     "total s": f"{r.wall_s:.2f}", "CPU s": f"{r.cpu_s:.2f}", "nodes/s": f"{r.nodes / max(r.wall_s, 1e-9):.0f}",
+                     "total s": f"{r.wall_s:.2f}", "CPU s": f"{r.cpu_s:.2f}",
+                     "nodes/s": f"{r.nodes / max(r.wall_s, 1e-9):.0f}",
                      "LPs/s": f"{r.lp_calls / max(r.wall_s, 1e-9):.0f}"})
         print("  ".join(f"{k}={v}" for k, v in rows[-1].items()), flush=True)
     return rows

@@ -23,10 +23,10 @@ import torch as th
 from stable_baselines3.common.logger import Logger
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the toy envs live with the tests
-from toy_envs import MaskedCorridorEnv  # noqa: E402
+from toy_envs import MaskedCorridorEnv
 
-from sb3_span import SACD  # noqa: E402
-from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN  # noqa: E402
+from sb3_span import SACD
+from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN
 
 EXTRACTORS: dict[str, dict[str, Any]] = {
     "mlp": {},

@@ -91,7 +91,8 @@ def grow(seed: int, target: int, rec: dict[str, list]) -> None:
         ta = time.perf_counter() - t0
         sc, tc = bare_highs_check(asm.model._h.getLp())
         if not (sa == sc == stable):
-            raise AssertionError(f"verdicts differ at {asm.structure.n_blocks} blocks: linprog {sa}, highs {sc}, incremental {stable}")
+            raise AssertionError(f"verdicts differ at {asm.structure.n_blocks} blocks: "
+                                 f"linprog {sa}, highs {sc}, incremental {stable}")
         rec["n"].append(asm.structure.n_blocks)
         rec["a"].append(ta)
         rec["b"].append(tb)

@@ -139,7 +139,7 @@ class Assembly:
     def _full_distance(self, comp: np.ndarray) -> float:
         if comp[0] == comp[1]:
             return 0.0
-        pts = [[], []]
+        pts: list[list[np.ndarray]] = [[], []]
         for i, piece in enumerate(self.structure.pieces):
             for side, root in enumerate((comp[0], comp[1])):
                 if comp[i] == root:
@@ -164,7 +164,7 @@ class Assembly:
                 "blocks": blocks}
 
     @classmethod
-    def from_export(cls, data: dict[str, Any]) -> "Assembly":
+    def from_export(cls, data: dict[str, Any]) -> Assembly:
         """Rebuild a lattice assembly from :meth:`export` output (needs the lattice keys)."""
         try:
             n_cols, n_rows = data["grid"]
@@ -183,7 +183,7 @@ class Assembly:
 
 
 @functools.lru_cache(maxsize=128)
-def _ground_triangles(layout: str, n_cols: int, n_rows: int, gap: int) -> tuple[tuple[tuple[float, float], ...], ...]:
+def _ground_triangles(layout: str, n_cols: int, n_rows: int, gap: int) -> tuple[tuple[tuple[float, ...], ...], ...]:
     """Rounded real vertices of every ground cell of a layout, built as :class:`Assembly` builds its bases."""
     structure = Structure(n_cols, n_rows)
     for x0, width in base_widths(layout, n_cols, gap):

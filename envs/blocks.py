@@ -9,7 +9,7 @@ up triangles to up triangles, so a placement is pure integer arithmetic.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cached_property, cache
 
 import numpy as np
 
@@ -149,7 +149,7 @@ def boundary_of(cells) -> list[tuple[int, int]]:
     return loop
 
 
-@lru_cache(maxsize=None)
+@cache
 def block_shape(name: str) -> BlockShape:
     """The block shape called ``name`` (one of :data:`BLOCK_TYPES`)."""
     if name == "hexagon":
@@ -160,7 +160,7 @@ def block_shape(name: str) -> BlockShape:
     raise ValueError(f"unknown block type {name!r}; allowed: {', '.join(BLOCK_TYPES)}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def ground_shape(n_triangles: int) -> BlockShape:
     """A ground base of ``n_triangles`` down triangles on row 0 starting at x = 0 (flat top at y = 0)."""
     if n_triangles < 1:

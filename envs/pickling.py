@@ -9,7 +9,10 @@ original (same structure, holds, mask, step count and random generator).
 from __future__ import annotations
 
 import copy
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from sb3_span.envs.task import SpanTask
 
 
 class ReplayPickle:
@@ -21,6 +24,12 @@ class ReplayPickle:
 
     _init_kwargs: dict[str, Any]
     _replay: dict[str, Any] | None
+    task: SpanTask  # set by the env's ``__init__``
+
+    if TYPE_CHECKING:  # provided by the env this is mixed into
+        def __init__(self, **kwargs: Any) -> None: ...
+        def _start(self, gap: int) -> None: ...
+        def step(self, action: Any) -> Any: ...
 
     def _remember_init(self, **kwargs: Any) -> None:
         self._init_kwargs = kwargs
@@ -41,7 +50,7 @@ class ReplayPickle:
                 "training_gaps": self.task.training_gaps, "rng": copy.deepcopy(getattr(self, self._rng_name(), None))}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(**state["init"])
+        type(self).__init__(self, **state["init"])
         if state["training_gaps"] is not None:
             self.task.set_training_gaps(state["training_gaps"])
         replay = state["replay"]

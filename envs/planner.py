@@ -107,15 +107,18 @@ class _Relaxation:
         self.shift = 8  # offsets of on-grid placements lie in [-shift, n + shift)
         n_types = len(task.shapes)
         self.pid = np.full((n_types, nc + 2 * self.shift, nr + 2 * self.shift), -1, dtype=np.int64)
-        types, offs = [], []
+        types: list[int] = []
+        offs: list[tuple[int, int]] = []
         for t, shape in enumerate(task.shapes):
             c = shape.cell_array
+            ox: np.ndarray
+            oy: np.ndarray
             ox, oy = np.meshgrid(np.arange(-c[:, 0].min(), nc - c[:, 0].max()),
                                  np.arange(-c[:, 1].min(), nr - c[:, 1].max()), indexing="ij")
             ox, oy = ox.ravel(), oy.ravel()
             cells = c[None] + np.stack([ox, oy, np.zeros_like(ox)], -1)[:, None]
             free = (s.occ[cells[..., 0], cells[..., 1], cells[..., 2]] < 0).all(-1)  # off the grounds
-            for x, y in zip(ox[free], oy[free]):
+            for x, y in zip(ox[free], oy[free], strict=True):
                 self.pid[t, x + self.shift, y + self.shift] = len(types)
                 types.append(t)
                 offs.append((int(x), int(y)))
@@ -158,7 +161,8 @@ class _Relaxation:
             idx = np.flatnonzero(self.types == t)
             if not len(idx):
                 continue
-            nbc = shape.outer_sides[0][None] + np.concatenate([self.offsets[idx], np.zeros((len(idx), 1), np.int64)], 1)[:, None]
+            nbc = (shape.outer_sides[0][None]
+                   + np.concatenate([self.offsets[idx], np.zeros((len(idx), 1), np.int64)], 1)[:, None])
             inside = (nbc[..., 0] >= 0) & (nbc[..., 0] < nc) & (nbc[..., 1] >= 0) & (nbc[..., 1] < nr)
             other = np.full(inside.shape, -1, dtype=np.int64)
             other[inside] = s.occ[nbc[..., 0][inside], nbc[..., 1][inside], nbc[..., 2][inside]]
@@ -245,10 +249,11 @@ class Planner:
         self._geo: dict[int, tuple] = {}
         self._solutions: list[list[int]] = []
         root = self._root_bound(limit)
-        bound = result.lower_bound = root if root < _UNREACHABLE else limit + 1
+        start_bound = root if root < _UNREACHABLE else limit + 1
+        bound = result.lower_bound = start_bound
         self._install_cache()
         try:
-            for bound in range(bound, limit + 1):
+            for bound in range(start_bound, limit + 1):
                 self._seen: dict[tuple, int] = {}
                 self._search(bound, [], None)
                 if self._solutions:
@@ -274,6 +279,7 @@ class Planner:
         relax, task = self.relax, self.task
         if task.support == "last":
             start = 1 if task.start == "right" else 0
+            assert self._target is not None  # set by plan() when support == "last"
             d = self._target[relax.touch_base[start]]
         else:
             d = relax.bfs(relax.touch_base[0], limit + 1)[relax.touch_base[1]]
@@ -326,6 +332,7 @@ class Planner:
         pids, first = np.unique(pids, return_index=True)  # same block at the same place: one child
         subs = subs[first]
         if task.support == "last":
+            assert self._target is not None  # set by plan() when support == "last"
             rem = self._target[pids]
         else:
             info = self._any_bounds(budget)

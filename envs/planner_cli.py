@@ -112,7 +112,8 @@ def table(rows, env_id: str, command: str, pictures: bool = False) -> str:
     """Markdown table of planner results (the ``table.md`` that ``--out`` writes)."""
     lines = ["---", "orphan: true", "---", "", f"# Fewest-block designs: `{env_id}`", "", "Written by:", "",
              "```console", f"$ {command}", "```", "",
-             "| gap | min blocks | proven | no design below | margin λ* | min step margin | nodes | LP calls | wall s | CPU s |"
+             "| gap | min blocks | proven | no design below | margin λ* | min step margin "
+             "| nodes | LP calls | wall s | CPU s |"
              + (" design |" if pictures else ""),
              "|---|---|---|---|---|---|---|---|---|---|" + ("---|" if pictures else "")]
     for r in rows:
@@ -134,7 +135,7 @@ def _picture(r, env_id: str, path: Path, dpi: int) -> None:
 def crop(rgb: np.ndarray, margin: int = 8) -> np.ndarray:
     """Cut the empty grid around a picture: the bounding box of the dark pixels, and the widest empty band
     of rows (between the title and the structure on a tall grid)."""
-    ink = (rgb < 200).any(axis=2)  # grid lines are light; blocks, grounds and text are dark
+    ink = np.any(rgb < 200, axis=2)  # grid lines are light; blocks, grounds and text are dark
     rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
     if not len(rows):
         return rgb

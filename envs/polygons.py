@@ -60,12 +60,14 @@ def _segments_cross(p, q, r, s) -> bool:
         return 0 if abs(v) < 1e-12 else (1 if v > 0 else -1)
 
     def on_seg(a, b, c):
-        return min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12 and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12
+        return (min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12
+                and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12)
 
     o1, o2, o3, o4 = orient(p, q, r), orient(p, q, s), orient(r, s, p), orient(r, s, q)
     if o1 != o2 and o3 != o4:
         return True
-    return (o1 == 0 and on_seg(p, q, r)) or (o2 == 0 and on_seg(p, q, s)) or (o3 == 0 and on_seg(r, s, p)) or (o4 == 0 and on_seg(r, s, q))
+    return ((o1 == 0 and on_seg(p, q, r)) or (o2 == 0 and on_seg(p, q, s))
+            or (o3 == 0 and on_seg(r, s, p)) or (o4 == 0 and on_seg(r, s, q)))
 
 
 def parse_polygon(raw: Any, where: str) -> np.ndarray:
@@ -102,7 +104,8 @@ def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
         raise ValueError(f"a structure must be a JSON object with a 'blocks' list, got {type(data).__name__}")
     unknown = set(data) - set(DEFAULTS) - {"blocks", "grid", "gap", "layout"}
     if unknown:
-        raise ValueError(f"unknown structure keys {sorted(unknown)}; allowed: {sorted(DEFAULTS) + ['blocks', 'gap', 'grid', 'layout']}")
+        raise ValueError(f"unknown structure keys {sorted(unknown)}; "
+                         f"allowed: {[*sorted(DEFAULTS), 'blocks', 'gap', 'grid', 'layout']}")
     params = {k: data.get(k, v) for k, v in DEFAULTS.items()}
     validate_params(**params)
     blocks = data.get("blocks")
@@ -131,7 +134,7 @@ def _check_no_overlap(polys: list[Polygon]) -> None:
 
     shapes = [Shape(p.vertices) for p in polys]
     tree = STRtree(shapes)
-    for i, j in zip(*tree.query(shapes, predicate="intersects")):
+    for i, j in zip(*tree.query(shapes, predicate="intersects"), strict=True):
         if i < j:
             area = shapes[i].intersection(shapes[j]).area
             if area > 1e-9 * min(shapes[i].area, shapes[j].area):
@@ -159,7 +162,7 @@ def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, n
     collinear = (np.abs(cross_s) < _TOL * scale) & (np.abs(cross_e) < _TOL * scale)
     earlier = own[:, None] < own[None, :]
     out = []
-    for a, b in zip(*np.nonzero(opposite & collinear & earlier)):
+    for a, b in zip(*np.nonzero(opposite & collinear & earlier), strict=True):
         ts = float(rel_s[a, b] @ u[a])
         te = float(rel_e[a, b] @ u[a])
         lo, hi = max(0.0, min(ts, te)), min(length[a], max(ts, te))
@@ -171,12 +174,14 @@ def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, n
 
 
 def build_model(params: dict[str, float], polys: list[Polygon]) -> tuple[StabilityModel, list[int]]:
-    """A :class:`~sb3_span.envs.stability.StabilityModel` of the polygons with holds applied, and the model index of each polygon.
+    """A :class:`~sb3_span.envs.stability.StabilityModel` of the polygons with holds applied, and the model index of
+    each polygon.
 
     Grounds enter the model first, so every contact has a free block as its newer piece whatever the
     order of the JSON list.
     """
-    order = [i for i, p in enumerate(polys) if p.support == "ground"] + [i for i, p in enumerate(polys) if p.support != "ground"]
+    order = ([i for i, p in enumerate(polys) if p.support == "ground"]
+             + [i for i, p in enumerate(polys) if p.support != "ground"])
     rank = {j: r for r, j in enumerate(order)}
     by_newer: dict[int, list] = {}
     for i, j, p0, p1, n in polygon_contacts(polys):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -15,6 +15,9 @@ from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, MASK_KEY, OBS_K
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.task import CHANNELS, SpanTask
 from sb3_span.envs.task_args import check_kwarg_names
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 INVALID_ACTION_MODES = ("penalize", "raise")
 MARGIN_MODES = ("final", "always", "never")
@@ -43,7 +46,8 @@ class SpanningEnv(ReplayPickle, gym.Env):
         :class:`~sb3_span.envs.task.SpanTask`
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 2}  # noqa: RUF012  (gymnasium.Env declares it)
+    action_space: spaces.Discrete
 
     def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", compute_margin: str = "final",
                  **task_kwargs: Any) -> None:
@@ -60,7 +64,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         if compute_margin not in MARGIN_MODES:
             raise ValueError(f"compute_margin={compute_margin!r} is not allowed; allowed: {MARGIN_MODES}")
         self.compute_margin = compute_margin
-        self.action_shape = (N_ARMS,) + self.task.sub_shape
+        self.action_shape = (N_ARMS, *self.task.sub_shape)
         n = self.task.n_actions
         self.action_space = spaces.Discrete(n)
         self.observation_space = spaces.Dict({
@@ -69,7 +73,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         })
         self.observation_channels = CHANNELS
         self._mask = np.zeros(n, dtype=bool)
-        self._window = None
+        self._window: Figure | None = None
         self._episode_over = True  # no episode before the first reset
 
     # ------------------------------------------------------------------ API

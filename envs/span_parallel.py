@@ -10,7 +10,7 @@ the episode ends). The team reward is shared.
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import logger as gym_logger
@@ -30,7 +30,7 @@ from sb3_span.envs.task_args import check_kwarg_names
 AGENTS = tuple(f"arm_{i}" for i in range(N_ARMS))
 
 
-class raw_env(ReplayPickle, ParallelEnv):  # noqa: N801  (PettingZoo's module convention)
+class raw_env(ReplayPickle, ParallelEnv):
     """Two arms, one agent each, acting simultaneously.
 
     :param render_mode: None or "rgb_array"
@@ -39,7 +39,9 @@ class raw_env(ReplayPickle, ParallelEnv):  # noqa: N801  (PettingZoo's module co
         support, centred bases on 15 columns, gaps 1-7)
     """
 
-    metadata = {"name": "span_parallel_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2}
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "span_parallel_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2,
+    }
 
     def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", **task_kwargs: Any) -> None:
         self._remember_init(render_mode=render_mode, invalid_action=invalid_action, **task_kwargs)
@@ -62,11 +64,11 @@ class raw_env(ReplayPickle, ParallelEnv):  # noqa: N801  (PettingZoo's module co
         self._mask = np.zeros(n, dtype=np.int8)
         self.np_random = np.random.default_rng()
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019  (PettingZoo requires the identical object every call)
+    @functools.cache  # noqa: B019  (PettingZoo requires the identical object every call)
     def observation_space(self, agent: str) -> spaces.Space:
         return self._obs_space[agent]
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
+    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.Space:
         return self._act_space[agent]
 

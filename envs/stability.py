@@ -67,7 +67,8 @@ def validate_params(mu: float, kernel: float, robot_force: float, robot_torque: 
         ("robot_torque", robot_torque, lambda v: v >= 0, "a finite number >= 0"),
     )
     for name, value, ok, allowed in checks:
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value) or not ok(value):
+        if (isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value)
+                or not ok(value)):
             raise ValueError(f"{name}={value!r} is not allowed; {name} must be {allowed}")
 
 
@@ -198,7 +199,9 @@ class StabilityModel:
         mu, half_k = self.mu, 0.5 * self.kernel
         cx, cy = float(c[0]), float(c[1])
         own = self._row_of[idx]
-        starts, index, value, points, forces, older = [], [], [], [], [], []
+        index: list[int] = []
+        value: list[float] = []
+        starts, points, forces, older = [], [], [], []
         for other, p0, p1, n in contacts:
             if not 0 <= other < idx:
                 raise ValueError(f"contact with piece {other!r}: only earlier pieces 0..{idx - 1} can support block {idx}")
@@ -295,7 +298,12 @@ class StabilityModel:
         if self.last_verdict is None or self.last_verdict.stable is not True or self._n_rows == 0:
             raise ValueError("hold_forces() needs a preceding check() that found the structure stable")
         x = np.asarray(self._h.getSolution().col_value)
-        return {p: x[self._group[p].hold_start:self._group[p].hold_start + 3].copy() for p in sorted(self._held)}
+        out = {}
+        for p in sorted(self._held):
+            g = self._group[p]
+            assert g is not None  # hold() accepts only free blocks, which have a column group
+            out[p] = x[g.hold_start:g.hold_start + 3].copy()
+        return out
 
     def margin(self) -> float | None:
         """Maximum horizontal load factor lambda* (body load lambda * weight, worst direction).
@@ -333,7 +341,7 @@ class StabilityModel:
         """
         if self.check().stable is not False:
             return {}
-        _, has_ray, ray = self._h.getDualRay()
+        _, has_ray, ray = self._h.getDualRay()  # type: ignore[attr-defined]  # missing from highspy's stubs
         if not has_ray:  # pragma: no cover - HiGHS gives a ray for infeasible LPs solved by simplex
             raise RuntimeError("HiGHS returned no dual ray for the infeasible stability LP")
         # Farkas: y^T A <= 0, y^T b > 0. With v = -y the weights do positive work and no contact column
@@ -373,7 +381,8 @@ def check_linprog(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.nda
 
     if a.shape[0] == 0:
         return Verdict("stable")
-    bounds = list(zip(lower, np.where(np.isinf(upper), None, upper)))
+    # None (no bound) as an object element: numpy's stubs accept no None here
+    bounds = list(zip(lower, np.where(np.isinf(upper), None, upper), strict=False))  # type: ignore[call-overload]
     res = linprog(np.zeros(a.shape[1]), A_eq=a, b_eq=b, bounds=bounds, method="highs")
     return Verdict({0: "stable", 2: "unstable"}.get(res.status, f"linprog status {res.status}: {res.message}"))
 

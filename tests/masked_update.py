@@ -1,6 +1,6 @@
 """Shared check of the SACD and MaskableA2C tests: one real update leaves masked logits exactly untouched."""
 
-from typing import Callable
+from collections.abc import Callable
 
 import torch as th
 from torch import nn

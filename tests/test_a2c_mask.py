@@ -148,13 +148,15 @@ def rollout_batch(
 
 
 @pytest.mark.parametrize("route", ["obs", "explicit", "both"])
-@pytest.mark.parametrize("algo, kwargs", [(MaskableA2C, dict(ent_coef=0.01, use_rms_prop=False)), (MaskableA2C, dict(ent_coef=0.01)),
+@pytest.mark.parametrize("algo, kwargs", [(MaskableA2C, dict(ent_coef=0.01, use_rms_prop=False)),
+                                          (MaskableA2C, dict(ent_coef=0.01)),
                                           (MaskablePPO, dict(n_steps=64, batch_size=40, n_epochs=1, ent_coef=0.01))],
                          ids=["a2c_adam", "a2c_rmsprop", "ppo"])
 def test_masked_logits_get_zero_probability_and_zero_gradient(algo, kwargs, route):
     # sb3-contrib masks after normalising the logits, which leaves ~1e-9 gradients on masked logits (Adam
     # turns them into real steps); this package's policies must give exact zeros
-    model = algo(MultiInputPolicy, MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu", **kwargs)
+    model = algo(MultiInputPolicy, MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu",
+                 **kwargs)
     model.set_logger(configure(None, []))
     data, valid = rollout_batch(route=route)
     with th.no_grad():
@@ -200,7 +202,7 @@ def test_missing_masks_raise_where_masking_is_promised():
     model = MaskableA2C("MultiInputPolicy", MaskedBanditEnv(n_actions=6), seed=0, device="cpu")
     grid = np.zeros((2, 2, 2), dtype=np.uint8)
     for action_masks in (None, np.ones(6, dtype=bool)):
-        with pytest.raises(ValueError, match="observation space has an 'action_mask' key.*has none"):
+        with pytest.raises(ValueError, match=r"observation space has an 'action_mask' key.*has none"):
             model.predict({"observation": grid}, action_masks=action_masks)
     # A Box observation without masks promises nothing: predict acts unmasked, as in sb3-contrib
     box = MaskableA2C("MlpPolicy", MaskedBanditEnv(dict_obs=False), seed=0, device="cpu")
@@ -231,7 +233,7 @@ def test_save_load_identical_predictions(tmp_path):
         "action_mask": np.stack([env.mask_for(p, jv) for p in range(6) for jv in (False, True)]),
     }
     assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
-    for p1, p2 in zip(model.policy.parameters(), loaded.policy.parameters()):
+    for p1, p2 in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
         assert th.equal(p1, p2)
     assert (loaded.policy.exploration_epsilon, loaded.policy.exploration_greedy) == (0.05, True)
     assert isinstance(loaded.policy.optimizer, th.optim.RMSprop)
@@ -249,11 +251,11 @@ def test_logger_keys_and_tensorboard_name(tmp_path):
 
 
 def test_bad_arguments_raise():
-    with pytest.raises(ValueError, match="exploration_epsilon must be in \\[0, 1\\], got 1.5"):
+    with pytest.raises(ValueError, match=r"exploration_epsilon must be in \[0, 1\], got 1\.5"):
         MaskableA2C("MultiInputPolicy", MaskedBanditEnv(), exploration_epsilon=1.5)
     with pytest.raises(ValueError, match="only supports Discrete, MultiDiscrete, MultiBinary action spaces, got Box"):
         MaskableA2C("MlpPolicy", gym.make("Pendulum-v1"))
-    with pytest.raises(ValueError, match="policy from sb3_span.a2c_mask.policies, got MaskableMultiInputActorCriticPolicy"):
+    with pytest.raises(ValueError, match=r"policy from sb3_span\.a2c_mask\.policies, got MaskableMultiInputActorCriticPolicy"):
         MaskableA2C(MaskableMultiInputActorCriticPolicy, MaskedBanditEnv(), exploration_epsilon=0.1)
     with pytest.raises(ValueError, match="exploration_epsilon > 0 needs a Discrete action space, got MultiDiscrete"):
         MaskableA2C("MlpPolicy", multi_discrete_env(), exploration_epsilon=0.1)

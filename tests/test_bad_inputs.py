@@ -97,7 +97,7 @@ def test_step_after_the_end_or_before_reset_raises(env_id):
         env.step(0)
     obs, _ = env.reset(seed=0)
     masked = int(np.flatnonzero(obs["action_mask"] == 0)[0])
-    _, reward, terminated, _, info = env.step(masked)  # penalised invalid action ends the episode
+    _, _reward, terminated, _, info = env.step(masked)  # penalised invalid action ends the episode
     assert terminated and info["termination"] == "invalid"
     for _ in range(2):  # each further step raises, it never pays -2 again
         with pytest.raises(ResetNeeded, match="after the episode ended"):

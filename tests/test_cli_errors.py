@@ -64,7 +64,8 @@ CASES = [
     ("train", ["--env", "Span-v0", "--env-kwargs", "n_cols:15.7"], "n_cols=15.7 is not allowed"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range:(1,"], "the value '(1,' is not a Python expression"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range"], "--env-kwargs 'gap_range': expected KEY:VALUE"),
-    ("train", ["--env", "Span-v0", "-params", "lerning_rate:0.1"], "-params: unknown hyperparameter(s) ['lerning_rate'] for SACD"),
+    ("train", ["--env", "Span-v0", "-params", "lerning_rate:0.1"],
+     "-params: unknown hyperparameter(s) ['lerning_rate'] for SACD"),
     ("train", ["--env", "Span-v0", "-i", "missing.zip"], "-i 'missing.zip': no such file"),
     ("train", ["--env", "Span-v0", "-i", "{empty_zip}"], "is not a model .zip file"),
     ("train", ["--env", "Span-v0", "-i", "{truncated_zip}"], "is not a model .zip file"),
@@ -112,7 +113,8 @@ CASES = [
     ("experiment", ["exp1", "--seeds", "0", "0", "--report-only"], "--seeds 0 0 is not allowed"),
     ("experiment", ["exp1", "--jobs", "0"], "--jobs 0 is not allowed; allowed: an integer >= 1"),
     ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents nowhere: no index.json there"),
-    ("experiment", ["exp1", "--ray", "local", "--export-agents", "x"], "--ray trains: not with --report-only or --export-agents"),
+    ("experiment", ["exp1", "--ray", "local", "--export-agents", "x"],
+     "--ray trains: not with --report-only or --export-agents"),
     ("experiment", ["exp1", "--ray", "local", "--report-only"], "--ray trains: not with --report-only or --export-agents"),
     ("experiment", ["exp1", "--fabricate", "sacd", "--train-only"], "--fabricate builds the designs of the report"),
     ("experiment", ["exp2", "--setups", "sacd", "--fabricate", "sacd_demos", "--report-only"],
@@ -170,7 +172,8 @@ def test_the_documented_check_form_works_as_a_console_script(tmp_path):
         assert json.loads(out.stdout.splitlines()[0])["stable"] is True
     out = subprocess.run([_script("train"), "--env", "Span-v0", "-n", "-5"], capture_output=True, text=True, timeout=300,
                          cwd=tmp_path)
-    assert out.returncode == 2 and out.stderr.strip() == "sb3-span-train: error: -n -5 must be an integer >= 1 (number of training steps)"
+    assert out.returncode == 2 and out.stderr.strip() == ("sb3-span-train: error: -n -5 must be an integer >= 1 "
+                                                          "(number of training steps)")
 
 
 def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):

@@ -43,7 +43,7 @@ def _task_worker(seed: int) -> int | None:
     rows = [line.split(None, 2) for line in subprocess.run(["ps", "-eww", "-o", "pid,ppid,args"], capture_output=True,
                                                            text=True).stdout.splitlines()[1:]]
     workers = {int(pid) for pid, _, args in rows if "ray::_train_task" in args}
-    for pid, ppid, args in rows:
+    for _pid, ppid, args in rows:
         if int(ppid) in workers and "sb3_span.zoo.experiments" in args and f"--seeds {seed} " in args:
             return int(ppid)
     return None
@@ -64,7 +64,8 @@ def test_experiment_grid_on_ray_survives_a_killed_worker(ray_head, tmp_path):
     victim = killed_seed = None
     while time.time() < deadline and proc.poll() is None:
         for seed, d in enumerate(seed_dirs):
-            if glob.glob(str(d / "sacd" / "Span-v0_1" / "rl_model_*_steps.zip")) and not (d / "sacd" / "Span-v0_1" / "Span-v0.zip").exists():
+            if (glob.glob(str(d / "sacd" / "Span-v0_1" / "rl_model_*_steps.zip"))
+                    and not (d / "sacd" / "Span-v0_1" / "Span-v0.zip").exists()):
                 victim, killed_seed = _task_worker(seed), seed
                 if victim is not None:
                     os.kill(victim, signal.SIGKILL)  # the worker dies after a checkpoint; Ray runs its task again

@@ -29,7 +29,7 @@ def test_training_gaps_restrict_the_draw_and_none_restores_it():
 @pytest.mark.parametrize("bad", [[], [0], [20], [1.5], "abc", [True]])
 def test_bad_training_gaps_name_the_value(bad):
     env = gym.make("SpanHourglass-v0")
-    with pytest.raises(ValueError, match="training gaps .* allowed: a non-empty list of integers in 1..19"):
+    with pytest.raises(ValueError, match=r"training gaps .* allowed: a non-empty list of integers in 1\.\.19"):
         env.unwrapped.set_training_gaps(bad)
 
 
@@ -81,5 +81,5 @@ def test_bad_arguments(kwargs, match):
 
 
 def test_start_outside_the_gap_range():
-    with pytest.raises(ValueError, match="start=25 is outside the env's gap range 1..19"):
+    with pytest.raises(ValueError, match=r"start=25 is outside the env's gap range 1\.\.19"):
         _callback(start=25)

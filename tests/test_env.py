@@ -1,8 +1,5 @@
 """The centralised Gymnasium environment."""
 
-import copy
-import math
-import pickle
 import warnings
 
 import gymnasium as gym
@@ -14,11 +11,11 @@ import sb3_span  # noqa: F401
 from sb3_span.envs import ENV_IDS
 from sb3_span.envs.blocks import block_shape
 
-HEX_ROW1 = lambda cx: (int(round(cx - 0.5)), 1)  # noqa: E731  hexagon offset with its centre at real x = cx, row 1
+HEX_ROW1 = lambda cx: (int(round(cx - 0.5)), 1)  # noqa: E731, RUF046  hexagon offset with its centre at real x = cx, row 1
 
 
 def hexagon_offset(cx: float, row: int) -> tuple[int, int]:
-    return int(round(cx - row / 2)), row
+    return int(round(cx - row / 2)), row  # noqa: RUF046
 
 
 def find_action(env, block_type: str, offset: tuple[int, int]) -> int:
@@ -126,12 +123,12 @@ def test_mask_is_complete_exhaustively_on_small_grids(kwargs):
 
     env = SpanningEnv(**kwargs)
     for seed in range(6):
-        obs, _ = env.reset(seed=seed)
+        _obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(seed)
         while True:
             check_mask(env)
             legal = np.flatnonzero(env.action_masks())
-            obs, _, term, trunc, _ = env.step(int(rng.choice(legal)))
+            _obs, _, term, trunc, _ = env.step(int(rng.choice(legal)))
             if term or trunc:
                 break
 
@@ -157,10 +154,10 @@ ARCH = [(4.5, 1), (6, 2), (7.5, 3), (9, 2), (10.5, 1)]  # hexagon centres of a 5
 
 def test_two_arms_cross_a_gap_of_3_by_alternating_holds():
     env = gym.make("Span-Hard-v0", invalid_action="raise", compute_margin="always")
-    obs, info = env.reset(seed=0, options={"gap": 3})
+    _obs, info = env.reset(seed=0, options={"gap": 3})
     rewards, infos = [], []
     for cx, row in ARCH:
-        obs, r, term, trunc, info = env.step(find_action(env, "hexagon", hexagon_offset(cx, row)))
+        _obs, r, term, trunc, info = env.step(find_action(env, "hexagon", hexagon_offset(cx, row)))
         rewards.append(r)
         infos.append(info)
     assert term and not trunc and info["is_success"] and info["termination"] == "success"
@@ -168,7 +165,7 @@ def test_two_arms_cross_a_gap_of_3_by_alternating_holds():
     # each step: -0.2 per placement, +0.05 per contact side, +0.4 when the free distance shrinks
     contacts = [1, 1, 1, 1, 2]  # the last block touches the base and block 3
     closer = [False, True, True, True, True]  # the first hexagon reaches no nearer than the base edge (distance 3)
-    expected = [-0.2 + 0.05 * c + 0.4 * k for c, k in zip(contacts, closer)]
+    expected = [-0.2 + 0.05 * c + 0.4 * k for c, k in zip(contacts, closer, strict=True)]
     expected[-1] += 5.0
     assert rewards == pytest.approx(expected)
     assert [i["acting_arm"] for i in infos] == [1, 0, 1, 0, 1]
@@ -187,7 +184,7 @@ def test_material_aware_weights_pay_per_width_closed_and_charge_blocks_at_succes
     assert sum(rewards) == pytest.approx(5 * -0.2 + 0.05 * sum(contacts) + 0.4 * 3 + 5.0 - 0.15 * 5)
     step_only = [-0.2 + 0.05 * c for c in contacts]
     assert rewards[0] == pytest.approx(step_only[0])  # the first block does not shrink the gap: nothing for it
-    assert all(r > s for r, s in zip(rewards[1:4], step_only[1:4]))  # each later block closes some width
+    assert all(r > s for r, s in zip(rewards[1:4], step_only[1:4], strict=True))  # each later block closes some width
     # the last block closes the rest and links the bases: its closing share plus the reduced success bonus
     closed_last = (rewards[-1] - step_only[-1] - (5.0 - 0.15 * 5)) / 0.4
     assert 0 < closed_last < 3
@@ -204,15 +201,15 @@ def test_the_arch_fails_if_the_wrong_arm_lets_go():
     env.step(find_action(env, "hexagon", hexagon_offset(6, 2)))  # arm 1 holds a block on a slanted face
     env.step(find_action(env, "hexagon", hexagon_offset(1.5, 1)))  # arm 0 places elsewhere, not supporting it
     # arm 1 must now release the slanted block: H3, it tips
-    obs, r, term, trunc, info = env.step(find_action(env, "hexagon", hexagon_offset(3.0, 2)))
+    _obs, r, term, _trunc, info = env.step(find_action(env, "hexagon", hexagon_offset(3.0, 2)))
     assert term and r == -2.0 and info["termination"] == "collapse" and not info["is_success"]
 
 
 def test_truncation_is_not_failure():
     env = gym.make("Span-v0", max_steps=2)
-    obs, _ = env.reset(seed=0, options={"gap": 7})
+    _obs, _ = env.reset(seed=0, options={"gap": 7})
     for cx in (1.5, 13.5):  # far ends of the bases: the free distance does not shrink
-        obs, r, term, trunc, info = env.step(find_action(env, "hexagon", HEX_ROW1(cx)))
+        _obs, r, term, trunc, info = env.step(find_action(env, "hexagon", HEX_ROW1(cx)))
     assert trunc and not term and info["termination"] == "truncated" and not info["is_success"]
     assert r == pytest.approx(-0.2 + 0.05)  # a normal step reward, no failure penalty
 
@@ -229,7 +226,7 @@ def test_invalid_actions():
         env.step(masked)
     env = gym.make("Span-v0")  # default: penalize
     obs, _ = env.reset(seed=0)
-    obs, r, term, trunc, info = env.step(masked)
+    obs, r, term, _trunc, info = env.step(masked)
     assert term and r == -2.0 and info["termination"] == "invalid"
 
 

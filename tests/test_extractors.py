@@ -142,11 +142,11 @@ def test_cnn_is_translation_equivariant_and_keeps_position():
 
 
 def test_bad_observations_raise():
-    with pytest.raises(ValueError, match="'observation' key.*got keys \\['action_mask', 'grid'\\]"):
+    with pytest.raises(ValueError, match=r"'observation' key.*got keys \['action_mask', 'grid'\]"):
         TriangleGridCNN(spaces.Dict({"grid": spaces.Box(0, 1, (2, 3, 3)), "action_mask": spaces.Box(0, 1, (3,))}))
     with pytest.raises(ValueError, match="Box of shape \\(C, Y, X\\)"):
         TriangleGraphExtractor(spaces.Box(0, 1, (5,)))
-    with pytest.raises(ValueError, match="even C.*C = 3"):
+    with pytest.raises(ValueError, match=r"even C.*C = 3"):
         TriangleGraphExtractor(lattice_space(n_channels=3))
     with pytest.raises(ValueError, match="too small for 3 conv layers"):
         TriangleGridCNN(lattice_space(n_y=3, n_x=4))

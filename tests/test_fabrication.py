@@ -205,7 +205,7 @@ def test_ik_reaches_random_targets_within_limits(arm) -> None:
 # -- planning ------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def wall(arm):
-    client, robot = arm
+    client, _robot = arm
     col = client.createCollisionShape(client.GEOM_BOX, halfExtents=(0.25, 0.02, 0.35))
     body = client.createMultiBody(0, col, basePosition=(0.65, 0, 0.35))
     yield body
@@ -287,7 +287,7 @@ def test_block_inertia_and_hourglass_waist(tmp_path: Path) -> None:
     hg60 = prism_spec(clean_polygon(np.array(_rotated(HOURGLASS_0, 60))), plane, 600)
     assert len(hg60.parts) == 2 and hg60.angle != 0.0  # principal axes are not the lattice axes
     body = create_prism(c, hg60, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp)
-    pos, orn = c.getBasePositionAndOrientation(body)
+    pos, _orn = c.getBasePositionAndOrientation(body)
     np.testing.assert_allclose(pos, hg60.position, atol=1e-9)
     hg = create_prism(c, prism_spec(clean_polygon(np.array(HOURGLASS_0)), plane, 600), friction=0.8,
                       rgba=(1, 0, 0, 1), mesh_dir=tmp, position=(0.0, 0.0, 1.0), orientation=(0, 0, 0, 1))
@@ -444,13 +444,13 @@ def test_hourglass_stands(make) -> None:
 
 
 def test_bad_cell_and_settings_values() -> None:
-    with pytest.raises(ValueError, match="scale = 0.0 is not allowed"):
+    with pytest.raises(ValueError, match=r"scale = 0\.0 is not allowed"):
         CellConfig(scale=0.0)
     with pytest.raises(ValueError, match="joint_speed = -1 is not allowed"):
         FabricationSettings(joint_speed=-1)
     with pytest.raises(ValueError, match=r"hold = 'soft' is not allowed; use one of \['press', 'rigid'\]"):
         FabricationSettings(hold="soft")
-    with pytest.raises(ValueError, match="friction_reserve = 1.0 is not allowed"):
+    with pytest.raises(ValueError, match=r"friction_reserve = 1\.0 is not allowed"):
         FabricationSettings(friction_reserve=1.0)
 
 

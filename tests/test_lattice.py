@@ -107,13 +107,13 @@ def test_side_numbering_is_translation_invariant_and_ordered_along_the_tangent()
 
 
 def test_bad_block_input():
-    with pytest.raises(ValueError, match="unknown block type 'triangle'.*hexagon"):
+    with pytest.raises(ValueError, match=r"unknown block type 'triangle'.*hexagon"):
         block_shape("triangle")
     with pytest.raises(ValueError, match="hourglass-45"):
         block_shape("hourglass-45")
     with pytest.raises(ValueError, match="at least 1 triangle"):
         ground_shape(0)
-    with pytest.raises(ValueError, match="simple polygon|simply connected"):
+    with pytest.raises(ValueError, match=r"simple polygon|simply connected"):
         boundary_of([(0, 0, 1), (1, 0, 1)])  # two ground triangles touch at a vertex only
 
 

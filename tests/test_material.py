@@ -38,12 +38,13 @@ def test_material_table_reports_min_median_max_over_seeds_and_every_gap():
     def seed_designs(extra: int) -> dict[str, dict]:
         return {str(g): {"blocks": m + (extra if g == 5 else 0), "success": g != 19, "termination": "success"
                          if g != 19 else "truncated", "margin": 0.1, "actions": []}
-                for g, m in zip(range(1, 20), MINIMUM_EXP2)}
+                for g, m in zip(range(1, 20), MINIMUM_EXP2, strict=True)}
 
     results = [{"setup": "x", "seed": s, "designs": seed_designs(e)} for s, e in ((0, 0), (1, 1), (2, 3))]
     table = material_table(results, "SpanHourglass-v0", CATEGORIES_EXP2)
     # intermediate (gaps 5-7): gap 5 uses 5, 6 or 8 blocks against 5: means 1.00, 1.067, 1.20
-    assert "| x | 3 | 1.00 / 1.00 / 1.00 (4) | 1.00 / 1.07 / 1.20 (3) | 1.00 / 1.00 / 1.00 (3) | 1.00 / 1.00 / 1.00 (8) |" in table
+    assert ("| x | 3 | 1.00 / 1.00 / 1.00 (4) | 1.00 / 1.07 / 1.20 (3) | 1.00 / 1.00 / 1.00 (3) "
+            "| 1.00 / 1.00 / 1.00 (8) |") in table
     assert "| 5 | 5 | 0.428 | 5 (0.100) | 6 (0.100) | 8 (0.100) |" in table
     assert "| 19 | 14 |" in table and "x (truncated)" in table
 

@@ -20,7 +20,7 @@ def placement_action(env, offset, block="hexagon"):
 
 
 def hexagon_offset(cx, row):
-    return int(round(cx - row / 2)), row
+    return int(round(cx - row / 2)), row  # noqa: RUF046
 
 
 def test_pettingzoo_api_and_seed_tests():
@@ -42,12 +42,12 @@ def test_both_arms_place_at_once_and_share_the_reward():
     env = span_parallel_v0.parallel_env(invalid_action="raise")
     env.reset(seed=0, options={"gap": 2})
     # both arms put a hexagon on the inner end of each base at the same time
-    obs, rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(6.5, 1)),
-                                            "arm_1": placement_action(env, hexagon_offset(9.5, 1))})
+    _obs, rew, term, _trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(6.5, 1)),
+                                              "arm_1": placement_action(env, hexagon_offset(9.5, 1))})
     assert rew["arm_0"] == rew["arm_1"] and not any(term.values())
     assert set(env.task.asm.held) == {0, 1}
     # arm 0 keeps holding; arm 1 releases its block and puts the keystone between the two
-    obs, rew, term, trunc, info = env.step({"arm_0": env.keep_holding, "arm_1": placement_action(env, hexagon_offset(8, 2))})
+    _obs, rew, term, _trunc, info = env.step({"arm_0": env.keep_holding, "arm_1": placement_action(env, hexagon_offset(8, 2))})
     assert all(term.values()) and info["arm_0"]["is_success"] and info["arm_1"]["termination"] == "success"
     expected = -0.2 + 0.05 * 2 + 0.4 + 5.0 - 0.1  # placement, 2 contact sides, closer, success, arm 0 kept holding
     assert rew["arm_0"] == pytest.approx(expected) and rew["arm_1"] == pytest.approx(expected)
@@ -59,10 +59,10 @@ def test_overlapping_placements_are_a_collision():
     env.reset(seed=0, options={"gap": 3})
     a = placement_action(env, hexagon_offset(4.5, 1))
     b = placement_action(env, hexagon_offset(5.5, 1))  # overlaps the first one
-    obs, rew, term, trunc, info = env.step({"arm_0": a, "arm_1": b})
+    _obs, rew, term, _trunc, info = env.step({"arm_0": a, "arm_1": b})
     assert all(term.values()) and rew["arm_0"] == -2.0 and info["arm_0"]["termination"] == "collision"
     env.reset(seed=0, options={"gap": 3})
-    obs, rew, term, trunc, info = env.step({"arm_0": a, "arm_1": a})  # the very same placement
+    _obs, rew, term, _trunc, info = env.step({"arm_0": a, "arm_1": a})  # the very same placement
     assert info["arm_1"]["termination"] == "collision"
 
 
@@ -72,8 +72,8 @@ def test_joint_release_is_checked_once():
     env.step({"arm_0": placement_action(env, hexagon_offset(4.5, 1)), "arm_1": env.keep_holding})
     env.step({"arm_0": env.keep_holding, "arm_1": placement_action(env, hexagon_offset(6, 2))})  # on a slant
     # both arms let go at once (both place elsewhere): the slanted block tips
-    obs, rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
-                                            "arm_1": placement_action(env, hexagon_offset(12.5, 1))})
+    _obs, rew, _term, _trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
+                                               "arm_1": placement_action(env, hexagon_offset(12.5, 1))})
     assert info["arm_0"]["termination"] == "collapse" and rew["arm_1"] == -2.0
 
 
@@ -122,8 +122,8 @@ def test_a_structure_built_jointly_equals_the_same_built_turn_by_turn():
 def test_truncated_step_keeps_the_real_mask():
     env = span_parallel_v0.parallel_env(max_steps=1)
     env.reset(seed=0, options={"gap": 7})
-    obs, rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
-                                            "arm_1": env.keep_holding})
+    obs, _rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
+                                             "arm_1": env.keep_holding})
     assert trunc["arm_0"] and not term["arm_0"] and info["arm_0"]["termination"] == "truncated"
     legal = env.task.placement_mask()
     assert legal.any()

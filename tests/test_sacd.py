@@ -151,7 +151,8 @@ def test_observation_without_declared_mask_key_raises():
     model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
     grid = np.zeros((2, 2, 2), dtype=np.uint8)
     for action_masks in (None, np.ones(6, dtype=bool)):
-        with pytest.raises(ValueError, match=r"observation space has an 'action_mask' key.*has none \(keys \['observation'\]\)"):
+        with pytest.raises(ValueError,
+                           match=r"observation space has an 'action_mask' key.*has none \(keys \['observation'\]\)"):
             model.predict({"observation": grid}, action_masks=action_masks)
     # Nothing promises masking for a Box observation without action_masks: SACD is then plain discrete SAC
     box_model = SACD("MlpPolicy", Corridor(dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
@@ -178,7 +179,7 @@ def two_action_model(**kwargs) -> SACD:
         head = model.actor.logits_net[-1]
         head.weight.zero_()
         head.bias.copy_(th.tensor([1.0, 0.0]))
-        for q_net, bias in zip(model.critic_target.q_networks, ([2.0, 1.0], [1.5, 3.0])):
+        for q_net, bias in zip(model.critic_target.q_networks, ([2.0, 1.0], [1.5, 3.0]), strict=True):
             q_net.q_out.weight.zero_()
             q_net.q_out.bias.copy_(th.tensor(bias))
     return model
@@ -214,7 +215,8 @@ def masked_batch(n: int = 48, n_actions: int = 6, seed: int = 0) -> tuple[DictRe
 
 @pytest.mark.parametrize("ent_coef", ["auto", 0.2])
 def test_masked_logits_get_zero_probability_and_zero_gradient(ent_coef):
-    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=ent_coef, policy_kwargs=dict(net_arch=[16]), seed=0)
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=ent_coef, policy_kwargs=dict(net_arch=[16]),
+                 seed=0)
     model.set_logger(configure(None, []))
     data, valid = masked_batch()
     with th.no_grad():
@@ -280,7 +282,7 @@ def test_save_load_identical_predictions(tmp_path, kwargs):
     sampled = model.predict(obs)[0]
     th.manual_seed(7)
     assert np.array_equal(sampled, loaded.predict(obs)[0])
-    for p1, p2 in zip(model.policy.parameters(), loaded.policy.parameters()):
+    for p1, p2 in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
         assert th.equal(p1, p2)
     if model.log_ent_coef is not None:
         assert th.equal(model.log_ent_coef, loaded.log_ent_coef)
@@ -432,8 +434,8 @@ def test_reuse_critic_q_saves_a_critic_pass_and_equals_a_second_pass_of_an_uncha
     # an unchanged critic (lr 0) gives the same Q before and after its step: the same actor update
     (fresh, fresh_calls), (reused, reused_calls) = trained(False, 0.0), trained(True, 0.0)
     assert (fresh_calls, reused_calls) == (2, 1)  # critic loss (+ actor loss) passes; the target net is another module
-    for a, b in zip(fresh, reused):
+    for a, b in zip(fresh, reused, strict=True):
         th.testing.assert_close(a, b)
     # a critic that moves gives the actor other Q-values: the option changes what it claims to change
     (fresh, _), (reused, _) = trained(False, 1e-1), trained(True, 1e-1)
-    assert any(not th.allclose(a, b) for a, b in zip(fresh, reused))
+    assert any(not th.allclose(a, b) for a, b in zip(fresh, reused, strict=True))

@@ -80,7 +80,7 @@ def test_t2_collapse_mechanism_is_the_top_block_falling():
     model, _ = build_model(params, polys)
     mech = model.mechanism()
     assert list(mech) == [5]
-    vx, vy, omega = mech[5]
+    _vx, vy, omega = mech[5]
     assert vy < 0 and omega < 0  # it tips clockwise over the edge of the block below and drops
 
 
@@ -186,10 +186,10 @@ def test_verdict_reports_other_statuses():
 def test_remove_last_restores_the_previous_lp():
     asm = Assembly(15, 8, 3)
     asm.place("hexagon", (4, 1), 0, hold=False)
-    a0, b0, l0, u0 = asm.model.matrix()
+    a0, b0, _l0, u0 = asm.model.matrix()
     asm.place("hexagon", (5, 2), 1)
     asm.remove_last()
-    a1, b1, l1, u1 = asm.model.matrix()
+    a1, b1, _l1, u1 = asm.model.matrix()
     assert np.array_equal(a0, a1) and np.array_equal(b0, b1) and np.array_equal(u0, u1)
     assert asm.check().stable
 

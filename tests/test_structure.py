@@ -17,14 +17,14 @@ from sb3_span.envs.task import SpanTask
 
 def hexagon_axial(cx: float, row: int) -> tuple[int, int]:
     """Offset of the hexagon whose centre is at real x = cx on hexagon row ``row`` (centre y = row * sqrt(3)/2)."""
-    return int(round(cx - row / 2)), row
+    return int(round(cx - row / 2)), row  # noqa: RUF046
 
 
 ARCH_GAP3 = [(4.5, 1), (6, 2), (7.5, 3), (9, 2), (10.5, 1)]  # a 5-hexagon arch over a gap of 3 (centred, 15 cols)
 
 
 def build(asm, seq, arms):
-    for (cx, row), arm in zip(seq, arms):
+    for (cx, row), arm in zip(seq, arms, strict=False):
         if arm in asm.held:
             asm.release(arm)
             assert asm.check().stable
@@ -38,7 +38,7 @@ def build(asm, seq, arms):
 def test_ground_layouts(layout, gap, expected):
     assert base_widths(layout, 15, gap) == expected
     asm = Assembly(15, 8, gap, layout)
-    (x0, w0), (x1, w1) = expected
+    (x0, w0), (x1, _w1) = expected
     assert asm.free_distance() == pytest.approx(x1 - (x0 + w0))  # gap = clear distance between the bases
     assert x1 - (x0 + w0) == gap
 
@@ -129,7 +129,7 @@ def test_exported_ground_is_every_base_cell_and_each_export_is_its_own_copy():
         ground = [b["vertices"] for b in asm.export()["blocks"] if b["support"] == "ground"]
         cells = [c for piece in asm.structure.pieces[:2] for c in piece.cells]
         assert len(ground) == len(cells) == n_cols - gap
-        for verts, cell in zip(ground, cells):
+        for verts, cell in zip(ground, cells, strict=True):
             expected = lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float))
             np.testing.assert_allclose(verts, expected, atol=1e-12)
         first = asm.export()
@@ -142,7 +142,7 @@ def test_import_rejects_non_lattice_polygons():
     asm.place("hexagon", (4, 1), 0)
     data = asm.export()
     data["blocks"][-1]["vertices"][0][0] += 0.3
-    with pytest.raises(ValueError, match="not lattice points|not a translated hexagon"):
+    with pytest.raises(ValueError, match=r"not lattice points|not a translated hexagon"):
         Assembly.from_export(data)
     data = asm.export()
     data["blocks"][-1]["type"] = "hourglass-0"

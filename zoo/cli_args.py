@@ -18,7 +18,7 @@ def flag_value(argv: list[str], *names: str) -> str | None:
 
 def with_default(argv: list[str], value: str, *names: str) -> list[str]:
     """``argv`` with ``names[0] value`` appended unless one of ``names`` is already there."""
-    return argv if flag_value(argv, *names) is not None else argv + [names[0], value]
+    return argv if flag_value(argv, *names) is not None else [*argv, names[0], value]
 
 
 def pop_flag(argv: list[str], name: str) -> tuple[list[str], str | None]:

@@ -50,7 +50,7 @@ def parse_store_dict(flag: str, items: list[str] | None) -> dict[str, Any]:
         if not sep or not key:
             raise UsageError(f"{flag} {item!r}: expected KEY:VALUE (for example gap_range:'(1,5)')")
         try:
-            out[key] = eval(text, dict(vars(rl_zoo3.utils)))  # noqa: S307 (rl-zoo's own semantics)
+            out[key] = eval(text, dict(vars(rl_zoo3.utils)))
         except Exception as exc:  # any Python error in the user's text
             raise UsageError(f"{flag} {item!r}: the value {text!r} is not a Python expression ({exc})") from None
     return out

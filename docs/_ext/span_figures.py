@@ -34,7 +34,7 @@ def _finish(ax, title: str | None = None) -> None:
 
 def lattice() -> None:
     """Cells (x, y, o) with axial vertex labels and the basis vectors."""
-    fig, ax = plt.subplots(figsize=(8, 3.6))
+    _fig, ax = plt.subplots(figsize=(8, 3.6))
     for y in range(3):
         for x in range(4):
             for o in (lt.UP, lt.DOWN):
@@ -63,8 +63,8 @@ def lattice() -> None:
 
 def sides() -> None:
     """Side indices d, orientations k and outward normals of an up and a down cell."""
-    fig, ax = plt.subplots(figsize=(7, 3.2))
-    for cell, shift in (((0, 0, lt.UP), 0.0), ((2, 1, lt.DOWN), 0.0)):
+    _fig, ax = plt.subplots(figsize=(7, 3.2))
+    for cell, _shift in (((0, 0, lt.UP), 0.0), ((2, 1, lt.DOWN), 0.0)):
         tri = _tri(cell)
         ax.add_patch(Polygon(tri, fc=UP_COLOUR if cell[2] == lt.UP else DOWN_COLOUR, ec="k", lw=1.2))
         for d in range(3):
@@ -94,9 +94,9 @@ def _side_labels(ax, shape, offset=(0, 0), fontsize=6.5, shift=0.22, ks=range(6)
 
 def blocks() -> None:
     """Every block type with its cells, outer sides labelled ``k.i`` and its centroid."""
-    names = list(BLOCK_TYPES) + ["ground-3"]
+    names = [*BLOCK_TYPES, "ground-3"]
     fig, axes = plt.subplots(1, len(names), figsize=(11, 2.8))
-    for ax, name in zip(axes, names):
+    for ax, name in zip(axes, names, strict=True):
         shape = ground_shape(3) if name == "ground-3" else block_shape(name)
         colour = GROUND_COLOUR if name == "ground-3" else ARM_COLOURS[0]
         for cell in shape.cells:
@@ -149,11 +149,11 @@ def contact() -> None:
     from sb3_span.envs.stability import contact_generators
 
     mu, kernel = 0.7, 0.2
-    fig, ax = plt.subplots(figsize=(6, 2.6))
+    _fig, ax = plt.subplots(figsize=(6, 2.6))
     ax.add_patch(Polygon([(-0.3, -0.5), (1.3, -0.5), (1.3, 0), (-0.3, 0)], fc=GROUND_COLOUR, ec="k"))
     ax.add_patch(Polygon([(0, 0), (1, 0), (1, 0.9), (0, 0.9)], fc=ARM_COLOURS[0], ec="k", alpha=0.6))
     points, forces = contact_generators((0, 0), (1, 0), (0, 1), mu, kernel)
-    for p, f in zip(points, forces):
+    for p, f in zip(points, forces, strict=True):
         ax.annotate("", p + 0.55 * f, p, arrowprops=dict(arrowstyle="-|>", color="#1f77b4", lw=1.2))
     for p in points[::2]:
         ax.plot(*p, "o", color="#c00000", ms=4)

@@ -120,7 +120,7 @@ def last_structure() -> None:
     fig, axes = plt.subplots(nrows, 2, figsize=(10, 2.9 * nrows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
-    for ax, event in zip(axes.flat, images):
+    for ax, event in zip(axes.flat, images, strict=False):
         ax.imshow(plt.imread(io.BytesIO(event.encoded_image_string), format="png"))
         ax.set_title(f"span/last_structure at TensorBoard step {event.step}", fontsize=9)
     fig.tight_layout()

@@ -27,7 +27,7 @@ def show(images, titles, ncols=3):
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 2.4 * nrows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
-    for ax, img, title in zip(axes.flat, images, titles):
+    for ax, img, title in zip(axes.flat, images, titles, strict=False):
         ax.imshow(img)
         ax.set_title(title, fontsize=9)
     fig.tight_layout()

@@ -77,7 +77,7 @@ for name, (algo, n_envs, kwargs) in ALGORITHMS.items():
 
 episodes = {name: load_episodes(folder) for name, folder in folders.items()}
 fig, axes = plt.subplots(1, 3, figsize=(12, 3.2), sharey=True)
-for ax, (title, gaps) in zip(axes, (("easy: gaps 1-2", (1, 2)), ("gap 1", (1, 1)), ("gap 2", (2, 2)))):
+for ax, (title, gaps) in zip(axes, (("easy: gaps 1-2", (1, 2)), ("gap 1", (1, 1)), ("gap 2", (2, 2))), strict=True):
     for name, rows in episodes.items():
         x, y = success_ema(rows, gaps, ema=EMA)
         ax.plot(x, y, label=name)
@@ -103,7 +103,7 @@ for name, model in models.items():
                  "episodes": len(done), "success while training": round(float(done[:, 2].mean()), 2),
                  "greedy success, gap 1": greedy[1], "greedy success, gap 2": greedy[2]})
 table = pd.DataFrame(rows).set_index("algorithm")
-table
+table  # noqa: B018
 
 # %%
 # ``success while training`` is the fraction of all training episodes that succeeded (exploring, from the

@@ -39,7 +39,7 @@ for gap in GAPS:
 # contact forces.
 
 fig, axes = plt.subplots(len(GAPS), 1, figsize=(8, 2.9 * len(GAPS)), squeeze=False)
-for ax, (gap, result) in zip(axes[:, 0], results.items()):
+for ax, (gap, result) in zip(axes[:, 0], results.items(), strict=True):
     asm = Assembly.from_export(result.structure)
     ax.imshow(trim(render_assembly(asm, forces=True, dpi=70)))
     ax.set_title(f"gap {gap}: {result.n_blocks} blocks, margin {result.margin:.3f}", fontsize=10)
@@ -63,7 +63,7 @@ for action in results[gap].actions:
 print(f"termination: {info['termination']}, reward of the last step {reward:+.2f}, margin {info['margin']:.3f}")
 
 fig, axes = plt.subplots(1, len(frames), figsize=(2.8 * len(frames), 1.9))
-for i, (ax, frame) in enumerate(zip(axes, frames)):
+for i, (ax, frame) in enumerate(zip(axes, frames, strict=True)):
     ax.imshow(frame)
     ax.set_title(f"step {i}", fontsize=9)
     ax.axis("off")

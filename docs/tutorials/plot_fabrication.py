@@ -89,7 +89,7 @@ def show_frames(frames, n=6, title=""):
     fig, axes = plt.subplots(nrows, 3, figsize=(10, 2.9 * nrows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
-    for ax, i in zip(axes.flat, picks):
+    for ax, i in zip(axes.flat, picks, strict=False):
         ax.imshow(frames[i])
         ax.set_title(f"frame {i} of {len(frames)}", fontsize=9)
     fig.suptitle(title, fontsize=10)

@@ -129,7 +129,7 @@ fig.tight_layout()
 
 images = acc.Images("span/last_structure")
 fig, axes = plt.subplots(1, len(images), figsize=(3.4 * len(images), 2.0), squeeze=False)
-for ax, event in zip(axes[0], images):
+for ax, event in zip(axes[0], images, strict=True):
     ax.imshow(plt.imread(io.BytesIO(event.encoded_image_string), format="png"))
     ax.set_title(f"step {event.step}", fontsize=9)
     ax.axis("off")
@@ -152,7 +152,7 @@ for gap in (1, 2):
           f"actions {info['actions']}")
 
 fig, axes = plt.subplots(1, 2, figsize=(10, 2.6))
-for ax, (gap, (info, frames)) in zip(axes, results.items()):
+for ax, (gap, (info, frames)) in zip(axes, results.items(), strict=True):
     ax.imshow(frames[-1])
     ax.set_title(f"gap {gap}: {info['termination']} after {len(info['actions'])} placements", fontsize=10)
     ax.axis("off")
@@ -164,7 +164,7 @@ fig.tight_layout()
 
 info, frames = results[2]
 fig, axes = plt.subplots(1, len(frames), figsize=(2.6 * len(frames), 1.8), squeeze=False)
-for i, (ax, frame) in enumerate(zip(axes[0], frames)):
+for i, (ax, frame) in enumerate(zip(axes[0], frames, strict=True)):
     ax.imshow(frame[frame.shape[0] // 3:])  # the lower part of the grid: where the blocks are
     ax.set_title("reset" if i == 0 else f"placement {i}", fontsize=9)
     ax.axis("off")

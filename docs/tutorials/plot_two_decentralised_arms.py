@@ -67,7 +67,7 @@ frames.append(env.render())
 titles.append("step 2: arm 0 closes, arm 1 keeps holding")
 
 fig, axes = plt.subplots(1, 3, figsize=(12, 2.2))
-for ax, frame, title in zip(axes, frames, titles):
+for ax, frame, title in zip(axes, frames, titles, strict=True):
     ax.imshow(frame)
     ax.set_title(title, fontsize=9)
     ax.axis("off")

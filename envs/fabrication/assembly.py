@@ -26,7 +26,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -209,7 +210,7 @@ class Fabricator:
         return rec
 
     def _ramp_steps(self) -> int:
-        return int(round(self.settings.press_s / self.settings.dt))
+        return int(round(self.settings.press_s / self.settings.dt))  # noqa: RUF046
 
     def _press(self, arm: int) -> dict[str, Any] | None:
         """Before the other arm lets go: the LP's hold on ``arm``'s block for the state after that release.
@@ -252,7 +253,7 @@ class Fabricator:
         self.cell.sync_plan()
         bpos, born = self.cell.sim.getBasePositionAndOrientation(body)
         inv = c.invertTransform(*rel_nominal)
-        grasp = c.multiplyTransforms(bpos, born, inv[0], inv[1])
+        grasp: tuple[Any, Any] = c.multiplyTransforms(bpos, born, inv[0], inv[1])  # (position, orientation)
         self._approach(motion, grasp, motion.checker(0.001, ignore=[order]))
         rel = motion.suction.grasp(body)
         motion.carried = order

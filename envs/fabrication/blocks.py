@@ -16,6 +16,7 @@ import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +78,7 @@ def _principal(ixx: float, izz: float, ixz: float) -> tuple[float, float, float]
     return angle, float(vals[0]), float(vals[1])
 
 
-def prism_spec(poly: np.ndarray, to_world: "PlaneMap", density: float, static: bool = False) -> PrismSpec:
+def prism_spec(poly: np.ndarray, to_world: PlaneMap, density: float, static: bool = False) -> PrismSpec:
     """Scale a cleaned lattice polygon into the build plane and compute its mass properties."""
     world = np.array([to_world.point(p) for p in poly])
     c = centroid(world)
@@ -165,7 +166,7 @@ def _orient_outward(verts: list[list[float]], idx: list[int]) -> list[int]:
     return out
 
 
-def create_prism(client: object, spec: PrismSpec, *, friction: float, rgba: tuple[float, ...],
+def create_prism(client: Any, spec: PrismSpec, *, friction: float, rgba: tuple[float, ...],
                  mesh_dir: Path, position: tuple[float, float, float] | None = None,
                  orientation: tuple[float, float, float, float] | None = None, spinning_friction: float = 0.0) -> int:
     """Create the prism in ``client`` at its designed pose (or ``position``) and return the body id.
@@ -188,8 +189,8 @@ def create_prism(client: object, spec: PrismSpec, *, friction: float, rgba: tupl
     # between two parallel faces (the arch's voussoirs) spins about the face normal by about 1 mrad/s.
     # Bullet's four contact points also give a face contact too little torsional friction when its in-plane
     # friction is nearly used up; spinning friction adds it (docs/fabrication.md, "Friction").
-    kwargs = dict(lateralFriction=friction, spinningFriction=spinning_friction, rollingFriction=0.0,
-                  restitution=0.0, frictionAnchor=1)
+    kwargs: dict[str, Any] = dict(lateralFriction=friction, spinningFriction=spinning_friction, rollingFriction=0.0,
+                                  restitution=0.0, frictionAnchor=1)
     if spec.mass > 0:
         # the convex-hull inertia is 30-60 % too high: set the analytic one
         kwargs.update(localInertiaDiagonal=list(spec.inertia_diag),

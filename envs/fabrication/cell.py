@@ -19,7 +19,8 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -78,12 +79,12 @@ def _quiet_fds(fds: tuple[int, ...] = (1, 2)):
         try:
             yield
         finally:
-            for fd, old in zip(fds, saved):
+            for fd, old in zip(fds, saved, strict=True):
                 os.dup2(old, fd)
                 os.close(old)
 
 
-def connect() -> object:
+def connect() -> Any:
     """A headless pybullet client (``BulletClient`` in DIRECT mode)."""
     with _quiet_fds():
         import pybullet
@@ -142,7 +143,7 @@ class Cell:
         xs = np.concatenate([b.vertices[:, 0] for b in structure.ground + structure.blocks])
         return PlaneMap(cfg.scale, cfg.depth, 0.5 * (xs.min() + xs.max()), cfg.plane_z)
 
-    def _build_static(self, client: object) -> list[int]:
+    def _build_static(self, client: Any) -> list[int]:
         """Table, ground pieces and a pedestal under each ground piece."""
         half = (1.0, 1.0, 0.025)
         col = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
@@ -158,7 +159,7 @@ class Cell:
             bodies.append(self._pedestal(client, np.array([self.plane.point(v) for v in g.vertices])))
         return bodies
 
-    def _pedestal(self, client: object, outline: np.ndarray) -> int:
+    def _pedestal(self, client: Any, outline: np.ndarray) -> int:
         """A box from the table up to the lowest point of a ground piece (world x-z outline)."""
         bottom = float(outline[:, 1].min())
         low = outline[outline[:, 1] < bottom + 1e-3, 0]
@@ -186,7 +187,7 @@ class Cell:
 
     def sync_plan(self) -> None:
         """Copy arm joints and block poses from the stepped client into the planning client."""
-        for rs, rp in zip(self.robots["sim"], self.robots["plan"]):
+        for rs, rp in zip(self.robots["sim"], self.robots["plan"], strict=True):
             set_joints(self.plan, rp, [self.sim.getJointState(rs, j)[0] for j in ARM_JOINTS])
         for order, body in self.blocks["sim"].items():
             pos, orn = self.sim.getBasePositionAndOrientation(body)
@@ -200,7 +201,7 @@ class Cell:
 
     def step(self, seconds: float) -> None:
         """Advance the physics by ``seconds`` of simulated time."""
-        for _ in range(max(0, int(round(seconds / self.dt)))):
+        for _ in range(max(0, int(round(seconds / self.dt)))):  # noqa: RUF046
             self.step_once()
 
     def render(self, width: int = 160, height: int = 120) -> np.ndarray:
@@ -219,7 +220,7 @@ class Cell:
                 client.disconnect()
         shutil.rmtree(self.tmp, ignore_errors=True)
 
-    def __enter__(self) -> "Cell":
+    def __enter__(self) -> Cell:
         return self
 
     def __exit__(self, *exc: object) -> None:

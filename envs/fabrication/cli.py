@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 PROG = "sb3-span-fabricate"
 

@@ -10,7 +10,9 @@ each narrow-phase query costs several microseconds of Python call overhead.
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from itertools import pairwise
+from typing import Any
 
 import numpy as np
 
@@ -35,8 +37,8 @@ def _overlap(a: Box, b: Box, pad: float) -> bool:
 
 
 def _union(boxes: Iterable[Box]) -> Box:
-    los, his = zip(*boxes)
-    return tuple(map(min, zip(*los))), tuple(map(max, zip(*his)))  # type: ignore[return-value]
+    los, his = zip(*boxes, strict=True)
+    return tuple(map(min, zip(*los, strict=True))), tuple(map(max, zip(*his, strict=True)))  # type: ignore[return-value]
 
 
 class CollisionChecker:
@@ -52,7 +54,7 @@ class CollisionChecker:
     :param self_pairs: link pairs checked for self collision (default: :func:`self_collision_pairs`)
     """
 
-    def __init__(self, client: object, robot: int, obstacles: Iterable[int], safety: float = 0.005,
+    def __init__(self, client: Any, robot: int, obstacles: Iterable[int], safety: float = 0.005,
                  block_tolerance: float = 5e-4, self_pairs: list[tuple[int, int]] | None = None) -> None:
         self.client, self.robot = client, robot
         self.obstacles = list(obstacles)
@@ -73,7 +75,7 @@ class CollisionChecker:
         """Stop carrying a block."""
         self.attached = None
 
-    def set_config(self, q: Sequence[float]) -> None:
+    def set_config(self, q: Sequence[float] | np.ndarray) -> None:
         """Put the arm (and any carried block) into configuration ``q``."""
         set_joints(self.client, self.robot, q)
         if self.attached is not None:
@@ -82,7 +84,7 @@ class CollisionChecker:
             bpos, born = self.client.multiplyTransforms(pos, orn, rel[0], rel[1])
             self.client.resetBasePositionAndOrientation(block, bpos, born)
 
-    def is_valid(self, q: Sequence[float]) -> bool:
+    def is_valid(self, q: Sequence[float] | np.ndarray) -> bool:
         """True when ``q`` is inside the limits and collision free (self, obstacles, carried block)."""
         self.n_checks += 1
         qa = np.asarray(q, float)
@@ -146,7 +148,7 @@ class CollisionChecker:
         return all(self.is_valid(q) for q in densify(path, resolution))
 
 
-def self_collision_pairs(client: object, robot: int) -> list[tuple[int, int]]:
+def self_collision_pairs(client: Any, robot: int) -> list[tuple[int, int]]:
     """Link pairs two or more joints apart that do not touch at the zero pose (checked for self collision)."""
     saved = get_joints(client, robot)
     set_joints(client, robot, np.zeros(6))
@@ -164,7 +166,7 @@ def densify(path: Sequence[Sequence[float]], resolution: float) -> list[np.ndarr
     """Linearly interpolate a joint path so no joint moves more than ``resolution`` per step."""
     pts = [np.asarray(q, float) for q in path]
     out = [pts[0]]
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in pairwise(pts):
         n = max(1, int(np.ceil(np.max(np.abs(b - a)) / resolution)))
         out += [a + (b - a) * (k / n) for k in range(1, n + 1)]
     return out

@@ -9,7 +9,7 @@ gives the area moments needed for an explicit inertia tensor.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -19,7 +19,7 @@ _EXACT_LIMIT = 14
 
 
 # The simulator's shoelace area and area centroid (one implementation for the LP and the physics).
-from sb3_span.envs.polygons import polygon_centroid as centroid  # noqa: E402
+from sb3_span.envs.polygons import polygon_centroid as centroid  # noqa: E402, F401  (re-exported for blocks.py)
 from sb3_span.envs.polygons import signed_area  # noqa: E402
 
 
@@ -50,7 +50,7 @@ def clean_polygon(points: np.ndarray, tol: float = 1e-7) -> np.ndarray:
         changed = False
         for i in range(len(keep)):
             a, b, c = keep[i - 1], keep[i], keep[(i + 1) % len(keep)]
-            if abs(_cross(a, b, c)) <= tol * max(1.0, np.linalg.norm(c - a)):
+            if abs(_cross(a, b, c)) <= tol * max(1.0, float(np.linalg.norm(c - a))):
                 del keep[i]
                 changed = True
                 break
@@ -115,7 +115,7 @@ def _split(poly: np.ndarray, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
 def _exact_parts(poly: np.ndarray) -> list[np.ndarray]:
     """Fewest convex parts using diagonals from reflex corners (small polygons only)."""
 
-    @lru_cache(maxsize=None)
+    @cache
     def best(key: tuple[tuple[float, float], ...]) -> tuple[tuple[tuple[float, float], ...], ...]:
         p = np.array(key)
         if is_convex(p):

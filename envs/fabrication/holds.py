@@ -24,7 +24,8 @@ infeasible at the reduced μ, the smallest feasible μ between the two is used
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import Any
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -44,7 +45,7 @@ class HoldForce:
     """
 
     stable: bool
-    force_lp: tuple[float, float, float] | None = None
+    force_lp: tuple[float, ...] | None = None  # (F_x, F_y, M)
     mu: float | None = None
     bound: float | None = None
     weight_lp: float | None = None

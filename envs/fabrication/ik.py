@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -31,18 +32,18 @@ class IKResult:
     attempts: int
 
 
-def set_joints(client: object, robot: int, q: Sequence[float]) -> None:
+def set_joints(client: Any, robot: int, q: Sequence[float] | np.ndarray) -> None:
     """Kinematically set the six arm joints (no dynamics)."""
-    for j, v in zip(ARM_JOINTS, q):
+    for j, v in zip(ARM_JOINTS, q, strict=False):
         client.resetJointState(robot, j, float(v), 0.0)
 
 
-def get_joints(client: object, robot: int) -> np.ndarray:
+def get_joints(client: Any, robot: int) -> np.ndarray:
     """Current six arm joint angles."""
     return np.array([client.getJointState(robot, j)[0] for j in ARM_JOINTS])
 
 
-def tcp_pose(client: object, robot: int) -> Pose:
+def tcp_pose(client: Any, robot: int) -> Pose:
     """World pose of the TCP (suction cup tip) for the current joint state."""
     state = client.getLinkState(robot, TCP_LINK, computeForwardKinematics=True)
     return state[4], state[5]
@@ -54,7 +55,7 @@ def orientation_error(q1: Sequence[float], q2: Sequence[float]) -> float:
     return 2.0 * math.acos(min(1.0, dot))
 
 
-def pose_error(client: object, robot: int, pos: Sequence[float], orn: Sequence[float]) -> tuple[float, float]:
+def pose_error(client: Any, robot: int, pos: Sequence[float], orn: Sequence[float]) -> tuple[float, float]:
     """(position error, orientation error) of the current TCP against a target."""
     p, o = tcp_pose(client, robot)
     return float(np.linalg.norm(np.subtract(p, pos))), orientation_error(o, orn)
@@ -84,7 +85,7 @@ class IKSolver:
     :param limit_margin: answers closer than this (rad) to a limit are used only if nothing better is found
     """
 
-    def __init__(self, client: object, robot: int, pos_tol: float = 1e-4, orn_tol: float = 1e-3,
+    def __init__(self, client: Any, robot: int, pos_tol: float = 1e-4, orn_tol: float = 1e-3,
                  restarts: int = 20, inner: int = 20, seed: int = 0, limit_margin: float = 0.15) -> None:
         self.client, self.robot = client, robot
         self.pos_tol, self.orn_tol = pos_tol, orn_tol

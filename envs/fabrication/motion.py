@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from sb3_span.envs.fabrication.planner import PlanningError, plan
 from sb3_span.envs.fabrication.robot import joint_limits
 from sb3_span.envs.fabrication.suction import Suction
 
-Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+Pose = tuple[tuple[float, ...], tuple[float, ...]]  # position (x, y, z), quaternion (x, y, z, w)
 
 
 def quat_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
@@ -110,7 +110,7 @@ class ArmMotion:
         set_joints(self.cell.plan, self.plan_robot, start_q)
         p0 = np.array(tcp_pose(self.cell.plan, self.plan_robot)[0])
         p1 = np.array(goal[0])
-        n = max(1, int(math.ceil(np.linalg.norm(p1 - p0) / step)))
+        n = max(1, int(math.ceil(np.linalg.norm(p1 - p0) / step)))  # noqa: RUF046
         path, q = [np.asarray(start_q, float)], np.asarray(start_q, float)
         for k in range(1, n + 1):
             target = tuple(p0 + (p1 - p0) * k / n)
@@ -152,7 +152,7 @@ class ArmMotion:
             set_joints(c.sim, self.robot, q)
             c.hold_joints(self.robot, q)
             self.suction.carry()
-            n = max(1, int(math.ceil(float(np.max(np.abs(q - prev))) * steps_per_rad)))
+            n = max(1, int(math.ceil(float(np.max(np.abs(q - prev))) * steps_per_rad)))  # noqa: RUF046
             for _ in range(n):
                 c.step_once()
             self.stats.sim_s += n * c.dt

@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib.util
 import time
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -65,7 +65,7 @@ class RRTConnect:
     :param edge_resolution: collision-check spacing along edges (rad)
     """
 
-    def __init__(self, lower: Sequence[float], upper: Sequence[float], step: float = 0.3,
+    def __init__(self, lower: Sequence[float] | np.ndarray, upper: Sequence[float] | np.ndarray, step: float = 0.3,
                  edge_resolution: float = 0.02, seed: int = 0) -> None:
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
         self.step, self.res = step, edge_resolution

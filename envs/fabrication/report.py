@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from sb3_span.envs.fabrication.ik import orientation_error
 LPCheck = Callable[[Mapping[str, Any]], Any]
 
 
-def measure(sim: object, bodies: Mapping[int, int], targets: Mapping[int, tuple], displacement_tol: float,
+def measure(sim: Any, bodies: Mapping[int, int], targets: Mapping[int, tuple], displacement_tol: float,
             rotation_tol: float) -> dict[str, Any]:
     """Per-block displacement (m) and rotation (rad) from the designed poses, and the verdict.
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 #: joint name, parent, child, origin xyz (m), axis, lower, upper (deg), speed (deg/s)
 JOINTS: tuple[tuple[str, str, str, tuple[float, float, float], str, float, float, float], ...] = (
@@ -167,7 +168,7 @@ def write_urdf(directory: str | Path) -> Path:
     return path
 
 
-def load_gofa(client: object, urdf_path: str | Path, position: tuple[float, float, float], yaw: float) -> int:
+def load_gofa(client: Any, urdf_path: str | Path, position: tuple[float, float, float], yaw: float) -> int:
     """Load a fixed-base GoFa into a pybullet client (``BulletClient``) and return its body id."""
     orn = client.getQuaternionFromEuler((0.0, 0.0, yaw))
     body = client.loadURDF(str(urdf_path), position, orn, useFixedBase=True)

@@ -13,7 +13,8 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -85,7 +86,7 @@ def parse_structure(data: Any) -> Structure:
         raise ValueError(f"mu = {mu} is not allowed: the friction coefficient must be > 0")
     specs = [_parse_block(b, i) for i, b in enumerate(blocks)]
     ground = [s for s in specs if s.support == "ground"]
-    placed = sorted((s for s in specs if s.support != "ground"), key=lambda s: s.order)
+    placed = sorted((s for s in specs if s.support != "ground"), key=_placement_order)
     if not ground:
         raise ValueError("structure has no block with support 'ground': at least one ground piece is needed")
     orders = [s.order for s in placed]
@@ -123,6 +124,11 @@ def _parse_block(block: Any, index: int) -> BlockSpec:
     if arm not in ARMS or isinstance(arm, bool):
         raise ValueError(f"{where}: arm {arm!r} is not allowed; use 0 or 1")
     return BlockSpec(poly, raw, support, kind, order, int(arm), index)
+
+
+def _placement_order(spec: BlockSpec) -> int:
+    assert spec.order is not None  # _parse_block gives every non-ground block an integer order
+    return spec.order
 
 
 def _parse_vertices(verts: Any, where: str) -> list[list[float]]:

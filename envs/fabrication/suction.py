@@ -23,6 +23,7 @@ with nothing. Out of the plane they are stiff, as the rigid hold was.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -38,8 +39,8 @@ _CONTACT_LINKS = (5, SUCTION_LINK)
 class Wrench:
     """A holding wrench in the world frame: force (N) and torque (N·m); sign as in :meth:`Suction.wrench`."""
 
-    force: tuple[float, float, float]
-    torque: tuple[float, float, float]
+    force: tuple[float, ...]  # (F_x, F_y, F_z)
+    torque: tuple[float, ...]  # (M_x, M_y, M_z)
 
     @property
     def force_norm(self) -> float:
@@ -52,7 +53,7 @@ class Wrench:
         return float(np.linalg.norm(self.torque))
 
 
-def relative_pose(client: object, pose_a: tuple, pose_b: tuple) -> tuple:
+def relative_pose(client: Any, pose_a: tuple, pose_b: tuple) -> tuple:
     """Pose of b expressed in frame a: inv(T_a) · T_b."""
     inv_pos, inv_orn = client.invertTransform(pose_a[0], pose_a[1])
     return client.multiplyTransforms(inv_pos, inv_orn, pose_b[0], pose_b[1])
@@ -118,7 +119,7 @@ class Suction:
     :param max_force: constraint force limit in N (default: payload 5 kg × 9.81)
     """
 
-    def __init__(self, client: object, robot: int, max_force: float = PAYLOAD_KG * GRAVITY) -> None:
+    def __init__(self, client: Any, robot: int, max_force: float = PAYLOAD_KG * GRAVITY) -> None:
         self.client, self.robot, self.max_force = client, robot, max_force
         self.block: int | None = None
         self.constraint: int | None = None
@@ -128,7 +129,7 @@ class Suction:
         self._sign = 1.0  # getConstraintState reads the reaction on the parent: the arm here
 
     @classmethod
-    def fixed_to_world(cls, client: object, block: int, max_force: float = PAYLOAD_KG * GRAVITY) -> "Suction":
+    def fixed_to_world(cls, client: Any, block: int, max_force: float = PAYLOAD_KG * GRAVITY) -> Suction:
         """A hold without an arm: the block fixed to the world where it is (tests, experiments).
 
         Behaves like an arm's cup holding ``block``: :meth:`press`, :meth:`wrench` and :meth:`release`
@@ -268,6 +269,7 @@ class Suction:
             return
         c = self.client
         pos, orn = tcp_pose(c, self.robot)
+        assert self.tcp_to_block is not None  # set and cleared together with self.block
         bpos, born = c.multiplyTransforms(pos, orn, self.tcp_to_block[0], self.tcp_to_block[1])
         c.resetBasePositionAndOrientation(self.block, bpos, born)
         c.resetBaseVelocity(self.block, (0, 0, 0), (0, 0, 0))

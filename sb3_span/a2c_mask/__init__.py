@@ -3,4 +3,4 @@
 from sb3_span.a2c_mask.a2c_mask import MaskableA2C
 from sb3_span.a2c_mask.policies import CnnPolicy, MlpPolicy, MultiInputPolicy
 
-__all__ = ["MaskableA2C", "CnnPolicy", "MlpPolicy", "MultiInputPolicy"]
+__all__ = ["CnnPolicy", "MaskableA2C", "MlpPolicy", "MultiInputPolicy"]

@@ -109,7 +109,7 @@ class MaskableA2C(MaskablePPO):
         env = check_action_space(env, (spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary), "MaskableA2C", verbose)
         super().__init__(
             policy,
-            env,  # type: ignore[arg-type]
+            env,
             learning_rate=learning_rate,
             n_steps=n_steps,
             batch_size=None,

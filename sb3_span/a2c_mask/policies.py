@@ -103,7 +103,9 @@ class ObservationMaskMixin:
         if self.exploration_epsilon > 0.0:
             actions = self._explore(actions, masks)
         log_prob = distribution.log_prob(actions)
-        return actions.reshape((-1, *self.action_space.shape)), values, log_prob
+        shape = self.action_space.shape
+        assert shape is not None  # Discrete, MultiDiscrete and MultiBinary spaces all have one
+        return actions.reshape((-1, *shape)), values, log_prob
 
     def _explore(self, actions: th.Tensor, masks: th.Tensor | None) -> th.Tensor:
         n_actions = int(self.action_space.n)  # type: ignore[attr-defined]

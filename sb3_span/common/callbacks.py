@@ -42,7 +42,8 @@ class SpanMetricsCallback(BaseCallback):
         super().__init__(verbose)
         if not 0 < ema <= 1:
             raise ValueError(f"ema={ema!r} must be in (0, 1]")
-        for name, v in (("image_freq", image_freq), ("eval_freq", eval_freq), ("eval_episodes_per_gap", eval_episodes_per_gap)):
+        for name, v in (("image_freq", image_freq), ("eval_freq", eval_freq),
+                        ("eval_episodes_per_gap", eval_episodes_per_gap)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name}={v!r} must be an integer >= 0")
         self.ema, self.image_freq, self.eval_freq = ema, image_freq, eval_freq
@@ -76,7 +77,7 @@ class SpanMetricsCallback(BaseCallback):
             self.load_state_dict(state)
 
     def _on_step(self) -> bool:
-        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+        for done, info in zip(self.locals["dones"], self.locals["infos"], strict=False):
             # a shared-policy MARL VecEnv reports each episode once per agent: count it once
             if done and "gap" in info and info.get("agent") in (None, "arm_0"):
                 self._episode_end(info)
@@ -95,7 +96,8 @@ class SpanMetricsCallback(BaseCallback):
         self.logger.record(f"span/success_rate_{category}", self.success_category[category])
         self.counts["episodes"] += 1
         termination = info.get("termination")
-        for key, name in ((COLLAPSE, "collapses"), (TRUNCATED, "truncations"), (DEAD_END, "dead_ends"), (INVALID, "invalid_actions")):
+        for key, name in ((COLLAPSE, "collapses"), (TRUNCATED, "truncations"), (DEAD_END, "dead_ends"),
+                          (INVALID, "invalid_actions")):
             self.counts[name] += termination == key
             self.logger.record(f"span/{name}", self.counts[name])
         self._blocks.append(int(info.get("n_blocks", 0)))

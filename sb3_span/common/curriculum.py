@@ -63,7 +63,7 @@ class GapCurriculumCallback(BaseCallback):
             print(f"curriculum: gaps {self._lo}..{self.frontier} at step {self.num_timesteps}")
 
     def _on_step(self) -> bool:
-        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+        for done, info in zip(self.locals["dones"], self.locals["infos"], strict=False):
             if done and "gap" in info:
                 self._results[int(info["gap"])].append(bool(info.get("is_success")))
         results = self._results[self.frontier]

@@ -210,7 +210,8 @@ class PlanDemonstrationsCallback(BaseCallback):
         self._done_for = id(self.model)
         self.logger.record("demonstrations/transitions", self.n_added)
         if self.verbose:
-            print(f"PlanDemonstrationsCallback: {self.n_added} planner transitions in the replay buffer ({env_id}, gaps {gaps})")
+            print(f"PlanDemonstrationsCallback: {self.n_added} planner transitions in the replay buffer "
+                  f"({env_id}, gaps {gaps})")
 
     def _on_step(self) -> bool:
         return True

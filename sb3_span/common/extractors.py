@@ -176,6 +176,11 @@ class TriangleGraphExtractor(BaseFeaturesExtractor):
     :param readout: ``"flatten"`` or ``"mean_max"``
     """
 
+    # buffers registered in __init__
+    src: th.Tensor
+    dst: th.Tensor
+    static_features: th.Tensor
+
     def __init__(
         self,
         observation_space: gym.Space,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import overload
 
 from gymnasium import spaces
 from stable_baselines3.common.type_aliases import GymEnv
@@ -11,6 +12,14 @@ from stable_baselines3.common.base_class import maybe_make_env
 #: Per-state target-entropy scale used by ``target_entropy="auto"``. CleanRL uses 0.89 and reports the
 #: paper's 0.98 as less stable; with few valid actions a high scale forces near-uniform play.
 DEFAULT_TARGET_ENTROPY_SCALE = 0.89
+
+
+@overload
+def check_action_space(env: GymEnv | str, allowed: tuple[type[spaces.Space], ...], algo: str, verbose: int = 0) -> GymEnv: ...
+
+
+@overload
+def check_action_space(env: None, allowed: tuple[type[spaces.Space], ...], algo: str, verbose: int = 0) -> None: ...
 
 
 def check_action_space(

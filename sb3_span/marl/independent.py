@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -46,7 +47,7 @@ class IndependentLearners:
     """
 
     def __init__(self, env, make_model: Callable[[str, gym.Env], Any] | None = None,
-                 models: dict[str, Any] | None = None, callback: Callable[["IndependentLearners", dict], None] | None = None):
+                 models: dict[str, Any] | None = None, callback: Callable[[IndependentLearners, dict], None] | None = None):
         self.env = env
         if models is None:
             if make_model is None:
@@ -61,7 +62,7 @@ class IndependentLearners:
         self.episodes = 0
 
     def learn(self, total_timesteps: int, seed: int | None = None, tensorboard_log: str | None = None,
-              tb_log_name: str = "IndependentSACD") -> "IndependentLearners":
+              tb_log_name: str = "IndependentSACD") -> IndependentLearners:
         """Run ``total_timesteps`` joint env steps, training every model on its own schedule."""
         if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, int) or total_timesteps < 1:
             raise ValueError(f"total_timesteps={total_timesteps!r} must be an integer >= 1")
@@ -124,7 +125,7 @@ class IndependentLearners:
         return folder
 
     @classmethod
-    def load(cls, folder: str | Path, env, algo_class, device: str = "auto") -> "IndependentLearners":
+    def load(cls, folder: str | Path, env, algo_class, device: str = "auto") -> IndependentLearners:
         """Load the models saved by :meth:`save` (all of them, or an error naming the missing one)."""
         folder = Path(folder)
         if not (folder / MANIFEST).exists():

@@ -10,9 +10,11 @@ Put :class:`~stable_baselines3.common.vec_env.VecMonitor` outside it for episode
 
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from typing import Any
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from sb3_span.envs.constants import MASK_KEY
@@ -24,6 +26,8 @@ class PettingZooVecEnv(VecEnv):
     :param make_env: builds one ParallelEnv
     :param n_copies: independent copies of the game
     """
+
+    action_space: spaces.Discrete  # each agent's action space (the masks below need its size)
 
     def __init__(self, make_env: Callable[[], Any], n_copies: int = 1) -> None:
         import supersuit as ss

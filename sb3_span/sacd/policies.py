@@ -169,6 +169,7 @@ class DiscreteCritic(BaseModel):
     """
 
     action_space: spaces.Discrete
+    features_extractor: BaseFeaturesExtractor  # required by __init__ (as in SB3's ContinuousCritic)
 
     def __init__(
         self,
@@ -360,7 +361,9 @@ class SACDPolicy(BasePolicy):
         obs_tensor, vectorized_env = self.obs_to_tensor(observation)
         with th.no_grad():
             actions = self._predict(obs_tensor, deterministic=deterministic, action_masks=action_masks)
-        actions_np = actions.cpu().numpy().reshape((-1, *self.action_space.shape))
+        shape = self.action_space.shape
+        assert shape is not None  # () for a Discrete space
+        actions_np = actions.cpu().numpy().reshape((-1, *shape))
         if not vectorized_env:
             actions_np = actions_np.squeeze(axis=0)
         return actions_np, state
