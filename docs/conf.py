@@ -36,8 +36,9 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "_generated", "_ext", "experiments/*/results.md", "experiments/*/summary.md", "tutorials/GALLERY_HEADER.rst", "sg_execution_times.rst",
-                    "Thumbs.db", ".DS_Store"]
+# experiments/<exp>/**/*.md are the report's fragments, included by the experiment pages
+exclude_patterns = ["_build", "_generated", "_ext", "experiments/*/*.md", "experiments/*/*/*.md",
+                    "tutorials/GALLERY_HEADER.rst", "sg_execution_times.rst", "Thumbs.db", ".DS_Store"]
 templates_path: list[str] = []
 
 # ---------------------------------------------------------------------------- MyST

@@ -63,7 +63,7 @@ class Rewards:
                 raise ValueError(f"reward weight {f.name}={v!r} must be a finite number")
 
     @classmethod
-    def from_kwargs(cls, rewards: "Rewards | dict[str, float] | None") -> "Rewards":
+    def from_kwargs(cls, rewards: Rewards | dict[str, float] | None) -> Rewards:
         if rewards is None or isinstance(rewards, Rewards):
             return rewards or cls()
         if not isinstance(rewards, dict):
@@ -259,7 +259,7 @@ class SpanTask:
         off = target[:, None, :, :, None, :2] - self._side_cell[None, :, :, None, :, :]
         ok = (target[:, None, :, :, None, 0] != -PAD) & self._side_ok[None, :, :, None, :]
         cells = self._cell_stack[None, :, None, None, None, :, :] + np.concatenate(
-            [off, np.zeros(off.shape[:-1] + (1,), np.int64)], -1)[..., None, :]
+            [off, np.zeros((*off.shape[:-1], 1), np.int64)], -1)[..., None, :]
         free = ~blocked_at(self.asm.structure.blocked, cells).any(-1)
         mask[live] = ok & free
         flat = mask.reshape(-1)
@@ -285,7 +285,7 @@ class SpanTask:
         prev = asm.release(arm)
         asm.place(self.shapes[t], off, arm)
         released = asm.release(other)
-        ok = asm.check().stable is True or asm.linked() and self._stands_released()
+        ok = asm.check().stable is True or (asm.linked() and self._stands_released())
         if released is not None:
             asm.hold(other, released)
         asm.remove_last()
@@ -304,7 +304,18 @@ class SpanTask:
 
     @property
     def acting_arm(self) -> int:
+        """The arm that places now in the centralised env (arms alternate, arm 0 first)."""
         return self.n_steps % N_ARMS
+
+    @property
+    def turn_arm(self) -> int:
+        """The arm whose turn it is when the arms take turns, read off the state rather than the step count
+        (so an arm can tell from its observation): the next one after the arm that holds the newest block;
+        arm 0 when nobody holds it (before the first block). Equals :attr:`acting_arm` while arms alternate."""
+        for arm, piece in self.asm.held.items():
+            if piece == self.last_piece:
+                return (arm + 1) % N_ARMS
+        return 0
 
     # ------------------------------------------------------------------ transitions
     def apply(self, placements: dict[int, int]) -> StepOutcome:

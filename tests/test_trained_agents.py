@@ -43,6 +43,10 @@ def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
     exp, entry = EXPERIMENTS[exp_name], INDEX[key]
     algo, env_name = entry["path"].split("/")[0], entry["path"].split("/")[1].rsplit("_", 1)[0]
     folder = AGENTS / entry["path"]
+    reported = _reported(exp_name, setup_name, int(seed[len("seed"):]))
+    if exp.setups[setup_name].get("marl"):
+        _check_decentralised(exp, setup_name, entry, folder, reported)
+        return
     assert env_name == exp.env_id and algo == exp.setups[setup_name]["algo"]
     kwargs = saved_env_kwargs(folder, env_name)
     assert kwargs == setup_env_kwargs(exp, setup_name)  # the run's env, as rl-zoo recorded it
@@ -51,9 +55,22 @@ def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
     assert model.observation_space == env.observation_space and model.action_space == env.action_space
     assert model.num_timesteps == entry["steps"]
     assert (folder / f"{env_name}.zip").stat().st_size < 8_000_000  # policy only: no buffer, no optimiser moments
-    reported = _reported(exp_name, setup_name, int(seed[len("seed"):]))
     for gap in exp.gaps:  # the env is deterministic given the gap: one greedy episode per gap is the result
         assert float(greedy_episode(model, env, gap, seed=0)["is_success"]) == reported["per_gap"][str(gap)], gap
+
+
+def _check_decentralised(exp, setup_name: str, entry: dict, folder: Path, reported: dict) -> None:
+    """A shipped decentralised run: its manifest's env is the setup's, its models are policy-only, and each arm
+    acting from its own observation gives the reported greedy success per gap."""
+    from sb3_span.zoo.marl import enjoy_marl
+
+    manifest = json.loads((folder / "marl.json").read_text())
+    assert manifest["mode"] == exp.setups[setup_name]["marl"] and manifest["num_timesteps"] == entry["steps"]
+    assert manifest["env_kwargs"] == json.loads(json.dumps(setup_env_kwargs(exp, setup_name)))
+    models = sorted(folder.glob("*.zip"))
+    assert models and all(m.stat().st_size < 8_000_000 for m in models)
+    rows = enjoy_marl(folder, list(exp.gaps), 1, 0, None, False)
+    assert {str(r["gap"]): float(r["success"]) for r in rows} == {str(g): v for g, v in reported["per_gap"].items()}
 
 
 def test_enjoy_replays_a_shipped_agent_without_training(tmp_path):

@@ -50,7 +50,7 @@ def test_every_hyperparameter_entry_builds_its_model(file, env_id):
     check_hyperparam_keys(cls, entry, f"{file}:{env_id}")
     kwargs = {k: v for k, v in entry.items() if k not in ZOO_KEYS or k == "policy"}
     if isinstance(kwargs.get("policy_kwargs"), str):  # evaluated in rl-zoo's namespace, as rl-zoo does
-        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], vars(rl_zoo3.exp_manager))  # noqa: S307
+        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], vars(rl_zoo3.exp_manager))
     if "buffer_size" in kwargs:
         kwargs["buffer_size"] = 100  # the model is only built here: no GB-sized replay buffer
     env = gym.make(env_id, **(entry.get("env_kwargs") or {}))
@@ -143,9 +143,12 @@ def test_marl_independent_and_shared(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     assert "success per gap: 1:" in out.stdout and (run_dir / "enjoy" / "gap01_ep0.png").exists()
     out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "--first-action", 3,
-              "--stochastic", cwd=tmp_path)
+              "--load-best", cwd=tmp_path)
     assert out.returncode == 2
-    assert "--first-action, --stochastic not supported with --env span_parallel_v0" in out.stderr
+    assert "--first-action, --load-best not supported with --env span_parallel_v0" in out.stderr
+    out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "--stochastic",
+              "--episodes-per-gap", 2, "--no-render", cwd=tmp_path)
+    assert out.returncode == 0 and "success per gap: 1:" in out.stdout and "/2" in out.stdout, out.stderr[-3000:]
 
     out = run("sb3_span.zoo.train", "--marl", "shared", "--algo", "ppo_mask", "-n", 256, "-f", "logs",
               "--env-kwargs", "gap_range:(1,2)", "-params", "n_steps:64", "batch_size:64", "--seed", 3, cwd=tmp_path)
@@ -253,7 +256,8 @@ def test_stock_algorithms_evaluate_and_params_see_our_extractors(tmp_path):
     conf.write_text("Span-Easy-v0:\n  n_timesteps: 256\n  policy: MultiInputPolicy\n  n_steps: 128\n  batch_size: 64\n")
     out = run("sb3_span.zoo.train", "--algo", "ppo", "--env", "Span-Easy-v0", "-conf", conf, "-n", 256, "-f", "logs",
               "--eval-freq", 128, "--eval-episodes", 1,
-              "-params", "policy_kwargs:dict(features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(n_channels=8, n_conv_layers=1, padding=1))",
+              "-params", "policy_kwargs:dict(features_extractor_class=TriangleGridCNN, "
+              "features_extractor_kwargs=dict(n_channels=8, n_conv_layers=1, padding=1))",
               cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]  # an unmasked stock algorithm is evaluated without masks
 

@@ -1,6 +1,7 @@
 """The main job of ``make demo``: train a small agent on a default task, then show what it built.
 
-1. ``sb3-span-train``: SACD (alpha from 0.1, a small 8-channel CNN: ~1-2 min on 2 CPU cores) on ``Span-Easy-v0`` (gaps 1-2) with our
+1. ``sb3-span-train``: SACD (alpha from 0.1, a small 8-channel CNN: ~1-2 min on 2 CPU cores) on ``Span-Easy-v0``
+   (gaps 1-2) with our
    hyperparameter file, TensorBoard logs in ``tensorboard/`` and the rl-zoo run folder in ``logs/``;
 2. ``sb3-span-enjoy``: greedy masked episodes on every gap, with pictures, GIFs and structure JSON in
    ``out/demo/``, and the exact planner's minimum block count next to each learned design.
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
                      *(small if args.algo == "sacd" else [])])
     if rc:
         return rc
-    print(f"== what it built: greedy episodes on every gap ==", flush=True)
+    print("== what it built: greedy episodes on every gap ==", flush=True)
     return enjoy.main(["--algo", args.algo, "--env", args.env, "-f", args.log_folder, "--out", str(args.out),
                        "--compare-optimal", "--seed", str(args.seed)])
 

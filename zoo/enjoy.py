@@ -62,39 +62,26 @@ def saved_env_kwargs(log_path: Path, env_id: str) -> dict[str, Any]:
         f = log_path / env_id / name
         if f.exists():
             data = yaml.load(f.read_text(), Loader=yaml.UnsafeLoader)
-            items = dict(data) if not isinstance(data, list) else dict(data)
+            items = dict(data)  # config.yml is a list of pairs, args.yml a mapping: dict() takes both
             if isinstance(items.get("env_kwargs"), dict):
                 kwargs.update(items["env_kwargs"])
     return kwargs
 
 
 def run(args: argparse.Namespace) -> int:
-    import gymnasium as gym
     from rl_zoo3.utils import get_model_path
 
-    from sb3_span.envs.render import render_assembly, save_gif, save_png
     from sb3_span.zoo.algos import algorithm_classes, register
-    from sb3_span.zoo.evaluation import greedy_episode
 
     register()
     try:
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
-        if args.env != "span_parallel_v0":
-            check_env_id(args.env)
+        if args.env == "span_parallel_v0":
+            return _run_marl(args)
+        check_env_id(args.env)
     except UsageError as exc:
         print(f"sb3-span-enjoy: error: {exc}", file=sys.stderr)
         return 2
-    if args.env == "span_parallel_v0":
-        unsupported = [flag for flag, used in (("--first-action", args.first_action is not None),
-                                               ("--compare-optimal", args.compare_optimal),
-                                               ("--stochastic", args.stochastic), ("--load-best", args.load_best),
-                                               ("--load-checkpoint", args.load_checkpoint is not None),
-                                               ("--load-last-checkpoint", args.load_last_checkpoint)) if used]
-        if unsupported:
-            print(f"sb3-span-enjoy: error: {', '.join(unsupported)} not supported with --env span_parallel_v0 "
-                  "(decentralised runs are replayed greedily from their final save)", file=sys.stderr)
-            return 2
-        return _run_marl(args)
     try:
         _, model_path, log_path = get_model_path(args.exp_id, args.folder, args.algo, args.env, args.load_best,
                                                  None if args.load_checkpoint is None else str(args.load_checkpoint),
@@ -103,29 +90,44 @@ def run(args: argparse.Namespace) -> int:
         print(f"sb3-span-enjoy: error: no trained {args.algo} agent for {args.env} in {args.folder!r}: {exc}", file=sys.stderr)
         return 2
     env_kwargs = {**saved_env_kwargs(Path(log_path), args.env), **args.env_kwargs}
+    out = args.out or Path(log_path) / "enjoy"
     try:
         check_model_file(model_path, "model")
         env = make_env(args.env, env_kwargs, "--env-kwargs", render_mode=None if args.no_render else "rgb_array")
         model = _load_model(algorithm_classes()[args.algo], model_path, args.device, env)
         gaps = _check_enjoy_args(args, env)
+        optimum = _optimal_designs(args.env, gaps, env_kwargs) if args.compare_optimal else {}
+        print(f"loaded {model_path}")
+        results = _play(args, model, env, gaps, optimum, out)
     except UsageError as exc:
         print(f"sb3-span-enjoy: error: {exc}", file=sys.stderr)
         return 2
-    task = env.unwrapped.task
-    out = args.out or Path(log_path) / "enjoy"
+    _print_summary(results, env.unwrapped.task)
+    if optimum:
+        _print_material(results)
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    print(f"wrote pictures and structures to {out}")
+    return 0
+
+
+def _play(args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[int, tuple[int, float | None]],
+          out: Path) -> list[dict[str, Any]]:
+    """``--episodes-per-gap`` episodes per gap (until ``-n`` steps), each saved to ``out``; :return: one row each."""
+    from sb3_span.zoo.evaluation import greedy_episode
+
     out.mkdir(parents=True, exist_ok=True)
-    optimum = _optimal_designs(args.env, gaps, env_kwargs) if args.compare_optimal else {}
-    print(f"loaded {model_path}")
-    results, steps = [], 0
+    results: list[dict[str, Any]] = []
+    steps = 0
     for gap in gaps:
         for k in range(args.episodes_per_gap):
+            if steps >= args.n_timesteps:
+                return results
             frames: list | None = None if args.no_render else []
             try:
                 info = greedy_episode(model, env, gap, seed=args.seed + k, first_action=args.first_action,
                                       deterministic=not args.stochastic, frames=frames)
-            except ValueError as exc:
-                print(f"sb3-span-enjoy: error: {exc}", file=sys.stderr)
-                return 2
+            except ValueError as exc:  # a --first-action that is illegal on this gap
+                raise UsageError(str(exc)) from None
             steps += len(info["actions"])
             row = {"gap": gap, "episode": k, "success": bool(info["is_success"]), "termination": info["termination"],
                    "blocks": info["n_blocks"], "return": round(info["return"], 3)}
@@ -134,24 +136,20 @@ def run(args: argparse.Namespace) -> int:
             if gap in optimum:
                 row["optimal_blocks"], row["optimal_margin"] = optimum[gap]
             results.append(row)
-            stem = f"gap{gap:02d}_ep{k}"
-            (out / f"{stem}.json").write_text(json.dumps(info["final_structure"], indent=1))
-            if frames:
-                save_gif(frames, out / f"{stem}.gif")
-                asm = _assembly(info["final_structure"])
-                save_png(render_assembly(asm, title=f"{args.env} gap {gap}: {row['termination']}, {row['blocks']} blocks"),
-                         out / f"{stem}.png")
+            _save_episode(out / f"gap{gap:02d}_ep{k}", info["final_structure"], frames,
+                          f"{args.env} gap {gap}: {row['termination']}, {row['blocks']} blocks")
             print(json.dumps(row))
-            if steps >= args.n_timesteps:
-                break
-        if steps >= args.n_timesteps:
-            break
-    _print_summary(results, task)
-    if optimum:
-        _print_material(results)
-    (out / "results.json").write_text(json.dumps(results, indent=1))
-    print(f"wrote pictures and structures to {out}")
-    return 0
+    return results
+
+
+def _save_episode(stem: Path, structure: dict[str, Any], frames: list | None, title: str) -> None:
+    """The final structure as JSON and, with frames, its picture and the episode's GIF."""
+    from sb3_span.envs.render import render_assembly, save_gif, save_png
+
+    stem.with_suffix(".json").write_text(json.dumps(structure, indent=1))
+    if frames:
+        save_gif(frames, stem.with_suffix(".gif"))
+        save_png(render_assembly(_assembly(structure), title=title), stem.with_suffix(".png"))
 
 
 def _load_model(cls, path: str, device: str, env):
@@ -184,9 +182,19 @@ def _check_enjoy_args(args: argparse.Namespace, env) -> list[int]:
 
 
 def _run_marl(args: argparse.Namespace) -> int:
+    """``sb3-span-enjoy --env span_parallel_v0``: a decentralised run, replayed from its final save."""
     from rl_zoo3.utils import get_latest_run_id
 
     from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
+
+    unsupported = [flag for flag, used in (("--first-action", args.first_action is not None),
+                                           ("--compare-optimal", args.compare_optimal),
+                                           ("--load-best", args.load_best),
+                                           ("--load-checkpoint", args.load_checkpoint is not None),
+                                           ("--load-last-checkpoint", args.load_last_checkpoint)) if used]
+    if unsupported:
+        raise UsageError(f"{', '.join(unsupported)} not supported with --env span_parallel_v0 "
+                         "(decentralised runs are replayed from their final save)")
 
     base = Path(args.folder) / args.algo
     exp_id = args.exp_id or get_latest_run_id(str(base), ENV_NAME)
@@ -194,7 +202,8 @@ def _run_marl(args: argparse.Namespace) -> int:
     if not (folder / "marl.json").exists():
         print(f"sb3-span-enjoy: error: no decentralised run (marl.json) in {folder}", file=sys.stderr)
         return 2
-    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or folder / "enjoy", not args.no_render)
+    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or folder / "enjoy", not args.no_render,
+               deterministic=not args.stochastic)
     return 0
 
 

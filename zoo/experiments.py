@@ -6,11 +6,14 @@ finished yet through ``sb3-span-train`` and then writes the report; ``--report-o
 * ``exp1`` (paper section 4.1, Figure 6): ``Span-v0`` rules (hexagons, any support) on gaps 1-5, categories easy
   (1-2) and hard (3-5). Setups: ``sacd`` (``zoo/hyperparams/exp1_sacd.yml``), ``a2c_mask``, ``ppo_mask``
   (centralised: one agent drives both arms)
-  and ``decentralised`` (one independent SACD per arm on ``span_parallel_v0``).
+  and the decentralised ``decentralised`` (one independent SACD per arm on ``span_parallel_v0``) and
+  ``distilled`` (one policy for both arms, DAgger from the seed's shipped 100k-step ``sacd`` teacher).
 * ``exp2`` (section 4.2, Figures 10 and 14): ``SpanHourglass-v0`` (hexagons and hourglasses, last-block rule,
   gaps 1-19). Setups ``sacd`` (``zoo/hyperparams/exp2_sacd.yml``: the paper's training, a small CNN),
   ``sacd_demos`` (``exp2_sacd_demos.yml``: plus the planner's designs as replay-buffer demonstrations),
-  ``a2c_mask`` and ``ppo_mask`` (their default hyperparameter files with exp2's small CNN).
+  ``a2c_mask`` and ``ppo_mask`` (their default hyperparameter files with exp2's small CNN), the material-aware
+  ``sacd_material`` / ``sacd_material_heavy`` and ``sacd_demos_previous`` (``sacd_demos`` on the recipe before
+  the speed-up, issue #15's sample-efficiency check).
 
 Layout: ``<log-folder>/<setup>/seed<k>/`` is the rl-zoo log folder of one (setup, seed). A run that was
 stopped continues from its newest checkpoint with ``sb3-span-train -i`` (model, replay buffer, step count) in a
@@ -37,9 +40,11 @@ import numpy as np
 
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
-from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, run_chains, saved_steps
+from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, load_marl_episodes, run_chains, saved_steps
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
+#: The shipped agents (rl-zoo trained-agents layout; see sb3_span.zoo.trained_agents).
+TRAINED_AGENTS = Path(__file__).resolve().parent / "trained_agents"
 
 
 @dataclass(frozen=True)
@@ -70,12 +75,20 @@ EXP1_CATEGORIES = {"easy": (1, 2), "hard": (3, 5)}
 EXPERIMENTS = {
     "exp1": Experiment(
         "Span-v0", {"gap_range": (1, 5), "categories": EXP1_CATEGORIES}, EXP1_CATEGORIES,
-        setups={"sacd": {"algo": "sacd", "conf": "exp1_sacd.yml"}, "a2c_mask": {"algo": "a2c_mask"}, "ppo_mask": {"algo": "ppo_mask"},
-                "decentralised": {"algo": "sacd", "marl": "independent"}},
+        setups={"sacd": {"algo": "sacd", "conf": "exp1_sacd.yml"}, "a2c_mask": {"algo": "a2c_mask"},
+                "ppo_mask": {"algo": "ppo_mask"},
+                "decentralised": {"algo": "sacd", "marl": "independent"},
+                # the sacd runs' 100k-step checkpoints (trained with sacd, not by themselves): the distilled teachers
+                "sacd_100k": {"algo": "sacd", "conf": "exp1_sacd.yml", "checkpoint_of": ("sacd", 100_000)},
+                # issue #20: one policy for both arms, DAgger from the shipped 100k-step centralised SACD of the seed
+                "distilled": {"algo": "sacd", "marl": "distil", "teacher": "exp1/sacd_100k/seed{seed}"}},
         default_steps=20_000, robust_gaps=(1, 2, 3, 4, 5),
         reference={"paper: centralised SAC (~136k steps)": {"easy": "0.96", "hard": "0.57"},
                    "paper: decentralised SAC": {"easy": "1.0", "hard": "0"},
-                   "target (issue #14), centralised, minimum over 3 seeds": {"easy": ">= 0.96", "hard": ">= 0.57"}}),
+                   "ours: decentralised, independent SACD (15k steps, below), mean over 3 seeds": {
+                       "easy": "0.83", "hard": "0.00"},
+                   "target (issue #14), centralised, minimum over 3 seeds": {"easy": ">= 0.96", "hard": ">= 0.57"},
+                   "target (issue #20), decentralised, minimum over 3 seeds": {"easy": ">= 0.95", "hard": ">= 0.5"}}),
     "exp2": Experiment(
         "SpanHourglass-v0", {},
         {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)},
@@ -83,7 +96,13 @@ EXPERIMENTS = {
                 "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
                 "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
                 "sacd_material_heavy": {"algo": "sacd", "conf": "exp2_sacd_material_heavy.yml"},
-                "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]}, "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
+                # issue #15's sample-efficiency check: sacd_demos on the recipe before the speed-up (commit 6b33baf),
+                # 40,000 steps, against the sacd_demos runs' 40,000-step checkpoints
+                "sacd_demos_previous": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",
+                                        "params": ["train_freq:4", "reuse_critic_q:False", SMALL_CNN]},
+                "sacd_demos_40k": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "checkpoint_of": ("sacd_demos", 40_000)},
+                "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]},
+                "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
         default_steps=100_000, robust_gaps=tuple(range(1, 20)),
         reference={"paper: SAC (~600k steps, training success)": {"easy": "0.48-0.7", "intermediate": "0.49",
                                                                    "hard": "0.2", "extreme": "0.02"},
@@ -115,8 +134,12 @@ def _final_model(run: Path, env_name: str, marl: bool) -> Path | None:
 
 
 def _marl_steps(run: Path) -> int:
-    episodes = json.loads((run / "episodes.json").read_text())
-    return int(episodes[-1]["steps"]) if episodes else 0
+    """Joint steps of a finished decentralised run: its manifest's count, else its last episode's."""
+    manifest = json.loads((run / "marl.json").read_text())
+    if "num_timesteps" in manifest:
+        return int(manifest["num_timesteps"])
+    episodes = load_marl_episodes(run)
+    return int(episodes[-1, 0]) if len(episodes) else 0
 
 
 def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[int, Path | None, Path | None]:
@@ -169,6 +192,16 @@ def _set_aside_stale_run(seed_dir: Path, algo: str, env_name: str, marl: bool) -
         print(f"== {seed_dir}: {newest.name} has no model and no checkpoint; set aside as {target.name} ==", flush=True)
 
 
+def shipped_model(key: str, folder: Path = TRAINED_AGENTS) -> Path:
+    """The model file of the shipped agent ``<experiment>/<setup>/seed<k>`` (a key of the trained-agents index)."""
+    index_path = folder / "index.json"
+    index = json.loads(index_path.read_text()) if index_path.exists() else {}
+    if key not in index:
+        raise ValueError(f"{key!r} is not a shipped agent of {folder}; shipped: {', '.join(sorted(index)) or 'none'}")
+    path = index[key]["path"]
+    return folder / path / f"{path.split('/', 1)[1].rsplit('_', 1)[0]}.zip"
+
+
 def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
                   resume_from: Path | None = None) -> list[str]:
     """The ``sb3-span-train`` arguments of one (setup, seed); ``steps`` are the steps still to train."""
@@ -176,6 +209,8 @@ def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_f
     argv = ["--algo", setup["algo"], "-n", str(steps), "--seed", str(seed), "-f", str(log_folder / setup_name / f"seed{seed}")]
     if setup.get("marl"):
         argv = ["--marl", setup["marl"], *argv, "--verbose", "0"]
+        if "teacher" in setup:
+            argv += ["--teacher", os.path.relpath(shipped_model(setup["teacher"].format(seed=seed)))]
     else:
         argv += ["--env", exp.env_id, "--eval-freq", "-1", "--save-freq", str(save_freq), "--num-threads", "1",
                  "--log-interval", "-1"]
@@ -195,6 +230,10 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
 
     for name in setups:
         setup = exp.setups[name]
+        if "checkpoint_of" in setup:
+            print(f"== {name}: the {setup['checkpoint_of'][1]}-step checkpoints of {setup['checkpoint_of'][0]}, "
+                  "trained with it ==", flush=True)
+            continue
         for seed in seeds:
             seed_dir = log_folder / name / f"seed{seed}"
             _set_aside_stale_run(seed_dir, setup["algo"], _env_name(exp, setup), bool(setup.get("marl")))
@@ -284,9 +323,7 @@ def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
     """
     runs = run_folders(seed_dir, algo, env_name)
     if marl:
-        data = json.loads((runs[-1] / "episodes.json").read_text())
-        rows = np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
-        return rows, _recorded_wall(seed_dir)
+        return load_marl_episodes(runs[-1]), _recorded_wall(seed_dir)
     chains = run_chains(runs)
     if len(chains) != 1:
         starts = [chain[0][0].name for chain in chains]
@@ -324,6 +361,8 @@ class History:
 def logged_history(exp: Experiment, setup_name: str, seed: int, log_folder: Path) -> History | None:
     """The :class:`History` of one (setup, seed) in an experiment log folder; None before its first model."""
     setup = exp.setups[setup_name]
+    if "checkpoint_of" in setup:
+        return _checkpoint_history(exp, setup_name, seed, log_folder)
     marl, env_name = bool(setup.get("marl")), _env_name(exp, setup)
     seed_dir = log_folder / setup_name / f"seed{seed}"
     steps, final, checkpoint = run_status(seed_dir, setup["algo"], env_name, marl)
@@ -334,6 +373,26 @@ def logged_history(exp: Experiment, setup_name: str, seed: int, log_folder: Path
     commands = seed_dir / "commands.txt"
     return History(setup_name, seed, model, steps, final is not None, episodes, wall,
                    commands.read_text().splitlines() if commands.exists() else [])
+
+
+def _checkpoint_history(exp: Experiment, setup_name: str, seed: int, log_folder: Path) -> History | None:
+    """The :class:`History` of a checkpoint setup: the source setup's run up to its ``rl_model_<N>_steps.zip``."""
+    source, steps = exp.setups[setup_name]["checkpoint_of"]
+    algo = exp.setups[source]["algo"]
+    seed_dir = log_folder / source / f"seed{seed}"
+    found = [p for r in run_folders(seed_dir, algo, exp.env_id) for p in r.glob(f"rl_model_{steps}_steps.zip")]
+    if not found:
+        return None
+    episodes, wall = joined_episodes(seed_dir, algo, exp.env_id, False, steps)
+    commands = seed_dir / "commands.txt"
+    note = f"# {setup_name}: the checkpoint {found[-1].name} of {source} seed {seed}"
+    return History(setup_name, seed, found[-1], steps, True, episodes, wall,
+                   (commands.read_text().splitlines() if commands.exists() else []) + [note])
+
+
+def category_means(exp: Experiment, per_gap: dict[int, float]) -> dict[str, float]:
+    """:return: category -> the mean of ``per_gap`` over the category's gaps."""
+    return {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}
 
 
 def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool) -> dict[str, Any]:
@@ -353,7 +412,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
                         "blocks": int(results[0].get("n_blocks", 0)), "termination": results[0].get("termination"),
                         "margin": None if margin is None or not np.isfinite(margin) else float(margin)}
     out: dict[str, Any] = {"per_gap": per_gap, "designs": designs}
-    out["per_category"] = {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}
+    out["per_category"] = category_means(exp, per_gap)
     if first_actions:
         forced: dict[str, list[bool]] = {c: [] for c in exp.categories}
         for gap in exp.robust_gaps:
@@ -368,13 +427,20 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
     return out
 
 
-def evaluate_marl(exp: Experiment, run: Path, episodes_per_gap: int) -> dict[str, Any]:
-    from sb3_span.zoo.marl import enjoy_marl
+def evaluate_marl(exp: Experiment, run: Path, episodes_per_gap: int, first_actions: bool = False) -> dict[str, Any]:
+    """Greedy success per gap and category of a decentralised run (and the episode ends); with ``first_actions``
+    the Figure-14 test on ``exp.robust_gaps`` (arm 0's first placement forced)."""
+    from sb3_span.zoo.marl import enjoy_marl, forced_first_action
 
     rows = enjoy_marl(run, list(exp.gaps), episodes_per_gap, 0, None, False)
     per_gap = {g: float(np.mean([r["success"] for r in rows if r["gap"] == g])) for g in exp.gaps}
-    return {"per_gap": per_gap, "designs": {},
-            "per_category": {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}}
+    out: dict[str, Any] = {"per_gap": per_gap, "designs": {}, "per_category": category_means(exp, per_gap),
+                           "terminations": {g: [r["termination"] for r in rows if r["gap"] == g] for g in exp.gaps}}
+    if first_actions:
+        forced = forced_first_action(run, list(exp.robust_gaps))
+        by_category = {c: [s for g, v in forced.items() if exp_category(exp, g) == c for s in v] for c in exp.categories}
+        out["forced_first_action"] = {c: (float(np.mean(v)) if v else float("nan"), len(v)) for c, v in by_category.items()}
+    return out
 
 
 def seed_curves(exp: Experiment, histories: list[History]) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
@@ -404,7 +470,7 @@ def draw_curves(exp: Experiment, histories: list[History], path: Path) -> None:
     drawn = 0
     for name in dict.fromkeys(h.setup for h in histories):
         curves = seed_curves(exp, [h for h in histories if h.setup == name])
-        for ax, (c, rng) in zip(axes[0], exp.categories.items()):
+        for ax, (c, rng) in zip(axes[0], exp.categories.items(), strict=True):
             ax.set_title(f"{c}: gaps {rng[0]}-{rng[1]}")
             if not curves[c]:
                 continue
@@ -441,6 +507,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     ``log_folder``; ``fabricate``: setups whose first seed's bridged designs are built in the pybullet cell
     (``fabrication_<setup>/`` and ``fabrication_<setup>.md``)."""
     from sb3_span.zoo.algos import algorithm_classes
+    from sb3_span.zoo.decentralised_report import decentralised_extras
 
     exp = EXPERIMENTS[exp_name]
     out.mkdir(parents=True, exist_ok=True)
@@ -451,7 +518,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         setup = exp.setups[h.setup]
         t0 = time.time()
         if setup.get("marl"):
-            row = evaluate_marl(exp, h.model, episodes_per_gap)
+            row = evaluate_marl(exp, h.model, episodes_per_gap, first_actions)
         else:
             row = evaluate(exp, classes[setup["algo"]].load(h.model, device="cpu"), episodes_per_gap, first_actions)
         row.update(setup=h.setup, seed=h.seed, steps=h.steps, finished=h.finished, wall_s=h.wall_s, model=str(h.model),
@@ -459,12 +526,14 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         results.append(row)
         print(f"{h.setup} seed {h.seed}: {h.steps} steps, greedy {row['per_category']}", flush=True)
         if h.seed == seeds[0] and row["designs"]:
-            _draw_structures(exp, row["designs"], out / f"structures_{h.setup}.png", f"{h.setup}, seed {h.seed}, {h.steps} steps")
+            _draw_structures(exp, row["designs"], out / f"structures_{h.setup}.png",
+                             f"{h.setup}, seed {h.seed}, {h.steps} steps")
             if planner_designs(exp.env_id):
                 draw_designs_vs_planner(exp.env_id, exp.env_kwargs, row["designs"], out / f"designs_vs_planner_{h.setup}.png",
                                         f"{h.setup}, seed {h.seed}: greedy designs (left) and the exact planner's (right)")
     if results:
         draw_curves(exp, histories, out / "success_rate.png")
+    decentralised_extras(exp, results, out)
     (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
     table = results_table(exp, results, episodes_per_gap)
     (out / "results.md").write_text(table)
@@ -528,9 +597,10 @@ def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_g
                "exact planner's minimum:", "",
                "| setup | seed | | " + " | ".join(str(g) for g in exp.gaps) + " |", "|---|---|---|" + "---|" * len(exp.gaps)]
     for r in results:
-        per_gap.append(f"| {r['setup']} | {r['seed']} | success | " + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
+        per_gap.append(f"| {r['setup']} | {r['seed']} | success | "
+                       + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
         if r["designs"]:
-            per_gap.append(f"| | | blocks | " + " | ".join(str(r["designs"][g]["blocks"]) for g in exp.gaps) + " |")
+            per_gap.append("| | | blocks | " + " | ".join(str(r["designs"][g]["blocks"]) for g in exp.gaps) + " |")
     minimum = planner_minimum(exp.env_id)
     if minimum:
         per_gap.append("| planner | | min blocks | " + " | ".join(str(minimum.get(g, "-")) for g in exp.gaps) + " |")
@@ -556,7 +626,7 @@ def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: 
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.3 * rows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
-    for ax, gap in zip(axes.flat, gaps):
+    for ax, gap in zip(axes.flat, gaps, strict=False):  # the grid may have more cells than gaps
         replay_actions(env, gap, designs[gap]["actions"])
         ax.imshow(env.render())
         d = designs[gap]

@@ -3,7 +3,9 @@
 * ``independent`` (the paper's setup): one SACD per arm with its own replay buffer
   (:class:`~sb3_span.marl.IndependentLearners`);
 * ``shared``: one policy for both arms through :class:`~sb3_span.marl.PettingZooVecEnv` (any of our
-  algorithms, e.g. ``--algo ppo_mask``), with ``VecMonitor`` outside.
+  algorithms, e.g. ``--algo ppo_mask``), with ``VecMonitor`` outside;
+* ``distil``: one policy for both arms distilled by DAgger from a centralised model (``--teacher``;
+  :class:`~sb3_span.marl.TeacherDistillation`), hyperparameters from ``zoo/hyperparams/distil.yml``.
 
 Runs are saved like rl-zoo's: ``<log-folder>/<algo>/span_parallel_v0_<id>/`` with the models and a
 ``marl.json`` manifest; TensorBoard logs go to ``<tensorboard-log>/span_parallel_v0/``.
@@ -17,12 +19,18 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
-from sb3_span.zoo.cli_checks import check_hyperparam_keys, check_steps, parse_store_dict
+from sb3_span.envs.constants import OBS_KEY
+from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
 
 ENV_NAME = "span_parallel_v0"
-MODES = ("independent", "shared")
+MODES = ("independent", "shared", "distil")
+DISTIL_CONF = Path(__file__).resolve().parent / "hyperparams" / "distil.yml"
+#: Hyperparameters of ``--marl distil`` (the rest of its YAML entry: n_timesteps, env_kwargs).
+DISTIL_KEYS = ("steps_per_iteration", "gradient_steps", "batch_size", "learning_rate", "beta_decay", "teacher_sampling",
+               "random_placement", "init_from_teacher")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -37,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-conf", "--conf-file", help="hyperparameter YAML (default: ours for the algo)")
     p.add_argument("-params", "--hyperparams", type=str, nargs="+", default=[])
     p.add_argument("--device", default="auto")
+    p.add_argument("--teacher", help="with --marl distil: the centralised model (.zip) of the same task to distil")
     p.add_argument("--verbose", type=int, default=1)
     return p
 
@@ -58,7 +67,7 @@ def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]
                  "TriangleGraphExtractor": extractors.TriangleGraphExtractor}
     for key in ("policy_kwargs", "env_kwargs"):
         if isinstance(hp.get(key), str):
-            hp[key] = eval(hp[key], namespace)  # noqa: S307  (rl-zoo's convention for YAML strings)
+            hp[key] = eval(hp[key], namespace)
     for key in ("monitor_kwargs", "callback"):  # handled here: our metrics callback is always on
         hp.pop(key, None)
     unsupported = {"normalize", "frame_stack", "env_wrapper", "vec_env_wrapper"} & set(hp)
@@ -83,64 +92,125 @@ def train_marl(mode: str, argv: list[str]) -> int:
     from sb3_span.zoo.algos import algorithm_classes
 
     classes = algorithm_classes()
-    if args.algo not in classes or (mode == "independent" and args.algo != "sacd"):
-        allowed = "sacd" if mode == "independent" else ", ".join(classes)
+    if args.algo not in classes or (mode in ("independent", "distil") and args.algo != "sacd"):
+        allowed = "sacd" if mode in ("independent", "distil") else ", ".join(classes)
         print(f"sb3-span-train: error: --algo {args.algo!r} with --marl {mode}; allowed: {allowed}", file=sys.stderr)
         return 2
     try:
         check_steps("-n", args.n_timesteps)
         args.hyperparams = parse_store_dict("-params", args.hyperparams)
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
-        hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
-        check_hyperparam_keys(classes[args.algo], hp, "-params / -conf")
+        if mode == "distil":
+            hp = load_hyperparams(args.algo, args.conf_file or str(DISTIL_CONF), args.hyperparams)
+            _check_distil_args(args, hp)
+        else:
+            if args.teacher is not None:
+                raise UsageError(f"--teacher is for --marl distil only, not --marl {mode}")
+            hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
+            check_hyperparam_keys(classes[args.algo], hp, "-params / -conf")
         env_kwargs = {**hp.pop("env_kwargs", {}), **args.env_kwargs}
         n_timesteps = int(args.n_timesteps if args.n_timesteps is not None else hp.pop("n_timesteps"))
         hp.pop("n_timesteps", None)
-        n_envs = int(hp.pop("n_envs", 1))
         make_env = lambda: span_parallel_v0.parallel_env(**env_kwargs)  # noqa: E731
         make_env()  # validates env_kwargs before anything is written
     except ValueError as exc:
         print(f"sb3-span-train: error: {exc}", file=sys.stderr)
         return 2
     save = _run_folder(args.log_folder, args.algo)
-    policy = hp.pop("policy", "MultiInputPolicy")
-    algo_class = classes[args.algo]
     manifest = {"env": ENV_NAME, "env_kwargs": env_kwargs, "algo": args.algo, "seed": args.seed, "hyperparams": str(hp)}
-    if mode == "independent":
-        from sb3_span.marl import IndependentLearners
-
-        metrics = _EpisodeMetrics(Path(args.tensorboard_log) / ENV_NAME if args.tensorboard_log else None, args.verbose)
-        runner = IndependentLearners(make_env(), lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device,
-                                                                               verbose=0, **hp), callback=metrics)
-        runner.learn(n_timesteps, seed=args.seed,
-                     tensorboard_log=str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None)
-        runner.save(save, **manifest)
-        (save / "episodes.json").write_text(json.dumps(metrics.episodes))
-    else:
-        from stable_baselines3.common.vec_env import VecMonitor
-
-        from sb3_span.common.callbacks import SpanMetricsCallback
-        from sb3_span.marl import PettingZooVecEnv
-
-        venv = VecMonitor(PettingZooVecEnv(make_env, n_copies=n_envs), str(save / "monitor"), info_keywords=("is_success", "gap"))
-        save.mkdir(parents=True, exist_ok=True)
-        model = algo_class(policy, venv, seed=args.seed, device=args.device, verbose=args.verbose,
-                           tensorboard_log=str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None, **hp)
-        model.learn(n_timesteps, callback=SpanMetricsCallback(image_freq=0), tb_log_name=f"Shared{type(model).__name__}")
-        model.save(save / f"{ENV_NAME}.zip")
-        (save / "marl.json").write_text(json.dumps({"mode": "shared", **manifest}, indent=1))
+    train = {"independent": _train_independent, "shared": _train_shared, "distil": _train_distil}[mode]
+    try:
+        train(args, classes[args.algo], hp, make_env, n_timesteps, save, manifest)
+    except ValueError as exc:  # e.g. a teacher of another task: found when the models meet
+        print(f"sb3-span-train: error: {exc}", file=sys.stderr)
+        return 2
     print(f"saved the {mode} run to {save}")
     return 0
+
+
+def _tensorboard(args: argparse.Namespace) -> str | None:
+    return str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None
+
+
+def _train_independent(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
+    from sb3_span.marl import IndependentLearners
+
+    policy = hp.pop("policy", "MultiInputPolicy")
+    hp.pop("n_envs", None)
+    metrics = _EpisodeMetrics(Path(args.tensorboard_log) / ENV_NAME if args.tensorboard_log else None, args.verbose)
+    runner = IndependentLearners(make_env(), lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device,
+                                                                           verbose=0, **hp), callback=metrics)
+    runner.learn(n_timesteps, seed=args.seed, tensorboard_log=_tensorboard(args))
+    (save / "episodes.json").parent.mkdir(parents=True, exist_ok=True)
+    (save / "episodes.json").write_text(json.dumps(metrics.episodes))
+    runner.save(save, **manifest)
+
+
+def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from sb3_span.common.callbacks import SpanMetricsCallback
+    from sb3_span.marl import PettingZooVecEnv
+
+    policy = hp.pop("policy", "MultiInputPolicy")
+    n_envs = int(hp.pop("n_envs", 1))
+    venv = VecMonitor(PettingZooVecEnv(make_env, n_copies=n_envs), str(save / "monitor"), info_keywords=("is_success", "gap"))
+    save.mkdir(parents=True, exist_ok=True)
+    model = algo_class(policy, venv, seed=args.seed, device=args.device, verbose=args.verbose,
+                       tensorboard_log=_tensorboard(args), **hp)
+    model.learn(n_timesteps, callback=SpanMetricsCallback(image_freq=0), tb_log_name=f"Shared{type(model).__name__}")
+    model.save(save / f"{ENV_NAME}.zip")
+    (save / "marl.json").write_text(json.dumps({"mode": "shared", **manifest}, indent=1))
+
+
+def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
+    if args.teacher is None:
+        raise UsageError("--marl distil needs --teacher MODEL.zip: a centralised model of the same task "
+                         "(e.g. zoo/trained_agents/sacd/Span-v0_4/Span-v0.zip)")
+    check_model_file(args.teacher, "--teacher")
+    unknown = sorted(set(hp) - set(DISTIL_KEYS) - {"n_timesteps", "env_kwargs"})
+    if unknown:
+        raise UsageError(f"-params / -conf: unknown hyperparameter(s) {unknown} for --marl distil; allowed: "
+                         f"{sorted({*DISTIL_KEYS, 'n_timesteps', 'env_kwargs'})}")
+
+
+def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
+    import torch as th
+
+    from sb3_span.marl import CentralisedTeacher, TeacherDistillation
+    from sb3_span.marl.distillation import copy_shared_layers
+    from sb3_span.marl.independent import AgentSpaceEnv
+
+    env = make_env()
+    teacher = algo_class.load(args.teacher, device=args.device)
+    if teacher.observation_space[OBS_KEY] != env.observation_space("arm_0")[OBS_KEY]:
+        raise ValueError(f"--teacher {args.teacher}: its observations {teacher.observation_space[OBS_KEY]} are not this "
+                         f"task's {env.observation_space('arm_0')[OBS_KEY]}; train it on the Gymnasium env of the same task")
+    # The student has the teacher's architecture, for one arm's actions (its placements + keep holding)
+    student = algo_class("MultiInputPolicy", AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0")),
+                         policy_kwargs=teacher.policy_kwargs, seed=args.seed, device=args.device, buffer_size=1,
+                         learning_starts=0, verbose=0)
+    hp = dict(hp)
+    if hp.pop("init_from_teacher", True):
+        copy_shared_layers(teacher, student)
+    metrics = _EpisodeMetrics(Path(args.tensorboard_log) / ENV_NAME if args.tensorboard_log else None, args.verbose,
+                              run_name="DistilledSACD")
+    runner = TeacherDistillation(env, student, CentralisedTeacher(teacher, env.task.n_sub), callback=metrics, **hp)
+    th.manual_seed(args.seed)
+    runner.learn(n_timesteps, seed=args.seed)
+    save.mkdir(parents=True, exist_ok=True)
+    (save / "episodes.json").write_text(json.dumps(metrics.episodes))
+    runner.save(save, ENV_NAME, teacher=str(args.teacher), **manifest)
 
 
 class _EpisodeMetrics:
     """Team metrics of the independent runner (success EMA per gap and category) for TensorBoard."""
 
-    def __init__(self, folder: Path | None, verbose: int) -> None:
+    def __init__(self, folder: Path | None, verbose: int, run_name: str = "IndependentSACD") -> None:
         from stable_baselines3.common.logger import configure
 
         formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
-        self.logger = configure(str(folder / "IndependentSACD" / "team") if folder else None, formats)
+        self.logger = configure(str(folder / run_name / "team") if folder else None, formats)
         self.success: dict[str, float] = {}
         self.counts: dict[str, int] = {}  # episodes per termination reason so far
         self.episodes: list[dict[str, Any]] = []  # saved as episodes.json (the monitor file of this runner)
@@ -158,48 +228,99 @@ class _EpisodeMetrics:
             self.logger.dump(runner.num_timesteps)
 
 
-def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed: int, out: Path | None,
-               render: bool) -> list[dict[str, Any]]:
-    """Greedy episodes of a saved decentralised run (independent or shared); prints success per gap."""
+def load_marl_policy(folder: Path, env):
+    """The policy of a saved decentralised run: ``predict(observations, deterministic) -> {agent: action}``,
+    each arm's action from its own observation (two models for ``independent``, one shared otherwise)."""
     from sb3_span.common.masking import masked_action
-    from sb3_span.envs import span_parallel_v0
-    from sb3_span.envs.assembly import Assembly
-    from sb3_span.envs.render import render_assembly, save_png
     from sb3_span.marl import IndependentLearners
     from sb3_span.zoo.algos import algorithm_classes
 
     info = json.loads((folder / "marl.json").read_text())
-    env = span_parallel_v0.parallel_env(**info["env_kwargs"])
     algo_class = algorithm_classes()[info["algo"]]
     if info["mode"] == "independent":
-        policy = IndependentLearners.load(folder, env, algo_class)
-    else:
-        model = algo_class.load(folder / f"{ENV_NAME}.zip")
+        return IndependentLearners.load(folder, env, algo_class)
+    model = algo_class.load(folder / f"{ENV_NAME}.zip")
 
-        class _Shared:
-            def predict(self, observations, deterministic=True):
-                return {a: masked_action(model, o, deterministic=deterministic) for a, o in observations.items()}
-        policy = _Shared()
+    class _Shared:  # shared and distil runs: one model that every arm queries with its own observation
+        def predict(self, observations, deterministic=True):
+            return {a: masked_action(model, o, deterministic=deterministic) for a, o in observations.items()}
+    return _Shared()
+
+
+def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed: int, out: Path | None,
+               render: bool, deterministic: bool = True) -> list[dict[str, Any]]:
+    """Episodes of a saved decentralised run (greedy unless ``deterministic=False``); prints success per gap.
+
+    With ``out``: each episode's final structure as JSON and, with ``render``, a PNG of it and a GIF of every step."""
+    import torch as th
+
+    from sb3_span.envs import span_parallel_v0
+
+    info = json.loads((folder / "marl.json").read_text())
+    env = span_parallel_v0.parallel_env(**info["env_kwargs"], render_mode="rgb_array" if render and out else None)
+    policy = load_marl_policy(folder, env)
+    th.manual_seed(seed)  # the draws of sampled actions
     lo, hi = env.task.gap_range
     rows = []
     for gap in gaps or range(lo, hi + 1):
         for k in range(episodes_per_gap):
             obs, _ = env.reset(seed=seed + k, options={"gap": gap})
+            frames = [env.render()] if env.render_mode else []
             while env.agents:
-                obs, _, _, _, infos = env.step(policy.predict(obs))
+                obs, _, _, _, infos = env.step(policy.predict(obs, deterministic=deterministic))
+                if env.render_mode:
+                    frames.append(env.render())
             last = infos["arm_0"]
             rows.append({"gap": gap, "episode": k, "success": bool(last["is_success"]),
                          "termination": last["termination"], "blocks": last["n_blocks"]})
             print(json.dumps(rows[-1]))
             if out is not None:
-                out.mkdir(parents=True, exist_ok=True)
-                structure = env.export_structure()
-                (out / f"gap{gap:02d}_ep{k}.json").write_text(json.dumps(structure, indent=1))
-                if render:
-                    save_png(render_assembly(Assembly.from_export(structure), title=f"{ENV_NAME} gap {gap}: {last['termination']}"),
-                             out / f"gap{gap:02d}_ep{k}.png")
+                _save_episode(env, out, f"gap{gap:02d}_ep{k}", f"{ENV_NAME} gap {gap}: {last['termination']}", frames)
     by_gap: dict[int, list[bool]] = {}
     for r in rows:
         by_gap.setdefault(r["gap"], []).append(r["success"])
     print("success per gap: " + ", ".join(f"{g}: {sum(v)}/{len(v)}" for g, v in sorted(by_gap.items())))
+    ends: dict[str, int] = {}
+    for r in rows:
+        ends[str(r["termination"])] = ends.get(str(r["termination"]), 0) + 1
+    print("episode ends per 1,000 episodes: " + ", ".join(f"{k} {1000 * v / len(rows):.1f}" for k, v in sorted(ends.items())))
     return rows
+
+
+def _save_episode(env, out: Path, name: str, title: str, frames: list) -> None:
+    from sb3_span.envs.assembly import Assembly
+    from sb3_span.envs.render import render_assembly, save_gif, save_png
+
+    out.mkdir(parents=True, exist_ok=True)
+    structure = env.export_structure()
+    (out / f"{name}.json").write_text(json.dumps(structure, indent=1))
+    if frames:
+        save_png(render_assembly(Assembly.from_export(structure), title=title), out / f"{name}.png")
+        save_gif(frames, out / f"{name}.gif")
+
+
+def forced_first_action(folder: Path, gaps: list[int]) -> dict[int, list[bool]]:
+    """The paper's Figure-14 robustness test for a decentralised run: for every legal first placement of arm 0
+    that is not the policy's own first move, force it (arm 1 keeps its hands free), let the policy play on
+    greedily and record the success; :return: gap -> successes."""
+    from sb3_span.envs import span_parallel_v0
+    from sb3_span.envs.constants import MASK_KEY
+
+    info = json.loads((folder / "marl.json").read_text())
+    env = span_parallel_v0.parallel_env(**info["env_kwargs"])
+    policy = load_marl_policy(folder, env)
+    out: dict[int, list[bool]] = {}
+    for gap in gaps:
+        obs, _ = env.reset(seed=0, options={"gap": gap})
+        own = policy.predict(obs)
+        out[gap] = []
+        for action in np.flatnonzero(obs["arm_0"][MASK_KEY][:-1]):
+            forced = {"arm_0": int(action), "arm_1": env.keep_holding}
+            if forced == own:
+                continue
+            env.reset(seed=0, options={"gap": gap})
+            obs, _, _, _, infos = env.step(forced)
+            while env.agents:
+                obs, _, _, _, infos = env.step(policy.predict(obs))
+            out[gap].append(bool(infos["arm_0"]["is_success"]))
+    return out

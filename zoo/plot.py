@@ -1,7 +1,8 @@
 """``sb3-span-plot``: the paper's success-rate curves (Figures 6 and 10) from rl-zoo monitor files.
 
 Reads ``<folder>/<algo>/<env>_<id>/*.monitor.csv`` (episodes with their ``is_success`` and ``gap``, which
-our hyperparameter files ask the Monitor to record), computes the paper's moving average
+our hyperparameter files ask the Monitor to record; for ``--env span_parallel_v0`` the decentralised runs'
+``episodes.json`` or VecMonitor file), computes the paper's moving average
 ``s <- 0.99 s + 0.01 [success]`` per difficulty category against environment steps, and writes a PNG.
 Every run of an algorithm (one per seed) enters its curve: the line is the mean over runs and the shaded
 band spans their minimum to maximum, as in the paper's Figure 10. A run continued with ``sb3-span-train -i``
@@ -19,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_span.zoo.run_folders import chain_episodes, load_episodes, run_chains
+from sb3_span.zoo.run_folders import chain_episodes, load_episodes, load_marl_episodes, run_chains
+
+MARL_ENV = "span_parallel_v0"
 
 __all__ = ["band", "band_values", "load_episodes", "main", "save_success_figure", "success_ema"]
 
@@ -64,8 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     import sb3_span  # noqa: F401
 
     try:
-        task = gym.make(args.env).unwrapped.task
-    except gym.error.Error as exc:
+        task = _marl_task(args) if args.env == MARL_ENV else gym.make(args.env).unwrapped.task
+    except (gym.error.Error, ValueError) as exc:
         print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
         return 2
     lo, hi = task.gap_range
@@ -77,11 +80,15 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if not ids:
                 raise ValueError(f"no runs of {algo} on {args.env} in {base}")
-            runs = [chain_episodes(chain)[0] for chain in run_chains([base / f"{args.env}_{i}" for i in ids])]
+            folders = [base / f"{args.env}_{i}" for i in ids]
+            if args.env == MARL_ENV:  # decentralised runs: never continued, one history each
+                runs = [load_marl_episodes(run) for run in folders]
+            else:
+                runs = [chain_episodes(chain)[0] for chain in run_chains(folders)]
         except (ValueError, FileNotFoundError) as exc:
             print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
             return 2
-        for ax, (cat, rng) in zip(axes[0], categories.items()):
+        for ax, (cat, rng) in zip(axes[0], categories.items(), strict=True):
             curves = [success_ema(ep, rng, args.ema) for ep in runs]
             curves = [(x, y) for x, y in curves if len(x)]
             if not curves:
@@ -91,6 +98,20 @@ def main(argv: list[str] | None = None) -> int:
     save_success_figure(fig, axes, args.output)
     print(f"wrote {args.output}")
     return 0
+
+
+def _marl_task(args):
+    """The task of the decentralised runs to plot (from the first run's ``marl.json``: its env kwargs)."""
+    import json
+
+    from sb3_span.envs import span_parallel_v0
+
+    base = Path(args.folder) / args.algo[0]
+    ids = args.exp_ids or sorted(int(d.name.rsplit("_", 1)[1]) for d in base.glob(f"{MARL_ENV}_*") if d.is_dir())
+    manifest = base / f"{MARL_ENV}_{ids[0]}" / "marl.json" if ids else None
+    if manifest is None or not manifest.exists():
+        raise ValueError(f"no finished decentralised run (marl.json) of {args.algo[0]} in {base}")
+    return span_parallel_v0.parallel_env(**json.loads(manifest.read_text())["env_kwargs"]).task
 
 
 def band_values(curves: list[tuple[np.ndarray, np.ndarray]], n_points: int = 300) -> tuple[np.ndarray, ...]:

@@ -40,6 +40,25 @@ def load_episodes(run_dir: Path, offset: int = 0) -> np.ndarray:
     return np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
 
 
+def load_marl_episodes(run_dir: Path) -> np.ndarray:
+    """Episodes of a decentralised (``span_parallel_v0``) run as rows (steps, gap, success), steps counted in
+    joint env steps: the runner's ``episodes.json`` (``--marl independent`` and ``distil``), else the VecMonitor
+    file of a ``shared`` run, which has one row per arm of every game (the first of each pair is kept)."""
+    import json
+
+    import pandas as pd
+
+    path = run_dir / "episodes.json"
+    if path.exists():
+        data = json.loads(path.read_text())
+        return np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
+    files = sorted(run_dir.glob("*.monitor.csv"))
+    if not files:
+        raise ValueError(f"{run_dir} holds neither episodes.json nor a monitor file: not a decentralised run")
+    df = pd.read_csv(files[0], skiprows=1).iloc[::2]  # arm_0's row of each game (arm_1's follows it)
+    return np.stack([df["l"].cumsum().to_numpy(), df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy()], axis=1)
+
+
 def continued_from(run_dir: Path) -> tuple[str, int] | None:
     """For a run trained with ``-i MODEL`` (rl-zoo's ``args.yml`` records it): the name of MODEL's run folder and
     the step count MODEL holds (its checkpoint number, else read from the zip); None for a run from scratch."""

@@ -23,6 +23,8 @@ import numpy as np
 from sb3_span.zoo.experiments import EXPERIMENTS, History, logged_history, run_folders
 
 INDEX = "index.json"
+MARL_ENV = "span_parallel_v0"
+MARL_MANIFEST = "marl.json"
 #: Optimiser entries of an SB3 zip: their per-parameter states (Adam moments) are dropped, param groups kept.
 _OPTIMISER_SUFFIX = "optimizer.pth"
 
@@ -58,38 +60,63 @@ def _free_id(folder: Path, algo: str, env_name: str, taken: set[str]) -> str:
 
 
 def export_agents(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, folder: Path) -> list[str]:
-    """Ship the final model of every finished centralised (setup, seed) of ``log_folder`` into ``folder``.
+    """Ship the final model(s) of every finished (setup, seed) of ``log_folder`` into ``folder``.
 
-    An agent already in the index keeps its folder (it is overwritten). :return: the folders written.
+    A centralised run ships as rl-zoo's ``<algo>/<env>_<k>/<env>.zip`` with its records; a decentralised one
+    as ``<algo>/span_parallel_v0_<k>/`` with every model of the run (``arm_0.zip``, ``arm_1.zip`` or the one
+    shared ``span_parallel_v0.zip``), its ``marl.json`` and, if any, ``evaluations.json``. An agent already
+    in the index keeps its folder (it is overwritten). :return: the folders written.
     """
     exp = EXPERIMENTS[exp_name]
     index = _read_index(folder)
     written = []
     for name in setups:
         setup = exp.setups[name]
-        if setup.get("marl"):
-            raise ValueError(f"setup {name!r} is decentralised (a pair of models per run): exporting it is not supported")
         for seed in seeds:
             history = logged_history(exp, name, seed, log_folder)
             if history is None or not history.finished:
                 raise ValueError(f"{exp_name} {name} seed {seed} has no finished run in {log_folder}: train it first")
             key = f"{exp_name}/{name}/seed{seed}"
-            env_name = exp.env_id
+            env_name = MARL_ENV if setup.get("marl") else exp.env_id
             path = index.get(key, {}).get("path") or _free_id(folder, setup["algo"], env_name,
                                                                  {v["path"] for v in index.values()})
             target = folder / path
-            policy_only(history.model, target / f"{env_name}.zip")
-            run = run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1]
-            (target / env_name).mkdir(parents=True, exist_ok=True)
-            for record in ("config.yml", "args.yml"):
-                shutil.copyfile(run / env_name / record, target / env_name / record)
-            np.savetxt(target / "history.csv", history.episodes, fmt="%d", delimiter=",", header="steps,gap,success",
-                       comments="")
+            if setup.get("marl"):
+                _copy_marl_run(run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1], target)
+            else:  # the final model, or the checkpoint of a checkpoint setup (rl-zoo's records lie beside both)
+                _copy_run(history.model, history.model.parent, env_name, target)
+            _write_history(target, history.episodes)
             index[key] = {"path": path, "steps": history.steps, "wall_s": history.wall_s, "commands": history.commands}
             written.append(path)
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / INDEX).write_text(json.dumps(dict(sorted(index.items())), indent=1) + "\n")
+    _write_index(folder, index)
     return written
+
+
+def _copy_run(model: Path, run: Path, env_name: str, target: Path) -> None:
+    policy_only(model, target / f"{env_name}.zip")
+    (target / env_name).mkdir(parents=True, exist_ok=True)
+    for record in ("config.yml", "args.yml"):
+        shutil.copyfile(run / env_name / record, target / env_name / record)
+
+
+def _copy_marl_run(run: Path, target: Path) -> None:
+    target.mkdir(parents=True, exist_ok=True)
+    for model in sorted(run.glob("*.zip")):
+        policy_only(model, target / model.name)
+    for record in ("episodes.json", "evaluations.json", MARL_MANIFEST):  # the manifest last: a complete run
+        if (run / record).exists():
+            shutil.copyfile(run / record, target / record)
+
+
+def _write_history(target: Path, episodes: np.ndarray) -> None:
+    np.savetxt(target / "history.csv", episodes, fmt="%d", delimiter=",", header="steps,gap,success", comments="")
+
+
+def _write_index(folder: Path, index: dict[str, Any]) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / (INDEX + ".tmp")
+    tmp.write_text(json.dumps(dict(sorted(index.items())), indent=1) + "\n")
+    tmp.replace(folder / INDEX)
 
 
 def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> History | None:
@@ -100,5 +127,6 @@ def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> 
     target = folder / entry["path"]
     env_name = entry["path"].split("/", 1)[1].rsplit("_", 1)[0]
     episodes = np.loadtxt(target / "history.csv", delimiter=",", skiprows=1, ndmin=2)
-    return History(setup_name, seed, target / f"{env_name}.zip", int(entry["steps"]), True, episodes,
+    model = target if env_name == MARL_ENV else target / f"{env_name}.zip"  # a decentralised run is its folder
+    return History(setup_name, seed, model, int(entry["steps"]), True, episodes,
                    float(entry["wall_s"]), list(entry.get("commands", [])))
