@@ -5,14 +5,14 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PYTEST_ARGS ?=
 
-.PHONY: venv demo test test-slow docs bench clean
+.PHONY: venv demo test test-slow lint type docs bench clean
 
 $(STAMP): setup.cfg pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	# torch first, pinned: the CPU build on this machine's disk (any other request pulls a CUDA build)
 	$(PY) -m pip install --quiet -c constraints.txt torch==2.13.0
-	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,docs,fabrication,distributed]"
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,lint,docs,fabrication,distributed]"
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -25,6 +25,17 @@ test: venv
 
 test-slow: venv
 	$(PY) -m pytest -m slow $(PYTEST_ARGS)
+
+lint: venv
+	$(PY) -m ruff check .
+
+# mypy on the installed layout: links put envs/ and zoo/ inside sb3_span/ as package_dir installs them
+TYPECHECK := build/typecheck
+type: venv
+	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/sb3_span
+	for f in sb3_span/*; do ln -s ../../../$$f $(TYPECHECK)/sb3_span/; done
+	ln -s ../../../envs $(TYPECHECK)/sb3_span/envs && ln -s ../../../zoo $(TYPECHECK)/sb3_span/zoo
+	cd $(TYPECHECK) && ../../$(PY) -m mypy --config-file ../../pyproject.toml -p sb3_span
 
 docs: venv
 	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html

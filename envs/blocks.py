@@ -131,7 +131,7 @@ def _outer_sides(cells: tuple[tuple[int, int, int], ...]) -> tuple[tuple[Side, .
 
 def boundary_of(cells) -> list[tuple[int, int]]:
     """Counter-clockwise boundary loop of a simply connected set of cells, as axial vertices."""
-    cellset = set(map(tuple, cells))
+    cellset: set[tuple[int, int, int]] = set(map(tuple, cells))
     nxt: dict[tuple[int, int], tuple[int, int]] = {}
     for c in cellset:
         for d in range(3):

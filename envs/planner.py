@@ -102,7 +102,7 @@ class _Relaxation:
     """The lattice relaxation of one gap: placements on the empty grid, side-sharing adjacency, BFS."""
 
     def __init__(self, task: SpanTask) -> None:
-        s = task.asm.structure
+        s = task.assembly.structure
         nc, nr = s.n_cols, s.n_rows
         self.shift = 8  # offsets of on-grid placements lie in [-shift, n + shift)
         n_types = len(task.shapes)
@@ -288,7 +288,7 @@ class Planner:
     def _any_bounds(self, budget: int) -> tuple[int, np.ndarray, np.ndarray] | None:
         """Support "any": (bound of this state, path lengths to the left / right side's touching placements)."""
         task, relax = self.task, self.relax
-        comp = task.asm.structure.components()
+        comp = task.assembly.structure.components()
         if comp[0] == comp[1]:
             return None
         sides = []
@@ -304,51 +304,52 @@ class Planner:
 
     # ------------------------------------------------------------------ search
     def _state_key(self) -> tuple:
-        held = self.task.asm.held
+        held = self.task.assembly.held
         h = tuple(self._pids[held[a] - 2] if a in held else -1 for a in (0, 1))
         return frozenset(self._pids) - set(h), h[0], h[1]
 
     def _search(self, budget: int, path: list[int], key: tuple | None) -> None:
+        self._tick()
+        key = self._state_key() if key is None else key
+        if self._seen.get(key, -1) >= budget:
+            return
+        self._seen[key] = budget
+        asm = self.task.assembly
+        arm = self.task.acting_arm
+        prev = asm.held.get(arm)
+        if prev is not None and not self._stands(arm):  # every child releases this block first
+            self._seen[key] = _UNREACHABLE
+            return
+        children = self._children(budget, key, arm, prev)
+        if not children:
+            return
+        if budget > 1 and (1 - arm) in asm.held:
+            children = self._probe_children(arm, children)
+        self._expand(budget, path, arm, children)
+
+    def _tick(self) -> None:
+        """Count a node; stop the search at its node or time limit."""
         self.nodes += 1
         if self.nodes > self.node_limit:
             raise _Stop("node_limit")
         if time.perf_counter() - self._t0 > self.time_limit:
             raise _Stop("time_limit")
-        key = self._state_key() if key is None else key
-        if self._seen.get(key, -1) >= budget:
-            return
-        self._seen[key] = budget
-        task = self.task
-        asm = task.asm
-        arm = task.acting_arm
-        prev = asm.held.get(arm)
-        if prev is not None and not self._stands(arm):  # every child releases this block first
-            self._seen[key] = _UNREACHABLE
-            return
-        subs = np.flatnonzero(task.placement_mask())
+
+    def _children(self, budget: int, key: tuple, arm: int, prev: int | None) -> list[tuple[int, int, tuple, bool]]:
+        """The placements worth trying with ``budget`` blocks left, best bound first: (piece id, sub-action,
+        child state key, whether the child still needs more blocks)."""
+        subs = np.flatnonzero(self.task.placement_mask())
         if not len(subs):
-            return
+            return []
         pids = self._child_pids(subs)
         pids, first = np.unique(pids, return_index=True)  # same block at the same place: one child
         subs = subs[first]
-        if task.support == "last":
-            assert self._target is not None  # set by plan() when support == "last"
-            rem = self._target[pids]
-        else:
-            info = self._any_bounds(budget)
-            if info is None:
-                rem = np.zeros(len(pids), dtype=np.int64)
-            else:
-                node, d_left, d_right = info
-                if node > budget:
-                    return
-                # a block joined to the right side still needs a path to the left side, and vice versa;
-                # one that touches both links them
-                on_right, on_left = d_right[pids] == 0, d_left[pids] == 0
-                rem = np.where(on_right & on_left, 0, np.minimum(node, np.where(on_right, d_left[pids], d_right[pids])))
+        rem = self._remaining(pids, budget)
+        if rem is None:
+            return []
         keep = np.flatnonzero(rem <= budget - 1)
         if not len(keep):
-            return
+            return []
         order = keep[np.lexsort((self.relax.height[pids[keep]], rem[keep]))]
         free, h0, h1 = key
         free_after = free | {self._pids[prev - 2]} if prev is not None else free
@@ -358,8 +359,28 @@ class Planner:
             child = (free_after, pid, h1) if arm == 0 else (free_after, h0, pid)
             if self._seen.get(child, -1) < budget - 1:
                 children.append((pid, int(subs[j]), child, bool(rem[j] > 0)))
-        if budget > 1 and (1 - arm) in asm.held:
-            children = self._probe_children(arm, children)
+        return children
+
+    def _remaining(self, pids: np.ndarray, budget: int) -> np.ndarray | None:
+        """Lower bound of the blocks still needed after placing each of ``pids``; None when even the node's
+        bound exceeds ``budget``."""
+        if self.task.support == "last":
+            assert self._target is not None  # set by plan() when support == "last"
+            return self._target[pids]
+        info = self._any_bounds(budget)
+        if info is None:
+            return np.zeros(len(pids), dtype=np.int64)
+        node, d_left, d_right = info
+        if node > budget:
+            return None
+        # a block joined to the right side still needs a path to the left side, and vice versa; one that
+        # touches both links them
+        on_right, on_left = d_right[pids] == 0, d_left[pids] == 0
+        return np.where(on_right & on_left, 0, np.minimum(node, np.where(on_right, d_left[pids], d_right[pids])))
+
+    def _expand(self, budget: int, path: list[int], arm: int, children: list[tuple[int, int, tuple, bool]]) -> None:
+        """Play each child, record a success or search on below it, and take it back."""
+        task = self.task
         for pid, sub, child, _ in children:
             self._pids.append(pid)
             out = task.apply({arm: sub})
@@ -378,8 +399,9 @@ class Planner:
 
     def _stands(self, arm: int) -> bool:
         """Does the structure stand once ``arm`` lets go of its block (the other arm's hold kept)?"""
-        asm = self.task.asm
+        asm = self.task.assembly
         piece = asm.release(arm)
+        assert piece is not None  # called only for an arm that holds a block
         stands = asm.check().stable is True
         asm.hold(arm, piece)
         return stands
@@ -393,7 +415,7 @@ class Planner:
         solves, and removes it; the verdict goes into the cache, where the child finds it. Children that
         link the two sides are kept: they may succeed without a further release.
         """
-        asm = self.task.asm
+        asm = self.task.assembly
         model, occ = asm.model, asm.structure.occ
         released = [asm.held[a] for a in (arm, 1 - arm) if a in asm.held]
         for piece in released:
@@ -435,7 +457,7 @@ class Planner:
             nb_rel, ends_rel, normals = shape.outer_sides
             nb = nb_rel + np.array([off[0], off[1], 0])
             ends = ends_rel + lt.to_real(off.astype(float))
-            s = self.task.asm.structure
+            s = self.task.assembly.structure
             inside = lt.in_grid(nb, s.n_cols, s.n_rows)
             sides = [(tuple(int(v) for v in nb[h]), tuple(ends[h][0]), tuple(ends[h][1]), tuple(-normals[h]))
                      for h in np.flatnonzero(inside)]
@@ -455,7 +477,7 @@ class Planner:
 
     # ------------------------------------------------------------------ LP verdict cache
     def _install_cache(self) -> None:
-        asm = self.task.asm
+        asm = self.task.assembly
         check, pids, cache = asm.check, self._pids, self._verdicts
 
         def cached_check():
@@ -468,10 +490,10 @@ class Planner:
                 verdict = cache[key] = check()
             return verdict
 
-        asm.check = cached_check  # instance attribute: shadows Assembly.check while the search runs
+        asm.check = cached_check  # type: ignore[method-assign]  # instance attribute shadows Assembly.check during the search
 
     def _remove_cache(self) -> None:
-        self.task.asm.__dict__.pop("check", None)
+        self.task.assembly.__dict__.pop("check", None)
 
     # ------------------------------------------------------------------ tie-break and result
     def _finish(self, result: PlanResult, n_blocks: int) -> None:
@@ -491,7 +513,7 @@ class Planner:
             return
         result.found, result.n_blocks, result.actions = True, n_blocks, best
         self._replay(best)
-        result.structure = self.task.asm.export()
+        result.structure = self.task.assembly.export()
 
     def _replay(self, actions: list[int]) -> list[float | None] | None:
         """Play a plan on the task (fresh LPs): the margin after each step, None if the plan fails."""

@@ -170,7 +170,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
     # ------------------------------------------------------------------ helpers
     def export_structure(self) -> dict[str, Any]:
         """The current structure in the stability CLI's JSON form (held blocks marked "held")."""
-        return self.task.asm.export()
+        return self.task.assembly.export()
 
     def describe_action(self, action: int) -> str:
         arm, slot, t, k, i_sup, i_new = (int(v) for v in np.unravel_index(int(action), self.action_shape))
@@ -198,10 +198,10 @@ class SpanningEnv(ReplayPickle, gym.Env):
     def _info(self, termination: str | None) -> dict[str, Any]:
         task = self.task
         info: dict[str, Any] = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
-                                "n_blocks": task.asm.structure.n_blocks, "termination": termination,
+                                "n_blocks": task.assembly.structure.n_blocks, "termination": termination,
                                 "acting_arm": task.acting_arm}
         if termination is not None:  # the finished structure, for loggers: vector envs reset before callbacks see it
-            info["final_structure"] = task.asm.export()
+            info["final_structure"] = task.assembly.export()
         wanted = termination == SUCCESS if self.compute_margin == "final" else self.compute_margin == "always"
         if wanted and termination not in (COLLAPSE, INVALID):
             m = task.margin()

@@ -117,7 +117,7 @@ class raw_env(ReplayPickle, ParallelEnv):
         if len(placements) == 2 and self._overlap(*placements.values()):
             task.n_steps += 1
             return self._finish(rw.collision, terminated=True, termination=COLLISION)
-        n_holding = sum(1 for i in range(N_ARMS) if i not in placements and i in task.asm.held)
+        n_holding = sum(1 for i in range(N_ARMS) if i not in placements and i in task.assembly.held)
         out = task.apply(placements)
         reward = out.reward + rw.keep_holding * n_holding
         termination, terminated = out.termination, out.terminated
@@ -145,7 +145,7 @@ class raw_env(ReplayPickle, ParallelEnv):
         """Nothing to release."""
 
     def export_structure(self) -> dict[str, Any]:
-        return self.task.asm.export()
+        return self.task.assembly.export()
 
     # ------------------------------------------------------------------ helpers
     def _check_action(self, agent: str, action) -> int:
@@ -160,7 +160,9 @@ class raw_env(ReplayPickle, ParallelEnv):
     def _overlap(self, a: int, b: int) -> bool:
         cells = []
         for sub in (a, b):
-            t, off = self.task.placement(sub)
+            legal = self.task.placement(sub)
+            assert legal is not None  # both actions passed the action mask
+            t, off = legal
             c = self.task.shapes[t].cell_array
             cells.append({(x + off[0], y + off[1], o) for x, y, o in c.tolist()})
         return bool(cells[0] & cells[1])
@@ -176,7 +178,7 @@ class raw_env(ReplayPickle, ParallelEnv):
     def _info(self, termination: str | None) -> dict[str, Any]:
         task = self.task
         return {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
-                "n_blocks": task.asm.structure.n_blocks, "termination": termination}
+                "n_blocks": task.assembly.structure.n_blocks, "termination": termination}
 
     def _finish(self, reward: float, terminated: bool, termination: str | None, truncated: bool = False):
         obs = self._observations()

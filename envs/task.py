@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 
 from sb3_span.envs import lattice as lt
 from sb3_span.envs import task_args as ta
@@ -146,6 +147,13 @@ class SpanTask:
                                      for s in self.shapes])
 
     @property
+    def assembly(self) -> Assembly:
+        """The episode's :class:`Assembly` (:attr:`asm`); raises ``ResetNeeded`` before the first :meth:`reset`."""
+        if self.asm is None:
+            raise ResetNeeded("the task has no episode yet; call reset() first")
+        return self.asm
+
+    @property
     def n_actions(self) -> int:
         """Size of the centralised action space (arm axis included)."""
         return N_ARMS * self.n_sub
@@ -213,7 +221,7 @@ class SpanTask:
 
     def _piece_targets(self, p: int) -> np.ndarray:
         """(6, max_sup, 3): the cell a new block's side of orientation k must land on, per support side."""
-        piece = self.asm.structure.pieces[p]
+        piece = self.assembly.structure.pieces[p]
         template = self._target_templates.get(piece.shape.name)
         if template is None:
             # absent sides get the sentinel cell (-PAD, -PAD): candidates built on it stay inside the padded
@@ -235,7 +243,7 @@ class SpanTask:
         if self.support == "last":
             return self.last_piece if slot == 0 else None
         # slots and piece indices coincide: 0 and 1 are the bases, 2 + j is the block placed j-th
-        return slot if slot < len(self.asm.structure.pieces) else None
+        return slot if slot < len(self.assembly.structure.pieces) else None
 
     def placement(self, sub: int) -> tuple[int, tuple[int, int]] | None:
         """``(block_type index, offset)`` of a placement action, or None if it is not legal now."""
@@ -247,20 +255,20 @@ class SpanTask:
         if target[0] == -PAD:
             return None
         off = (int(target[0] - self._side_cell[t, k, i_new, 0]), int(target[1] - self._side_cell[t, k, i_new, 1]))
-        return (t, off) if self.asm.structure.fits(self.shapes[t], off) else None
+        return (t, off) if self.assembly.structure.fits(self.shapes[t], off) else None
 
     def placement_mask(self) -> np.ndarray:
         """Boolean mask (n_sub,) of legal placements: on the grid, no overlap, against the support side."""
         pieces = [self.slot_piece(slot) for slot in range(self.n_slots)]
         live = [i for i, p in enumerate(pieces) if p is not None]
         mask = np.zeros(self.sub_shape, dtype=bool)
-        target = np.stack([self._targets[pieces[i]] for i in live])  # (P, 6, S, 3)
+        target = np.stack([self._targets[p] for p in pieces if p is not None])  # (P, 6, S, 3), in the order of live
         # offset of the new block for every (P, T, k, i_sup, i_new)
         off = target[:, None, :, :, None, :2] - self._side_cell[None, :, :, None, :, :]
         ok = (target[:, None, :, :, None, 0] != -PAD) & self._side_ok[None, :, :, None, :]
         cells = self._cell_stack[None, :, None, None, None, :, :] + np.concatenate(
             [off, np.zeros((*off.shape[:-1], 1), np.int64)], -1)[..., None, :]
-        free = ~blocked_at(self.asm.structure.blocked, cells).any(-1)
+        free = ~blocked_at(self.assembly.structure.blocked, cells).any(-1)
         mask[live] = ok & free
         flat = mask.reshape(-1)
         if self.mask_unstable and flat.any():
@@ -274,14 +282,16 @@ class SpanTask:
         keep = mask.copy()
         seen: dict[tuple[int, tuple[int, int]], bool] = {}
         for sub in np.flatnonzero(mask):
-            t, off = self.placement(int(sub))
+            legal = self.placement(int(sub))
+            assert legal is not None  # sub is set in the placement mask
+            t, off = legal
             if (t, off) not in seen:
                 seen[(t, off)] = self._probe(arm, other, t, off)
             keep[sub] = seen[(t, off)]
         return keep
 
     def _probe(self, arm: int, other: int, t: int, off: tuple[int, int]) -> bool:
-        asm = self.asm
+        asm = self.assembly
         prev = asm.release(arm)
         asm.place(self.shapes[t], off, arm)
         released = asm.release(other)
@@ -294,12 +304,13 @@ class SpanTask:
         return ok
 
     def _stands_released(self) -> bool:
-        held = dict(self.asm.held)
+        asm = self.assembly
+        held = dict(asm.held)
         for arm in held:
-            self.asm.release(arm)
-        ok = self.asm.check().stable is True
+            asm.release(arm)
+        ok = asm.check().stable is True
         for arm, piece in held.items():
-            self.asm.hold(arm, piece)
+            asm.hold(arm, piece)
         return ok
 
     @property
@@ -312,7 +323,7 @@ class SpanTask:
         """The arm whose turn it is when the arms take turns, read off the state rather than the step count
         (so an arm can tell from its observation): the next one after the arm that holds the newest block;
         arm 0 when nobody holds it (before the first block). Equals :attr:`acting_arm` while arms alternate."""
-        for arm, piece in self.asm.held.items():
+        for arm, piece in self.assembly.held.items():
             if piece == self.last_piece:
                 return (arm + 1) % N_ARMS
         return 0
@@ -324,7 +335,7 @@ class SpanTask:
         The release is checked once for all releasing arms; a collapse ends the episode. Placements must be
         legal (see :meth:`placement`) and must not overlap each other (the caller checks collisions).
         """
-        asm = self.asm
+        asm = self.assembly
         rw = self.rewards
         self.n_steps += 1
         out = StepOutcome(0.0, False, None, [], last_piece=self.last_piece, distance=self._distance)
@@ -334,7 +345,9 @@ class SpanTask:
             out.reward, out.terminated, out.termination = rw.collapse, True, COLLAPSE
             return out
         for arm, sub in placements.items():
-            t, off = self.placement(sub)
+            legal = self.placement(sub)
+            assert legal is not None  # the caller passes legal placements only (see above)
+            t, off = legal
             idx = asm.place(self.shapes[t], off, arm)
             self._targets.append(self._piece_targets(idx))
             self.last_piece = idx
@@ -354,15 +367,15 @@ class SpanTask:
 
     def undo(self, out: StepOutcome) -> None:
         """Take back the step that returned ``out`` (the planner's backtracking)."""
-        asm = self.asm
+        asm = self.assembly
         for arm, piece in out.released_at_success.items():
             asm.hold(arm, piece)
         for _ in out.placed:
             asm.remove_last()
             self._targets.pop()
-        for arm, piece in out.released.items():
-            if piece is not None:
-                asm.hold(arm, piece)
+        for arm, released in out.released.items():
+            if released is not None:
+                asm.hold(arm, released)
         self.n_steps -= 1
         self.last_piece, self._distance = out.last_piece, out.distance
         if self._stamped > len(asm.structure.pieces):  # unstamp removed pieces: rebuild the static channels
@@ -370,12 +383,13 @@ class SpanTask:
             self._stamped = 0
 
     def margin(self) -> float | None:
-        return self.asm.model.margin()
+        return self.assembly.model.margin()
 
     # ------------------------------------------------------------------ observation
     def observation(self, turn_arm: int) -> np.ndarray:
         """Grid channels (C, n_rows, n_cols) uint8, channel order :data:`CHANNELS`."""
-        s = self.asm.structure
+        asm = self.assembly
+        s = asm.structure
         while self._stamped < len(s.pieces):  # pieces never move: stamp each one once
             self._stamp(s.pieces[self._stamped])
             self._stamped += 1
@@ -389,8 +403,8 @@ class SpanTask:
                 obs[10][ix] = 1
         if self.last_piece >= 2:
             obs[4][s.pieces[self.last_piece].cell_index()] = 1
-        for arm, piece in self.asm.held.items():
-            obs[6 + arm][s.pieces[piece].cell_index()] = 1
+        for arm, held in asm.held.items():
+            obs[6 + arm][s.pieces[held].cell_index()] = 1
         obs[8] = turn_arm
         return obs.reshape(len(CHANNELS), self.n_rows, self.n_cols)
 

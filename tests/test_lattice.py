@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sb3_span.envs import lattice as lt
-from sb3_span.envs.blocks import BLOCK_TYPES, block_shape, boundary_of, ground_shape
+from sb3_span.envs.blocks import BLOCK_TYPES, BlockShape, block_shape, boundary_of, ground_shape
 from sb3_span.envs.polygons import polygon_centroid, signed_area
 
 CELLS = [(x, y, o) for x in range(-2, 3) for y in range(-2, 3) for o in (0, 1)]
@@ -97,13 +97,24 @@ def test_hourglass_waist_is_one_edge_and_rotations_are_rotations():
         assert rotated == sorted(block_shape(name).cells)
 
 
-def test_side_numbering_is_translation_invariant_and_ordered_along_the_tangent():
+@pytest.mark.parametrize("name", ["hexagon", "hourglass-0", "hourglass-60", "hourglass-120"])
+@pytest.mark.parametrize("shift", [(3, 0), (0, 2), (-4, 5)])
+def test_side_numbering_is_translation_invariant(name, shift):
+    """The i-th side of orientation k of a translated block is the translated i-th side of the block."""
+    shape = block_shape(name)
+    moved = BlockShape(name, tuple((x + shift[0], y + shift[1], o) for x, y, o in shape.cells))
+    assert [len(g) for g in moved.sides_by_k] == [len(g) for g in shape.sides_by_k]
+    for k, (sides, moved_sides) in enumerate(zip(shape.sides_by_k, moved.sides_by_k, strict=True)):
+        for i, (side, moved_side) in enumerate(zip(sides, moved_sides, strict=True)):
+            expected = tuple((vx + shift[0], vy + shift[1]) for vx, vy in side.vertices())
+            assert moved_side.vertices() == expected and moved_side.d == side.d, (name, shift, k, i)
+
+
+def test_sides_are_ordered_along_the_tangent():
     shape = block_shape("hourglass-0")
-    bottom = shape.sides_by_k[0]
-    xs = [lt.to_real(np.mean(s.vertices(), axis=0))[0] for s in bottom]
-    assert xs == sorted(xs)[::-1] or xs == sorted(xs)  # a consistent direction
+    xs = [lt.to_real(np.mean(s.vertices(), axis=0))[0] for s in shape.sides_by_k[0]]
     t = np.array([-lt.SIDE_NORMALS[0][1], lt.SIDE_NORMALS[0][0]])  # tangent of k0 is +x
-    assert np.dot(t, [1, 0]) == pytest.approx(1) and xs == sorted(xs)
+    assert np.dot(t, [1, 0]) == pytest.approx(1) and xs == sorted(xs) and len(set(xs)) == len(xs)
 
 
 def test_bad_block_input():

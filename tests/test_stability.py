@@ -8,7 +8,7 @@ import pytest
 
 from sb3_span.envs.assembly import Assembly
 from sb3_span.envs.polygons import build_model, check_structure, parse_structure
-from sb3_span.envs.stability import StabilityModel, Verdict, check_linprog, contact_generators
+from sb3_span.envs.stability import StabilityModel, Verdict, _generators, check_linprog, contact_generators
 
 D = 1e-3  # relative distance from each boundary
 
@@ -162,9 +162,14 @@ def test_robot_torque_bound_matters():
 
 # ---------------------------------------------------------------- model mechanics
 def test_contact_generators_are_the_friction_cone_edges():
-    pts, frc = contact_generators((0, 0), (1, 0), (0, 1), mu=0.5, kernel=0.2)
-    assert np.allclose(pts, [[0.1, 0], [0.1, 0], [0.9, 0], [0.9, 0]])
-    assert np.allclose(frc, [[-0.5, 1], [0.5, 1], [-0.5, 1], [0.5, 1]])
+    """The LP's force columns (``_generators``, vectorised over segments): per segment, per end point moved in
+    by half the kernel, the two cone edges n + mu t and n - mu t (t = n turned +90 degrees)."""
+    p0, p1, n = np.array([[0.0, 0.0], [2.0, 0.0]]), np.array([[1.0, 0.0], [2.0, 2.0]]), np.array([[0.0, 1.0], [-1.0, 0.0]])
+    pts, frc = _generators(p0, p1, n, 0.5, 0.2)
+    assert np.allclose(pts, [[0.1, 0], [0.1, 0], [0.9, 0], [0.9, 0], [2, 0.2], [2, 0.2], [2, 1.8], [2, 1.8]])
+    assert np.allclose(frc, [[-0.5, 1], [0.5, 1], [-0.5, 1], [0.5, 1], [-1, -0.5], [-1, 0.5], [-1, -0.5], [-1, 0.5]])
+    one_pts, one_frc = contact_generators((0, 0), (1, 0), (0, 1), mu=0.5, kernel=0.2)  # the one-segment form
+    assert np.allclose(one_pts, pts[:4]) and np.allclose(one_frc, frc[:4])
 
 
 def test_unstable_free_block_mechanism_falls_straight_down():

@@ -8,14 +8,17 @@ tables in place, and install :class:`~sb3_span.zoo.exp_manager.SpanExperimentMan
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 OUR_ALGOS = ("sacd", "a2c_mask", "ppo_mask")
 _REGISTERED = False
 
 
-def algorithm_classes() -> dict[str, type]:
+def algorithm_classes() -> dict[str, type[BaseAlgorithm]]:
     from sb3_contrib import MaskablePPO
 
     from sb3_span.a2c_mask import MaskableA2C

@@ -14,7 +14,10 @@ import inspect
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 #: hyperparameter keys rl-zoo's ExperimentManager consumes itself (the rest go to the algorithm's constructor)
 ZOO_KEYS = frozenset({"n_timesteps", "policy", "n_envs", "normalize", "normalize_kwargs", "env_wrapper",
@@ -98,7 +101,7 @@ def hyperparams_entry(conf: str, env_id: str) -> dict[str, Any]:
     return entry
 
 
-def check_hyperparam_keys(algo_class: type, keys, where: str) -> None:
+def check_hyperparam_keys(algo_class: type[BaseAlgorithm], keys, where: str) -> None:
     """Every key is an argument of the algorithm's constructor or one rl-zoo consumes."""
     allowed = set(inspect.signature(algo_class.__init__).parameters) - {"self", "env", "kwargs", "args"}
     unknown = sorted(set(keys) - allowed - ZOO_KEYS)

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 #: how many times Ray re-runs a task whose worker died
 MAX_RETRIES = 3
@@ -38,7 +39,7 @@ def connect(address: str) -> None:
         import ray
     except ImportError:
         raise ValueError("--ray needs Ray: pip install 'sb3-span[distributed]'") from None
-    kwargs = {"include_dashboard": False, "log_to_driver": False}
+    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
     ray.init(address=None if address == "local" else address, **kwargs)
 
 

@@ -18,7 +18,8 @@ def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: 
     :param frames: if a list is given, rendered RGB frames are appended (env needs render_mode="rgb_array")
     """
     obs, info = env.reset(seed=seed, options={"gap": gap})
-    total, actions = 0.0, []
+    total = 0.0
+    actions: list[int] = []
     if frames is not None:
         frames.append(env.render())
     while True:

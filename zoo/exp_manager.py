@@ -130,7 +130,9 @@ def install() -> None:
     import rl_zoo3.exp_manager
     import rl_zoo3.train
 
-    rl_zoo3.train.ExperimentManager = SpanExperimentManager
-    rl_zoo3.exp_manager.CheckpointCallback = ResumableCheckpointCallback
-    rl_zoo3.exp_manager.EvalCallback = MaskAwareEvalCallback
-    rl_zoo3.exp_manager.TrialEvalCallback = MaskAwareTrialEvalCallback
+    # mypy forbids rebinding an imported class name; rebinding it is the point (rl-zoo has no plugin hook)
+    rl_zoo3.train.ExperimentManager = SpanExperimentManager  # type: ignore[misc]
+    rl_zoo3.exp_manager.CheckpointCallback = ResumableCheckpointCallback  # type: ignore[misc]
+    rl_zoo3.exp_manager.EvalCallback = MaskAwareEvalCallback  # type: ignore[misc]
+    # not a TrialEvalCallback subclass (built on the masked evaluation instead), but takes the same arguments
+    rl_zoo3.exp_manager.TrialEvalCallback = MaskAwareTrialEvalCallback  # type: ignore[misc, assignment]

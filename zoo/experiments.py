@@ -34,13 +34,16 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
 from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, load_marl_episodes, run_chains, saved_steps
+
+if TYPE_CHECKING:
+    from sb3_span.envs.span_env import SpanningEnv
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 #: The shipped agents (rl-zoo trained-agents layout; see sb3_span.zoo.trained_agents).
@@ -101,6 +104,8 @@ EXPERIMENTS = {
                 "sacd_demos_previous": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",
                                         "params": ["train_freq:4", "reuse_critic_q:False", SMALL_CNN]},
                 "sacd_demos_40k": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "checkpoint_of": ("sacd_demos", 40_000)},
+                # the current network with the previous update rate (an update every 4 steps)
+                "sacd_demos_tf4": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["train_freq:4"]},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]},
                 "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
         default_steps=100_000, robust_gaps=tuple(range(1, 20)),
@@ -417,9 +422,9 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
         forced: dict[str, list[bool]] = {c: [] for c in exp.categories}
         for gap in exp.robust_gaps:
             obs, _ = env.reset(seed=0, options={"gap": gap})
-            mask = env.unwrapped.action_masks()
+            mask = cast("SpanningEnv", env.unwrapped).action_masks()
             greedy = masked_action(model, obs, mask)
-            category = env.unwrapped.task.category(gap)
+            category = cast("SpanningEnv", env.unwrapped).task.category(gap)
             for a in np.flatnonzero(mask):
                 if int(a) != greedy:
                     forced[category].append(bool(greedy_episode(model, env, gap, seed=0, first_action=int(a))["is_success"]))
@@ -647,7 +652,7 @@ def exp_category(exp: Experiment, gap: int) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- CLI
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sb3-span-experiment", description=__doc__.splitlines()[0])
     p.add_argument("experiment", choices=sorted(EXPERIMENTS))
     p.add_argument("--setups", nargs="+", help="setups to run (default: every setup of the experiment)")
@@ -674,13 +679,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="(setup, seed) runs trained at once, each its own process with one torch thread "
                         "(default: the number of cores)")
-    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
-    exp = EXPERIMENTS[args.experiment]
-    setups = args.setups or list(exp.setups)
-    unknown = [s for s in setups if s not in exp.setups]
-    if unknown:
-        p.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
-    steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
+    return p
+
+
+def _check_args(p: argparse.ArgumentParser, args: argparse.Namespace, setups: list[str], steps: int) -> None:
+    """Refuse (argparse's error: message, exit 2) flags that contradict each other or values out of range."""
     if sum(map(bool, (args.report_only, args.train_only, args.export_agents))) > 1:
         p.error("--report-only, --train-only and --export-agents exclude each other")
     if args.fabricate and (args.train_only or args.export_agents):
@@ -699,6 +702,18 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"{flag} {value} is not allowed; allowed: an integer >= 1")
     if any(seed < 0 for seed in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         p.error(f"--seeds {' '.join(map(str, args.seeds))} is not allowed; allowed: distinct integers >= 0")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = _parser()
+    args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
+    exp = EXPERIMENTS[args.experiment]
+    setups = args.setups or list(exp.setups)
+    unknown = [s for s in setups if s not in exp.setups]
+    if unknown:
+        p.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
+    steps = args.n_timesteps if args.n_timesteps is not None else exp.default_steps
+    _check_args(p, args, setups, steps)
     log_folder = args.log_folder or Path("logs") / args.experiment
     out = args.out or Path("out") / args.experiment
     import torch
@@ -707,17 +722,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.export_agents is not None:
         return _export(args.experiment, setups, args.seeds, log_folder, args.export_agents)
     if not args.report_only:
-        if args.ray is not None:
-            from sb3_span.zoo.cluster import train_on_ray
-
-            try:
-                rc = train_on_ray(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.ray)
-            except (ValueError, ConnectionError) as exc:
-                p.error(str(exc))
-        elif args.jobs > 1 and len(setups) * len(args.seeds) > 1:
-            rc = train_parallel(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.jobs)
-        else:
-            rc = train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
+        rc = _train(p, args, exp, setups, steps, log_folder)
         if rc:
             return rc
     if args.train_only:
@@ -725,6 +730,21 @@ def main(argv: list[str] | None = None) -> int:
     print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action,
                  args.agents, tuple(args.fabricate)))
     return 0
+
+
+def _train(p: argparse.ArgumentParser, args: argparse.Namespace, exp: Experiment, setups: list[str], steps: int,
+           log_folder: Path) -> int:
+    """Train every unfinished (setup, seed): on Ray, as ``--jobs`` processes, or one after the other here."""
+    if args.ray is not None:
+        from sb3_span.zoo.cluster import train_on_ray
+
+        try:
+            return train_on_ray(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.ray)
+        except (ValueError, ConnectionError) as exc:
+            p.error(str(exc))
+    if args.jobs > 1 and len(setups) * len(args.seeds) > 1:
+        return train_parallel(args.experiment, setups, args.seeds, steps, log_folder, args.save_freq, args.jobs)
+    return train_all(exp, setups, args.seeds, steps, log_folder, args.save_freq)
 
 
 def _export(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, folder: Path) -> int:

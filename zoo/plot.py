@@ -17,10 +17,14 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from sb3_span.zoo.run_folders import chain_episodes, load_episodes, load_marl_episodes, run_chains
+
+if TYPE_CHECKING:
+    from sb3_span.envs.span_env import SpanningEnv
 
 MARL_ENV = "span_parallel_v0"
 
@@ -67,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     import sb3_span  # noqa: F401
 
     try:
-        task = _marl_task(args) if args.env == MARL_ENV else gym.make(args.env).unwrapped.task
+        task = _marl_task(args) if args.env == MARL_ENV else cast("SpanningEnv", gym.make(args.env).unwrapped).task
     except (gym.error.Error, ValueError) as exc:
         print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
         return 2

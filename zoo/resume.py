@@ -61,13 +61,15 @@ class ResumableCheckpointCallback(CheckpointCallback):
     def _save(self) -> None:
         # replay buffer first: a model file on disk implies its buffer is complete
         if self.save_replay_buffer and getattr(self.model, "replay_buffer", None) is not None:
-            _atomic(self.model.save_replay_buffer, self._checkpoint_path("replay_buffer_", extension="pkl"))
+            # duck-typed on replay_buffer, as SB3's CheckpointCallback does: only off-policy models have it
+            _atomic(self.model.save_replay_buffer,  # type: ignore[attr-defined]
+                    self._checkpoint_path("replay_buffer_", extension="pkl"))
         model_path = self._checkpoint_path(extension="zip")
         _atomic(self.model.save, model_path)
         if self.verbose >= 2:
             print(f"Saving model checkpoint to {model_path}")
-        if self.save_vecnormalize and self.model.get_vec_normalize_env() is not None:
-            _atomic(self.model.get_vec_normalize_env().save, self._checkpoint_path("vecnormalize_", extension="pkl"))
+        if self.save_vecnormalize and (vec_normalize := self.model.get_vec_normalize_env()) is not None:
+            _atomic(vec_normalize.save, self._checkpoint_path("vecnormalize_", extension="pkl"))
         self._prune_replay_buffers()
 
     def _prune_replay_buffers(self) -> None:

@@ -152,10 +152,12 @@ class Fabricator:
             t = time.perf_counter()
             rec: dict[str, Any] = {"step": order, "order": order, "block_index": block.index,
                                    "type": block.kind, "arm": block.arm, "support": block.support}
+            arm = block.arm
+            assert arm is not None  # _parse_block gives every non-ground block an arm
             try:
-                rec["released"] = self.holding[block.arm]
-                rec["after_release"], rec["press"] = self._release(block.arm)
-                self._pick_and_place(order, block.arm)
+                rec["released"] = self.holding[arm]
+                rec["after_release"], rec["press"] = self._release(arm)
+                self._pick_and_place(order, arm)
                 self.cell.step(self.settings.hold_s)
                 rec["after_hold"] = self._measure()
                 rec["hold_wrench"] = self._wrenches()
@@ -236,6 +238,7 @@ class Fabricator:
             rec["error"] = "the LP says the state after the release does not stand; the hold stayed rigid"
             return rec
         force, torque = hf.world(self.cell.specs[order].mass * GRAVITY, self.cfg.scale)
+        assert hf.force_lp is not None and hf.mu is not None  # a stable HoldForce carries both (see lp_hold_force)
         rec.update(lp_hold=[round(v, 5) for v in hf.force_lp], lp_mu=round(hf.mu, 4),
                    force_N=[round(float(v), 4) for v in force], torque_Nm=[round(float(v), 5) for v in torque],
                    block_weight_N=round(self.cell.specs[order].mass * GRAVITY, 4))
@@ -337,6 +340,7 @@ class Fabricator:
             w = self.arms[arm].suction.wrench()
             if w is not None:
                 order = self.holding[arm]
+                assert order is not None  # an arm whose suction holds a block holds that block's order
                 out[str(arm)] = {"order": order, "mode": self.arms[arm].suction.mode,
                                  "force_N": [round(f, 4) for f in w.force],
                                  "torque_Nm": [round(m, 5) for m in w.torque],

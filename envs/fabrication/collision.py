@@ -162,7 +162,7 @@ def self_collision_pairs(client: Any, robot: int) -> list[tuple[int, int]]:
     return pairs
 
 
-def densify(path: Sequence[Sequence[float]], resolution: float) -> list[np.ndarray]:
+def densify(path: Sequence[Sequence[float] | np.ndarray], resolution: float) -> list[np.ndarray]:
     """Linearly interpolate a joint path so no joint moves more than ``resolution`` per step."""
     pts = [np.asarray(q, float) for q in path]
     out = [pts[0]]

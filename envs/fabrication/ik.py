@@ -94,7 +94,7 @@ class IKSolver:
         self.lower, self.upper = np.array(lo), np.array(hi)
         self.rng = np.random.default_rng(seed)
 
-    def solve(self, pos: Sequence[float], orn: Sequence[float], seed_q: Sequence[float] | None = None,
+    def solve(self, pos: Sequence[float], orn: Sequence[float], seed_q: Sequence[float] | np.ndarray | None = None,
               valid: Callable[[np.ndarray], bool] | None = None, restarts: int | None = None) -> IKResult | None:
         """Joints that put the TCP at (pos, orn) within tolerance and limits, or None.
 

@@ -102,6 +102,7 @@ class ArmMotion:
         obstacles += [b for o, b in blocks.items() if o != self.carried and o not in ignore]
         chk = CollisionChecker(c.plan, self.plan_robot, obstacles, safety=safety, self_pairs=self.pairs)
         if self.carried is not None:
+            assert self.suction.tcp_to_block is not None  # carried is set after the grasp and cleared at the release
             chk.attach(blocks[self.carried], self.suction.tcp_to_block)
         return chk
 

@@ -168,9 +168,9 @@ def shortcut(path: list[np.ndarray], valid: Valid, rng: np.random.Generator, tri
     return path
 
 
-def plan(start: Sequence[float], goal: Sequence[float], valid: Valid, lower: Sequence[float],
-         upper: Sequence[float], backend: str = "auto", time_limit: float = 5.0, resolution: float = 0.01,
-         seed: int = 0, attempts: int = 3) -> PlanResult:
+def plan(start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray, valid: Valid,
+         lower: Sequence[float] | np.ndarray, upper: Sequence[float] | np.ndarray, backend: str = "auto",
+         time_limit: float = 5.0, resolution: float = 0.01, seed: int = 0, attempts: int = 3) -> PlanResult:
     """Plan a collision-free joint path; the densified result is checked state by state.
 
     :param backend: ``"ompl"`` (OMPL RRTConnect), ``"rrt"`` (ours) or ``"auto"`` (OMPL when installed)

@@ -116,6 +116,7 @@ class SpanMetricsCallback(BaseCallback):
         from sb3_span.envs.assembly import Assembly
         from sb3_span.envs.render import render_assembly
 
+        assert self._last_structure is not None  # _on_step calls this only once a structure was seen
         rgb = render_assembly(Assembly.from_export(self._last_structure), title=self._last_title, dpi=60)
         self.logger.record("span/last_structure", Image(rgb, "HWC"), exclude=("stdout", "log", "json", "csv"))
 

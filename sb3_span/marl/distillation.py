@@ -98,9 +98,9 @@ class TeacherDistillation:
                             ("batch_size", batch_size)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}={value!r} must be an integer >= 1")
-        for name, value in (("beta_decay", beta_decay), ("random_placement", random_placement)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name}={value!r} must lie in [0, 1]")
+        for name, share in (("beta_decay", beta_decay), ("random_placement", random_placement)):
+            if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
+                raise ValueError(f"{name}={share!r} must lie in [0, 1]")
         if not learning_rate > 0:
             raise ValueError(f"learning_rate={learning_rate!r} must be > 0")
         self.env, self.student, self.teacher, self.callback = env, student, teacher, callback
