@@ -27,8 +27,12 @@ th.set_num_threads(1)
 
 
 def _reported(exp_name: str, setup: str, seed: int) -> dict:
-    results = json.loads((ROOT / "docs" / "experiments" / exp_name / "results.json").read_text())
-    return next(r for r in results if r["setup"] == setup and r["seed"] == seed)
+    """The row of (setup, seed) in the experiment's reports (its main one or a sub-report such as exp2/speed)."""
+    for path in sorted((ROOT / "docs" / "experiments" / exp_name).glob("**/results.json")):
+        row = next((r for r in json.loads(path.read_text()) if r["setup"] == setup and r["seed"] == seed), None)
+        if row is not None:
+            return row
+    raise AssertionError(f"{exp_name} {setup} seed {seed} is shipped but in no report under docs/experiments/{exp_name}")
 
 
 def test_every_headline_seed_is_shipped():
