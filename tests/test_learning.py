@@ -6,7 +6,7 @@ import torch
 
 import sb3_span  # noqa: F401
 from sb3_span.common.extractors import TriangleGridCNN
-from sb3_span.zoo.evaluation import greedy_success_by_gap
+from sb3_span.common.evaluation import greedy_success_by_gap
 
 CNN = dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN,
            features_extractor_kwargs=dict(n_channels=32, n_conv_layers=2, padding=1))

@@ -14,7 +14,7 @@ import torch as th
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span.zoo.algos import algorithm_classes
 from sb3_span.zoo.enjoy import saved_env_kwargs
-from sb3_span.zoo.evaluation import greedy_episode
+from sb3_span.common.evaluation import greedy_episode
 from sb3_span.zoo.experiments import EXPERIMENTS, setup_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
 def _play(args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[int, tuple[int, float | None]],
           out: Path) -> list[dict[str, Any]]:
     """``--episodes-per-gap`` episodes per gap (until ``-n`` steps), each saved to ``out``; :return: one row each."""
-    from sb3_span.zoo.evaluation import greedy_episode
+    from sb3_span.common.evaluation import greedy_episode
 
     out.mkdir(parents=True, exist_ok=True)
     results: list[dict[str, Any]] = []

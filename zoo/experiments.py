@@ -405,7 +405,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
     import gymnasium as gym
 
     from sb3_span.common.masking import masked_action
-    from sb3_span.zoo.evaluation import greedy_episode
+    from sb3_span.common.evaluation import greedy_episode
 
     env = gym.make(exp.env_id, **exp.env_kwargs)
     per_gap, designs = {}, {}
@@ -622,7 +622,7 @@ def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: 
     import gymnasium as gym
     import matplotlib.pyplot as plt
 
-    from sb3_span.zoo.evaluation import replay_actions
+    from sb3_span.common.evaluation import replay_actions
 
     env = gym.make(exp.env_id, render_mode="rgb_array", **exp.env_kwargs)
     gaps = sorted(designs)

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from sb3_span.common.success_rate import updated_rate
 from sb3_span.envs.constants import OBS_KEY
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
 
@@ -220,7 +221,7 @@ class _EpisodeMetrics:
         self.episodes.append({"steps": runner.num_timesteps, "gap": info["gap"], "success": bool(info["is_success"]),
                               "termination": info["termination"], "blocks": info["n_blocks"]})
         for key in (f"gap_{info['gap']}", info["category"]):
-            self.success[key] = self.success.get(key, 0.0) + 0.01 * (float(info["is_success"]) - self.success.get(key, 0.0))
+            self.success[key] = updated_rate(self.success.get(key, 0.0), info["is_success"])
             self.logger.record(f"span/success_rate_{key}", self.success[key])
         self.counts[str(info["termination"])] = self.counts.get(str(info["termination"]), 0) + 1
         self.logger.record("span/termination_" + str(info["termination"]), self.counts[str(info["termination"])])

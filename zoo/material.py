@@ -102,7 +102,7 @@ def design_structure(env_id: str, env_kwargs: dict[str, Any], gap: int, actions:
 
     import sb3_span  # noqa: F401
 
-    from sb3_span.zoo.evaluation import replay_actions
+    from sb3_span.common.evaluation import replay_actions
 
     env = gym.make(env_id, **env_kwargs)
     info = replay_actions(env, gap, actions)
@@ -165,7 +165,7 @@ def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: di
     import matplotlib.pyplot as plt
 
     import sb3_span  # noqa: F401
-    from sb3_span.zoo.evaluation import replay_actions
+    from sb3_span.common.evaluation import replay_actions
 
     plans = planner_designs(env_id)
     gaps = sorted(g for g in designs if g in plans)

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from sb3_span.common.success_rate import PAPER_EMA, rate_curve
 from sb3_span.zoo.run_folders import chain_episodes, load_episodes, load_marl_episodes, run_chains
 
 if TYPE_CHECKING:
@@ -31,14 +32,10 @@ MARL_ENV = "span_parallel_v0"
 __all__ = ["band", "band_values", "load_episodes", "main", "save_success_figure", "success_ema"]
 
 
-def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
-    """The paper's success rate over the episodes whose gap lies in ``gaps`` (inclusive)."""
+def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = PAPER_EMA) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's success rate over the episodes whose gap lies in ``gaps`` (inclusive): (steps, rate)."""
     sel = (episodes[:, 1] >= gaps[0]) & (episodes[:, 1] <= gaps[1])
-    s, out = 0.0, []
-    for success in episodes[sel, 2]:
-        s += ema * (success - s)
-        out.append(s)
-    return episodes[sel, 0], np.array(out)
+    return episodes[sel, 0], rate_curve(episodes[sel, 2], ema)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", default="Span-Easy-v0")
     p.add_argument("-f", "--folder", default="logs")
     p.add_argument("--exp-ids", type=int, nargs="+", help="runs to use (default: every <env>_<id> run of each algo)")
-    p.add_argument("--ema", type=float, default=0.01)
+    p.add_argument("--ema", type=float, default=PAPER_EMA)
     p.add_argument("-o", "--output", type=Path, default=Path("success_rate.png"))
     p.add_argument("--experiment", choices=["exp1", "exp2"],
                    help="plot the runs of sb3-span-experiment instead: -f is its log folder (default logs/<experiment>), "

@@ -29,7 +29,7 @@ from stable_baselines3.common.env_util import make_vec_env
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD, MaskableA2C
 from sb3_span.common.extractors import TriangleGridCNN
-from sb3_span.zoo.evaluation import greedy_success_by_gap
+from sb3_span.common.evaluation import greedy_success_by_gap
 from sb3_span.zoo.plot import success_ema
 from sb3_span.zoo.run_folders import load_episodes
 
@@ -91,7 +91,7 @@ fig.tight_layout()
 # %%
 # Greedy success
 # --------------
-# :func:`~sb3_span.zoo.evaluation.greedy_success_by_gap` plays greedy masked episodes (5 seeds per gap here)
+# :func:`~sb3_span.common.evaluation.greedy_success_by_gap` plays greedy masked episodes (5 seeds per gap here)
 # and returns the success rate for each gap: what ``sb3-span-enjoy --episodes-per-gap 5`` reports.
 
 eval_env = gym.make("Span-Easy-v0", **ENV_KWARGS)

@@ -6,7 +6,7 @@
 easy gaps of ``Span-Easy-v0`` (gaps 1 and 2, drawn at random each episode).
 :class:`~sb3_span.common.callbacks.SpanMetricsCallback` logs the paper's success rates to TensorBoard; we read
 the event file back, plot the curves as TensorBoard would, and let the trained agent build greedily with masks
-(:func:`~sb3_span.zoo.evaluation.greedy_episode`, what ``sb3-span-enjoy`` plays).
+(:func:`~sb3_span.common.evaluation.greedy_episode`, what ``sb3-span-enjoy`` plays).
 
 The budget is tiny so that the docs build stays short (1500 steps in the fast build, 4000 otherwise, about a
 minute on one CPU thread): the agent is far from trained, and the numbers below are whatever this build got.
@@ -30,7 +30,7 @@ import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD
 from sb3_span.common.callbacks import SpanMetricsCallback
 from sb3_span.common.extractors import TriangleGridCNN
-from sb3_span.zoo.evaluation import greedy_episode
+from sb3_span.common.evaluation import greedy_episode
 
 FAST = os.environ.get("SB3_SPAN_DOCS_FAST") == "1"
 STEPS = 1500 if FAST else 4000
@@ -138,7 +138,7 @@ fig.tight_layout()
 # %%
 # Greedy masked play
 # ------------------
-# :func:`~sb3_span.zoo.evaluation.greedy_episode` resets the env to a given gap and plays the most probable
+# :func:`~sb3_span.common.evaluation.greedy_episode` resets the env to a given gap and plays the most probable
 # legal action until the episode ends; with ``frames=[]`` it also renders every step. It returns the final
 # ``info`` with the episode's ``return`` and ``actions``.
 

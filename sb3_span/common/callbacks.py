@@ -10,6 +10,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Image
 
 from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
+from sb3_span.common.success_rate import PAPER_EMA, updated_rate
 
 #: Model attribute holding :meth:`SpanMetricsCallback.state_dict` (saved with the model by SB3).
 STATE_ATTRIBUTE = "span_metrics_state"
@@ -37,7 +38,7 @@ class SpanMetricsCallback(BaseCallback):
     :param eval_episodes_per_gap: greedy episodes per gap in each evaluation
     """
 
-    def __init__(self, ema: float = 0.01, image_freq: int = 10_000, eval_freq: int = 0, eval_episodes_per_gap: int = 1,
+    def __init__(self, ema: float = PAPER_EMA, image_freq: int = 10_000, eval_freq: int = 0, eval_episodes_per_gap: int = 1,
                  verbose: int = 0) -> None:
         super().__init__(verbose)
         if not 0 < ema <= 1:
@@ -90,8 +91,8 @@ class SpanMetricsCallback(BaseCallback):
     def _episode_end(self, info: dict[str, Any]) -> None:
         success = float(bool(info.get("is_success")))
         gap, category = int(info["gap"]), str(info.get("category", "all"))
-        self.success_gap[gap] += self.ema * (success - self.success_gap[gap])
-        self.success_category[category] += self.ema * (success - self.success_category[category])
+        self.success_gap[gap] = updated_rate(self.success_gap[gap], success, self.ema)
+        self.success_category[category] = updated_rate(self.success_category[category], success, self.ema)
         self.logger.record(f"span/success_rate_gap_{gap}", self.success_gap[gap])
         self.logger.record(f"span/success_rate_{category}", self.success_category[category])
         self.counts["episodes"] += 1
@@ -121,7 +122,7 @@ class SpanMetricsCallback(BaseCallback):
         self.logger.record("span/last_structure", Image(rgb, "HWC"), exclude=("stdout", "log", "json", "csv"))
 
     def _greedy_eval(self) -> None:
-        from sb3_span.zoo.evaluation import greedy_success_by_gap
+        from sb3_span.common.evaluation import greedy_success_by_gap
 
         env = self._evaluation_env()
         task = env.unwrapped.task

@@ -1,4 +1,4 @@
-"""Greedy, mask-aware episodes of a trained model (used by the callback, ``enjoy`` and the experiments)."""
+"""Greedy, mask-aware episodes of a trained model (used by the metrics callback, ``sb3-span-enjoy`` and the experiments)."""
 
 from __future__ import annotations
 
