@@ -49,7 +49,7 @@ from stable_baselines3.common.logger import Logger
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD
 from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN
-from sb3_span.zoo.evaluation import greedy_success_by_gap
+from sb3_span.common.evaluation import greedy_success_by_gap
 
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams" / "sacd.yml"
 #: Keys of a zoo entry that are not SACD arguments.
