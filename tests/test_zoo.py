@@ -150,9 +150,14 @@ def test_marl_independent_and_shared(tmp_path):
               "--episodes-per-gap", 2, "--no-render", cwd=tmp_path)
     assert out.returncode == 0 and "success per gap: 1:" in out.stdout and "/2" in out.stdout, out.stderr[-3000:]
 
+    checkpoint = "callback:[{'stable_baselines3.common.callbacks.CheckpointCallback':dict(save_freq=32,save_path='ckpt')}]"
     out = run("sb3_span.zoo.train", "--marl", "shared", "--algo", "ppo_mask", "-n", 256, "-f", "logs",
-              "--env-kwargs", "gap_range:(1,2)", "-params", "n_steps:64", "batch_size:64", "--seed", 3, cwd=tmp_path)
+              "--env-kwargs", "gap_range:(1,2)", "-params", "n_steps:64", "batch_size:64", checkpoint, "--seed", 3,
+              cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
+    assert list((tmp_path / "ckpt").glob("rl_model_*_steps.zip"))  # the YAML callback ran (rl-zoo's get_callback_list)
+    out = run("sb3_span.zoo.train", "--marl", "independent", "-n", 10, "-f", "logs", "-params", checkpoint, cwd=tmp_path)
+    assert out.returncode == 2 and "--marl independent runs its own loop, not SB3's learn()" in out.stderr
     shared = tmp_path / "logs" / "ppo_mask" / "span_parallel_v0_1"
     assert json.loads((shared / "marl.json").read_text())["mode"] == "shared"
     out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "span_parallel_v0", "-f", "logs", "--no-render",

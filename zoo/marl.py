@@ -69,12 +69,31 @@ def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]
     for key in ("policy_kwargs", "env_kwargs"):
         if isinstance(hp.get(key), str):
             hp[key] = eval(hp[key], namespace)
-    for key in ("monitor_kwargs", "callback"):  # handled here: our metrics callback is always on
-        hp.pop(key, None)
+    hp.pop("monitor_kwargs", None)  # the runners record their episodes themselves
+    hp["callback"] = _yaml_callbacks(hp.pop("callback", None))
     unsupported = {"normalize", "frame_stack", "env_wrapper", "vec_env_wrapper"} & set(hp)
     if unsupported:
         raise ValueError(f"{sorted(unsupported)} are not supported with --marl")
     return hp
+
+
+#: The metrics callback of Gymnasium runs: always on in --marl runs (the runners' team metrics), so dropped.
+METRICS_CALLBACK = "sb3_span.common.callbacks.SpanMetricsCallback"
+
+
+def _yaml_callbacks(entry: Any) -> list[Any]:
+    """The YAML ``callback`` entries other than our metrics callback (rl-zoo's forms: a name, a one-key
+    mapping of name to kwargs, or a list of them)."""
+    entries = [] if entry is None else entry if isinstance(entry, list) else [entry]
+    name = lambda e: next(iter(e)) if isinstance(e, dict) else e  # noqa: E731
+    return [e for e in entries if name(e) != METRICS_CALLBACK]
+
+
+def _check_callbacks(mode: str, hp: dict[str, Any]) -> None:
+    """Only ``shared`` runs an SB3 ``learn()`` that can call YAML callbacks: refuse them elsewhere."""
+    if hp.get("callback") and mode != "shared":
+        raise UsageError(f"callback {hp['callback']!r} in the hyperparameters: --marl {mode} runs its own loop, "
+                         "not SB3's learn(), so it cannot call SB3 callbacks; remove it (or use --marl shared)")
 
 
 def _run_folder(log_folder: str, algo: str) -> Path:
@@ -108,7 +127,9 @@ def train_marl(mode: str, argv: list[str]) -> int:
             if args.teacher is not None:
                 raise UsageError(f"--teacher is for --marl distil only, not --marl {mode}")
             hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
-            check_hyperparam_keys(classes[args.algo], hp, "-params / -conf")
+            check_hyperparam_keys(classes[args.algo], {k: v for k, v in hp.items() if k != "callback"}, "-params / -conf")
+        _check_callbacks(mode, hp)
+        args.yaml_callbacks = hp.pop("callback")
         env_kwargs = {**hp.pop("env_kwargs", {}), **args.env_kwargs}
         n_timesteps = int(args.n_timesteps if args.n_timesteps is not None else hp.pop("n_timesteps"))
         hp.pop("n_timesteps", None)
@@ -159,7 +180,10 @@ def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
     save.mkdir(parents=True, exist_ok=True)
     model = algo_class(policy, venv, seed=args.seed, device=args.device, verbose=args.verbose,
                        tensorboard_log=_tensorboard(args), **hp)
-    model.learn(n_timesteps, callback=SpanMetricsCallback(image_freq=0), tb_log_name=f"Shared{type(model).__name__}")
+    from rl_zoo3.utils import get_callback_list
+
+    callbacks = [SpanMetricsCallback(image_freq=0), *get_callback_list({"callback": args.yaml_callbacks})]
+    model.learn(n_timesteps, callback=callbacks, tb_log_name=f"Shared{type(model).__name__}")
     model.save(save / f"{ENV_NAME}.zip")
     (save / "marl.json").write_text(json.dumps({"mode": "shared", **manifest}, indent=1))
 
@@ -169,7 +193,7 @@ def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
         raise UsageError("--marl distil needs --teacher MODEL.zip: a centralised model of the same task "
                          "(e.g. zoo/trained_agents/sacd/Span-v0_4/Span-v0.zip)")
     check_model_file(args.teacher, "--teacher")
-    unknown = sorted(set(hp) - set(DISTIL_KEYS) - {"n_timesteps", "env_kwargs"})
+    unknown = sorted(set(hp) - set(DISTIL_KEYS) - {"n_timesteps", "env_kwargs", "callback"})
     if unknown:
         raise UsageError(f"-params / -conf: unknown hyperparameter(s) {unknown} for --marl distil; allowed: "
                          f"{sorted({*DISTIL_KEYS, 'n_timesteps', 'env_kwargs'})}")
