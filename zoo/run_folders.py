@@ -22,20 +22,16 @@ _TRAINED_AGENT = re.compile(r"- - trained_agent\n\s*- (.*)\n")
 def load_episodes(run_dir: Path, offset: int = 0) -> np.ndarray:
     """Episodes of all monitor files of a run as rows (steps, gap, success, wall time), sorted by wall time;
     ``offset`` is the step count the run started at (a continued run's checkpoint)."""
-    import pandas as pd
+    from stable_baselines3.common.monitor import LoadMonitorResultsError, load_results
 
-    files = sorted(run_dir.glob("*.monitor.csv"))
-    if not files:
-        raise ValueError(f"no *.monitor.csv in {run_dir}")
-    frames = []
-    for f in files:
-        df = pd.read_csv(f, skiprows=1)
-        missing = {"is_success", "gap"} - set(df.columns)
-        if missing:
-            raise ValueError(f"{f} lacks the columns {sorted(missing)}; train with "
-                             "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)")
-        frames.append(df)
-    df = pd.concat(frames).sort_values("t")
+    try:
+        df = load_results(str(run_dir))  # every monitor file, sorted by time, t from the earliest file's start
+    except LoadMonitorResultsError:
+        raise ValueError(f"no *.monitor.csv in {run_dir}") from None
+    missing = {"is_success", "gap"} - set(df.columns)
+    if missing:
+        raise ValueError(f"the monitor files of {run_dir} lack the columns {sorted(missing)}; train with "
+                         "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)")
     steps = df["l"].cumsum().to_numpy() + offset
     return np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
 
@@ -46,16 +42,16 @@ def load_marl_episodes(run_dir: Path) -> np.ndarray:
     file of a ``shared`` run, which has one row per arm of every game (the first of each pair is kept)."""
     import json
 
-    import pandas as pd
+    from stable_baselines3.common.monitor import LoadMonitorResultsError, load_results
 
     path = run_dir / "episodes.json"
     if path.exists():
         data = json.loads(path.read_text())
         return np.array([[e["steps"], e["gap"], e["success"]] for e in data], dtype=float).reshape(-1, 3)
-    files = sorted(run_dir.glob("*.monitor.csv"))
-    if not files:
-        raise ValueError(f"{run_dir} holds neither episodes.json nor a monitor file: not a decentralised run")
-    df = pd.read_csv(files[0], skiprows=1).iloc[::2]  # arm_0's row of each game (arm_1's follows it)
+    try:
+        df = load_results(str(run_dir)).iloc[::2]  # arm_0's row of each game (arm_1's follows it)
+    except LoadMonitorResultsError:
+        raise ValueError(f"{run_dir} holds neither episodes.json nor a monitor file: not a decentralised run") from None
     return np.stack([df["l"].cumsum().to_numpy(), df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy()], axis=1)
 
 
