@@ -282,13 +282,21 @@ def test_trial_id_converts_stored_parameters():
 
 
 def test_train_defaults_to_one_torch_thread_unless_asked():
-    from sb3_span.zoo.cli_args import flag_value
     from sb3_span.zoo.train import build_argv
 
+    def value(argv, *names):  # each of our flags appears once, as "--flag value"
+        hits = [i for i, a in enumerate(argv) if a in names]
+        assert len(hits) == 1, argv
+        return argv[hits[0] + 1]
+
     # rl-zoo applies --num-threads with torch.set_num_threads before it builds the model
-    assert flag_value(build_argv(["--algo", "sacd"]), "--num-threads") == "1"
-    assert flag_value(build_argv(["--num-threads", "2"]), "--num-threads") == "2"
-    assert flag_value(build_argv(["--num-threads=3"]), "--num-threads") == "3"
+    assert value(build_argv(["--algo", "sacd"]), "--num-threads") == "1"
+    assert value(build_argv(["--num-threads", "2"]), "--num-threads") == "2"
+    assert value(build_argv(["--num-threads=3"]), "--num-threads") == "3"
+    argv = build_argv(["-n", "-5", "--env-kwargs", "gap_range:(1,2)", "-tb", "", "--algo", "ppo_mask"])
+    assert argv[:4] == ["-n", "-5", "--env-kwargs", "gap_range:(1,2)"]  # the rest passes through as it was
+    assert value(argv, "--algo") == "ppo_mask" and value(argv, "--env") == "Span-Easy-v0"
+    assert value(argv, "-tb", "--tensorboard-log") == "" and value(argv, "--conf-file").endswith("ppo_mask.yml")
     import rl_zoo3.train
     import inspect
 

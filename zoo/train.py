@@ -13,9 +13,9 @@ Extra: ``--marl independent|shared`` trains the decentralised setup (two arms, P
 
 from __future__ import annotations
 
+import argparse
 import sys
 
-from sb3_span.zoo.cli_args import flag_value, pop_flag, with_default
 
 DEFAULT_ALGO = "sacd"
 DEFAULT_ENV = "Span-Easy-v0"
@@ -23,22 +23,35 @@ DEFAULT_TB = "tensorboard/"
 DEFAULT_THREADS = "1"
 
 
+def _defaults_parser() -> argparse.ArgumentParser:
+    """The rl-zoo flags we give other defaults (and ``--marl``, ours); everything else passes through."""
+    p = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    p.add_argument("--marl")
+    p.add_argument("--algo", default=DEFAULT_ALGO)
+    p.add_argument("--env", default=DEFAULT_ENV)
+    p.add_argument("-conf", "--conf-file")
+    p.add_argument("--num-threads", default=DEFAULT_THREADS)
+    p.add_argument("-tb", "--tensorboard-log", default=DEFAULT_TB)
+    return p
+
+
 def build_argv(argv: list[str]) -> list[str]:
-    """rl-zoo's argv with our defaults filled in."""
+    """rl-zoo's argv with our defaults filled in: SACD on ``Span-Easy-v0``, our hyperparameter file of the
+    algorithm, one torch thread, TensorBoard logs in ``tensorboard/``."""
     from sb3_span.zoo.algos import OUR_ALGOS, default_conf_file
 
-    argv = with_default(list(argv), DEFAULT_ALGO, "--algo")
-    argv = with_default(argv, DEFAULT_ENV, "--env")
-    algo = flag_value(argv, "--algo")
-    if flag_value(argv, "-conf", "--conf-file") is None and algo in OUR_ALGOS:
-        argv += ["--conf-file", str(default_conf_file(algo))]
-    argv = with_default(argv, DEFAULT_THREADS, "--num-threads")
-    return with_default(argv, DEFAULT_TB, "-tb", "--tensorboard-log")
+    ours, rest = _defaults_parser().parse_known_args(argv)
+    conf = ours.conf_file or (str(default_conf_file(ours.algo)) if ours.algo in OUR_ALGOS else None)
+    return [*rest, "--algo", ours.algo, "--env", ours.env, "--num-threads", ours.num_threads,
+            "--tensorboard-log", ours.tensorboard_log, *(["--conf-file", conf] if conf else [])]
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    argv, marl = pop_flag(argv, "--marl")
+    marl_parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    marl_parser.add_argument("--marl")
+    flags, argv = marl_parser.parse_known_args(argv)
+    marl = flags.marl
     if marl is not None:
         from sb3_span.zoo.marl import train_marl
 
