@@ -56,8 +56,12 @@ class CentralisedTeacher:
         self.model, self.n_sub = model, n_sub
 
     def actions(self, env, deterministic: bool = True) -> dict[str, int]:
-        """:return: the teacher's action for every live agent of ``env`` (a ``span_parallel_v0`` raw env);
-        ``deterministic=False`` samples the placement from the teacher's policy."""
+        """The teacher's action for every live agent of ``env`` (a ``span_parallel_v0`` raw env).
+
+        :param env: the parallel env, in the state to label
+        :param deterministic: the teacher's greedy placement (True) or one sampled from its policy
+        :return: agent -> action
+        """
         task = env.task
         arm = task.turn_arm
         mask = np.zeros(2 * self.n_sub, dtype=bool)
