@@ -38,14 +38,15 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
-from sb3_span.zoo.run_folders import CHECKPOINT, chain_episodes, load_marl_episodes, run_chains, saved_steps
+from sb3_span.zoo.run_folders import (CHECKPOINT, CHECKPOINT_GLOB, chain_episodes, checkpoint_name, load_marl_episodes,
+                                      run_chains, saved_steps)
 
 if TYPE_CHECKING:
     from sb3_span.envs.span_env import SpanningEnv
 
-HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 #: The shipped agents (rl-zoo trained-agents layout; see sb3_span.zoo.trained_agents).
 TRAINED_AGENTS = Path(__file__).resolve().parent / "trained_agents"
 
@@ -156,7 +157,7 @@ def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[in
     runs = run_folders(seed_dir, algo, env_name)
     if not runs:
         return 0, None, None
-    checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob("rl_model_*_steps.zip")
+    checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob(CHECKPOINT_GLOB)
                    if (m := CHECKPOINT.search(p.name))]
     newest = max(checkpoints)[1] if checkpoints else None
     final = _final_model(runs[-1], env_name, marl)
@@ -175,7 +176,7 @@ def setup_env_kwargs(exp: Experiment, setup_name: str) -> dict[str, Any]:
     conf = exp.setups[setup_name].get("conf")
     if conf is None:
         return {}
-    entry = yaml.safe_load((HYPERPARAMS / conf).read_text()).get(exp.env_id, {})
+    entry = yaml.safe_load((HYPERPARAMS_DIR / conf).read_text()).get(exp.env_id, {})
     return dict(entry.get("env_kwargs") or {})
 
 
@@ -187,7 +188,7 @@ def _set_aside_stale_run(seed_dir: Path, algo: str, env_name: str, marl: bool) -
     if not runs or marl:
         return
     newest = runs[-1]
-    if _final_model(newest, env_name, marl) is None and not list(newest.glob("rl_model_*_steps.zip")):
+    if _final_model(newest, env_name, marl) is None and not list(newest.glob(CHECKPOINT_GLOB)):
         target = newest.with_name(newest.name + ".stale")
         k = 1
         while target.exists():
@@ -220,7 +221,7 @@ def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_f
         argv += ["--env", exp.env_id, "--eval-freq", "-1", "--save-freq", str(save_freq), "--num-threads", "1",
                  "--log-interval", "-1"]
     if "conf" in setup:
-        argv += ["-conf", str(HYPERPARAMS / setup["conf"])]
+        argv += ["-conf", str(HYPERPARAMS_DIR / setup["conf"])]
     if exp.env_kwargs:
         argv += ["--env-kwargs", *(f"{k}:{v!r}".replace(" ", "") for k, v in exp.env_kwargs.items())]
     if setup.get("params"):
@@ -385,7 +386,7 @@ def _checkpoint_history(exp: Experiment, setup_name: str, seed: int, log_folder:
     source, steps = exp.setups[setup_name]["checkpoint_of"]
     algo = exp.setups[source]["algo"]
     seed_dir = log_folder / source / f"seed{seed}"
-    found = [p for r in run_folders(seed_dir, algo, exp.env_id) for p in r.glob(f"rl_model_{steps}_steps.zip")]
+    found = [p for r in run_folders(seed_dir, algo, exp.env_id) for p in r.glob(checkpoint_name(steps))]
     if not found:
         return None
     episodes, wall = joined_episodes(seed_dir, algo, exp.env_id, False, steps)

@@ -24,11 +24,12 @@ import yaml
 
 from sb3_span.common.success_rate import updated_rate
 from sb3_span.envs.constants import OBS_KEY
+from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
 
 ENV_NAME = "span_parallel_v0"
 MODES = ("independent", "shared", "distil")
-DISTIL_CONF = Path(__file__).resolve().parent / "hyperparams" / "distil.yml"
+DISTIL_CONF = HYPERPARAMS_DIR / "distil.yml"
 #: Hyperparameters of ``--marl distil`` (the rest of its YAML entry: n_timesteps, env_kwargs).
 DISTIL_KEYS = ("steps_per_iteration", "gradient_steps", "batch_size", "learning_rate", "beta_decay", "teacher_sampling",
                "random_placement", "init_from_teacher")

@@ -16,6 +16,13 @@ import numpy as np
 
 #: File name of a checkpoint (``CheckpointCallback``'s default prefix); group 1 is its step count.
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+#: Glob of every checkpoint model of a run folder (rl-zoo's CheckpointCallback names).
+CHECKPOINT_GLOB = "rl_model_*_steps.zip"
+
+
+def checkpoint_name(steps: int) -> str:
+    """:return: the file name of the checkpoint model at ``steps``."""
+    return f"rl_model_{steps}_steps.zip"
 _TRAINED_AGENT = re.compile(r"- - trained_agent\n\s*- (.*)\n")
 
 
