@@ -129,3 +129,15 @@ def test_truncated_step_keeps_the_real_mask():
     assert legal.any()
     for agent in ("arm_0", "arm_1"):
         np.testing.assert_array_equal(obs[agent]["action_mask"][:-1], legal.astype(obs[agent]["action_mask"].dtype))
+
+
+def test_pettingzoo_vec_env_sub_env_indices_follow_sb3():
+    """One sub-env per (copy, arm); SB3's index rules (None = all, an int = one, a list); masks per sub-env."""
+    from sb3_span.marl import PettingZooVecEnv
+
+    venv = PettingZooVecEnv(lambda: span_parallel_v0.parallel_env(gap_range=(1, 2)), n_copies=2)
+    obs = venv.reset()
+    assert venv.num_envs == 4 and venv.env_is_wrapped(object) == [False] * 4
+    masks = venv.env_method("action_masks")
+    assert len(masks) == 4 and all((m == o).all() for m, o in zip(masks, obs["action_mask"].astype(bool), strict=True))
+    assert len(venv.env_method("action_masks", indices=1)) == 1 and len(venv.get_attr("render_mode", [0, 3])) == 2

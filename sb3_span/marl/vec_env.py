@@ -78,9 +78,7 @@ class PettingZooVecEnv(VecEnv):
         return self._masks.copy()
 
     def _indices(self, indices: VecEnvIndices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        return [indices] if isinstance(indices, int) else list(indices)
+        return list(self._get_indices(indices))  # SB3's VecEnv rule: None = all, an int = that one
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         idx = self._indices(indices)
