@@ -23,7 +23,8 @@ from sb3_span.common.buffers import (
     MaskableReplayBuffer,
 )
 from sb3_span.common.masking import MASK_KEY, has_mask_key, masked_probs, sample_valid_action
-from sb3_span.common.utils import check_action_space, parse_target_entropy
+from sb3_span.common.utils import check_action_space
+from sb3_span.sacd.target_entropy import parse_target_entropy
 from sb3_span.sacd.policies import Actor, CnnPolicy, DiscreteCritic, MlpPolicy, MultiInputPolicy, SACDPolicy
 
 SelfSACD = TypeVar("SelfSACD", bound="SACD")
