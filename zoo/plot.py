@@ -76,16 +76,8 @@ def main(argv: list[str] | None = None) -> int:
     categories = {c: r for c, r in task.categories.items() if r[0] <= hi and r[1] >= lo}  # those this env plays
     fig, axes = plt.subplots(1, len(categories), figsize=(4.5 * len(categories), 3.4), squeeze=False)
     for algo in args.algo:
-        base = Path(args.folder) / algo
-        ids = args.exp_ids or sorted(int(d.name.rsplit("_", 1)[1]) for d in base.glob(f"{args.env}_*") if d.is_dir())
         try:
-            if not ids:
-                raise ValueError(f"no runs of {algo} on {args.env} in {base}")
-            folders = [base / f"{args.env}_{i}" for i in ids]
-            if args.env == MARL_ENV:  # decentralised runs: never continued, one history each
-                runs = [load_marl_episodes(run) for run in folders]
-            else:
-                runs = [chain_episodes(chain)[0] for chain in run_chains(folders)]
+            runs = _histories(Path(args.folder) / algo, args.env, args.exp_ids)
         except (ValueError, FileNotFoundError) as exc:
             print(f"sb3-span-plot: error: {exc}", file=sys.stderr)
             return 2
@@ -99,6 +91,18 @@ def main(argv: list[str] | None = None) -> int:
     save_success_figure(fig, axes, args.output)
     print(f"wrote {args.output}")
     return 0
+
+
+def _histories(base: Path, env: str, exp_ids: list[int] | None) -> list[np.ndarray]:
+    """Episodes (steps, gap, success) of each run of ``base`` (an algorithm's folder) on ``env``; continued
+    runs are joined into one history."""
+    ids = exp_ids or sorted(int(d.name.rsplit("_", 1)[1]) for d in base.glob(f"{env}_*") if d.is_dir())
+    if not ids:
+        raise ValueError(f"no runs of {base.name} on {env} in {base}")
+    folders = [base / f"{env}_{i}" for i in ids]
+    if env == MARL_ENV:  # decentralised runs: never continued, one history each
+        return [load_marl_episodes(run) for run in folders]
+    return [chain_episodes(chain)[0] for chain in run_chains(folders)]
 
 
 def _marl_task(args):
