@@ -179,7 +179,9 @@ def test_the_documented_check_form_works_as_a_console_script(tmp_path):
 def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     cmd = [_script("train"), "--env", "Span-Easy-v0", "-n", "100000", "-f", "logs", "--eval-freq", "-1",
-           "--save-freq", "200", "-params", "learning_starts:50", "batch_size:16"]
+           "--save-freq", "200", "-params", "learning_starts:50", "batch_size:16", "buffer_size:2000"]
+    # a small replay buffer: SB3 pickles the whole preallocated buffer at every checkpoint (660 MB at the
+    # default 100,000 for this grid), which made the save after Ctrl-C take minutes on a loaded machine
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     run = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
     deadline = time.time() + 240
@@ -195,7 +197,7 @@ def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
     steps = int(newest.stem.split("_")[2])
     assert (run / f"rl_model_replay_buffer_{steps}_steps.pkl").exists()
     out = subprocess.run([_script("train"), "--env", "Span-Easy-v0", "-n", "100", "-f", "logs", "--eval-freq", "-1",
-                          "-i", str(newest), "-params", "learning_starts:50", "batch_size:16"],
+                          "-i", str(newest), "-params", "learning_starts:50", "batch_size:16", "buffer_size:2000"],
                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     from stable_baselines3.common.save_util import load_from_zip_file

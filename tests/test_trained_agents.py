@@ -28,7 +28,9 @@ th.set_num_threads(1)
 
 def _reported(exp_name: str, setup: str, seed: int) -> dict:
     """The row of (setup, seed) in the experiment's reports (its main one or a sub-report such as exp2/speed)."""
-    for path in sorted((ROOT / "docs" / "experiments" / exp_name).glob("**/results.json")):
+    folder = ROOT / "docs" / "experiments" / exp_name
+    # the main report first: an older sub-report (e.g. exp1/baselines_15k) may hold other runs of the same setup
+    for path in [folder / "results.json", *sorted(p for p in folder.glob("*/results.json"))]:
         row = next((r for r in json.loads(path.read_text()) if r["setup"] == setup and r["seed"] == seed), None)
         if row is not None:
             return row
