@@ -182,7 +182,10 @@ def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
            "--save-freq", "200", "-params", "learning_starts:50", "batch_size:16", "buffer_size:2000"]
     # a small replay buffer: SB3 pickles the whole preallocated buffer at every checkpoint (660 MB at the
     # default 100,000 for this grid), which made the save after Ctrl-C take minutes on a loaded machine
-    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT back to its default in the child: a runner that started the tests in the background (SIGINT
+    # ignored, as a non-interactive shell does) would pass the ignore on, and Python keeps an inherited ignore
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     run = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
     deadline = time.time() + 240
     while not (run / "rl_model_400_steps.zip").exists() and time.time() < deadline and proc.poll() is None:
