@@ -97,6 +97,21 @@ def save_png(rgb: np.ndarray, path: str | Path) -> Path:
     return path
 
 
+def save_episode(stem: str | Path, structure: dict, frames: list[np.ndarray] | None, title: str) -> None:
+    """An episode's files: its final structure as ``<stem>.json`` (the stability CLI's form) and, with
+    ``frames``, a picture of it (``<stem>.png``) and a GIF of every step (``<stem>.gif``)."""
+    import json
+
+    from sb3_span.envs.assembly import Assembly
+
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    stem.with_suffix(".json").write_text(json.dumps(structure, indent=1))
+    if frames:
+        save_gif(frames, stem.with_suffix(".gif"))
+        save_png(render_assembly(Assembly.from_export(structure), title=title), stem.with_suffix(".png"))
+
+
 def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 2.0) -> Path:
     """Write frames (padded to a common size) as a looping GIF."""
     import imageio.v3 as iio

@@ -91,3 +91,11 @@ def test_enjoy_replays_a_shipped_agent_without_training(tmp_path):
     wins = {gap: int(reported[gap]) for gap in ("1", "11")}
     assert f"success per gap: 1: {wins['1']}/1, 11: {wins['11']}/1" in out.stdout
     assert (tmp_path / "gap01_ep0.png").exists() and (tmp_path / "gap11_ep0.gif").exists()
+
+
+def test_shipped_model_names_an_unknown_agent():
+    from sb3_span.zoo.trained_agents import shipped_model
+
+    assert shipped_model("exp1/sacd_100k/seed1") == AGENTS / INDEX["exp1/sacd_100k/seed1"]["path"] / "Span-v0.zip"
+    with pytest.raises(ValueError, match=r"'exp1/sacd_100k/seed9' is not a shipped agent of .*; shipped: exp1/"):
+        shipped_model("exp1/sacd_100k/seed9")

@@ -114,6 +114,7 @@ def _play(args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[i
           out: Path) -> list[dict[str, Any]]:
     """``--episodes-per-gap`` episodes per gap (until ``-n`` steps), each saved to ``out``; :return: one row each."""
     from sb3_span.common.evaluation import greedy_episode
+    from sb3_span.envs.render import save_episode
 
     out.mkdir(parents=True, exist_ok=True)
     results: list[dict[str, Any]] = []
@@ -136,20 +137,10 @@ def _play(args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[i
             if gap in optimum:
                 row["optimal_blocks"], row["optimal_margin"] = optimum[gap]
             results.append(row)
-            _save_episode(out / f"gap{gap:02d}_ep{k}", info["final_structure"], frames,
+            save_episode(out / f"gap{gap:02d}_ep{k}", info["final_structure"], frames,
                           f"{args.env} gap {gap}: {row['termination']}, {row['blocks']} blocks")
             print(json.dumps(row))
     return results
-
-
-def _save_episode(stem: Path, structure: dict[str, Any], frames: list | None, title: str) -> None:
-    """The final structure as JSON and, with frames, its picture and the episode's GIF."""
-    from sb3_span.envs.render import render_assembly, save_gif, save_png
-
-    stem.with_suffix(".json").write_text(json.dumps(structure, indent=1))
-    if frames:
-        save_gif(frames, stem.with_suffix(".gif"))
-        save_png(render_assembly(_assembly(structure), title=title), stem.with_suffix(".png"))
 
 
 def _load_model(cls, path: str, device: str, env):
@@ -205,12 +196,6 @@ def _run_marl(args: argparse.Namespace) -> int:
     enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or folder / "enjoy", not args.no_render,
                deterministic=not args.stochastic)
     return 0
-
-
-def _assembly(structure: dict[str, Any]):
-    from sb3_span.envs.assembly import Assembly
-
-    return Assembly.from_export(structure)
 
 
 def _optimal_designs(env_id: str, gaps: list[int], env_kwargs: dict[str, Any]) -> dict[int, tuple[int, float | None]]:

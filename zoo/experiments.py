@@ -198,16 +198,6 @@ def _set_aside_stale_run(seed_dir: Path, algo: str, env_name: str, marl: bool) -
         print(f"== {seed_dir}: {newest.name} has no model and no checkpoint; set aside as {target.name} ==", flush=True)
 
 
-def shipped_model(key: str, folder: Path = TRAINED_AGENTS) -> Path:
-    """The model file of the shipped agent ``<experiment>/<setup>/seed<k>`` (a key of the trained-agents index)."""
-    index_path = folder / "index.json"
-    index = json.loads(index_path.read_text()) if index_path.exists() else {}
-    if key not in index:
-        raise ValueError(f"{key!r} is not a shipped agent of {folder}; shipped: {', '.join(sorted(index)) or 'none'}")
-    path = index[key]["path"]
-    return folder / path / f"{path.split('/', 1)[1].rsplit('_', 1)[0]}.zip"
-
-
 def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
                   resume_from: Path | None = None) -> list[str]:
     """The ``sb3-span-train`` arguments of one (setup, seed); ``steps`` are the steps still to train."""
@@ -216,6 +206,8 @@ def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_f
     if setup.get("marl"):
         argv = ["--marl", setup["marl"], *argv, "--verbose", "0"]
         if "teacher" in setup:
+            from sb3_span.zoo.trained_agents import shipped_model  # it imports this module
+
             argv += ["--teacher", os.path.relpath(shipped_model(setup["teacher"].format(seed=seed)))]
     else:
         argv += ["--env", exp.env_id, "--eval-freq", "-1", "--save-freq", str(save_freq), "--num-threads", "1",

@@ -71,7 +71,6 @@ def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]
         if isinstance(hp.get(key), str):
             hp[key] = eval(hp[key], namespace)
     hp.pop("monitor_kwargs", None)  # the runners record their episodes themselves
-    hp["callback"] = _yaml_callbacks(hp.pop("callback", None))
     unsupported = {"normalize", "frame_stack", "env_wrapper", "vec_env_wrapper"} & set(hp)
     if unsupported:
         raise ValueError(f"{sorted(unsupported)} are not supported with --marl")
@@ -90,11 +89,13 @@ def _yaml_callbacks(entry: Any) -> list[Any]:
     return [e for e in entries if name(e) != METRICS_CALLBACK]
 
 
-def _check_callbacks(mode: str, hp: dict[str, Any]) -> None:
-    """Only ``shared`` runs an SB3 ``learn()`` that can call YAML callbacks: refuse them elsewhere."""
-    if hp.get("callback") and mode != "shared":
-        raise UsageError(f"callback {hp['callback']!r} in the hyperparameters: --marl {mode} runs its own loop, "
+def _pop_callbacks(mode: str, hp: dict[str, Any]) -> list[Any]:
+    """Take the YAML callbacks out of ``hp``; only ``shared`` runs an SB3 ``learn()`` that can call them."""
+    callbacks = _yaml_callbacks(hp.pop("callback", None))
+    if callbacks and mode != "shared":
+        raise UsageError(f"callback {callbacks!r} in the hyperparameters: --marl {mode} runs its own loop, "
                          "not SB3's learn(), so it cannot call SB3 callbacks; remove it (or use --marl shared)")
+    return callbacks
 
 
 def _run_folder(log_folder: str, algo: str) -> Path:
@@ -121,16 +122,15 @@ def train_marl(mode: str, argv: list[str]) -> int:
         check_steps("-n", args.n_timesteps)
         args.hyperparams = parse_store_dict("-params", args.hyperparams)
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
+        hp = load_hyperparams(args.algo, args.conf_file or (str(DISTIL_CONF) if mode == "distil" else None),
+                              args.hyperparams)
+        args.yaml_callbacks = _pop_callbacks(mode, hp)
         if mode == "distil":
-            hp = load_hyperparams(args.algo, args.conf_file or str(DISTIL_CONF), args.hyperparams)
             _check_distil_args(args, hp)
         else:
             if args.teacher is not None:
                 raise UsageError(f"--teacher is for --marl distil only, not --marl {mode}")
-            hp = load_hyperparams(args.algo, args.conf_file, args.hyperparams)
-            check_hyperparam_keys(classes[args.algo], {k: v for k, v in hp.items() if k != "callback"}, "-params / -conf")
-        _check_callbacks(mode, hp)
-        args.yaml_callbacks = hp.pop("callback")
+            check_hyperparam_keys(classes[args.algo], hp, "-params / -conf")
         env_kwargs = {**hp.pop("env_kwargs", {}), **args.env_kwargs}
         n_timesteps = int(args.n_timesteps if args.n_timesteps is not None else hp.pop("n_timesteps"))
         hp.pop("n_timesteps", None)
@@ -160,11 +160,11 @@ def _train_independent(args, algo_class, hp, make_env, n_timesteps, save: Path, 
 
     policy = hp.pop("policy", "MultiInputPolicy")
     hp.pop("n_envs", None)
-    metrics = _EpisodeMetrics(Path(args.tensorboard_log) / ENV_NAME if args.tensorboard_log else None, args.verbose)
+    metrics = _EpisodeMetrics(_tensorboard(args), args.verbose)
     runner = IndependentLearners(make_env(), lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device,
                                                                            verbose=0, **hp), callback=metrics)
     runner.learn(n_timesteps, seed=args.seed, tensorboard_log=_tensorboard(args))
-    (save / "episodes.json").parent.mkdir(parents=True, exist_ok=True)
+    save.mkdir(parents=True, exist_ok=True)
     (save / "episodes.json").write_text(json.dumps(metrics.episodes))
     runner.save(save, **manifest)
 
@@ -194,7 +194,7 @@ def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
         raise UsageError("--marl distil needs --teacher MODEL.zip: a centralised model of the same task "
                          "(e.g. zoo/trained_agents/sacd/Span-v0_4/Span-v0.zip)")
     check_model_file(args.teacher, "--teacher")
-    unknown = sorted(set(hp) - set(DISTIL_KEYS) - {"n_timesteps", "env_kwargs", "callback"})
+    unknown = sorted(set(hp) - set(DISTIL_KEYS) - {"n_timesteps", "env_kwargs"})
     if unknown:
         raise UsageError(f"-params / -conf: unknown hyperparameter(s) {unknown} for --marl distil; allowed: "
                          f"{sorted({*DISTIL_KEYS, 'n_timesteps', 'env_kwargs'})}")
@@ -219,8 +219,7 @@ def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
     hp = dict(hp)
     if hp.pop("init_from_teacher", True):
         copy_shared_layers(teacher, student)
-    metrics = _EpisodeMetrics(Path(args.tensorboard_log) / ENV_NAME if args.tensorboard_log else None, args.verbose,
-                              run_name="DistilledSACD")
+    metrics = _EpisodeMetrics(_tensorboard(args), args.verbose, run_name="DistilledSACD")
     runner = TeacherDistillation(env, student, CentralisedTeacher(teacher, env.task.n_sub), callback=metrics, **hp)
     th.manual_seed(args.seed)
     runner.learn(n_timesteps, seed=args.seed)
@@ -232,11 +231,11 @@ def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
 class _EpisodeMetrics:
     """Team metrics of the independent runner (success EMA per gap and category) for TensorBoard."""
 
-    def __init__(self, folder: Path | None, verbose: int, run_name: str = "IndependentSACD") -> None:
+    def __init__(self, folder: str | None, verbose: int, run_name: str = "IndependentSACD") -> None:
         from stable_baselines3.common.logger import configure
 
         formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
-        self.logger = configure(str(folder / run_name / "team") if folder else None, formats)
+        self.logger = configure(str(Path(folder) / run_name / "team") if folder else None, formats)
         self.success: dict[str, float] = {}
         self.counts: dict[str, int] = {}  # episodes per termination reason so far
         self.episodes: list[dict[str, Any]] = []  # saved as episodes.json (the monitor file of this runner)
@@ -281,6 +280,7 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
     import torch as th
 
     from sb3_span.envs import span_parallel_v0
+    from sb3_span.envs.render import save_episode
 
     info = json.loads((folder / "marl.json").read_text())
     env = span_parallel_v0.parallel_env(**info["env_kwargs"], render_mode="rgb_array" if render and out else None)
@@ -301,7 +301,8 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
                          "termination": last["termination"], "blocks": last["n_blocks"]})
             print(json.dumps(rows[-1]))
             if out is not None:
-                _save_episode(env, out, f"gap{gap:02d}_ep{k}", f"{ENV_NAME} gap {gap}: {last['termination']}", frames)
+                save_episode(out / f"gap{gap:02d}_ep{k}", env.export_structure(), frames,
+                             f"{ENV_NAME} gap {gap}: {last['termination']}")
     by_gap: dict[int, list[bool]] = {}
     for r in rows:
         by_gap.setdefault(r["gap"], []).append(r["success"])
@@ -311,18 +312,6 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
         ends[str(r["termination"])] = ends.get(str(r["termination"]), 0) + 1
     print("episode ends per 1,000 episodes: " + ", ".join(f"{k} {1000 * v / len(rows):.1f}" for k, v in sorted(ends.items())))
     return rows
-
-
-def _save_episode(env, out: Path, name: str, title: str, frames: list) -> None:
-    from sb3_span.envs.assembly import Assembly
-    from sb3_span.envs.render import render_assembly, save_gif, save_png
-
-    out.mkdir(parents=True, exist_ok=True)
-    structure = env.export_structure()
-    (out / f"{name}.json").write_text(json.dumps(structure, indent=1))
-    if frames:
-        save_png(render_assembly(Assembly.from_export(structure), title=title), out / f"{name}.png")
-        save_gif(frames, out / f"{name}.gif")
 
 
 def forced_first_action(folder: Path, gaps: list[int]) -> dict[int, list[bool]]:

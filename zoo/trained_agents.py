@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_span.zoo.experiments import EXPERIMENTS, History, logged_history, run_folders
+from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, History, logged_history, run_folders
 
 INDEX = "index.json"
 MARL_ENV = "span_parallel_v0"
@@ -119,13 +119,27 @@ def _write_index(folder: Path, index: dict[str, Any]) -> None:
     tmp.replace(folder / INDEX)
 
 
+def _env_name(path: str) -> str:
+    """The env of an index path ``<algo>/<env>_<k>``."""
+    return path.split("/", 1)[1].rsplit("_", 1)[0]
+
+
+def shipped_model(key: str, folder: Path = TRAINED_AGENTS) -> Path:
+    """The model file of the shipped agent ``<experiment>/<setup>/seed<k>`` (a key of the trained-agents index)."""
+    index = _read_index(folder)
+    if key not in index:
+        raise ValueError(f"{key!r} is not a shipped agent of {folder}; shipped: {', '.join(sorted(index)) or 'none'}")
+    path = index[key]["path"]
+    return folder / path / f"{_env_name(path)}.zip"
+
+
 def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> History | None:
     """The :class:`~sb3_span.zoo.experiments.History` of a shipped agent, or None when the index lacks it."""
     entry = _read_index(folder).get(f"{exp_name}/{setup_name}/seed{seed}")
     if entry is None:
         return None
     target = folder / entry["path"]
-    env_name = entry["path"].split("/", 1)[1].rsplit("_", 1)[0]
+    env_name = _env_name(entry["path"])
     episodes = np.loadtxt(target / "history.csv", delimiter=",", skiprows=1, ndmin=2)
     model = target if env_name == MARL_ENV else target / f"{env_name}.zip"  # a decentralised run is its folder
     return History(setup_name, seed, model, int(entry["steps"]), True, episodes,
