@@ -95,6 +95,7 @@ def test_a_teacher_of_another_task_is_refused():
     ({"beta_decay": 1.5}, r"beta_decay=1.5 must lie in \[0, 1\]"),
     ({"random_placement": -0.1}, r"random_placement=-0.1 must lie in \[0, 1\]"),
     ({"learning_rate": 0}, "learning_rate=0 must be > 0"),
+    ({"teacher_sampling": "no"}, "teacher_sampling='no' must be True or False"),
 ])
 def test_bad_distillation_settings_are_refused(teacher, kwargs, message):
     env = span_parallel_v0.parallel_env(**EXP1)
@@ -134,6 +135,8 @@ def test_distil_cli_learns_the_teachers_hand_overs_and_enjoy_replays_them(tmp_pa
     (["--marl", "distil", "--teacher", EXP2_AGENT], "its observations Box(0, 1, (22, 20, 30), uint8) are not this task's"),
     (["--marl", "distil", "--teacher", TEACHER, "-params", "beta:0.5"],
      "unknown hyperparameter(s) ['beta'] for --marl distil"),
+    (["--marl", "distil", "--teacher", TEACHER, "-params", "init_from_teacher:1"],
+     "init_from_teacher=1 must be True or False"),
     (["--marl", "distil", "--teacher", TEACHER, "--algo", "ppo_mask"], "--algo 'ppo_mask' with --marl distil; allowed: sacd"),
     (["--marl", "independent", "--teacher", TEACHER], "--teacher is for --marl distil only, not --marl independent"),
 ])

@@ -217,7 +217,10 @@ def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
                          policy_kwargs=teacher.policy_kwargs, seed=args.seed, device=args.device, buffer_size=1,
                          learning_starts=0, verbose=0)
     hp = dict(hp)
-    if hp.pop("init_from_teacher", True):
+    init = hp.pop("init_from_teacher", False)  # the documented default (docs/decentralised.md, distil.yml)
+    if not isinstance(init, bool):
+        raise ValueError(f"init_from_teacher={init!r} must be True or False")
+    if init:
         copy_shared_layers(teacher, student)
     metrics = _EpisodeMetrics(_tensorboard(args), args.verbose, run_name="DistilledSACD")
     runner = TeacherDistillation(env, student, CentralisedTeacher(teacher, env.task.n_sub), callback=metrics, **hp)

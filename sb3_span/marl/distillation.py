@@ -105,11 +105,13 @@ class TeacherDistillation:
         for name, share in (("beta_decay", beta_decay), ("random_placement", random_placement)):
             if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
                 raise ValueError(f"{name}={share!r} must lie in [0, 1]")
+        if not isinstance(teacher_sampling, bool):
+            raise ValueError(f"teacher_sampling={teacher_sampling!r} must be True or False")
         if not learning_rate > 0:
             raise ValueError(f"learning_rate={learning_rate!r} must be > 0")
         self.env, self.student, self.teacher, self.callback = env, student, teacher, callback
         self.steps_per_iteration, self.gradient_steps, self.batch_size = steps_per_iteration, gradient_steps, batch_size
-        self.beta_decay, self.teacher_sampling, self.random_placement = beta_decay, bool(teacher_sampling), random_placement
+        self.beta_decay, self.teacher_sampling, self.random_placement = beta_decay, teacher_sampling, random_placement
         self.eval_env = copy.deepcopy(env)  # greedy evaluations leave the training episode in progress alone
         self.actor = student.policy.actor
         self.optimizer = th.optim.Adam(self.actor.parameters(), lr=learning_rate)
