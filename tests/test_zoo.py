@@ -14,8 +14,8 @@ from sb3_span.envs import ENV_IDS
 ZOO = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams"
 
 
-def run(module, *args, cwd, timeout=600):
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+def run(module, *args, cwd, timeout=600, omp_threads=1):
+    env = {**os.environ, "OMP_NUM_THREADS": str(omp_threads), "MPLBACKEND": "Agg"}
     return subprocess.run([sys.executable, "-m", module, *map(str, args)], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, env=env)
 
@@ -133,11 +133,12 @@ def test_optimize_with_shared_sqlite_storage(tmp_path):
 
 def test_marl_independent_and_shared(tmp_path):
     out = run("sb3_span.zoo.train", "--marl", "independent", "-n", 300, "-f", "logs", "--env-kwargs", "gap_range:(1,2)",
-              "-params", "learning_starts:100", "batch_size:32", cwd=tmp_path)
+              "-params", "learning_starts:100", "batch_size:32", cwd=tmp_path, omp_threads=2)
     assert out.returncode == 0, out.stderr[-3000:]
     run_dir = tmp_path / "logs" / "sacd" / "span_parallel_v0_1"
     manifest = json.loads((run_dir / "marl.json").read_text())
     assert manifest["mode"] == "independent" and (run_dir / "arm_0.zip").exists() and (run_dir / "arm_1.zip").exists()
+    assert manifest["num_threads"] == 1  # torch would take 2 here (OMP_NUM_THREADS=2): --marl sets one, as rl-zoo's path
     assert list((tmp_path / "tensorboard" / "span_parallel_v0").rglob("events.out.tfevents.*"))
     out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
@@ -153,13 +154,14 @@ def test_marl_independent_and_shared(tmp_path):
     checkpoint = "callback:[{'stable_baselines3.common.callbacks.CheckpointCallback':dict(save_freq=32,save_path='ckpt')}]"
     out = run("sb3_span.zoo.train", "--marl", "shared", "--algo", "ppo_mask", "-n", 256, "-f", "logs",
               "--env-kwargs", "gap_range:(1,2)", "-params", "n_steps:64", "batch_size:64", checkpoint, "--seed", 3,
-              cwd=tmp_path)
+              "--num-threads", 2, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert list((tmp_path / "ckpt").glob("rl_model_*_steps.zip"))  # the YAML callback ran (rl-zoo's get_callback_list)
     out = run("sb3_span.zoo.train", "--marl", "independent", "-n", 10, "-f", "logs", "-params", checkpoint, cwd=tmp_path)
     assert out.returncode == 2 and "--marl independent runs its own loop, not SB3's learn()" in out.stderr
     shared = tmp_path / "logs" / "ppo_mask" / "span_parallel_v0_1"
     assert json.loads((shared / "marl.json").read_text())["mode"] == "shared"
+    assert json.loads((shared / "marl.json").read_text())["num_threads"] == 2
     out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "span_parallel_v0", "-f", "logs", "--no-render",
               cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]

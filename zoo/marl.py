@@ -26,6 +26,7 @@ from sb3_span.common.success_rate import updated_rate
 from sb3_span.envs.constants import OBS_KEY
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
+from sb3_span.zoo.train import DEFAULT_THREADS
 
 ENV_NAME = "span_parallel_v0"
 MODES = ("independent", "shared", "distil")
@@ -47,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-conf", "--conf-file", help="hyperparameter YAML (default: ours for the algo)")
     p.add_argument("-params", "--hyperparams", type=str, nargs="+", default=[])
     p.add_argument("--device", default="auto")
+    p.add_argument("--num-threads", type=int, default=int(DEFAULT_THREADS),
+                   help="torch threads (default 1, as sb3-span-train without --marl; -1: torch's default)")
     p.add_argument("--teacher", help="with --marl distil: the centralised model (.zip) of the same task to distil")
     p.add_argument("--verbose", type=int, default=1)
     return p
@@ -139,8 +142,13 @@ def train_marl(mode: str, argv: list[str]) -> int:
     except ValueError as exc:
         print(f"sb3-span-train: error: {exc}", file=sys.stderr)
         return 2
+    import torch
+
+    if args.num_threads > 0:  # rl-zoo's rule for --num-threads
+        torch.set_num_threads(args.num_threads)
     save = _run_folder(args.log_folder, args.algo)
-    manifest = {"env": ENV_NAME, "env_kwargs": env_kwargs, "algo": args.algo, "seed": args.seed, "hyperparams": str(hp)}
+    manifest = {"env": ENV_NAME, "env_kwargs": env_kwargs, "algo": args.algo, "seed": args.seed, "hyperparams": str(hp),
+                "num_threads": torch.get_num_threads()}
     train = {"independent": _train_independent, "shared": _train_shared, "distil": _train_distil}[mode]
     try:
         train(args, classes[args.algo], hp, make_env, n_timesteps, save, manifest)

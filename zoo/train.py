@@ -8,7 +8,8 @@ second core serves a second seed better).
 Mistakes on the command line (unknown env id or hyperparameter, bad ``--env-kwargs``, a missing ``-i`` or
 ``-conf`` file, ``-n`` below 1) are reported on one line with exit status 2 before anything is written
 (:mod:`sb3_span.zoo.cli_checks`); Ctrl-C saves the model and exits 130.
-Extra: ``--marl independent|shared`` trains the decentralised setup (two arms, PettingZoo env).
+Extra: ``--marl independent|shared|distil`` trains the decentralised setup (two arms, PettingZoo env), also
+with one torch thread unless ``--num-threads`` says otherwise.
 """
 
 from __future__ import annotations
