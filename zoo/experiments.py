@@ -107,6 +107,11 @@ EXPERIMENTS = {
                 "sacd_demos_40k": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "checkpoint_of": ("sacd_demos", 40_000)},
                 # the current network with the previous update rate (an update every 4 steps)
                 "sacd_demos_tf4": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["train_freq:4"]},
+                # an update every 8 steps with twice the step size (and twice the target-network rate): the
+                # per-env-step learning of an update every 4 steps at half the updates, if step size is what limits
+                "sacd_demos_lr2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["learning_rate:0.001"]},
+                "sacd_demos_lr2x_tau2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",
+                                          "params": ["learning_rate:0.001", "tau:0.02"]},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]},
                 "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
         default_steps=100_000, robust_gaps=tuple(range(1, 20)),
