@@ -7,7 +7,7 @@ SUCCESS = "success"  #: an edge-contact chain links the bases and the structure 
 COLLAPSE = "collapse"  #: a release left a structure that the stability LP finds infeasible
 TRUNCATED = "truncated"  #: max_steps placements without success (truncated, not failed)
 INVALID = "invalid"  #: a masked (illegal) action under invalid_action="penalize"
-DEAD_END = "dead_end"  #: the acting arm has no legal placement left
+DEAD_END = "dead_end"  #: no arm may place anything next (when arms alternate: the acting arm)
 COLLISION = "collision"  #: two arms placed overlapping blocks in the same step (decentralised env)
 
 #: Every value ``info["termination"]`` takes at an episode's end.

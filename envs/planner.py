@@ -42,6 +42,7 @@ from scipy import sparse
 
 from sb3_span.envs.constants import SUCCESS
 from sb3_span.envs.task import SpanTask
+from sb3_span.envs.task_args import check_kwarg_names
 
 _UNREACHABLE = np.iinfo(np.int32).max // 2
 #: Env keyword arguments that do not change the rules (accepted by :func:`plan` and ignored).
@@ -549,11 +550,7 @@ def make_task(env_id: str, **env_kwargs: Any) -> SpanTask:
     if env_id not in ENV_IDS:
         raise ValueError(f"unknown env id {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     kwargs = {**ENV_IDS[env_id], **{k: v for k, v in env_kwargs.items() if k not in ENV_ONLY_KWARGS}}
-    code = SpanTask.__init__.__code__
-    allowed = set(code.co_varnames[1:code.co_argcount])
-    unknown = set(kwargs) - allowed
-    if unknown:
-        raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | set(ENV_ONLY_KWARGS))}")
+    check_kwarg_names(kwargs, ENV_ONLY_KWARGS)
     return SpanTask(**kwargs)
 
 

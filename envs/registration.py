@@ -6,13 +6,16 @@ from typing import Any
 
 from sb3_span.envs.blocks import BLOCK_TYPES
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
+from sb3_span.envs.task_args import task_defaults
 
 #: Gymnasium entry point of every id.
 ENTRY_POINT = "sb3_span.envs.span_env:SpanningEnv"
 
-#: Experiment 1: hexagons, any support, centred bases on a 15-column grid (the paper's section 4.1).
-EXPERIMENT_1: dict[str, Any] = dict(n_cols=15, n_rows=10, block_types=("hexagon",), support="any", layout="centred",
-                                    gap_range=(1, 7), max_steps=20, categories=CATEGORIES_EXP1)
+#: Experiment 1: hexagons, any support, centred bases on a 15 x 10 grid, gaps 1-7, 20 steps (the paper's
+#: section 4.1): :class:`~sb3_span.envs.task.SpanTask`'s defaults (their one source) with the paper's categories.
+EXPERIMENT_1: dict[str, Any] = {
+    **{k: task_defaults()[k] for k in ("n_cols", "n_rows", "block_types", "support", "layout", "gap_range", "max_steps")},
+    "categories": CATEGORIES_EXP1}
 #: Experiment 2: hexagons and hourglasses, last-block support, the paper code's 30x20 grid with a long left
 #: base and a single right triangle where building starts (section 4.2).
 EXPERIMENT_2: dict[str, Any] = dict(n_cols=30, n_rows=20, block_types=BLOCK_TYPES, support="last", layout="long_left",

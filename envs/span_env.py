@@ -11,7 +11,7 @@ from gymnasium import spaces
 from gymnasium.error import InvalidAction, ResetNeeded
 
 from sb3_span.envs.assembly import N_ARMS
-from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, MASK_KEY, OBS_KEY, SUCCESS, TRUNCATED
+from sb3_span.envs.constants import COLLAPSE, INVALID, MASK_KEY, OBS_KEY, SUCCESS
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.task import CHANNELS, SpanTask
 from sb3_span.envs.task_args import check_kwarg_names
@@ -58,7 +58,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         if invalid_action not in INVALID_ACTION_MODES:
             raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: {INVALID_ACTION_MODES}")
         check_kwarg_names(task_kwargs, ("render_mode", "invalid_action", "compute_margin"))
-        self.task = SpanTask(**task_kwargs)
+        self.task = SpanTask(**task_kwargs, arms="alternate")
         self.render_mode = render_mode
         self.invalid_action = invalid_action
         if compute_margin not in MARGIN_MODES:
@@ -72,9 +72,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
             MASK_KEY: spaces.Box(0, 1, (n,), np.int8),
         })
         self.observation_channels = CHANNELS
-        self._mask = np.zeros(n, dtype=bool)
         self._window: Figure | None = None
-        self._episode_over = True  # no episode before the first reset
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -89,8 +87,6 @@ class SpanningEnv(ReplayPickle, gym.Env):
 
     def _start(self, gap: int) -> None:
         self.task.reset(gap)
-        self._update_mask()
-        self._episode_over = False
         self._remember_reset(gap)
 
     def step(self, action):
@@ -100,42 +96,22 @@ class SpanningEnv(ReplayPickle, gym.Env):
         return result
 
     def _step(self, action):
-        if self._episode_over:
+        if self.task.over:
             raise ResetNeeded("step() called after the episode ended (terminated or truncated) or before the "
                               "first reset(); call reset() first")
         self._check_action(action)
-        a = int(action)
-        task = self.task
-        if not self._mask[a]:
-            if self.invalid_action == "raise":
-                raise InvalidAction(f"action {a} is masked (illegal) now: {self.describe_action(a)}; "
-                                    f"use env.action_masks() or the 'action_mask' observation")
-            task.n_steps += 1
-            self._episode_over = True
-            return self._obs(), float(task.rewards.collapse), True, False, self._info(INVALID)
-        arm, sub = divmod(a, task.n_sub)
-        out = task.apply({arm: sub})
-        reward, terminated, termination = out.reward, out.terminated, out.termination
-        if not terminated:
-            self._update_mask()
-            if not self._mask.any():
-                reward += task.rewards.dead_end
-                terminated, termination = True, DEAD_END
-        truncated = not terminated and task.n_steps >= task.max_steps
-        if truncated:
-            termination = TRUNCATED
-        self._episode_over = terminated or truncated
-        if terminated:
-            # Nothing can follow a terminal state. A truncated one keeps its real mask: off-policy learners
-            # bootstrap from it, and an all-zero mask there would let them bootstrap over illegal actions.
-            self._mask[:] = False
+        arm, sub = divmod(int(action), self.task.n_sub)
+        if self.invalid_action == "raise" and not self.task.is_legal(arm, sub):
+            raise InvalidAction(f"action {int(action)} is masked (illegal) now: {self.describe_action(int(action))}; "
+                                f"use env.action_masks() or the 'action_mask' observation")
+        out = self.task.step({arm: sub})  # the game decides how the step ends; this face translates
         if self.render_mode == "human":
             self.render()
-        return self._obs(), float(reward), terminated, truncated, self._info(termination)
+        return self._obs(), float(out.reward), out.terminated, out.truncated, self._info(out.termination)
 
     def action_masks(self) -> np.ndarray:
         """Legal actions now (bool, shape (N,)): the acting arm's legal placements."""
-        return self._mask.copy()
+        return self.task.masks.reshape(-1).copy()  # arm-major, as the action numbers
 
     def set_training_gaps(self, gaps) -> None:
         """Draw the gaps of later resets from ``gaps`` only (a curriculum; ``None``: the whole gap range).
@@ -186,14 +162,8 @@ class SpanningEnv(ReplayPickle, gym.Env):
         if self.task.asm is None:
             raise gym.error.ResetNeeded("call reset() before step()")
 
-    def _update_mask(self) -> None:
-        self._mask[:] = False
-        n_sub = self.task.n_sub
-        arm = self.task.acting_arm
-        self._mask[arm * n_sub:(arm + 1) * n_sub] = self.task.placement_mask()
-
     def _obs(self) -> dict[str, np.ndarray]:
-        return {OBS_KEY: self.task.observation(self.task.acting_arm), MASK_KEY: self._mask.astype(np.int8)}
+        return {OBS_KEY: self.task.observation(self.task.acting_arm), MASK_KEY: self.task.masks.reshape(-1).astype(np.int8)}
 
     def _info(self, termination: str | None) -> dict[str, Any]:
         task = self.task

@@ -20,8 +20,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
 from sb3_span.envs.assembly import N_ARMS
-from sb3_span.envs.constants import (CATEGORIES_EXP1, COLLISION, DEAD_END, INVALID, MASK_KEY, OBS_KEY, SUCCESS,
-                                     TRUNCATED)
+from sb3_span.envs.constants import MASK_KEY, OBS_KEY, SUCCESS
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1
 from sb3_span.envs.task import CHANNELS, SpanTask
@@ -50,7 +49,7 @@ class raw_env(ReplayPickle, ParallelEnv):
         if invalid_action not in ("penalize", "raise"):
             raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: ('penalize', 'raise')")
         check_kwarg_names(task_kwargs, ("render_mode", "invalid_action"))
-        self.task = SpanTask(**{**EXPERIMENT_1, "categories": CATEGORIES_EXP1, **task_kwargs})
+        self.task = SpanTask(**{**EXPERIMENT_1, **task_kwargs}, arms="simultaneous")
         self.render_mode, self.invalid_action = render_mode, invalid_action
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
@@ -61,7 +60,6 @@ class raw_env(ReplayPickle, ParallelEnv):
                            for a in AGENTS}
         self._act_space = {a: spaces.Discrete(n) for a in AGENTS}
         self.state_space = grid
-        self._mask = np.zeros(n, dtype=np.int8)
         self.np_random = np.random.default_rng()
 
     @functools.cache  # noqa: B019  (PettingZoo requires the identical object every call)
@@ -87,7 +85,6 @@ class raw_env(ReplayPickle, ParallelEnv):
     def _start(self, gap: int) -> None:
         self.task.reset(gap)
         self.agents = list(AGENTS)
-        self._update_mask()
         self._remember_reset(gap)
 
     def step(self, actions: dict[str, int]):
@@ -102,32 +99,15 @@ class raw_env(ReplayPickle, ParallelEnv):
             raise ResetNeeded(f"step() called {when}; call reset() first")
         if set(actions) != set(self.agents):
             raise ValueError(f"actions must have one entry per live agent {self.agents}, got keys {sorted(actions)}")
-        task = self.task
-        rw = task.rewards
-        placements: dict[int, int] = {}
+        arm_actions: dict[int, int | None] = {}
         for agent, action in actions.items():
             a = self._check_action(agent, action)
-            if not self._mask[a]:
-                if self.invalid_action == "raise":
-                    raise InvalidAction(f"{agent}: action {a} is masked (illegal) now; use the 'action_mask' observation")
-                task.n_steps += 1
-                return self._finish(rw.collapse, terminated=True, termination=INVALID)
-            if a != self.keep_holding:
-                placements[AGENTS.index(agent)] = a
-        if len(placements) == 2 and self._overlap(*placements.values()):
-            task.n_steps += 1
-            return self._finish(rw.collision, terminated=True, termination=COLLISION)
-        n_holding = sum(1 for i in range(N_ARMS) if i not in placements and i in task.assembly.held)
-        out = task.apply(placements)
-        reward = out.reward + rw.keep_holding * n_holding
-        termination, terminated = out.termination, out.terminated
-        if not terminated:
-            self._update_mask()
-            if not self._mask[:-1].any():
-                reward += rw.dead_end
-                terminated, termination = True, DEAD_END
-        truncated = not terminated and task.n_steps >= task.max_steps
-        return self._finish(reward, terminated, TRUNCATED if truncated else termination, truncated)
+            arm = AGENTS.index(agent)
+            arm_actions[arm] = None if a == self.keep_holding else a
+            if self.invalid_action == "raise" and a != self.keep_holding and not self.task.is_legal(arm, a):
+                raise InvalidAction(f"{agent}: action {a} is masked (illegal) now; use the 'action_mask' observation")
+        out = self.task.step(arm_actions)  # the game decides how the step ends; this face translates
+        return self._finish(out.reward, out.terminated, out.termination, out.truncated)
 
     def state(self) -> np.ndarray:
         """The global grid (the observation channels, turn plane 0)."""
@@ -157,22 +137,12 @@ class raw_env(ReplayPickle, ParallelEnv):
                                 f"({n - 1} = keep holding)")
         return int(action)
 
-    def _overlap(self, a: int, b: int) -> bool:
-        cells = []
-        for sub in (a, b):
-            legal = self.task.placement(sub)
-            assert legal is not None  # both actions passed the action mask
-            t, off = legal
-            c = self.task.shapes[t].cell_array
-            cells.append({(x + off[0], y + off[1], o) for x, y, o in c.tolist()})
-        return bool(cells[0] & cells[1])
-
-    def _update_mask(self) -> None:
-        self._mask[:-1] = self.task.placement_mask()
-        self._mask[-1] = 1  # keep holding (or wait, when holding nothing) is always allowed
+    def action_mask(self, agent: str) -> np.ndarray:
+        """Legal actions of ``agent`` now (int8, its placements then keep holding, which is always allowed)."""
+        return np.append(self.task.masks[AGENTS.index(agent)], True).astype(np.int8)
 
     def _observations(self) -> dict[str, dict[str, np.ndarray]]:
-        return {a: {OBS_KEY: self.task.observation(i), MASK_KEY: self._mask.copy()}
+        return {a: {OBS_KEY: self.task.observation(i), MASK_KEY: self.action_mask(a)}
                 for i, a in enumerate(AGENTS) if a in self.agents}
 
     def _info(self, termination: str | None) -> dict[str, Any]:
@@ -180,15 +150,10 @@ class raw_env(ReplayPickle, ParallelEnv):
         return {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
                 "n_blocks": task.assembly.structure.n_blocks, "termination": termination}
 
-    def _finish(self, reward: float, terminated: bool, termination: str | None, truncated: bool = False):
-        obs = self._observations()
+    def _finish(self, reward: float, terminated: bool, termination: str | None, truncated: bool):
+        obs = self._observations()  # the task cleared the masks of a terminal state, kept a truncated one's
         agents = list(self.agents)
         infos = {a: self._info(termination) for a in agents}
-        if terminated:
-            # A truncated episode keeps its real mask in the last observation: learners bootstrap from it
-            self._mask[:] = 0
-            self._mask[-1] = 1
-            obs = self._observations()
         if terminated or truncated:
             self.agents = []
         return (obs, {a: float(reward) for a in agents}, {a: terminated for a in agents},

@@ -2,7 +2,12 @@
 
 One core holds the rules: ground layouts and gaps, the relative placement encoding, complete action
 masks, releases and holds, the stability checks, success, rewards and the observation grid. The
-environments only translate it into their APIs.
+environments only translate it into their APIs: :meth:`SpanTask.step` decides every step (illegal action,
+collision, collapse, success, dead end, truncation, the keep-holding cost) and returns its outcome.
+
+Turn structure (``arms``, set by the env face, not a user keyword): ``"alternate"`` (the Gymnasium env: arms
+take turns, arm 0 first; only the acting arm may place and it must) or ``"simultaneous"`` (the PettingZoo env:
+each arm places or keeps holding, both at once).
 
 Placement encoding (one arm): ``(slot, block_type, k, i_sup, i_new)`` = put side ``i_new`` of orientation
 ``k`` of a new ``block_type`` against side ``i_sup`` of orientation ``(k + 3) % 6`` of the support in
@@ -14,6 +19,7 @@ placement: the start base).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
@@ -24,7 +30,7 @@ from sb3_span.envs import lattice as lt
 from sb3_span.envs import task_args as ta
 from sb3_span.envs.assembly import LAYOUTS, N_ARMS, Assembly, base_widths, max_gap
 from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
-from sb3_span.envs.constants import COLLAPSE, SUCCESS
+from sb3_span.envs.constants import COLLAPSE, COLLISION, DEAD_END, INVALID, SUCCESS, TRUNCATED
 from sb3_span.envs.structure import PAD, blocked_at
 
 #: Observation features; each is two channels (up triangles, down triangles): channel 2f / 2f + 1.
@@ -32,6 +38,8 @@ FEATURES = ("occupied", "side_0", "side_1", "side_2", "last_block", "ground", "h
             "turn", "left_region", "right_region")
 #: Names of the observation channels, in order ("<feature>_up", "<feature>_down").
 CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
+#: Turn structures of the game (:attr:`SpanTask.arms`): the env faces choose one.
+ARM_MODES = ("alternate", "simultaneous")
 
 
 @dataclass(frozen=True)
@@ -77,12 +85,15 @@ class Rewards:
 
 @dataclass
 class StepOutcome:
-    """What one step did, with what :meth:`SpanTask.undo` needs to take it back."""
+    """What one step did (reward, whether and why the episode ended), with what :meth:`SpanTask.undo` needs
+    to take it back. ``termination`` is one of :data:`~sb3_span.envs.constants.TERMINATIONS` when the episode
+    ended (terminated or truncated), else None."""
 
     reward: float
     terminated: bool
     termination: str | None
     placed: list[int]
+    truncated: bool = False
     released: dict[int, int | None] = field(default_factory=dict)  # arm -> piece it let go before placing
     released_at_success: dict[int, int] = field(default_factory=dict)
     last_piece: int = 0  # before the step
@@ -92,11 +103,12 @@ class StepOutcome:
 class SpanTask:
     """Rules and state of one construction episode (see module docstring for the action encoding)."""
 
-    def __init__(self, n_cols: int = 15, n_rows: int = 8, block_types: tuple[str, ...] = ("hexagon",),
+    def __init__(self, n_cols: int = 15, n_rows: int = 10, block_types: tuple[str, ...] = ("hexagon",),
                  support: str = "any", layout: str = "centred", start: str = "right", gap_range: tuple[int, int] = (1, 7),
                  max_steps: int = 20, mu: float = 0.7, kernel: float = 0.2, robot_force: float = 1000.0,
                  robot_torque: float = 0.0, rewards: Rewards | dict | None = None,
-                 categories: dict[str, tuple[int, int]] | None = None, mask_unstable: bool = False) -> None:
+                 categories: dict[str, tuple[int, int]] | None = None, mask_unstable: bool = False,
+                 arms: str = "alternate") -> None:
         self.n_cols, self.n_rows = ta.check_int("n_cols", n_cols), ta.check_int("n_rows", n_rows)
         self.max_steps = ta.check_int("max_steps", max_steps)
         self.support = ta.check_choice("support", support, ("any", "last"))
@@ -111,7 +123,11 @@ class SpanTask:
         self.categories = ta.check_categories(categories, self.gap_range, self.n_cols)
         self.training_gaps: tuple[int, ...] | None = None
         self.mask_unstable = ta.check_flag("mask_unstable", mask_unstable)
+        self.arms = ta.check_choice("arms", arms, ARM_MODES)
         self._build_action_table()
+        #: legal placements per arm now, (N_ARMS, n_sub) bool; kept by :meth:`reset` and :meth:`step`
+        self.masks = np.zeros((N_ARMS, self.n_sub), dtype=bool)
+        self.over = True  # no episode before the first reset
         self.asm: Assembly | None = None
         self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray]]] = {}
         self.last_piece = 0
@@ -183,6 +199,8 @@ class SpanTask:
             self.asm.rewind()
             self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
         self._distance = self.asm.free_distance()
+        self.over = False
+        self._update_masks()
 
     def set_training_gaps(self, gaps) -> None:
         """Restrict the gaps drawn at reset to ``gaps`` (a curriculum); ``None`` draws from the whole range again.
@@ -257,8 +275,9 @@ class SpanTask:
         off = (int(target[0] - self._side_cell[t, k, i_new, 0]), int(target[1] - self._side_cell[t, k, i_new, 1]))
         return (t, off) if self.assembly.structure.fits(self.shapes[t], off) else None
 
-    def placement_mask(self) -> np.ndarray:
-        """Boolean mask (n_sub,) of legal placements: on the grid, no overlap, against the support side."""
+    def placement_mask(self, arm: int | None = None) -> np.ndarray:
+        """Boolean mask (n_sub,) of legal placements: on the grid, no overlap, against the support side; with
+        ``mask_unstable`` also a lookahead for ``arm`` (default: the acting arm), see :meth:`_stable_next_release`."""
         pieces = [self.slot_piece(slot) for slot in range(self.n_slots)]
         live = [i for i, p in enumerate(pieces) if p is not None]
         mask = np.zeros(self.sub_shape, dtype=bool)
@@ -272,12 +291,30 @@ class SpanTask:
         mask[live] = ok & free
         flat = mask.reshape(-1)
         if self.mask_unstable and flat.any():
-            flat &= self._stable_next_release(flat)
+            arm = self.acting_arm if arm is None else arm
+            if not self._can_release(arm):
+                flat[:] = False  # placing starts with letting go of the held block, and that collapses now
+            else:
+                flat &= self._stable_next_release(flat, arm)
         return flat
 
-    def _stable_next_release(self, mask: np.ndarray) -> np.ndarray:
-        """Keep placements after which the *other* arm can release its block (lookahead, one LP per candidate)."""
-        arm = self.acting_arm
+    def _can_release(self, arm: int) -> bool:
+        """Whether the structure stands if ``arm`` lets go of its block now, the other arm still holding.
+
+        Alternating arms never fail it (the last placement's lookahead guaranteed the acting arm's release);
+        with simultaneous arms the arm that placed last may place again, and then it does decide."""
+        asm = self.assembly
+        held = asm.release(arm)
+        if held is None:
+            return True
+        ok = asm.check().stable is True
+        asm.hold(arm, held)
+        return ok
+
+    def _stable_next_release(self, mask: np.ndarray, arm: int) -> np.ndarray:
+        """Keep the placements of ``arm`` after which the *other* arm can release its block (lookahead, one LP
+        per candidate). With simultaneous arms each arm has its own mask row; a joint placement of both arms
+        is not looked ahead (the step checks its joint release, as any release)."""
         other = 1 - arm
         keep = mask.copy()
         seen: dict[tuple[int, tuple[int, int]], bool] = {}
@@ -328,9 +365,85 @@ class SpanTask:
                 return (arm + 1) % N_ARMS
         return 0
 
+    def may_place(self, arm: int) -> bool:
+        """Whether ``arm`` may place now: always with simultaneous arms, on its turn when arms alternate."""
+        return self.arms == "simultaneous" or arm == self.acting_arm
+
+    def _update_masks(self) -> None:
+        self.masks[:] = False
+        if self.arms == "simultaneous" and not self.mask_unstable:
+            self.masks[:] = self.placement_mask()  # the geometric rules do not depend on the arm
+            return
+        for arm in range(N_ARMS):
+            if self.may_place(arm):
+                self.masks[arm] = self.placement_mask(arm)
+
+    def overlap(self, sub_a: int, sub_b: int) -> bool:
+        """Whether two legal placements of this state share a lattice cell (a collision when both happen at once)."""
+        cells = []
+        for sub in (sub_a, sub_b):
+            legal = self.placement(sub)
+            assert legal is not None  # both passed the action mask
+            t, off = legal
+            cells.append({(x + off[0], y + off[1], o) for x, y, o in self.shapes[t].cell_array.tolist()})
+        return bool(cells[0] & cells[1])
+
     # ------------------------------------------------------------------ transitions
+    def step(self, actions: Mapping[int, int | None]) -> StepOutcome:
+        """Play one step of the game and decide how it ends.
+
+        :param actions: arm -> sub-action to place, or None to keep holding (simultaneous arms only; an arm
+            left out keeps holding too). Alternating arms: exactly the acting arm places.
+        :return: the outcome; ``termination`` says why an episode ended: ``"invalid"`` (a placement that is
+            not legal now, or an alternating step that is not one placement of the acting arm: collapse
+            reward), ``"collision"`` (two placements sharing a cell), ``"collapse"``, ``"success"``,
+            ``"dead_end"`` (no arm may place anything next: the dead-end cost on top), ``"truncated"``
+            (``max_steps`` steps; ``truncated`` set, ``terminated`` not). Arms that keep holding a block
+            while others place cost ``rewards.keep_holding`` each.
+        :raises ResetNeeded: after the episode ended or before the first :meth:`reset`
+        """
+        if self.over:
+            raise ResetNeeded("step() called after the episode ended or before the first reset(); call reset() first")
+        rw = self.rewards
+        placements = {int(arm): int(sub) for arm, sub in actions.items() if sub is not None}
+        turn_ok = self.arms == "simultaneous" or list(placements) == [self.acting_arm]
+        if not turn_ok or not all(self.masks[arm, sub] for arm, sub in placements.items()):
+            return self._end_early(rw.collapse, INVALID)
+        if len(placements) == 2 and self.overlap(*placements.values()):
+            return self._end_early(rw.collision, COLLISION)
+        # only simultaneous arms choose to wait; an alternating arm that is not on turn holds at no cost
+        n_holding = sum(1 for arm in self.assembly.held if arm not in placements) if self.arms == "simultaneous" else 0
+        out = self.apply(placements)
+        out.reward += rw.keep_holding * n_holding
+        if not out.terminated:
+            self._update_masks()
+            if not self.masks.any():
+                out.reward += rw.dead_end
+                out.terminated, out.termination = True, DEAD_END
+        out.truncated = not out.terminated and self.n_steps >= self.max_steps
+        if out.truncated:
+            out.termination = TRUNCATED
+        if out.terminated:
+            # Nothing can follow a terminal state. A truncated one keeps its real masks: off-policy learners
+            # bootstrap from it, and an all-zero mask there would let them bootstrap over illegal actions.
+            self.masks[:] = False
+        self.over = out.terminated or out.truncated
+        return out
+
+    def is_legal(self, arm: int, sub: int) -> bool:
+        """Whether ``arm`` may place sub-action ``sub`` now (what :meth:`step` would accept for it)."""
+        return bool(self.masks[arm, sub])
+
+    def _end_early(self, reward: float, termination: str) -> StepOutcome:
+        """A step that ends the episode before anything is placed (illegal action, collision)."""
+        self.n_steps += 1
+        self.masks[:] = False
+        self.over = True
+        return StepOutcome(float(reward), True, termination, [])
+
     def apply(self, placements: dict[int, int]) -> StepOutcome:
-        """Play one step: every arm in ``placements`` releases, then places its (legal) sub-action and holds.
+        """The transition of one step, without the step's end rules (the planner's search move; an env calls
+        :meth:`step`): every arm in ``placements`` releases, then places its (legal) sub-action and holds.
 
         The release is checked once for all releasing arms; a collapse ends the episode. Placements must be
         legal (see :meth:`placement`) and must not overlap each other (the caller checks collisions).
@@ -422,4 +535,4 @@ class SpanTask:
                 "support": self.support, "layout": self.layout, "start": self.start,
                 "gap_range": list(self.gap_range), "max_steps": self.max_steps, **self.lp_params,
                 "rewards": asdict(self.rewards), "categories": {k: list(v) for k, v in self.categories.items()},
-                "mask_unstable": self.mask_unstable}
+                "mask_unstable": self.mask_unstable, "arms": self.arms}

@@ -19,15 +19,29 @@ INT_LIMITS = {"n_cols": (3, 100), "n_rows": (2, 100), "max_steps": (1, 500)}
 MAX_ACTIONS = 200_000
 
 
+#: :class:`~sb3_span.envs.task.SpanTask` arguments that the env faces set themselves (the turn structure is
+#: what tells the Gymnasium env from the PettingZoo one), so users do not pass them.
+FACE_SET = ("arms",)
+
+
 def task_kwarg_names() -> tuple[str, ...]:
-    """Keyword arguments :class:`~sb3_span.envs.task.SpanTask` takes."""
+    """Keyword arguments of :class:`~sb3_span.envs.task.SpanTask` a user may pass (to an env or the planner)."""
     from sb3_span.envs.task import SpanTask
 
-    return tuple(p for p in inspect.signature(SpanTask.__init__).parameters if p != "self")
+    return tuple(p for p in inspect.signature(SpanTask.__init__).parameters if p not in ("self", *FACE_SET))
+
+
+def task_defaults() -> dict[str, Any]:
+    """The default of every user keyword of :class:`~sb3_span.envs.task.SpanTask` (experiment 1's task)."""
+    from sb3_span.envs.task import SpanTask
+
+    params = inspect.signature(SpanTask.__init__).parameters
+    return {name: params[name].default for name in task_kwarg_names()}
 
 
 def check_kwarg_names(task_kwargs: dict[str, Any], face_kwargs: tuple[str, ...]) -> None:
-    """Refuse keyword arguments neither the task nor the env face takes."""
+    """Refuse keyword arguments neither the task nor the env face (or planner) takes; the one kwarg check of
+    both env faces and :func:`~sb3_span.envs.planner.make_task`."""
     allowed = set(task_kwarg_names())
     unknown = set(task_kwargs) - allowed
     if unknown:

@@ -10,10 +10,10 @@ import sb3_span  # noqa: F401
 from sb3_span.envs import span_parallel_v0
 
 
-def placement_action(env, offset, block="hexagon"):
+def placement_action(env, offset, block="hexagon", agent="arm_0"):
     task = env.task
     t = task.block_types.index(block)
-    for a in np.flatnonzero(env._mask[:-1]):
+    for a in np.flatnonzero(env.action_mask(agent)[:-1]):
         if task.placement(int(a)) == (t, offset):
             return int(a)
     raise AssertionError(f"no legal action places {block} at {offset}")
@@ -84,7 +84,7 @@ def test_bad_input():
         env.step({"arm_0": env.keep_holding})
     with pytest.raises(InvalidAction, match="outside Discrete"):
         env.step({"arm_0": -1, "arm_1": env.keep_holding})
-    masked = int(np.flatnonzero(env._mask == 0)[0])
+    masked = int(np.flatnonzero(env.action_mask("arm_0") == 0)[0])
     with pytest.raises(InvalidAction, match="masked"):
         env.step({"arm_0": masked, "arm_1": env.keep_holding})
     with pytest.raises(ValueError, match="unknown keyword arguments"):

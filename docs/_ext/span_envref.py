@@ -40,7 +40,9 @@ TASK_KWARGS = {
     "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below)",
     "categories": "name -> (lo, hi) gap ranges reported as `info['category']`, each inside the gaps the grid holds "
                   "(default: one category `all`)",
-    "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate)",
+    "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate), and "
+                     "every placement of an arm whose own release would collapse the structure now (with simultaneous "
+                     "arms, where an arm may place twice in a row)",
 }
 
 #: Meaning of every Rewards field (checked against the dataclass).
@@ -54,7 +56,7 @@ REWARDS = {
                         "material-aware: the same total for every design of a gap)",
     "success_per_block": "added to the success bonus per block of the finished design (0 = off; negative: a "
                          "material cost)",
-    "dead_end": "added when the acting arm has no legal placement left",
+    "dead_end": "added when no arm may place anything next (the acting arm, when arms alternate)",
     "collision": "decentralised env: the step's whole reward when both arms place overlapping blocks",
     "keep_holding": "decentralised env: per arm that keeps holding a block instead of placing",
 }
@@ -162,8 +164,10 @@ def kwargs_table() -> str:
     from sb3_span.envs.span_env import SpanningEnv
     from sb3_span.envs.task import SpanTask
 
+    from sb3_span.envs.task_args import task_kwarg_names
+
     task_sig = inspect.signature(SpanTask.__init__).parameters
-    names = [n for n in task_sig if n != "self"]
+    names = list(task_kwarg_names())  # what users pass; the turn structure (`arms`) is the face's
     _check("TASK_KWARGS", TASK_KWARGS, names)
     env_sig = inspect.signature(SpanningEnv.__init__).parameters
     env_doc = _params(SpanningEnv.__doc__)

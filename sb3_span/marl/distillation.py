@@ -65,7 +65,7 @@ class CentralisedTeacher:
         task = env.task
         arm = task.turn_arm
         mask = np.zeros(2 * self.n_sub, dtype=bool)
-        mask[arm * self.n_sub:(arm + 1) * self.n_sub] = task.placement_mask()
+        mask[arm * self.n_sub:(arm + 1) * self.n_sub] = task.masks[arm]  # that arm's legal placements
         keep = env.keep_holding
         out = {a: keep for a in env.agents}
         if mask.any():  # no placement at all: a dead end, which the env ends on this very step
