@@ -7,17 +7,14 @@ import pytest
 import torch as th
 from gymnasium import spaces
 from sb3_contrib import MaskablePPO
-from sb3_contrib.common.maskable.buffers import MaskableDictRolloutBufferSamples
-from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable_evaluate_policy
 from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
 from stable_baselines3 import A2C
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv
-from masked_update import assert_masked_logits_frozen
-from toy_envs import Corridor, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorridorEnv, group_id, registered_env_groups
+from masked_update import assert_masked_logits_frozen, rollout_batch
+from toy_envs import Corridor, MaskedBanditEnv, MaskedCorridorEnv
 
 from sb3_span import MaskableA2C
 from sb3_span.a2c_mask import MultiInputPolicy
@@ -51,9 +48,9 @@ def test_update_equals_sb3_a2c_without_masks():
     assert th.allclose(trained_parameters(MaskableA2C, use_masking=False), expected, atol=1e-6)
 
 
-@pytest.mark.parametrize("env_class", [MaskedCorridorEnv, Corridor], ids=["method_and_obs_mask", "obs_mask_only"])
-def test_learns_masked_corridor(env_class):
-    venv = make_vec_env(env_class, n_envs=4, seed=0, env_kwargs=CORRIDOR)
+def test_learns_the_masked_corridor_from_observation_masks_only():
+    # (with action_masks() as well: tests/test_contracts.py, for every learner)
+    venv = make_vec_env(Corridor, n_envs=4, seed=0, env_kwargs=CORRIDOR)
     model = MaskableA2C("MultiInputPolicy", venv, ent_coef=0.01, seed=0, device="cpu").learn(10_000)
     eval_env = MaskedCorridorEnv(**CORRIDOR)
     mean_reward, _ = evaluate_policy(model, Monitor(eval_env), n_eval_episodes=200)  # plain SB3: obs masks
@@ -95,64 +92,12 @@ def test_greedy_rollouts_take_the_argmax_and_predict_is_unaffected():
     assert len(sampled) > 1
 
 
-def test_evaluate_policy_masked():
-    model = MaskableA2C("MultiInputPolicy", MaskedBanditEnv(), seed=0, device="cpu")
-    plain_env, contrib_env = MaskedBanditEnv(), MaskedBanditEnv(dict_obs=False)
-    evaluate_policy(model, Monitor(plain_env), n_eval_episodes=300, deterministic=False)
-    box_model = MaskableA2C("MlpPolicy", MaskedBanditEnv(dict_obs=False), seed=0, device="cpu")
-    maskable_evaluate_policy(box_model, Monitor(contrib_env), n_eval_episodes=300, deterministic=False)
-    assert plain_env.n_invalid == 0 and contrib_env.n_invalid == 0 and plain_env.n_steps == contrib_env.n_steps == 300
-
-
-def test_policies_mask_maskable_ppo_through_the_observation():
-    # Used with contrib's MaskablePPO, this package's policy makes plain SB3 evaluation masked as well
-    model = MaskablePPO(MultiInputPolicy, MaskedBanditEnv(), n_steps=64, batch_size=32, seed=0, device="cpu").learn(64)
-    eval_env = MaskedBanditEnv()
-    evaluate_policy(model, Monitor(eval_env), n_eval_episodes=300, deterministic=False)
-    assert eval_env.n_invalid == 0
-
-
-def rollout_batch(
-    n: int = 40, n_actions: int = 6, route: str = "obs", seed: int = 0
-) -> tuple[MaskableDictRolloutBufferSamples, th.Tensor]:
-    """Random masks (action 5 masked everywhere, rows with one valid action) in the observation (``route="obs"``),
-    as explicit rollout masks (``"explicit"``) or split between both (``"both"``, combined by AND), valid taken
-    actions, random advantages and returns. :return: the batch and the combined validity."""
-    rng = np.random.default_rng(seed)
-    valid = rng.random((n, n_actions)) < 0.5
-    valid[:, 5] = False
-    valid[np.arange(n), rng.integers(0, 5, n)] = True
-    valid[:3] = np.eye(n_actions, dtype=bool)[[0, 2, 4]]
-    obs_mask, explicit = valid.copy(), np.ones_like(valid)
-    if route == "explicit":
-        obs_mask, explicit = explicit, obs_mask
-    elif route == "both":
-        extra = rng.random(valid.shape) < 0.5  # obs mask = valid | extra, explicit = valid | ~extra
-        obs_mask, explicit = valid | extra, valid | ~extra
-    actions = np.array([rng.choice(np.flatnonzero(row)) for row in valid])
-    obs = {
-        "observation": th.as_tensor(rng.integers(0, 2, (n, 2, 2, 2)), dtype=th.float32),
-        "action_mask": th.as_tensor(obs_mask, dtype=th.float32),
-    }
-    floats = lambda values: th.as_tensor(values, dtype=th.float32)  # noqa: E731
-    data = MaskableDictRolloutBufferSamples(
-        observations=obs,
-        actions=floats(actions).reshape(-1, 1),
-        old_values=floats(rng.normal(size=n)),
-        old_log_prob=floats(np.log(1.0 / valid.sum(axis=1))),
-        advantages=floats(rng.normal(size=n)),
-        returns=floats(rng.normal(size=n)),
-        action_masks=floats(explicit),
-    )
-    return data, th.as_tensor(valid)
-
-
-@pytest.mark.parametrize("route", ["obs", "explicit", "both"])
+@pytest.mark.parametrize("route", ["explicit", "both"])  # "obs": tests/test_contracts.py
 @pytest.mark.parametrize("algo, kwargs", [(MaskableA2C, dict(ent_coef=0.01, use_rms_prop=False)),
                                           (MaskableA2C, dict(ent_coef=0.01)),
                                           (MaskablePPO, dict(n_steps=64, batch_size=40, n_epochs=1, ent_coef=0.01))],
                          ids=["a2c_adam", "a2c_rmsprop", "ppo"])
-def test_masked_logits_get_zero_probability_and_zero_gradient(algo, kwargs, route):
+def test_explicit_and_combined_masks_get_zero_probability_and_zero_gradient(algo, kwargs, route):
     # sb3-contrib masks after normalising the logits, which leaves ~1e-9 gradients on masked logits (Adam
     # turns them into real steps); this package's policies must give exact zeros
     model = algo(MultiInputPolicy, MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu",
@@ -167,24 +112,8 @@ def test_masked_logits_get_zero_probability_and_zero_gradient(algo, kwargs, rout
     assert_masked_logits_frozen(model.policy.action_net, model.policy.action_net, valid, model.train)
 
 
-def test_all_zero_mask_at_a_state_acted_on_raises():
-    model = MaskableA2C("MultiInputPolicy", MaskedBanditEnv(n_actions=6), seed=0, device="cpu")
-    masks = np.ones((3, 6), dtype=bool)
-    masks[1] = False
-    obs = {"observation": np.zeros((3, 2, 2, 2), dtype=np.uint8), "action_mask": np.ones((3, 6), dtype=np.int8)}
-    for deterministic in (False, True):
-        with pytest.raises(ValueError, match=r"no valid action \(all zero\) in row\(s\) \[1\] of a batch of 3"):
-            model.predict(obs, deterministic=deterministic, action_masks=masks)
-    obs["action_mask"][2] = 0
-    with pytest.raises(ValueError, match="only allowed at terminal states"):
-        model.predict(obs)
-    # Rollouts on a faulty env (method and observation routes) refuse it too
-    for policy, dict_obs in (("MultiInputPolicy", True), ("MlpPolicy", False)):
-        env = EmptyMaskBanditEnv(dict_obs=dict_obs)
-        with pytest.raises(ValueError, match="no valid action"):
-            MaskableA2C(policy, env, seed=0, device="cpu").learn(5)
-        assert env.n_steps == 0
-    # MultiDiscrete: every sub-action needs a valid choice
+def test_all_zero_mask_of_a_multi_discrete_sub_action_raises():
+    # (Discrete: tests/test_contracts.py, for every learner). MultiDiscrete: every sub-action needs a valid choice
     multi = MaskableA2C("MlpPolicy", multi_discrete_env(), seed=0, device="cpu")
     grid = np.zeros((2, 2, 2, 2), dtype=np.uint8)
     action, _ = multi.predict(grid, action_masks=np.array([[1, 0, 0, 0, 1], [0, 1, 1, 0, 0]], dtype=bool))
@@ -209,20 +138,8 @@ def test_missing_masks_raise_where_masking_is_promised():
     assert 0 <= int(box.predict(grid, action_masks=None)[0]) < 6
 
 
-@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=group_id)
-def test_trains_on_every_registered_env(env_ids):
-    # One copy of each id of a group (same spaces) in one vector env, 64 steps each; a masked action raises
-    import sb3_span
-
-    assert sb3_span.MaskableA2C is MaskableA2C
-    venv = DummyVecEnv([lambda env_id=env_id: Monitor(gym.make(env_id, invalid_action="raise")) for env_id in env_ids])
-    model = sb3_span.MaskableA2C("MultiInputPolicy", venv, n_steps=8, policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
-    model.learn(64 * len(env_ids))
-    assert model.num_timesteps == 64 * len(env_ids) and model._n_updates == 8
-    assert venv.env_method("get_total_steps") == [64] * len(env_ids)
-
-
-def test_save_load_identical_predictions(tmp_path):
+def test_save_load_keeps_the_exploration_settings_and_optimiser(tmp_path):
+    # (predictions and parameters with the defaults: tests/test_contracts.py, for every learner)
     env = MaskedCorridorEnv(**CORRIDOR)
     model = MaskableA2C("MultiInputPolicy", env, exploration_epsilon=0.05, exploration_greedy=True, seed=0, device="cpu")
     model.learn(200)
@@ -237,17 +154,6 @@ def test_save_load_identical_predictions(tmp_path):
         assert th.equal(p1, p2)
     assert (loaded.policy.exploration_epsilon, loaded.policy.exploration_greedy) == (0.05, True)
     assert isinstance(loaded.policy.optimizer, th.optim.RMSprop)
-
-
-def test_logger_keys_and_tensorboard_name(tmp_path):
-    model = MaskableA2C("MultiInputPolicy", MaskedBanditEnv(), seed=0, device="cpu", tensorboard_log=str(tmp_path))
-    model.learn(20, log_interval=1)
-    assert (tmp_path / "MaskableA2C_1").is_dir()
-    model.set_logger(configure(str(tmp_path / "csv"), ["csv"]))
-    model.learn(20, log_interval=1, reset_num_timesteps=False)
-    header = (tmp_path / "csv" / "progress.csv").read_text().splitlines()[0].split(",")
-    for key in ("train/policy_loss", "train/value_loss", "train/entropy_loss", "train/explained_variance"):
-        assert key in header
 
 
 def test_bad_arguments_raise():

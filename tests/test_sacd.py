@@ -14,16 +14,13 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
-from stable_baselines3.common.vec_env import DummyVecEnv
-from masked_update import assert_masked_logits_frozen
+from masked_update import assert_masked_logits_frozen, replay_batch
 from toy_envs import (
     Corridor,
     DropMaskKey,
     EmptyMaskBanditEnv,
     MaskedBanditEnv,
     MaskedCorridorEnv,
-    group_id,
-    registered_env_groups,
 )
 
 from sb3_span import SACD
@@ -57,18 +54,6 @@ def greedy_matches_optimum(model: SACD, env: Corridor) -> bool:
 def always_step_return(env: Corridor) -> float:
     """Best return without seeing the mask: a jump is invalid half the time, so never jump."""
     return 1.0 + (env.length - 1) * env.step_reward
-
-
-def test_learns_masked_corridor():
-    # The jump is the best action by value but masked half of the time, visible only through the mask
-    env = MaskedCorridorEnv(**CORRIDOR)
-    model = SACD("MultiInputPolicy", env, seed=0, **LEARN_KWARGS).learn(1500)
-    eval_env = Monitor(MaskedCorridorEnv(**CORRIDOR))
-    mean_reward, _ = evaluate_policy(model, eval_env, n_eval_episodes=200)  # plain SB3: masked through the obs
-    assert greedy_matches_optimum(model, env)
-    assert mean_reward > always_step_return(env) + 0.3  # optimum 0.195, mask-blind best -0.25
-    assert mean_reward == pytest.approx(env.optimal_return(), abs=0.06)
-    assert env.n_invalid == 0 and eval_env.unwrapped.n_invalid == 0
 
 
 @pytest.mark.slow
@@ -122,24 +107,20 @@ def test_predict_respects_masks():
     assert masks[np.arange(500), actions].all()
 
 
-
-def test_all_zero_mask_at_a_state_acted_on_raises():
-    # Only terminal states may have no valid action, and they are never acted on: acting on one is an error
+def test_all_zero_mask_in_the_warm_up_and_of_combined_masks_raises():
+    # (an all-zero mask given or observed, and on a faulty env: tests/test_contracts.py, for every learner)
     model = SACD("MlpPolicy", MaskedBanditEnv(n_actions=6, dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
     masks = np.ones((4, 6), dtype=bool)
     masks[2] = False
-    for deterministic in (False, True):
-        with pytest.raises(ValueError, match=r"no valid action \(all zero\) in row\(s\) \[2\] of a batch of 4"):
-            model.predict(np.zeros((4, 2, 2, 2), dtype=np.uint8), deterministic=deterministic, action_masks=masks)
+    with pytest.raises(ValueError, match=r"no valid action \(all zero\) in row\(s\) \[2\] of a batch of 4"):
+        model.predict(np.zeros((4, 2, 2, 2), dtype=np.uint8), action_masks=masks)  # Box observations
     dict_model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
     obs = {"observation": np.zeros((2, 2, 2), dtype=np.uint8), "action_mask": np.zeros(6, dtype=np.int8)}
-    with pytest.raises(ValueError, match="only allowed at terminal states"):
-        dict_model.predict(obs)
     obs["action_mask"][3] = 1  # AND of two non-empty masks that leaves nothing valid
     with pytest.raises(ValueError, match="no valid action"):
         dict_model.predict(obs, action_masks=np.eye(6, dtype=bool)[0])
     # A faulty env: warm-up (uniform valid actions) and policy steps both refuse the all-zero mask
-    for learning_starts, policy in ((100, "MultiInputPolicy"), (0, "MultiInputPolicy"), (100, "MlpPolicy"), (0, "MlpPolicy")):
+    for learning_starts, policy in ((100, "MultiInputPolicy"), (0, "MultiInputPolicy"), (100, "MlpPolicy")):
         env = EmptyMaskBanditEnv(dict_obs=policy == "MultiInputPolicy")
         model = SACD(policy, env, learning_starts=learning_starts, policy_kwargs=dict(net_arch=[16]), seed=0)
         with pytest.raises(ValueError, match="no valid action"):
@@ -192,33 +173,12 @@ def batch(next_masks: list[list[int]], dones: list[float], rewards: list[float])
     return DictReplayBufferSamples(obs, th.zeros((n, 1)), obs, column(dones), column(rewards))
 
 
-def masked_batch(n: int = 48, n_actions: int = 6, seed: int = 0) -> tuple[DictReplayBufferSamples, th.Tensor]:
-    """Random masks at s and s' (action 5 masked everywhere, rows with a single valid action, an all-zero
-    terminal next mask), valid taken actions, random rewards. :return: the batch and the validity at s."""
-    rng = np.random.default_rng(seed)
-    masks = rng.random((n, n_actions)) < 0.5
-    masks[:, 5] = False
-    masks[np.arange(n), rng.integers(0, 5, n)] = True
-    masks[:4] = np.eye(n_actions, dtype=bool)[[0, 1, 2, 3]]  # single valid action
-    next_masks = np.roll(masks, 1, axis=0)
-    next_masks[-1] = False
-    actions = np.array([rng.choice(np.flatnonzero(row)) for row in masks])
-    dones = np.zeros(n)
-    dones[-1] = 1.0
-    grid = lambda: th.as_tensor(rng.integers(0, 2, (n, 2, 2, 2)), dtype=th.float32)  # noqa: E731
-    obs = {"observation": grid(), "action_mask": th.as_tensor(masks, dtype=th.float32)}
-    next_obs = {"observation": grid(), "action_mask": th.as_tensor(next_masks, dtype=th.float32)}
-    column = lambda values: th.as_tensor(values, dtype=th.float32).reshape(-1, 1)  # noqa: E731
-    data = DictReplayBufferSamples(obs, column(actions), next_obs, column(dones), column(rng.normal(size=n)))
-    return data, th.as_tensor(masks)
-
-
-@pytest.mark.parametrize("ent_coef", ["auto", 0.2])
-def test_masked_logits_get_zero_probability_and_zero_gradient(ent_coef):
-    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=ent_coef, policy_kwargs=dict(net_arch=[16]),
+def test_masked_logits_get_zero_gradient_with_a_fixed_entropy_coefficient():
+    # (the learned coefficient: tests/test_contracts.py, for every learner)
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=0.2, policy_kwargs=dict(net_arch=[16]),
                  seed=0)
     model.set_logger(configure(None, []))
-    data, valid = masked_batch()
+    data, valid = replay_batch()
     with th.no_grad():
         log_probs = model.actor.action_log_probs(data.observations, model.actor.valid_actions(data.observations))
     assert th.all(log_probs.exp()[~valid] == 0.0) and th.allclose(log_probs.exp().sum(dim=1), th.ones(len(valid)))
@@ -266,10 +226,10 @@ def test_dueling_head_uses_masked_mean():
 DUELING_HUBER = dict(policy_kwargs=dict(dueling=True, net_arch=[32]), huber_loss=True, ent_coef=0.1)
 
 
-@pytest.mark.parametrize("kwargs", [dict(), DUELING_HUBER], ids=["default", "dueling_huber"])
-def test_save_load_identical_predictions(tmp_path, kwargs):
+def test_save_load_keeps_the_dueling_head_and_entropy_settings(tmp_path):
+    # (save/load with the defaults: tests/test_contracts.py, for every learner)
     env = MaskedCorridorEnv(**CORRIDOR)
-    kwargs = dict(dict(learning_starts=50, batch_size=32, policy_kwargs=dict(net_arch=[32])), **kwargs)
+    kwargs = dict(dict(learning_starts=50, batch_size=32, policy_kwargs=dict(net_arch=[32])), **DUELING_HUBER)
     model = SACD("MultiInputPolicy", env, seed=0, device="cpu", **kwargs).learn(150)
     obs = {
         "observation": np.stack([env.grid_for(p) for p in range(6) for _ in (0, 1)]),
@@ -309,18 +269,6 @@ def test_replay_buffer_round_trip_and_truncated_next_masks(tmp_path):
     assert np.array_equal(model.replay_buffer.next_action_masks, buffer.next_action_masks)
 
 
-def test_evaluate_policy_masked():
-    # Untrained models: every evaluation action must still be valid
-    dict_model = SACD("MultiInputPolicy", MaskedBanditEnv(), policy_kwargs=dict(net_arch=[16]), seed=0)
-    eval_env = MaskedBanditEnv()
-    evaluate_policy(dict_model, Monitor(eval_env), n_eval_episodes=300, deterministic=False)
-    assert eval_env.n_steps == 300 and eval_env.n_invalid == 0
-    box_model = SACD("MlpPolicy", MaskedBanditEnv(dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
-    box_env = MaskedBanditEnv(dict_obs=False)
-    maskable_evaluate_policy(box_model, Monitor(box_env), n_eval_episodes=300, deterministic=False)
-    assert box_env.n_steps == 300 and box_env.n_invalid == 0
-
-
 def test_masked_action_is_a_legal_int_for_one_observation():
     """The one helper for the predict-to-int idiom: the Dict observation's own mask, or the mask given."""
     from sb3_contrib import MaskablePPO
@@ -338,18 +286,6 @@ def test_masked_action_is_a_legal_int_for_one_observation():
             only = np.zeros_like(mask)
             only[np.flatnonzero(mask)[-1]] = True  # a stricter mask given explicitly wins
             assert masked_action(model, obs, only) == int(np.flatnonzero(mask)[-1])
-
-
-def test_logger_keys_and_tensorboard_name(tmp_path):
-    env = MaskedBanditEnv()
-    model = SACD("MultiInputPolicy", env, learning_starts=20, batch_size=16, seed=0, tensorboard_log=str(tmp_path))
-    model.learn(60, log_interval=10)
-    assert (tmp_path / "SACD_1").is_dir()
-    model.set_logger(configure(str(tmp_path / "csv"), ["csv"]))
-    model.learn(60, log_interval=10, reset_num_timesteps=False)
-    header = (tmp_path / "csv" / "progress.csv").read_text().splitlines()[0].split(",")
-    for key in ("train/ent_coef", "train/entropy", "train/critic_loss", "train/actor_loss", "train/target_entropy"):
-        assert key in header
 
 
 @pytest.mark.parametrize(
@@ -386,21 +322,6 @@ def test_non_discrete_action_space_raises():
         env.action_space = space
         with pytest.raises(ValueError, match=f"SACD only supports Discrete action spaces, got {type(space).__name__}"):
             SACD("MlpPolicy", env)
-
-
-@pytest.mark.parametrize("env_ids", registered_env_groups(), ids=group_id)
-def test_trains_on_every_registered_env(env_ids):
-    # One copy of each id of a group (same spaces) in one vector env: 64 steps each, warm-up then policy;
-    # invalid_action="raise" makes any masked action fail the test
-    import sb3_span
-
-    assert sb3_span.SACD is SACD
-    venv = DummyVecEnv([lambda env_id=env_id: Monitor(gym.make(env_id, invalid_action="raise")) for env_id in env_ids])
-    model = sb3_span.SACD("MultiInputPolicy", venv, learning_starts=24 * len(env_ids), batch_size=16, buffer_size=1000,
-                          policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
-    model.learn(64 * len(env_ids))
-    assert model.num_timesteps == 64 * len(env_ids) and model._n_updates > 0
-    assert venv.env_method("get_total_steps") == [64] * len(env_ids)
 
 
 def _critic_calls(model: SACD) -> list[int]:
