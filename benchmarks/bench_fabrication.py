@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_span.envs.fabrication import planner as planner_mod
-from sb3_span.envs.fabrication.assembly import FabricationSettings, Fabricator
+from sb3_span.envs.fabrication import path_planner
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
 from sb3_span.envs.fabrication.cell import connect
 from sb3_span.envs.fabrication.collision import CollisionChecker
 from sb3_span.envs.fabrication.robot import joint_limits, load_gofa, write_urdf
@@ -36,7 +36,7 @@ def wall_queries(backends: list[str], seeds: int) -> None:
         for seed in range(seeds):
             chk = CollisionChecker(c, robot, [wall])
             t = time.perf_counter()
-            res = planner_mod.plan(start, goal, chk.is_valid, *joint_limits(), backend=backend, seed=seed)
+            res = path_planner.plan_path(start, goal, chk.is_valid, *joint_limits(), backend=backend, seed=seed)
             times.append(time.perf_counter() - t)
             checks.append(chk.n_checks)
             points.append(res.n_waypoints)
@@ -64,7 +64,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="short settle times and fast joints")
     parser.add_argument("--seeds", type=int, default=10)
     args = parser.parse_args()
-    backends = ["ompl", "rrt"] if planner_mod.ompl_available() else ["rrt"]
+    backends = ["ompl", "rrt"] if path_planner.ompl_available() else ["rrt"]
     wall_queries(backends, args.seeds)
     full_runs(backends, args.quick)
 

@@ -17,7 +17,7 @@ Physics paths (printed per design):
   (``Cell`` + ``spawn_block`` + ``measure``, as in ``tests/test_fabrication.py``); it is about 10x faster
   than a robot run.
 * ``robot`` (planned designs, default): the full two-arm fabrication
-  (:class:`~sb3_span.envs.fabrication.assembly.Fabricator`, hold protocol ``press``, short settings),
+  (:class:`~sb3_span.envs.fabrication.fabricator.Fabricator`, hold protocol ``press``, short settings),
   judged after both arms let go.
 
 Prints the figures; asserts nothing. Disagreements are rendered to ``--pictures`` as PNGs.
@@ -33,11 +33,11 @@ from typing import Any
 import numpy as np
 
 from sb3_span.envs.assembly import Assembly
-from sb3_span.envs.fabrication.assembly import FabricationSettings, Fabricator
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
 from sb3_span.envs.fabrication.cell import Cell, CellConfig
 from sb3_span.envs.fabrication.holds import released
 from sb3_span.envs.fabrication.report import measure
-from sb3_span.envs.fabrication.structure import parse_structure
+from sb3_span.envs.fabrication.design import parse_design
 from sb3_span.envs.polygons import check_structure
 from sb3_span.envs.task import SpanTask
 
@@ -49,7 +49,7 @@ PLANNED = (("Span-v0", 1), ("Span-v0", 2), ("Span-v0", 3),
 def settle_alone(structure: dict[str, Any], final_s: float = 1.0, displacement_tol: float = 3e-3,
                  rotation_tol: float = 0.02) -> dict[str, Any]:
     """Physics only: all blocks spawned at their designed poses, free, then ``final_s`` s of physics."""
-    st = parse_structure(released(structure))
+    st = parse_design(released(structure))
     with Cell(st, CellConfig()) as cell:
         for order, spec in enumerate(cell.specs):
             cell.spawn_block(order, spec.position, spec.orientation)

@@ -53,8 +53,10 @@ def polygon_centroid(v: np.ndarray) -> np.ndarray:
     return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * a)
 
 
-def _segments_cross(p, q, r, s) -> bool:
-    """Proper or touching intersection of closed segments pq and rs."""
+def segments_cross(p, q, r, s, touching: bool = True) -> bool:
+    """Whether closed segments pq and rs meet: where they cross (a proper intersection) and, with ``touching``,
+    also where an end of one lies on the other (the structure checks here); without it, only a proper crossing
+    counts (the fabrication cell's diagonal test, where chords share corners)."""
     def orient(a, b, c):
         v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
         return 0 if abs(v) < 1e-12 else (1 if v > 0 else -1)
@@ -64,8 +66,10 @@ def _segments_cross(p, q, r, s) -> bool:
                 and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12)
 
     o1, o2, o3, o4 = orient(p, q, r), orient(p, q, s), orient(r, s, p), orient(r, s, q)
-    if o1 != o2 and o3 != o4:
+    if o1 != o2 and o3 != o4 and (touching or 0 not in (o1, o2, o3, o4)):
         return True
+    if not touching:
+        return False
     return ((o1 == 0 and on_seg(p, q, r)) or (o2 == 0 and on_seg(p, q, s))
             or (o3 == 0 and on_seg(r, s, p)) or (o4 == 0 and on_seg(r, s, q)))
 
@@ -91,7 +95,7 @@ def parse_polygon(raw: Any, where: str) -> np.ndarray:
         for j in range(i + 1, n):
             if j == i + 1 or (i == 0 and j == n - 1):
                 continue
-            if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
+            if segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
                 raise ValueError(f"{where}: polygon is self-intersecting (edges {i} and {j} meet)")
     if abs(signed_area(v)) < 1e-12:
         raise ValueError(f"{where}: polygon has zero area")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sb3_span.envs.fabrication.geometry import clean_polygon, convex_parts, second_moments, signed_area
-from sb3_span.envs.fabrication.structure import down_triangle, hexagon, load_structure, parse_structure
+from sb3_span.envs.fabrication.design import down_triangle, hexagon, load_design, parse_design
 
 H = math.sqrt(3) / 2
 DATA = Path(__file__).resolve().parents[1] / "envs" / "fabrication" / "data"
@@ -54,7 +54,7 @@ FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.
 
 # -- pure geometry and input validation (no pybullet) ------------------------------------------------
 def test_import_does_not_load_pybullet() -> None:
-    code = ("import sys, sb3_span.envs.fabrication as f; f.Fabricator; f.load_structure; "
+    code = ("import sys, sb3_span.envs.fabrication as f; f.Fabricator; f.load_design; "
             "print('pybullet' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
@@ -82,11 +82,11 @@ def test_hexagon_area_moments_match_formula() -> None:
 
 
 def test_example_files_parse() -> None:
-    arch = load_structure(DATA / "example_arch.json")
+    arch = load_design(DATA / "example_arch.json")
     assert [b.kind for b in arch.blocks] == ["hexagon"] and len(arch.ground) == 4
-    column = load_structure(DATA / "example_column.json")
+    column = load_design(DATA / "example_column.json")
     assert [b.arm for b in column.blocks] == [0, 1, 0]
-    arch = load_structure(ARCH)
+    arch = load_design(ARCH)
     assert [b.arm for b in arch.blocks] == [0, 1, 0, 1, 0] and len(arch.ground) == 10
     assert [b.support for b in arch.blocks] == ["free"] * 5
 
@@ -110,6 +110,9 @@ def test_lp_hold_force_of_the_arch_pushes_block_2_into_block_1() -> None:
 @pytest.mark.parametrize("mutate, message", [
     (lambda s: s["blocks"][2].update(type="pentagon"), "block type 'pentagon' is not allowed"),
     (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 0]]), "needs at least 3"),
+    # the simulator's polygon checks (sb3_span.envs.polygons.parse_polygon) hold for a build spec too
+    (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 1], [1, 0], [0, 1]]), "polygon is self-intersecting"),
+    (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1e9, 0], [0, 1]]), "a vertex coordinate is 1e"),
     (lambda s: s["blocks"][2].update(arm=2), "arm 2 is not allowed"),
     (lambda s: s["blocks"][2].update(order=3), "must be 0, 1, ..., n-1"),
     (lambda s: s["blocks"][0].update(support="floating"), "support 'floating' is not allowed"),
@@ -119,15 +122,15 @@ def test_parse_rejects_bad_structures(mutate, message: str) -> None:
     s = cantilever()
     mutate(s)
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(".", r"\.")):
-        parse_structure(s)
+        parse_design(s)
 
 
 # -- robot model ----------------------------------------------------------------------------------------
 pybullet = pytest.importorskip("pybullet")
 
-from sb3_span.envs.fabrication import planner as planner_mod  # noqa: E402
-from sb3_span.envs.fabrication.assembly import FabricationSettings, Fabricator, fabricate  # noqa: E402
-from sb3_span.envs.fabrication.blocks import PlaneMap, block_friction, create_prism, prism_spec  # noqa: E402
+from sb3_span.envs.fabrication import path_planner  # noqa: E402
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator, fabricate  # noqa: E402
+from sb3_span.envs.fabrication.prisms import PlaneMap, block_friction, create_prism, prism_spec  # noqa: E402
 from sb3_span.envs.fabrication.cell import CellConfig, connect  # noqa: E402
 from sb3_span.envs.fabrication.collision import CollisionChecker, densify  # noqa: E402
 from sb3_span.envs.fabrication.ik import IKSolver, set_joints, tcp_pose  # noqa: E402
@@ -220,7 +223,7 @@ def test_planner_path_is_collision_free(arm, wall, backend: str) -> None:
     start, goal = np.array([-1.0, 0.5, 0.3, 0, 0.6, 0]), np.array([1.0, 0.5, 0.3, 0, 0.6, 0])
     chk = CollisionChecker(client, robot, [wall], safety=0.005)
     assert not CollisionChecker(client, robot, [wall], safety=0.0).check_path([start, goal])  # must detour
-    res = planner_mod.plan(start, goal, chk.is_valid, *joint_limits(), backend=backend, seed=1)
+    res = path_planner.plan_path(start, goal, chk.is_valid, *joint_limits(), backend=backend, seed=1)
     assert res.backend == backend
     np.testing.assert_allclose(res.path[0], start)
     np.testing.assert_allclose(res.path[-1], goal)
@@ -231,13 +234,13 @@ def test_planner_path_is_collision_free(arm, wall, backend: str) -> None:
 
 
 def test_planner_backend_names(monkeypatch: pytest.MonkeyPatch) -> None:
-    assert planner_mod.resolve_backend("rrt") == "rrt"
+    assert path_planner.resolve_backend("rrt") == "rrt"
     with pytest.raises(ValueError, match="planner 'prm' is not allowed"):
-        planner_mod.resolve_backend("prm")
-    monkeypatch.setattr(planner_mod, "ompl_available", lambda: False)  # as on a machine without ompl
-    assert planner_mod.resolve_backend("auto") == "rrt"
+        path_planner.resolve_backend("prm")
+    monkeypatch.setattr(path_planner, "ompl_available", lambda: False)  # as on a machine without ompl
+    assert path_planner.resolve_backend("auto") == "rrt"
     with pytest.raises(ValueError, match="needs the optional package ompl"):
-        planner_mod.resolve_backend("ompl")
+        path_planner.resolve_backend("ompl")
 
 
 # -- blocks, friction, suction ---------------------------------------------------------------------------
@@ -306,7 +309,7 @@ def _arch_after_step_3_release(hold: str) -> tuple[dict, float, float]:
     from sb3_span.envs.fabrication.holds import lp_hold_force, partial_structure
     from sb3_span.envs.fabrication.report import measure
 
-    structure = load_structure(ARCH)
+    structure = load_design(ARCH)
     with Cell(structure, CellConfig()) as cell:
         for order in (0, 1, 2):
             spec = cell.specs[order]
@@ -390,7 +393,7 @@ def test_arch_stands_and_report_fields(tmp_path: Path) -> None:
 
 
 def test_cantilever_falls_after_release() -> None:
-    rep = Fabricator(cantilever(), settings=FabricationSettings(planner="ompl" if planner_mod.ompl_available()
+    rep = Fabricator(cantilever(), settings=FabricationSettings(planner="ompl" if path_planner.ompl_available()
                                                                 else "rrt", **FAST), lp_check=None).run()
     assert rep["steps"][0]["after_hold"]["stood"]  # held by arm 1 it stays put
     assert rep["completed"] and not rep["final_stood"]
@@ -472,7 +475,7 @@ def test_cli_builds_example(tmp_path: Path) -> None:
     (None, [], "does not exist"),
     ("{not json", [], "is not valid JSON"),
     ("type", [], "block type 'pentagon' is not allowed; use one of ['hexagon'"),
-    ("two", [], "2 vertices given; a block needs at least 3"),
+    ("two", [], "blocks[2]: a polygon needs at least 3 vertices, got 2"),
     ("ok", ["--scale", "-0.05"], "scale = -0.05 is not allowed: it must be a positive length"),
 ])
 def test_cli_bad_input(tmp_path: Path, content: str | None, extra: list[str], message: str) -> None:
@@ -509,7 +512,7 @@ def _settle_alone(structure: dict, final_s: float = 1.0) -> dict:
     from sb3_span.envs.fabrication.holds import released
     from sb3_span.envs.fabrication.report import measure
 
-    with Cell(parse_structure(released(structure)), CellConfig()) as cell:
+    with Cell(parse_design(released(structure)), CellConfig()) as cell:
         for order, spec in enumerate(cell.specs):
             cell.spawn_block(order, spec.position, spec.orientation)
         targets = {o: (cell.specs[o].position, cell.specs[o].orientation) for o in cell.blocks["sim"]}

@@ -84,7 +84,7 @@ def test_every_plan_replays_in_the_env(plans, env_id, gap):
 
 
 def test_plan_json_is_the_checker_and_fabrication_format(plans):
-    from sb3_span.envs.fabrication.structure import parse_structure
+    from sb3_span.envs.fabrication.design import parse_design
     from sb3_span.envs.polygons import check_structure
 
     r = plans["SpanHourglass-v0", 6]
@@ -92,7 +92,7 @@ def test_plan_json_is_the_checker_and_fabrication_format(plans):
     assert check_structure(data, margin=True)["stable"] is True
     assert check_structure(data, margin=True)["margin"] == pytest.approx(r.margin, abs=1e-5)
     assert Assembly.from_export(data).structure.n_blocks == r.n_blocks
-    parse_structure(data)  # what sb3-span-fabricate reads
+    parse_design(data)  # what sb3-span-fabricate reads
 
 
 # ---------------------------------------------------------------------------------------------- brute force

@@ -94,3 +94,19 @@ def test_cli_bad_input_exits_nonzero_without_traceback(tmp_path, content, match)
     assert match in out.stderr and "Traceback" not in out.stderr
     missing = run_cli("check", str(tmp_path / "missing.json"))
     assert missing.returncode != 0 and "cannot read" in missing.stderr and "Traceback" not in missing.stderr
+
+
+@pytest.mark.parametrize("p, q, r, s, touching, proper", [
+    ((0, 0), (2, 2), (0, 2), (2, 0), True, True),  # an X: both
+    ((0, 0), (2, 0), (1, 0), (1, 1), True, False),  # a T: the end of one on the other
+    ((0, 0), (1, 0), (1, 0), (2, 1), True, False),  # a shared end (polygon corners, triangulation chords)
+    ((0, 0), (2, 0), (1, 0), (3, 0), True, False),  # collinear overlap
+    ((0, 0), (1, 0), (2, 0), (3, 0), False, False),  # collinear apart
+    ((0, 0), (1, 1), (2, 0), (3, 1), False, False),  # parallel apart
+])
+def test_segments_cross_with_and_without_touching(p, q, r, s, touching, proper):
+    """One segment test for the structure checks (touching counts) and the fabrication cell's diagonals (not)."""
+    from sb3_span.envs.polygons import segments_cross
+
+    assert segments_cross(p, q, r, s) is touching
+    assert segments_cross(p, q, r, s, touching=False) is proper

@@ -119,8 +119,8 @@ def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int
     """
     import time
 
-    from sb3_span.envs.fabrication.assembly import FabricationSettings, fabricate
-    from sb3_span.envs.fabrication.structure import load_structure
+    from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
+    from sb3_span.envs.fabrication.design import load_design
 
     out.mkdir(parents=True, exist_ok=True)
     bridged = sorted(g for g, d in designs.items() if d["success"])
@@ -131,7 +131,7 @@ def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int
         path.write_text(json.dumps(design_structure(env_id, env_kwargs, gap, designs[gap]["actions"]), indent=1))
         settings = FabricationSettings(seed=seed, frame_every=25 if gap in with_gif else 0)
         t0 = time.time()
-        rep = fabricate(load_structure(str(path)), settings=settings, report=str(out / f"gap{gap:02d}_report.json"),
+        rep = fabricate(load_design(str(path)), settings=settings, report=str(out / f"gap{gap:02d}_report.json"),
                         gif=str(out / f"gap{gap:02d}.gif") if gap in with_gif else None)
         disp = (rep.get("final") or {}).get("max_displacement_m")
         rows.append({"gap": gap, "blocks": designs[gap]["blocks"], "completed": bool(rep["completed"]),

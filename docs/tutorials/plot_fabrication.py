@@ -175,7 +175,7 @@ step_table(report)
 # A hexagon whose centre lies half an edge beyond the end of its only base. Held by its cup it stays put; once
 # the arm lets go, it tips over. The LP says so too, and the report shows the two verdicts agree.
 
-from sb3_span.envs.fabrication.structure import down_triangle, hexagon  # noqa: E402  (lattice helpers)
+from sb3_span.envs.fabrication.design import down_triangle, hexagon  # noqa: E402  (lattice helpers)
 
 # the base: two ground triangles with their tops from x = -2.5 to -0.5; the hexagon: centred at x = 0
 cantilever = {"mu": 0.7, "blocks": [

@@ -4,7 +4,9 @@ The cell builds a structure JSON (the simulator's export) block by block with
 the env's hold protocol, runs the physics between steps and reports per-step
 displacements, whether the structure stood, and the LP's verdict for
 comparison. pybullet (and the optional ompl) are imported only when a cell is
-built, so importing this package is cheap. Entry points: :func:`fabricate`,
+built, so importing this package is cheap. Its module names say their job, apart from the simulator's
+(``design`` is the structure JSON read as a build spec, ``path_planner`` plans joint paths, ``prisms`` builds
+pybullet bodies, ``fabricator`` runs a build). Entry points: :func:`fabricate`,
 :class:`Fabricator`, the CLI ``sb3-span-fabricate`` (``python -m
 sb3_span.envs.fabrication``). See ``docs/fabrication.md``.
 """
@@ -15,24 +17,25 @@ import importlib
 from typing import Any
 
 _LAZY = {
-    "fabricate": "assembly",
-    "Fabricator": "assembly",
-    "FabricationSettings": "assembly",
+    "fabricate": "fabricator",
+    "Fabricator": "fabricator",
+    "FabricationSettings": "fabricator",
     "Cell": "cell",
     "CellConfig": "cell",
     "gofa_urdf": "robot",
     "write_urdf": "robot",
     "IKSolver": "ik",
     "CollisionChecker": "collision",
-    "RRTConnect": "planner",
-    "plan": "planner",
-    "PlanningError": "planner",
+    "RRTConnect": "path_planner",
+    "plan_path": "path_planner",
+    "JointPath": "path_planner",
+    "PlanningError": "path_planner",
     "Suction": "suction",
     "lp_hold_force": "holds",
     "HoldForce": "holds",
-    "load_structure": "structure",
-    "parse_structure": "structure",
-    "Structure": "structure",
+    "load_design": "design",
+    "parse_design": "design",
+    "Design": "design",
 }
 
 __all__ = sorted(_LAZY)

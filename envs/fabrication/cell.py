@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from sb3_span.envs.fabrication.blocks import SPINNING_PER_EDGE, PlaneMap, block_friction, create_prism, prism_spec
+from sb3_span.envs.fabrication.prisms import SPINNING_PER_EDGE, PlaneMap, block_friction, create_prism, prism_spec
 from sb3_span.envs.fabrication.ik import set_joints
 from sb3_span.envs.fabrication.robot import ARM_JOINTS, load_gofa, write_urdf
-from sb3_span.envs.fabrication.structure import Structure, check_scale
+from sb3_span.envs.fabrication.design import Design, check_scale
 
 #: colours of blocks by the arm that places them, ground grey
 _ARM_RGBA = ((0.95, 0.55, 0.15, 1.0), (0.2, 0.5, 0.9, 1.0))
@@ -113,7 +113,7 @@ class Cell:
     :param mu: block-block friction the LP assumes (each body gets √μ)
     """
 
-    def __init__(self, structure: Structure, cfg: CellConfig, dt: float = 1e-3, solver_iterations: int = 100) -> None:
+    def __init__(self, structure: Design, cfg: CellConfig, dt: float = 1e-3, solver_iterations: int = 100) -> None:
         self.cfg, self.structure = cfg, structure
         self.mu, self.friction = structure.mu, block_friction(structure.mu)
         self.spinning = SPINNING_PER_EDGE * cfg.scale
@@ -139,7 +139,7 @@ class Cell:
         self.before_step: list[Callable[[], None]] = []
 
     @staticmethod
-    def _plane_map(structure: Structure, cfg: CellConfig) -> PlaneMap:
+    def _plane_map(structure: Design, cfg: CellConfig) -> PlaneMap:
         xs = np.concatenate([b.vertices[:, 0] for b in structure.ground + structure.blocks])
         return PlaneMap(cfg.scale, cfg.depth, 0.5 * (xs.min() + xs.max()), cfg.plane_z)
 

@@ -51,14 +51,14 @@ def _size(text: str) -> tuple[int, int]:
 
 def _run(args: argparse.Namespace) -> int:
     from sb3_span.envs.fabrication.cell import CellConfig
-    from sb3_span.envs.fabrication.structure import load_structure
+    from sb3_span.envs.fabrication.design import load_design
 
     cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
-    structure = load_structure(args.structure)
+    structure = load_design(args.structure)
     size = _size(args.size)
     if args.frame_every < 0:
         raise ValueError(f"--frame-every {args.frame_every} is not allowed: 0 (frames at checkpoints only) or more")
-    from sb3_span.envs.fabrication.assembly import FabricationSettings, fabricate
+    from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
 
     settings = FabricationSettings(settle_s=args.settle, hold_s=args.hold, final_s=args.final,
                                    joint_speed=args.speed, planner=args.planner, seed=args.seed,

@@ -19,8 +19,8 @@ _EXACT_LIMIT = 14
 
 
 # The simulator's shoelace area and area centroid (one implementation for the LP and the physics).
-from sb3_span.envs.polygons import polygon_centroid as centroid  # noqa: E402, F401  (re-exported for blocks.py)
-from sb3_span.envs.polygons import signed_area  # noqa: E402
+from sb3_span.envs.polygons import polygon_centroid as centroid  # noqa: E402, F401  (re-exported for prisms.py)
+from sb3_span.envs.polygons import segments_cross, signed_area  # noqa: E402
 
 
 def second_moments(poly: np.ndarray) -> tuple[float, float, float]:
@@ -69,13 +69,6 @@ def is_convex(poly: np.ndarray) -> bool:
     return all(_cross(poly[i - 1], poly[i], poly[(i + 1) % n]) > -_EPS for i in range(n))
 
 
-def _segments_cross(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> bool:
-    """Proper intersection of two segments (shared endpoints do not count)."""
-    d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
-    d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
-    return d1 * d2 < -_EPS and d3 * d4 < -_EPS
-
-
 def _is_diagonal(poly: np.ndarray, i: int, j: int) -> bool:
     """Whether the segment between corners i and j lies inside the polygon."""
     n = len(poly)
@@ -86,7 +79,7 @@ def _is_diagonal(poly: np.ndarray, i: int, j: int) -> bool:
         e1, e2 = poly[k], poly[(k + 1) % n]
         if k in (i, j) or (k + 1) % n in (i, j):
             continue
-        if _segments_cross(a, b, e1, e2):
+        if segments_cross(a, b, e1, e2, touching=False):
             return False
     # inside test at the midpoint (winding number) rules out exterior chords
     mid = 0.5 * (a + b)

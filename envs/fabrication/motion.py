@@ -19,7 +19,7 @@ import numpy as np
 from sb3_span.envs.fabrication.cell import HOME_Q, Cell
 from sb3_span.envs.fabrication.collision import CollisionChecker, densify, self_collision_pairs
 from sb3_span.envs.fabrication.ik import IKSolver, set_joints, tcp_pose
-from sb3_span.envs.fabrication.planner import PlanningError, plan
+from sb3_span.envs.fabrication.path_planner import PlanningError, plan_path
 from sb3_span.envs.fabrication.robot import joint_limits
 from sb3_span.envs.fabrication.suction import Suction
 
@@ -137,7 +137,7 @@ class ArmMotion:
 
     def transit(self, goal_q: np.ndarray, chk: CollisionChecker) -> list[np.ndarray]:
         """Collision-free joint path from the current configuration (RRT-Connect)."""
-        res = plan(self.q, goal_q, chk.is_valid, self.lower, self.upper, backend=self.backend,
+        res = plan_path(self.q, goal_q, chk.is_valid, self.lower, self.upper, backend=self.backend,
                    time_limit=self.plan_time, seed=self.seed + self.stats.plans)
         self.stats.plans += 1
         self.stats.planner_s += res.time_s

@@ -27,7 +27,7 @@ class PlanningError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class PlanResult:
+class JointPath:
     """A checked path: ``path`` densified to ``resolution``; ``time_s`` wall time of the search."""
 
     path: list[np.ndarray]
@@ -168,9 +168,9 @@ def shortcut(path: list[np.ndarray], valid: Valid, rng: np.random.Generator, tri
     return path
 
 
-def plan(start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray, valid: Valid,
+def plan_path(start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray, valid: Valid,
          lower: Sequence[float] | np.ndarray, upper: Sequence[float] | np.ndarray, backend: str = "auto",
-         time_limit: float = 5.0, resolution: float = 0.01, seed: int = 0, attempts: int = 3) -> PlanResult:
+         time_limit: float = 5.0, resolution: float = 0.01, seed: int = 0, attempts: int = 3) -> JointPath:
     """Plan a collision-free joint path; the densified result is checked state by state.
 
     :param backend: ``"ompl"`` (OMPL RRTConnect), ``"rrt"`` (ours) or ``"auto"`` (OMPL when installed)
@@ -194,5 +194,5 @@ def plan(start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray
             continue
         dense = densify(shortcut(raw, valid, rng, step=resolution), resolution)
         if all(valid(q) for q in dense):
-            return PlanResult(dense, name, time.perf_counter() - t0, len(dense))
+            return JointPath(dense, name, time.perf_counter() - t0, len(dense))
     raise PlanningError(f"{name} found no collision-free path in {attempts} x {time_limit:.1f} s")

@@ -19,6 +19,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from sb3_span.envs.fabrication.geometry import clean_polygon
+from sb3_span.envs.polygons import parse_polygon
 
 BLOCK_TYPES = ("hexagon", "hourglass-0", "hourglass-60", "hourglass-120")
 SUPPORTS = ("ground", "free", "held")
@@ -48,7 +49,7 @@ class BlockSpec:
 
 
 @dataclass
-class Structure:
+class Design:
     """A parsed structure: ground pieces, blocks in placement order and LP parameters."""
 
     ground: list[BlockSpec]
@@ -57,7 +58,7 @@ class Structure:
     raw: dict[str, Any] = field(repr=False)
 
 
-def load_structure(path: str | Path) -> Structure:
+def load_design(path: str | Path) -> Design:
     """Read and validate a structure JSON file.
 
     :raises ValueError: missing file, malformed JSON or an invalid structure.
@@ -69,11 +70,11 @@ def load_structure(path: str | Path) -> Structure:
         data = json.loads(p.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"structure file {str(p)!r} is not valid JSON: {exc}") from None
-    return parse_structure(data)
+    return parse_design(data)
 
 
-def parse_structure(data: Any) -> Structure:
-    """Validate a structure dict (the simulator's export) and return a :class:`Structure`."""
+def parse_design(data: Any) -> Design:
+    """Validate a structure dict (the simulator's export) and return a :class:`Design`."""
     if hasattr(data, "to_dict") and not isinstance(data, Mapping):
         data = data.to_dict()  # an env episode object exporting the same format
     if not isinstance(data, Mapping):
@@ -92,7 +93,7 @@ def parse_structure(data: Any) -> Structure:
     orders = [s.order for s in placed]
     if orders != list(range(len(placed))):
         raise ValueError(f"block orders {orders} are not allowed: they must be 0, 1, ..., n-1 without gaps")
-    return Structure(ground=ground, blocks=placed, mu=mu, raw=dict(data))
+    return Design(ground=ground, blocks=placed, mu=mu, raw=dict(data))
 
 
 def _number(value: Any, name: str) -> float:
@@ -108,9 +109,11 @@ def _parse_block(block: Any, index: int) -> BlockSpec:
     support = block.get("support")
     if support not in SUPPORTS:
         raise ValueError(f"{where}: support {support!r} is not allowed; use one of {list(SUPPORTS)}")
-    raw = _parse_vertices(block.get("vertices"), where)
+    # the simulator's polygon checks (pairs of finite numbers, >= 3 corners, no self-intersection, size limit)
+    poly = parse_polygon(block.get("vertices"), where)
+    raw = [[float(x), float(y)] for x, y in block["vertices"]]
     try:
-        poly = clean_polygon(np.array(raw))
+        poly = clean_polygon(poly)
     except ValueError as exc:
         raise ValueError(f"{where}: {exc}") from None
     if support == "ground":
@@ -131,17 +134,6 @@ def _placement_order(spec: BlockSpec) -> int:
     return spec.order
 
 
-def _parse_vertices(verts: Any, where: str) -> list[list[float]]:
-    if not isinstance(verts, list):
-        raise ValueError(f"{where}: vertices {verts!r} are not allowed; expected a list of [x, y] pairs")
-    if len(verts) < 3:
-        raise ValueError(f"{where}: {len(verts)} vertices given; a block needs at least 3 [x, y] vertices")
-    out = []
-    for k, v in enumerate(verts):
-        if not isinstance(v, (list, tuple)) or len(v) != 2:
-            raise ValueError(f"{where}: vertex {k} = {v!r} is not allowed; expected an [x, y] pair")
-        out.append([_number(v[0], f"{where} vertex {k} x"), _number(v[1], f"{where} vertex {k} y")])
-    return out
 
 
 def check_scale(scale: float, name: str = "scale", unit: str = "length in metres") -> float:

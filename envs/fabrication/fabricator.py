@@ -35,9 +35,9 @@ from sb3_span.envs.fabrication.cell import Cell, CellConfig, pick_station
 from sb3_span.envs.fabrication.holds import FRICTION_RESERVE, lp_hold_force, partial_structure, released
 from sb3_span.envs.fabrication.ik import tcp_pose
 from sb3_span.envs.fabrication.motion import ArmMotion, Pose, pick_orientations, place_orientations
-from sb3_span.envs.fabrication.planner import PlanningError, resolve_backend
+from sb3_span.envs.fabrication.path_planner import PlanningError, resolve_backend
 from sb3_span.envs.fabrication.report import LPCheck, default_lp_check, lp_verdict, measure
-from sb3_span.envs.fabrication.structure import Structure, load_structure, parse_structure
+from sb3_span.envs.fabrication.design import Design, load_design, parse_design
 from sb3_span.envs.fabrication.suction import GRAVITY
 
 _USE_DEFAULT: Any = object()
@@ -114,13 +114,13 @@ class Fabricator:
     :param record: capture RGB frames from the tiny renderer
     """
 
-    def __init__(self, structure: Structure | Mapping[str, Any] | str | Path, cell_config: CellConfig | None = None,
+    def __init__(self, structure: Design | Mapping[str, Any] | str | Path, cell_config: CellConfig | None = None,
                  settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
                  record: bool = False) -> None:
         if isinstance(structure, (str, Path)):
-            structure = load_structure(structure)
-        elif not isinstance(structure, Structure):
-            structure = parse_structure(structure)
+            structure = load_design(structure)
+        elif not isinstance(structure, Design):
+            structure = parse_design(structure)
         self.structure = structure
         self.cfg = cell_config or CellConfig()
         self.settings = settings or FabricationSettings()
@@ -444,7 +444,7 @@ class Fabricator:
         return notes
 
 
-def fabricate(structure: Structure | Mapping[str, Any] | str | Path, *, cell_config: CellConfig | None = None,
+def fabricate(structure: Design | Mapping[str, Any] | str | Path, *, cell_config: CellConfig | None = None,
               settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
               report: str | Path | None = None, gif: str | Path | None = None,
               frames_dir: str | Path | None = None) -> dict[str, Any]:
