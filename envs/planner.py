@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 
+from sb3_span.envs import lattice as lt
 from sb3_span.envs.constants import SUCCESS
 from sb3_span.envs.task import SpanTask
 from sb3_span.envs.task_args import check_kwarg_names
@@ -103,11 +104,19 @@ class _Relaxation:
     """The lattice relaxation of one gap: placements on the empty grid, side-sharing adjacency, BFS."""
 
     def __init__(self, task: SpanTask) -> None:
+        self.shift = 8  # offsets of on-grid placements lie in [-shift, n + shift)
+        self._enumerate_placements(task)
+        # height of each placement's centroid (child ordering: lowest first)
+        cy = np.array([shape.centroid()[1] for shape in task.shapes])
+        self.height = cy[self.types] + lt.to_real(self.offsets.astype(float))[:, 1] if self.n else np.zeros(0)
+        self.adj = self._side_adjacency(task)
+        self.touch_base = self._base_contacts(task)
+
+    def _enumerate_placements(self, task: SpanTask) -> None:
+        """Every placement of every block type on the empty grid (off the grounds): ids, types, offsets."""
         s = task.assembly.structure
         nc, nr = s.n_cols, s.n_rows
-        self.shift = 8  # offsets of on-grid placements lie in [-shift, n + shift)
-        n_types = len(task.shapes)
-        self.pid = np.full((n_types, nc + 2 * self.shift, nr + 2 * self.shift), -1, dtype=np.int64)
+        self.pid = np.full((len(task.shapes), nc + 2 * self.shift, nr + 2 * self.shift), -1, dtype=np.int64)
         types: list[int] = []
         offs: list[tuple[int, int]] = []
         for t, shape in enumerate(task.shapes):
@@ -126,12 +135,10 @@ class _Relaxation:
         self.n = len(types)
         self.types = np.array(types, dtype=np.int64)
         self.offsets = np.array(offs, dtype=np.int64).reshape(-1, 2)
-        # height of each placement's centroid (child ordering: lowest first)
-        from sb3_span.envs import lattice as lt
 
-        cy = np.array([shape.centroid()[1] for shape in task.shapes])
-        self.height = cy[self.types] + lt.to_real(self.offsets.astype(float))[:, 1] if self.n else np.zeros(0)
-        # side-sharing, non-overlapping neighbours: relative offsets per type pair, then every placement
+    def _side_adjacency(self, task: SpanTask) -> sparse.csr_matrix:
+        """0/1 matrix of the placement pairs that share a side without overlapping: relative offsets per type
+        pair, then every placement."""
         rows, cols = [], []
         for t1, s1 in enumerate(task.shapes):
             own = {tuple(c) for c in s1.cell_array.tolist()}
@@ -153,11 +160,16 @@ class _Relaxation:
                     cols.append(q[ok])
         r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
         c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
-        self.adj = sparse.csr_matrix((np.ones(len(r), np.int8), (r, c)), shape=(self.n, self.n))
-        self.adj.sum_duplicates()
-        self.adj.data[:] = 1
-        # placements that share a side with each ground base
-        self.touch_base = np.zeros((2, self.n), dtype=bool)
+        adj = sparse.csr_matrix((np.ones(len(r), np.int8), (r, c)), shape=(self.n, self.n))
+        adj.sum_duplicates()
+        adj.data[:] = 1
+        return adj
+
+    def _base_contacts(self, task: SpanTask) -> np.ndarray:
+        """(2, n) bool: the placements that share a side with the left (row 0) and the right (row 1) base."""
+        s = task.assembly.structure
+        nc, nr = s.n_cols, s.n_rows
+        touch = np.zeros((2, self.n), dtype=bool)
         for t, shape in enumerate(task.shapes):
             idx = np.flatnonzero(self.types == t)
             if not len(idx):
@@ -168,7 +180,8 @@ class _Relaxation:
             other = np.full(inside.shape, -1, dtype=np.int64)
             other[inside] = s.occ[nbc[..., 0][inside], nbc[..., 1][inside], nbc[..., 2][inside]]
             for b in range(2):
-                self.touch_base[b, idx] = (other == b).any(-1)
+                touch[b, idx] = (other == b).any(-1)
+        return touch
 
     def lookup(self, types: np.ndarray, offsets: np.ndarray) -> np.ndarray:
         """Placement ids of ``(type, offset)`` pairs (-1 where the placement is not on the empty grid)."""
@@ -451,8 +464,6 @@ class Planner:
         """Weight, centroid and outer sides (neighbour cell on the grid, end points, normal into the block)."""
         geo = self._geo.get(pid)
         if geo is None:
-            from sb3_span.envs import lattice as lt
-
             shape = self.task.shapes[int(self.relax.types[pid])]
             off = self.relax.offsets[pid]
             nb_rel, ends_rel, normals = shape.outer_sides
