@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.success_rate import updated_rate
 from sb3_span.envs.constants import OBS_KEY
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
@@ -301,19 +302,21 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
     rows = []
     for gap in gaps or range(lo, hi + 1):
         for k in range(episodes_per_gap):
-            obs, _ = env.reset(seed=seed + k, options={"gap": gap})
-            frames = [env.render()] if env.render_mode else []
-            while env.agents:
-                obs, _, _, _, infos = env.step(policy.predict(obs, deterministic=deterministic))
-                if env.render_mode:
-                    frames.append(env.render())
-            last = infos["arm_0"]
+            frames: list = []
+            last = parallel_episode(env, lambda o: policy.predict(o, deterministic=deterministic), gap, seed=seed + k,
+                                    frames=frames if env.render_mode else None)
             rows.append({"gap": gap, "episode": k, "success": bool(last["is_success"]),
                          "termination": last["termination"], "blocks": last["n_blocks"]})
             print(json.dumps(rows[-1]))
             if out is not None:
                 save_episode(out / f"gap{gap:02d}_ep{k}", env.export_structure(), frames,
                              f"{ENV_NAME} gap {gap}: {last['termination']}")
+    _print_summary(rows)
+    return rows
+
+
+def _print_summary(rows: list[dict[str, Any]]) -> None:
+    """Success per gap and episode ends per 1,000 episodes of :func:`enjoy_marl`'s episodes."""
     by_gap: dict[int, list[bool]] = {}
     for r in rows:
         by_gap.setdefault(r["gap"], []).append(r["success"])
@@ -322,7 +325,6 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
     for r in rows:
         ends[str(r["termination"])] = ends.get(str(r["termination"]), 0) + 1
     print("episode ends per 1,000 episodes: " + ", ".join(f"{k} {1000 * v / len(rows):.1f}" for k, v in sorted(ends.items())))
-    return rows
 
 
 def forced_first_action(folder: Path, gaps: list[int]) -> dict[int, list[bool]]:
@@ -344,9 +346,5 @@ def forced_first_action(folder: Path, gaps: list[int]) -> dict[int, list[bool]]:
             forced = {"arm_0": int(action), "arm_1": env.keep_holding}
             if forced == own:
                 continue
-            env.reset(seed=0, options={"gap": gap})
-            obs, _, _, _, infos = env.step(forced)
-            while env.agents:
-                obs, _, _, _, infos = env.step(policy.predict(obs))
-            out[gap].append(bool(infos["arm_0"]["is_success"]))
+            out[gap].append(bool(parallel_episode(env, policy.predict, gap, seed=0, first_actions=forced)["is_success"]))
     return out

@@ -1,9 +1,10 @@
-"""Greedy, mask-aware episodes of a trained model (used by the metrics callback, ``sb3-span-enjoy`` and the experiments)."""
+"""Greedy, mask-aware episodes of a trained model (used by the metrics callback, ``sb3-span-enjoy``, the
+experiments and the decentralised runs)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from typing import Any
-from collections.abc import Iterable
 
 import numpy as np
 
@@ -55,3 +56,25 @@ def greedy_success_by_gap(model, env, gaps: Iterable[int], episodes_per_gap: int
     """Success rate of greedy masked episodes for each gap."""
     return {int(g): float(np.mean([greedy_episode(model, env, int(g), seed=k)["is_success"]
                                    for k in range(episodes_per_gap)])) for g in gaps}
+
+
+def parallel_episode(env, predict: Callable[[dict[str, Any]], dict[str, int]], gap: int, seed: int | None = None,
+                     first_actions: dict[str, int] | None = None, frames: list | None = None) -> dict[str, Any]:
+    """Play one episode of a PettingZoo parallel env (``span_parallel_v0``) until no agent is left.
+
+    :param predict: observations per agent -> action per agent (a decentralised policy)
+    :param first_actions: force this first joint action (the Figure-14 test), then ``predict``
+    :param frames: if a list is given, rendered frames are appended (env needs ``render_mode="rgb_array"``)
+    :return: the first agent's last info (the team's outcome: ``is_success``, ``termination``, ``n_blocks``)
+    """
+    obs, _ = env.reset(seed=seed, options={"gap": gap})
+    agent = env.agents[0]
+    if frames is not None:
+        frames.append(env.render())
+    actions, info = first_actions, {}
+    while env.agents:
+        obs, _, _, _, infos = env.step(actions if actions is not None else predict(obs))
+        actions, info = None, infos[agent]
+        if frames is not None:
+            frames.append(env.render())
+    return info

@@ -30,6 +30,7 @@ from collections.abc import Callable
 import numpy as np
 import torch as th
 
+from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.masking import masked_action
 from sb3_span.envs.constants import MASK_KEY, OBS_KEY
 from sb3_span.marl.independent import MANIFEST
@@ -199,10 +200,7 @@ class TeacherDistillation:
         lo, hi = env.task.gap_range
         out = {}
         for gap in range(lo, hi + 1):
-            obs, _ = env.reset(options={"gap": gap})
-            while env.agents:
-                obs, _, _, _, infos = env.step(self.predict(obs))
-            out[str(gap)] = bool(infos[f"{AGENT_PREFIX}0"]["is_success"])
+            out[str(gap)] = bool(parallel_episode(env, self.predict, gap)["is_success"])
         return out
 
     # ------------------------------------------------------------------ persistence
