@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -55,6 +56,9 @@ class Assembly:
             self.model.add_support()
         self.held: dict[int, int] = {}  # arm -> piece
         self._distance, self._distance_n = math.inf, -1
+        #: optional hook ``(assembly, solve) -> Verdict`` that answers :meth:`check` from a cache of its own
+        #: (the planner's search keys verdicts by the set of placements and holds); None: every check solves
+        self.verdict_cache: Callable[[Assembly, Callable[[], Verdict]], Verdict] | None = None
 
     # ------------------------------------------------------------------ state changes
     def place(self, shape: BlockShape | str, offset: tuple[int, int], arm: int, hold: bool = True) -> int:
@@ -102,6 +106,9 @@ class Assembly:
             self.remove_last()
 
     def check(self) -> Verdict:
+        """The stability LP's verdict on the structure with the current holds (through :attr:`verdict_cache` if set)."""
+        if self.verdict_cache is not None:
+            return self.verdict_cache(self, self.model.check)
         return self.model.check()
 
     # ------------------------------------------------------------------ queries

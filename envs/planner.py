@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -41,7 +42,9 @@ import numpy as np
 from scipy import sparse
 
 from sb3_span.envs import lattice as lt
+from sb3_span.envs.assembly import Assembly
 from sb3_span.envs.constants import SUCCESS
+from sb3_span.envs.stability import Verdict
 from sb3_span.envs.task import SpanTask
 from sb3_span.envs.task_args import check_kwarg_names
 
@@ -259,7 +262,7 @@ class Planner:
             self._target = relax.bfs(relax.touch_base[0 if task.start == "right" else 1], task.max_steps + 1)
         result = PlanResult(gap=gap, found=False, proven=False, n_blocks=None)
         self._pids: list[int] = []  # placement id of each block, in placement order
-        self._verdicts: dict[tuple, Any] = {}
+        self._verdicts: dict[tuple, Verdict] = {}
         self._geo: dict[int, tuple] = {}
         self._solutions: list[list[int]] = []
         root = self._root_bound(limit)
@@ -489,23 +492,22 @@ class Planner:
 
     # ------------------------------------------------------------------ LP verdict cache
     def _install_cache(self) -> None:
-        asm = self.task.assembly
-        check, pids, cache = asm.check, self._pids, self._verdicts
+        self.task.assembly.verdict_cache = self._cached_verdict
 
-        def cached_check():
-            n = len(asm.structure.pieces) - 2
-            if n > len(pids):  # a block the search did not place (the task's own lookahead): no key for it
-                return check()
-            key = (frozenset(pids[:n]), frozenset(pids[p - 2] for p in asm.held.values()))
-            verdict = cache.get(key)
-            if verdict is None:
-                verdict = cache[key] = check()
-            return verdict
-
-        asm.check = cached_check  # type: ignore[method-assign]  # instance attribute shadows Assembly.check during the search
+    def _cached_verdict(self, asm: Assembly, solve: Callable[[], Verdict]) -> Verdict:
+        """The verdict of the searched state, keyed by its placements and held placements (LPs shared across
+        orders that reach the same state)."""
+        n = len(asm.structure.pieces) - 2
+        if n > len(self._pids):  # a block the search did not place (the task's own lookahead): no key for it
+            return solve()
+        key = (frozenset(self._pids[:n]), frozenset(self._pids[p - 2] for p in asm.held.values()))
+        verdict = self._verdicts.get(key)
+        if verdict is None:
+            verdict = self._verdicts[key] = solve()
+        return verdict
 
     def _remove_cache(self) -> None:
-        self.task.assembly.__dict__.pop("check", None)
+        self.task.assembly.verdict_cache = None
 
     # ------------------------------------------------------------------ tie-break and result
     def _finish(self, result: PlanResult, n_blocks: int) -> None:

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
@@ -75,7 +76,8 @@ class Experiment:
 # CNNs are too slow here
 SMALL_CNN = ("policy_kwargs:dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs="
              "dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))")
-EXP1_CATEGORIES = {"easy": (1, 2), "hard": (3, 5)}
+#: the paper's two experiment-1 categories (its runs train on gaps 1-5, so without our "wide" gaps 6-7)
+EXP1_CATEGORIES = {name: CATEGORIES_EXP1[name] for name in ("easy", "hard")}
 EXPERIMENTS = {
     "exp1": Experiment(
         "Span-v0", {"gap_range": (1, 5), "categories": EXP1_CATEGORIES}, EXP1_CATEGORIES,
@@ -94,8 +96,7 @@ EXPERIMENTS = {
                    "target (issue #14), centralised, minimum over 3 seeds": {"easy": ">= 0.96", "hard": ">= 0.57"},
                    "target (issue #20), decentralised, minimum over 3 seeds": {"easy": ">= 0.95", "hard": ">= 0.5"}}),
     "exp2": Experiment(
-        "SpanHourglass-v0", {},
-        {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)},
+        "SpanHourglass-v0", {}, CATEGORIES_EXP2,
         setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
                 "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
                 "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
