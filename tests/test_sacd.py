@@ -360,3 +360,50 @@ def test_reuse_critic_q_saves_a_critic_pass_and_equals_a_second_pass_of_an_uncha
     # a critic that moves gives the actor other Q-values: the option changes what it claims to change
     (fresh, _), (reused, _) = trained(False, 1e-1), trained(True, 1e-1)
     assert any(not th.allclose(a, b) for a, b in zip(fresh, reused, strict=True))
+
+
+def test_checkpointed_buffers_keep_only_their_filled_rows_and_load_back_identical(tmp_path):
+    """SB3 pickles the whole preallocated buffer at every checkpoint (2.7 GB on experiment 2 however few
+    transitions it holds); ours write the filled rows only and grow back to the same buffer, row for row."""
+    import pickle
+
+    from stable_baselines3.common.buffers import DictReplayBuffer
+
+    from sb3_span.common.buffers import CompactDictReplayBuffer, CompactReplayBuffer
+
+    env = MaskedCorridorEnv(**CORRIDOR)
+    model = SACD("MultiInputPolicy", env, buffer_size=5000, learning_starts=1000, policy_kwargs=dict(net_arch=[16]),
+                 seed=0).learn(100)
+    buffer = model.replay_buffer
+    assert type(buffer) is CompactDictReplayBuffer and buffer.pos == 100 and not buffer.full
+    sb3_copy = DictReplayBuffer.__new__(DictReplayBuffer)
+    sb3_copy.__dict__.update(buffer.__dict__)
+    assert len(pickle.dumps(buffer)) < 0.05 * len(pickle.dumps(sb3_copy))  # 100 of 5,000 rows
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    model.load_replay_buffer(tmp_path / "buffer.pkl")
+    loaded = model.replay_buffer
+    assert loaded is not buffer and (loaded.pos, loaded.full, loaded.buffer_size) == (100, False, 5000)
+    for key in ("observations", "next_observations"):
+        for k in buffer.observations:
+            np.testing.assert_array_equal(getattr(loaded, key)[k], getattr(buffer, key)[k])
+    for name in ("actions", "rewards", "dones", "timeouts"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(buffer, name))
+    np.random.seed(3)
+    a = buffer.sample(32)
+    np.random.seed(3)
+    b = loaded.sample(32)
+    assert th.equal(a.actions, b.actions) and th.equal(a.observations["observation"], b.observations["observation"])
+    model.learn(50, reset_num_timesteps=False)  # and it keeps filling
+    assert model.replay_buffer.pos == 150
+    # a full buffer pickles whole; the Box and method-mask routes keep their rows too
+    small = CompactReplayBuffer(4, spaces.Box(0, 1, (2,)), spaces.Discrete(3))
+    for k in range(5):
+        small.add(np.full((1, 2), k / 10), np.zeros((1, 2)), np.array([[k % 3]]), np.ones(1), np.zeros(1), [{}])
+    again = pickle.loads(pickle.dumps(small))
+    assert again.full and np.array_equal(again.observations, small.observations) and again.pos == small.pos == 1
+    masked = SACD("MlpPolicy", MaskedCorridorEnv(dict_obs=False, max_steps=2, **CORRIDOR), buffer_size=500,
+                  learning_starts=1000, policy_kwargs=dict(net_arch=[16]), seed=0).learn(40)
+    restored = pickle.loads(pickle.dumps(masked.replay_buffer))
+    assert isinstance(restored, MaskableReplayBuffer) and restored.action_masks.shape == (500, 1, 3)
+    np.testing.assert_array_equal(restored.action_masks, masked.replay_buffer.action_masks)  # unfilled rows: all valid
+    np.testing.assert_array_equal(restored.next_action_masks, masked.replay_buffer.next_action_masks)

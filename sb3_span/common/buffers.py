@@ -10,6 +10,10 @@ truncated transitions bootstrap from it.
 
 ``_get_samples`` is re-implemented rather than extended: the parent draws the env index of every sample
 internally, so the masks could not be aligned with the transitions otherwise.
+
+Every buffer here pickles only its filled rows while it is not full (:class:`CompactPickle`): SB3's
+``save_replay_buffer`` pickles the whole preallocated buffer, 2.7 GB for experiment 2's 100,000 transitions,
+at every checkpoint, however few transitions it holds.
 """
 
 from __future__ import annotations
@@ -53,6 +57,68 @@ class MaskableDictReplayBufferSamples(NamedTuple):
     next_action_masks: th.Tensor
 
 
+class CompactPickle:
+    """Pickle (``save_replay_buffer``, checkpoints) only the rows a replay buffer has filled while it is not full.
+
+    Every array attribute with ``buffer_size`` rows (observations, also per key of a Dict, actions, rewards,
+    dones, timeouts, masks) is cut to ``[:pos]`` with one unfilled row kept as the fill value, and is grown back
+    to ``buffer_size`` rows on unpickling: the loaded buffer equals the saved one, row for row. A full buffer
+    pickles as SB3's does, and SB3 pickles of these classes load as before.
+    """
+
+    buffer_size: int
+    pos: int
+    full: bool
+
+    def _row_arrays(self) -> dict[str, np.ndarray | dict[str, np.ndarray]]:
+        out: dict[str, np.ndarray | dict[str, np.ndarray]] = {}
+        for name, value in self.__dict__.items():
+            arrays = value if isinstance(value, dict) else {"": value}
+            if arrays and all(isinstance(a, np.ndarray) and a.ndim >= 1 and len(a) == self.buffer_size
+                              for a in arrays.values()):
+                out[name] = value
+        return out
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        if self.full or self.pos >= self.buffer_size:
+            return state
+        fills = {}
+        for name, value in self._row_arrays().items():
+            if isinstance(value, dict):
+                state[name] = {k: a[:self.pos] for k, a in value.items()}
+                fills[name] = {k: a[self.pos].copy() for k, a in value.items()}
+            else:
+                state[name], fills[name] = value[:self.pos], value[self.pos].copy()
+        state["_compact_fills"] = fills
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        fills = state.pop("_compact_fills", None)
+        self.__dict__.update(state)
+        for name, fill in (fills or {}).items():
+            value = getattr(self, name)
+            if isinstance(value, dict):
+                setattr(self, name, {k: self._grown(a, fill[k]) for k, a in value.items()})
+            else:
+                setattr(self, name, self._grown(value, fill))
+
+    def _grown(self, rows: np.ndarray, fill: np.ndarray) -> np.ndarray:
+        out = np.empty((self.buffer_size, *rows.shape[1:]), dtype=rows.dtype)
+        out[:len(rows)] = rows
+        out[len(rows):] = fill
+        return out
+
+
+class CompactReplayBuffer(CompactPickle, ReplayBuffer):
+    """SB3's :class:`~stable_baselines3.common.buffers.ReplayBuffer`, pickled compactly (:class:`CompactPickle`)."""
+
+
+class CompactDictReplayBuffer(CompactPickle, DictReplayBuffer):
+    """SB3's :class:`~stable_baselines3.common.buffers.DictReplayBuffer`, pickled compactly (:class:`CompactPickle`);
+    SACD's buffer for Dict observations that carry their masks."""
+
+
 class _MaskStorage:
     """Mask arrays of shape ``(buffer_size, n_envs, mask_dims)``; all-valid until written."""
 
@@ -74,7 +140,7 @@ class _MaskStorage:
             self.next_action_masks[self.pos, env_idx] = np.asarray(info.get(NEXT_MASK_INFO_KEY, True)) > 0.5
 
 
-class MaskableReplayBuffer(_MaskStorage, ReplayBuffer):
+class MaskableReplayBuffer(CompactPickle, _MaskStorage, ReplayBuffer):
     """
     :class:`~stable_baselines3.common.buffers.ReplayBuffer` that also stores the masks of ``s`` and ``s'``.
 
@@ -150,7 +216,7 @@ class MaskableReplayBuffer(_MaskStorage, ReplayBuffer):
         )
 
 
-class MaskableDictReplayBuffer(_MaskStorage, DictReplayBuffer):
+class MaskableDictReplayBuffer(CompactPickle, _MaskStorage, DictReplayBuffer):
     """
     :class:`~stable_baselines3.common.buffers.DictReplayBuffer` that also stores the masks of ``s`` and ``s'``,
     for Dict observations whose masks come from an ``action_masks()`` method instead of an ``"action_mask"`` key.

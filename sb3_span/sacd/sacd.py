@@ -17,6 +17,8 @@ from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
 from torch.nn import functional as F
 
 from sb3_span.common.buffers import (
+    CompactDictReplayBuffer,
+    CompactReplayBuffer,
     MASK_INFO_KEY,
     NEXT_MASK_INFO_KEY,
     MaskableDictReplayBuffer,
@@ -67,8 +69,9 @@ class SACD(OffPolicyAlgorithm):
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
         like ``(5, "step")`` or ``(2, "episode")``.
     :param gradient_steps: How many gradient steps to do after each rollout (``-1``: as many as env steps)
-    :param replay_buffer_class: Replay buffer class to use. If ``None``, it is chosen automatically:
-        ``DictReplayBuffer`` for masks inside the observation, a maskable buffer for ``action_masks()`` envs.
+    :param replay_buffer_class: Replay buffer class to use. If ``None``, it is chosen automatically: SB3's
+        ``(Dict)ReplayBuffer`` pickled without its unfilled rows (``Compact(Dict)ReplayBuffer``) for masks inside
+        the observation, a maskable buffer for ``action_masks()`` envs.
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation.
     :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer (Box observations only)
     :param ent_coef: Entropy coefficient alpha: ``'auto'`` to learn it (``'auto_0.1'``: initial value 0.1), or a float
@@ -210,11 +213,13 @@ class SACD(OffPolicyAlgorithm):
             raise ValueError(f"ent_coef must be 'auto', 'auto_<initial value > 0>' or a float >= 0, got {ent_coef!r}")
 
     def _setup_model(self) -> None:
-        if self.replay_buffer_class is None and self.env is not None and not has_mask_key(self.observation_space):
-            # Masks from an action_masks() method must be stored next to the transitions
-            if is_masking_supported(self.env):
-                dict_obs = isinstance(self.observation_space, spaces.Dict)
+        if self.replay_buffer_class is None:
+            dict_obs = isinstance(self.observation_space, spaces.Dict)
+            if self.env is not None and not has_mask_key(self.observation_space) and is_masking_supported(self.env):
+                # Masks from an action_masks() method must be stored next to the transitions
                 self.replay_buffer_class = MaskableDictReplayBuffer if dict_obs else MaskableReplayBuffer
+            else:  # SB3's buffers, checkpointed without their unfilled rows
+                self.replay_buffer_class = CompactDictReplayBuffer if dict_obs else CompactReplayBuffer
         super()._setup_model()
         self._create_aliases()
         self.batch_norm_stats = get_parameters_by_name(self.critic, ["running_"])
