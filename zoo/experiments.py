@@ -12,8 +12,11 @@ finished yet through ``sb3-span-train`` and then writes the report; ``--report-o
   gaps 1-19). Setups ``sacd`` (``zoo/hyperparams/exp2_sacd.yml``: the paper's training, a small CNN),
   ``sacd_demos`` (``exp2_sacd_demos.yml``: plus the planner's designs as replay-buffer demonstrations),
   ``a2c_mask`` and ``ppo_mask`` (their default hyperparameter files with exp2's small CNN), the material-aware
-  ``sacd_material`` / ``sacd_material_heavy`` and ``sacd_demos_previous`` (``sacd_demos`` on the recipe before
-  the speed-up, issue #15's sample-efficiency check).
+  ``sacd_material`` / ``sacd_material_heavy``, and issue #15's sample-efficiency checks, ``sacd_demos`` on other
+  recipes: ``sacd_demos_previous`` (before the speed-up), ``sacd_demos_40k`` (the 40k checkpoints),
+  ``sacd_demos_tf4`` (an update every 4 steps), ``sacd_demos_lr2x`` / ``sacd_demos_lr2x_tau2x`` (twice the step
+  size, and twice the target rate) and ``sacd_demos_b128`` (twice the batch); compare them at equal steps with
+  ``benchmarks/sample_efficiency.py``.
 
 Layout: ``<log-folder>/<setup>/seed<k>/`` is the rl-zoo log folder of one (setup, seed). A run that was
 stopped continues from its newest checkpoint with ``sb3-span-train -i`` (model, replay buffer, step count) in a
@@ -113,6 +116,8 @@ EXPERIMENTS = {
                 "sacd_demos_lr2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["learning_rate:0.001"]},
                 "sacd_demos_lr2x_tau2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",
                                           "params": ["learning_rate:0.001", "tau:0.02"]},
+                # an update every 8 steps on twice the batch: as many sampled transitions per env step as every 4
+                "sacd_demos_b128": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["batch_size:128"]},
                 "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]},
                 "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
         default_steps=100_000, robust_gaps=tuple(range(1, 20)),
