@@ -2,8 +2,8 @@
 
 Reads the rl-zoo checkpoints ``rl_model_<N>_steps.zip`` that ``sb3-span-experiment`` leaves under
 ``<log-folder>/<setup>/seed<k>/<algo>/<env>_<id>/`` (continued runs included), plays one deterministic greedy
-episode per gap with masks, and prints, per setup, a row per checkpoint step with the number of gaps bridged by
-each seed and their min / median / max. This is how issue #15 compares recipes at equal environment steps
+episode per gap with masks, and prints (as Markdown), per setup, a row per checkpoint step with the number of gaps
+bridged by each seed and their min / median / max. This is how issue #15 compares recipes at equal environment steps
 (the speed of a recipe is ``bench_train.py``'s job, not this script's).
 
 Example::
@@ -63,12 +63,13 @@ def main(argv: list[str] | None = None) -> None:
         p.error(f"setups {unknown} are not in {args.experiment}; allowed: {', '.join(exp.setups)}")
     folder = Path(args.log_folder or f"logs/{args.experiment}")
     gaps = tuple(exp.robust_gaps)
-    print(f"greedy gaps bridged out of {len(gaps)} (one episode per gap), seeds {args.seeds}")
+    print(f"Greedy gaps bridged out of {len(gaps)} (one deterministic episode per gap) at each checkpoint, seeds "
+          f"{', '.join(map(str, args.seeds))}.")
     for setup in args.setups:
         algo = exp.setups[setup]["algo"]
         per_seed = {seed: checkpoints(folder / setup / f"seed{seed}") for seed in args.seeds}
         steps = sorted(set().union(*per_seed.values()))
-        print(f"\n{setup}\n| steps | " + " | ".join(f"seed {s}" for s in args.seeds) + " | min / median / max |")
+        print(f"\n**{setup}**\n\n| steps | " + " | ".join(f"seed {s}" for s in args.seeds) + " | min / median / max |")
         print("|---|" + "---|" * (len(args.seeds) + 1))
         for step in steps:
             counts = [gaps_bridged(per_seed[s][step], algo, exp.env_id, gaps) if step in per_seed[s] else None
