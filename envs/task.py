@@ -405,6 +405,11 @@ class SpanTask:
         if self.over:
             raise ResetNeeded("step() called after the episode ended or before the first reset(); call reset() first")
         rw = self.rewards
+        for arm, sub in actions.items():
+            if arm not in range(N_ARMS) or not (sub is None or (isinstance(sub, (int, np.integer))
+                                                                and not isinstance(sub, bool) and 0 <= sub < self.n_sub)):
+                raise ValueError(f"actions {dict(actions)!r}: arm {arm!r} -> {sub!r} is not allowed; allowed: arms "
+                                 f"0..{N_ARMS - 1}, each a sub-action 0..{self.n_sub - 1} or None (keep holding)")
         placements = {int(arm): int(sub) for arm, sub in actions.items() if sub is not None}
         turn_ok = self.arms == "simultaneous" or list(placements) == [self.acting_arm]
         if not turn_ok or not all(self.masks[arm, sub] for arm, sub in placements.items()):

@@ -125,3 +125,11 @@ def test_one_source_of_defaults_for_the_task_and_both_faces():
     assert shapes == {(22, 10, 15)}
     with pytest.raises(ValueError, match=r"unknown keyword arguments \['colour'\]"):
         make_task("Span-v0", colour="red")  # the planner's kwargs go through the envs' one check
+
+
+@pytest.mark.parametrize("actions", [{2: 0}, {0: -1}, {0: 10**6}, {0: 1.5}, {0: True}])
+def test_step_names_a_bad_arm_or_sub_action(actions):
+    task = fresh()
+    with pytest.raises(ValueError, match=r"is not allowed; allowed: arms 0\.\.1, each a sub-action 0\.\."):
+        task.step(actions)
+    assert task.n_steps == 0 and not task.over  # nothing happened
