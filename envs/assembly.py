@@ -56,6 +56,7 @@ class Assembly:
             self.model.add_support()
         self.held: dict[int, int] = {}  # arm -> piece
         self._distance, self._distance_n = math.inf, -1
+        self._ground_distance: float | None = None  # the bare grounds' free distance, kept across rewinds
         #: optional hook ``(assembly, solve) -> Verdict`` that answers :meth:`check` from a cache of its own
         #: (the planner's search keys verdicts by the set of placements and holds); None: every check solves
         self.verdict_cache: Callable[[Assembly, Callable[[], Verdict]], Verdict] | None = None
@@ -104,6 +105,8 @@ class Assembly:
             self.release(arm)
         while len(self.structure.pieces) > 2:
             self.remove_last()
+        if self._ground_distance is not None:  # the grounds never change: no distance to recompute
+            self._distance, self._distance_n = self._ground_distance, 2
 
     def check(self) -> Verdict:
         """The stability LP's verdict on the structure with the current holds (through :attr:`verdict_cache` if set)."""
@@ -136,6 +139,8 @@ class Assembly:
             self._distance = min(self._distance, d)
         else:
             self._distance = self._full_distance(comp)
+            if n == 2:
+                self._ground_distance = self._distance
         self._distance_n = n
         return self._distance
 

@@ -130,6 +130,7 @@ class SpanTask:
         self.over = True  # no episode before the first reset
         self.asm: Assembly | None = None
         self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray]]] = {}
+        self._reset_masks: dict[int, np.ndarray] = {}  # per gap: the masks of the bare grounds (the same every reset)
         self.last_piece = 0
 
     # ------------------------------------------------------------------ encoding
@@ -200,7 +201,12 @@ class SpanTask:
             self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
         self._distance = self.asm.free_distance()
         self.over = False
-        self._update_masks()
+        masks = self._reset_masks.get(gap)
+        if masks is None:
+            self._update_masks()
+            self._reset_masks[gap] = self.masks.copy()
+        else:
+            self.masks[:] = masks
 
     def set_training_gaps(self, gaps) -> None:
         """Restrict the gaps drawn at reset to ``gaps`` (a curriculum); ``None`` draws from the whole range again.

@@ -133,3 +133,16 @@ def test_step_names_a_bad_arm_or_sub_action(actions):
     with pytest.raises(ValueError, match=r"is not allowed; allowed: arms 0\.\.1, each a sub-action 0\.\."):
         task.step(actions)
     assert task.n_steps == 0 and not task.over  # nothing happened
+
+
+@pytest.mark.parametrize("kwargs", [dict(), dict(mask_unstable=True), dict(arms="simultaneous")])
+def test_a_reset_after_an_episode_starts_from_the_bare_grounds_state(kwargs):
+    """Resets reuse the gap's masks and free distance (they are the same every time): equal to a fresh task's."""
+    task, fresh_task = fresh(**kwargs), fresh(**kwargs)
+    task.step({0: hexagon(task, 4.5, 1, arm=0)})
+    task.step({1: hexagon(task, 6, 2, arm=1)})
+    task.reset(3)
+    np.testing.assert_array_equal(task.masks, fresh_task.masks)
+    np.testing.assert_array_equal(task.masks[0], task.placement_mask(0))
+    assert task.assembly.free_distance() == fresh_task.assembly.free_distance() == task._distance
+    assert task.step({0: hexagon(task, 4.5, 1, arm=0)}).reward == fresh_task.step({0: hexagon(fresh_task, 4.5, 1)}).reward
