@@ -13,8 +13,9 @@ ENTRY_POINT = "sb3_span.envs.span_env:SpanningEnv"
 
 #: Experiment 1: hexagons, any support, centred bases on a 15 x 10 grid, gaps 1-7, 20 steps (the paper's
 #: section 4.1): :class:`~sb3_span.envs.task.SpanTask`'s defaults (their one source) with the paper's categories.
+_TASK_DEFAULTS = task_defaults()
 EXPERIMENT_1: dict[str, Any] = {
-    **{k: task_defaults()[k] for k in ("n_cols", "n_rows", "block_types", "support", "layout", "gap_range", "max_steps")},
+    **{k: _TASK_DEFAULTS[k] for k in ("n_cols", "n_rows", "block_types", "support", "layout", "gap_range", "max_steps")},
     "categories": CATEGORIES_EXP1}
 #: Experiment 2: hexagons and hourglasses, last-block support, the paper code's 30x20 grid with a long left
 #: base and a single right triangle where building starts (section 4.2).

@@ -159,8 +159,6 @@ class SpanningEnv(ReplayPickle, gym.Env):
         if not ok or isinstance(action, bool) or not 0 <= int(action) < self.action_space.n:
             raise InvalidAction(f"action {action!r} is outside the action space Discrete({self.action_space.n}); "
                                 f"allowed: integers 0..{self.action_space.n - 1}")
-        if self.task.asm is None:
-            raise gym.error.ResetNeeded("call reset() before step()")
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {OBS_KEY: self.task.observation(self.task.acting_arm), MASK_KEY: self.task.masks.reshape(-1).astype(np.int8)}

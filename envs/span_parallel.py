@@ -23,7 +23,7 @@ from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import MASK_KEY, OBS_KEY, SUCCESS
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1
-from sb3_span.envs.task import CHANNELS, SpanTask
+from sb3_span.envs.task import CHANNELS, SpanTask, StepOutcome
 from sb3_span.envs.task_args import check_kwarg_names
 
 AGENTS = tuple(f"arm_{i}" for i in range(N_ARMS))
@@ -106,8 +106,7 @@ class raw_env(ReplayPickle, ParallelEnv):
             arm_actions[arm] = None if a == self.keep_holding else a
             if self.invalid_action == "raise" and a != self.keep_holding and not self.task.is_legal(arm, a):
                 raise InvalidAction(f"{agent}: action {a} is masked (illegal) now; use the 'action_mask' observation")
-        out = self.task.step(arm_actions)  # the game decides how the step ends; this face translates
-        return self._finish(out.reward, out.terminated, out.termination, out.truncated)
+        return self._finish(self.task.step(arm_actions))  # the game decides how the step ends; this face translates
 
     def state(self) -> np.ndarray:
         """The global grid (the observation channels, turn plane 0)."""
@@ -150,14 +149,14 @@ class raw_env(ReplayPickle, ParallelEnv):
         return {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
                 "n_blocks": task.assembly.structure.n_blocks, "termination": termination}
 
-    def _finish(self, reward: float, terminated: bool, termination: str | None, truncated: bool):
+    def _finish(self, out: StepOutcome):
         obs = self._observations()  # the task cleared the masks of a terminal state, kept a truncated one's
         agents = list(self.agents)
-        infos = {a: self._info(termination) for a in agents}
-        if terminated or truncated:
+        infos = {a: self._info(out.termination) for a in agents}
+        if out.terminated or out.truncated:
             self.agents = []
-        return (obs, {a: float(reward) for a in agents}, {a: terminated for a in agents},
-                {a: truncated for a in agents}, infos)
+        return (obs, {a: float(out.reward) for a in agents}, {a: out.terminated for a in agents},
+                {a: out.truncated for a in agents}, infos)
 
 
 def parallel_env(**kwargs: Any) -> raw_env:

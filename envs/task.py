@@ -129,8 +129,8 @@ class SpanTask:
         self.masks = np.zeros((N_ARMS, self.n_sub), dtype=bool)
         self.over = True  # no episode before the first reset
         self.asm: Assembly | None = None
-        self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray]]] = {}
-        self._reset_masks: dict[int, np.ndarray] = {}  # per gap: the masks of the bare grounds (the same every reset)
+        # per gap: its Assembly, the grounds' static channels, their support targets and the reset masks
+        self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray], np.ndarray]] = {}
         self.last_piece = 0
 
     # ------------------------------------------------------------------ encoding
@@ -180,8 +180,8 @@ class SpanTask:
 
     # ------------------------------------------------------------------ episode
     def reset(self, gap: int) -> None:
-        # One Assembly per gap, rewound to its bare grounds, with its ground-only observation and support
-        # targets: cheaper than rebuilding the LP and the grids every episode.
+        # One Assembly per gap, rewound to its bare grounds, with its ground-only observation, support targets
+        # and masks (the same at every reset): cheaper than rebuilding the LP, the grids and the masks every episode.
         self.gap = gap
         self.n_steps = 0
         self.last_piece = 1 if self.start == "right" else 0
@@ -194,19 +194,15 @@ class SpanTask:
             for p in range(2):
                 self._targets.append(self._piece_targets(p))
             self.observation(0)  # stamps the grounds into self._static
-            cached = self._assemblies[gap] = (self.asm, self._static.copy(), self._targets[:2])
+            self._update_masks()
+            self._assemblies[gap] = (self.asm, self._static.copy(), self._targets[:2], self.masks.copy())
         else:
             self.asm = cached[0]
             self.asm.rewind()
             self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
+            self.masks[:] = cached[3]
         self._distance = self.asm.free_distance()
         self.over = False
-        masks = self._reset_masks.get(gap)
-        if masks is None:
-            self._update_masks()
-            self._reset_masks[gap] = self.masks.copy()
-        else:
-            self.masks[:] = masks
 
     def set_training_gaps(self, gaps) -> None:
         """Restrict the gaps drawn at reset to ``gaps`` (a curriculum); ``None`` draws from the whole range again.
@@ -418,7 +414,7 @@ class SpanTask:
                                  f"0..{N_ARMS - 1}, each a sub-action 0..{self.n_sub - 1} or None (keep holding)")
         placements = {int(arm): int(sub) for arm, sub in actions.items() if sub is not None}
         turn_ok = self.arms == "simultaneous" or list(placements) == [self.acting_arm]
-        if not turn_ok or not all(self.masks[arm, sub] for arm, sub in placements.items()):
+        if not turn_ok or not all(self.is_legal(arm, sub) for arm, sub in placements.items()):
             return self._end_early(rw.collapse, INVALID)
         if len(placements) == 2 and self.overlap(*placements.values()):
             return self._end_early(rw.collision, COLLISION)
