@@ -311,3 +311,11 @@ def test_checkpoints_keep_at_least_one_replay_buffer(bad):
 
     with pytest.raises(ValueError, match=f"keep_replay_buffers must be an integer >= 1, got {bad!r}"):
         ResumableCheckpointCallback(100, "ckpt", keep_replay_buffers=bad)
+
+
+def test_the_decentralised_manifest_has_one_name_in_both_layers():
+    """The torch-free zoo modules name the manifest the learners write (they cannot import sb3_span.marl)."""
+    from sb3_span.marl.independent import MANIFEST
+    from sb3_span.zoo.run_folders import MARL_MANIFEST
+
+    assert MARL_MANIFEST == MANIFEST

@@ -20,6 +20,7 @@ from typing import Any
 import yaml
 
 from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_model_file, make_env, parse_store_dict
+from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -190,7 +191,7 @@ def _run_marl(args: argparse.Namespace) -> int:
     base = Path(args.folder) / args.algo
     exp_id = args.exp_id or get_latest_run_id(str(base), ENV_NAME)
     folder = base / f"{ENV_NAME}_{exp_id}" if exp_id > 0 else base
-    if not (folder / "marl.json").exists():
+    if not (folder / MARL_MANIFEST).exists():
         print(f"sb3-span-enjoy: error: no decentralised run (marl.json) in {folder}", file=sys.stderr)
         return 2
     enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or folder / "enjoy", not args.no_render,

@@ -45,8 +45,8 @@ from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
-from sb3_span.zoo.run_folders import (CHECKPOINT, CHECKPOINT_GLOB, chain_episodes, checkpoint_name, load_marl_episodes,
-                                      run_chains, saved_steps)
+from sb3_span.zoo.run_folders import (CHECKPOINT, CHECKPOINT_GLOB, MARL_MANIFEST, chain_episodes, checkpoint_name,
+                                      load_marl_episodes, run_chains, saved_steps)
 
 if TYPE_CHECKING:
     from sb3_span.envs.span_env import SpanningEnv
@@ -145,14 +145,14 @@ def run_folders(seed_dir: Path, algo: str, env_name: str) -> list[Path]:
 
 def _final_model(run: Path, env_name: str, marl: bool) -> Path | None:
     if marl:
-        return run if (run / "marl.json").exists() else None
+        return run if (run / MARL_MANIFEST).exists() else None
     path = run / f"{env_name}.zip"
     return path if path.exists() else None
 
 
 def _marl_steps(run: Path) -> int:
     """Joint steps of a finished decentralised run: its manifest's count, else its last episode's."""
-    manifest = json.loads((run / "marl.json").read_text())
+    manifest = json.loads((run / MARL_MANIFEST).read_text())
     if "num_timesteps" in manifest:
         return int(manifest["num_timesteps"])
     episodes = load_marl_episodes(run)

@@ -25,6 +25,7 @@ import yaml
 from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.success_rate import updated_rate
 from sb3_span.envs.constants import OBS_KEY
+from sb3_span.marl.independent import MANIFEST, write_manifest
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
 from sb3_span.zoo.train import DEFAULT_THREADS
@@ -195,7 +196,7 @@ def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
     callbacks = [SpanMetricsCallback(image_freq=0), *get_callback_list({"callback": args.yaml_callbacks})]
     model.learn(n_timesteps, callback=callbacks, tb_log_name=f"Shared{type(model).__name__}")
     model.save(save / f"{ENV_NAME}.zip")
-    (save / "marl.json").write_text(json.dumps({"mode": "shared", **manifest}, indent=1))
+    write_manifest(save, {"mode": "shared", **manifest})
 
 
 def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
@@ -272,7 +273,7 @@ def load_marl_policy(folder: Path, env):
     from sb3_span.marl import IndependentLearners
     from sb3_span.zoo.algos import algorithm_classes
 
-    info = json.loads((folder / "marl.json").read_text())
+    info = json.loads((folder / MANIFEST).read_text())
     algo_class = algorithm_classes()[info["algo"]]
     if info["mode"] == "independent":
         return IndependentLearners.load(folder, env, algo_class)
@@ -294,7 +295,7 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
     from sb3_span.envs import span_parallel_v0
     from sb3_span.envs.render import save_episode
 
-    info = json.loads((folder / "marl.json").read_text())
+    info = json.loads((folder / MANIFEST).read_text())
     env = span_parallel_v0.parallel_env(**info["env_kwargs"], render_mode="rgb_array" if render and out else None)
     policy = load_marl_policy(folder, env)
     th.manual_seed(seed)  # the draws of sampled actions
@@ -334,7 +335,7 @@ def forced_first_action(folder: Path, gaps: list[int]) -> dict[int, list[bool]]:
     from sb3_span.envs import span_parallel_v0
     from sb3_span.envs.constants import MASK_KEY
 
-    info = json.loads((folder / "marl.json").read_text())
+    info = json.loads((folder / MANIFEST).read_text())
     env = span_parallel_v0.parallel_env(**info["env_kwargs"])
     policy = load_marl_policy(folder, env)
     out: dict[int, list[bool]] = {}

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from sb3_span.common.success_rate import PAPER_EMA, rate_curve
-from sb3_span.zoo.run_folders import chain_episodes, load_episodes, load_marl_episodes, run_chains
+from sb3_span.zoo.run_folders import MARL_MANIFEST, chain_episodes, load_episodes, load_marl_episodes, run_chains
 
 if TYPE_CHECKING:
     from sb3_span.envs.span_env import SpanningEnv
@@ -113,7 +113,7 @@ def _marl_task(args):
 
     base = Path(args.folder) / args.algo[0]
     ids = args.exp_ids or sorted(int(d.name.rsplit("_", 1)[1]) for d in base.glob(f"{MARL_ENV}_*") if d.is_dir())
-    manifest = base / f"{MARL_ENV}_{ids[0]}" / "marl.json" if ids else None
+    manifest = base / f"{MARL_ENV}_{ids[0]}" / MARL_MANIFEST if ids else None
     if manifest is None or not manifest.exists():
         raise ValueError(f"no finished decentralised run (marl.json) of {args.algo[0]} in {base}")
     return span_parallel_v0.parallel_env(**json.loads(manifest.read_text())["env_kwargs"]).task

@@ -18,6 +18,9 @@ import numpy as np
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 #: Glob of every checkpoint model of a run folder (rl-zoo's CheckpointCallback names).
 CHECKPOINT_GLOB = "rl_model_*_steps.zip"
+#: Manifest of a decentralised run folder, written last (``sb3_span.marl.independent.MANIFEST``, named here
+#: again because this module stays torch-free).
+MARL_MANIFEST = "marl.json"
 
 
 def checkpoint_name(steps: int) -> str:

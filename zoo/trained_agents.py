@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, History, logged_history, run_folders
+from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 INDEX = "index.json"
 MARL_ENV = "span_parallel_v0"
-MARL_MANIFEST = "marl.json"
 #: Optimiser entries of an SB3 zip: their per-parameter states (Adam moments) are dropped, param groups kept.
 _OPTIMISER_SUFFIX = "optimizer.pth"
 

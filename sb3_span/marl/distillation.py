@@ -33,7 +33,7 @@ import torch as th
 from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.masking import masked_action
 from sb3_span.envs.constants import MASK_KEY, OBS_KEY
-from sb3_span.marl.independent import MANIFEST
+from sb3_span.marl.independent import write_manifest
 
 AGENT_PREFIX = "arm_"
 
@@ -211,9 +211,7 @@ class TeacherDistillation:
         self.student.save(folder / f"{model_name}.zip")
         (folder / "evaluations.json").write_text(json.dumps(self.evaluations, indent=1))
         info = {"mode": "distil", "algo": type(self.student).__name__, "num_timesteps": self.num_timesteps, **manifest}
-        tmp = folder / (MANIFEST + ".tmp")
-        tmp.write_text(json.dumps(info, indent=1))
-        tmp.replace(folder / MANIFEST)  # the manifest appears only once the model is written
+        write_manifest(folder, info)
         return folder
 
 

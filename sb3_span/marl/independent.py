@@ -24,6 +24,14 @@ from sb3_span.envs.constants import MASK_KEY
 MANIFEST = "marl.json"
 
 
+def write_manifest(folder: Path, info: dict[str, Any]) -> None:
+    """Write a decentralised run's ``marl.json`` under a temporary name, then rename it: call it after the
+    models, so that the manifest appears only once everything it describes is on disk."""
+    tmp = folder / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps(info, indent=1))
+    tmp.replace(folder / MANIFEST)
+
+
 class AgentSpaceEnv(gym.Env):
     """A placeholder env with one agent's spaces: it lets an SB3 model be built for that agent."""
 
@@ -119,9 +127,7 @@ class IndependentLearners:
             model.save(folder / f"{agent}.zip")
         info = {"mode": "independent", "agents": list(self.models), "algo": type(next(iter(self.models.values()))).__name__,
                 "num_timesteps": self.num_timesteps, **manifest}
-        tmp = folder / (MANIFEST + ".tmp")
-        tmp.write_text(json.dumps(info, indent=1))
-        tmp.replace(folder / MANIFEST)  # the manifest appears only once every model is written
+        write_manifest(folder, info)
         return folder
 
     @classmethod
