@@ -138,6 +138,8 @@ class raw_env(ReplayPickle, ParallelEnv):
 
     def action_mask(self, agent: str) -> np.ndarray:
         """Legal actions of ``agent`` now (int8, its placements then keep holding, which is always allowed)."""
+        if agent not in AGENTS:
+            raise ValueError(f"agent {agent!r} is not one of this env's agents {list(AGENTS)}")
         return np.append(self.task.masks[AGENTS.index(agent)], True).astype(np.int8)
 
     def _observations(self) -> dict[str, dict[str, np.ndarray]]:

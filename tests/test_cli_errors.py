@@ -77,6 +77,7 @@ CASES = [
     ("train", ["--env", "Span-v0", "-conf", "{broken_yml}"], "is not valid YAML"),
     ("train", ["--marl", "independent", "--env-kwargs", "n_cols:("], "is not a Python expression"),
     ("train", ["--marl", "independent", "-n", "-5"], "-n -5 must be an integer >= 1"),
+    ("train", ["--marl", "independent", "--num-threads", "two"], "argument --num-threads: invalid int value: 'two'"),
     ("train", ["--marl", "independent", "-params", "lerning_rate:1"], "unknown hyperparameter(s) ['lerning_rate']"),
     ("train", ["--marl", "independent", "--env-kwargs", "foo:1"], "unknown keyword arguments ['foo']"),
     # sb3-span-enjoy

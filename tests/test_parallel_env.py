@@ -85,6 +85,8 @@ def test_bad_input():
     with pytest.raises(InvalidAction, match="outside Discrete"):
         env.step({"arm_0": -1, "arm_1": env.keep_holding})
     masked = int(np.flatnonzero(env.action_mask("arm_0") == 0)[0])
+    with pytest.raises(ValueError, match=r"agent 'arm_2' is not one of this env's agents \['arm_0', 'arm_1'\]"):
+        env.action_mask("arm_2")
     with pytest.raises(InvalidAction, match="masked"):
         env.step({"arm_0": masked, "arm_1": env.keep_holding})
     with pytest.raises(ValueError, match="unknown keyword arguments"):

@@ -39,7 +39,8 @@ DISTIL_KEYS = ("steps_per_iteration", "gradient_steps", "batch_size", "learning_
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sb3-span-train --marl", description="decentralised training on span_parallel_v0")
+    p = argparse.ArgumentParser(prog="sb3-span-train",
+                                description="sb3-span-train --marl: decentralised training on span_parallel_v0")
     p.add_argument("--algo", default="sacd")
     p.add_argument("--env", default=ENV_NAME, choices=[ENV_NAME])
     p.add_argument("--env-kwargs", type=str, nargs="+", default=[])
