@@ -25,7 +25,7 @@ import torch as th
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span.common.evaluation import greedy_success_by_gap
 from sb3_span.zoo.algos import algorithm_classes
-from sb3_span.zoo.experiments import EXPERIMENTS
+from sb3_span.zoo.experiments import EXPERIMENTS, Experiment
 from sb3_span.zoo.run_folders import CHECKPOINT, CHECKPOINT_GLOB
 
 
@@ -49,19 +49,25 @@ def gaps_bridged(model_zip: Path, algo: str, env_id: str, gaps: tuple[int, ...])
         env.close()
 
 
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def parse_runs(description: str, argv: list[str] | None, seeds: list[int]) -> tuple[argparse.Namespace, Experiment, Path]:
+    """The command line of a script over the runs of an experiment log folder: ``experiment setups... [-f FOLDER]
+    [--seeds ...]`` (one torch thread). :return: the arguments, the experiment and the log folder."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("experiment", choices=sorted(EXPERIMENTS))
     p.add_argument("setups", nargs="+")
     p.add_argument("-f", "--log-folder", help="default logs/<experiment>")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--seeds", type=int, nargs="+", default=seeds)
     args = p.parse_args(argv)
     th.set_num_threads(1)
     exp = EXPERIMENTS[args.experiment]
     unknown = [s for s in args.setups if s not in exp.setups]
     if unknown:
         p.error(f"setups {unknown} are not in {args.experiment}; allowed: {', '.join(exp.setups)}")
-    folder = Path(args.log_folder or f"logs/{args.experiment}")
+    return args, exp, Path(args.log_folder or f"logs/{args.experiment}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    args, exp, folder = parse_runs(__doc__.split("\n\n")[0], argv, [0, 1, 2])
     gaps = tuple(exp.robust_gaps)
     print(f"Greedy gaps bridged out of {len(gaps)} (one deterministic episode per gap) at each checkpoint, seeds "
           f"{', '.join(map(str, args.seeds))}.")

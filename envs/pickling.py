@@ -25,6 +25,7 @@ class ReplayPickle:
     _init_kwargs: dict[str, Any]
     _replay: dict[str, Any] | None
     task: SpanTask  # set by the env's ``__init__``
+    _start_steps: int  # SpanningEnv: actions of the episode's start design (its reset option "actions")
 
     if TYPE_CHECKING:  # provided by the env this is mixed into
         def __init__(self, **kwargs: Any) -> None: ...
@@ -58,4 +59,7 @@ class ReplayPickle:
             self._start(replay["gap"])
             for action in replay["steps"]:
                 self.step(action)
+            if "start_steps" in replay:  # the episode began from a start design (SpanningEnv's reset option)
+                self._start_steps = replay["start_steps"]
+                self._replay = {**replay, "steps": list(replay["steps"])}
         setattr(self, self._rng_name(), state["rng"])

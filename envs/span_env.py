@@ -20,6 +20,8 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 INVALID_ACTION_MODES = ("penalize", "raise")
+#: Keys ``reset(options=...)`` takes: the gap, and the actions of a partial design to start from.
+RESET_OPTIONS = ("gap", "actions")
 MARGIN_MODES = ("final", "always", "never")
 
 
@@ -73,21 +75,59 @@ class SpanningEnv(ReplayPickle, gym.Env):
         })
         self.observation_channels = CHANNELS
         self._window: Figure | None = None
+        self._start_steps = 0  # actions of the start design of this episode (reset option "actions")
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Start an episode; the gap is drawn from the range with the env's RNG unless ``options={"gap": g}``."""
+        """Start an episode; the gap is drawn from the range with the env's RNG unless ``options={"gap": g}``.
+
+        ``options={"gap": g, "actions": [a0, a1, ...]}`` starts from a partial design instead of the bare
+        grounds: the actions are played first (they must be legal and must not end the episode), and the
+        episode's ``info["start_steps"]`` says how many there were (0 for a start from the bare grounds).
+        """
         super().reset(seed=seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options={options!r} must be a dict (or None); allowed keys: {list(RESET_OPTIONS)}")
         options = dict(options or {})
-        gap = options.pop("gap", None)
-        if options:
-            raise ValueError(f"unknown reset options {sorted(options)}; allowed: ['gap']")
-        self._start(self.task.choose_gap(gap, self.np_random))
+        unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; allowed: {list(RESET_OPTIONS)}")
+        if "actions" in options and options.get("gap") is None:
+            raise ValueError("reset option 'actions' needs the gap it was played on: options={'gap': g, 'actions': [...]}")
+        self._start(self.task.choose_gap(options.get("gap"), self.np_random))
+        self._play_start(options.get("actions", ()))
         return self._obs(), self._info(None)
+
+    def _play_start(self, actions) -> None:
+        """Play the actions of a start design (reset option ``actions``); each must be legal and none may end
+        the episode."""
+        try:
+            actions = [a for a in actions]
+        except TypeError:
+            raise ValueError(f"reset option actions={actions!r} must be a list of action numbers") from None
+        self._start_steps = 0
+        for i, action in enumerate(actions):
+            try:
+                self._check_action(action)
+            except InvalidAction as exc:
+                raise ValueError(f"reset option actions, step {i}: {exc}") from None
+            arm, sub = divmod(int(action), self.task.n_sub)
+            if not self.task.is_legal(arm, sub):
+                raise ValueError(f"reset option actions: action {int(action)} (step {i}) is illegal there: "
+                                 f"{self.describe_action(int(action))}")
+            if self.task.step({arm: sub}).termination is not None:
+                self._start(self.task.gap)  # leave no ended episode behind
+                raise ValueError(f"reset option actions: step {i} (action {int(action)}) ends the episode; a start "
+                                 f"design must leave it running")
+            self._remember_step(int(action))
+            self._start_steps += 1
+        if self._replay is not None:
+            self._replay["start_steps"] = self._start_steps  # a copy reports the same start
 
     def _start(self, gap: int) -> None:
         self.task.reset(gap)
         self._remember_reset(gap)
+        self._start_steps = 0
 
     def step(self, action):
         """Place a block with the acting arm (see the class docstring); returns Gymnasium's 5-tuple."""
@@ -167,7 +207,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         task = self.task
         info: dict[str, Any] = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
                                 "n_blocks": task.assembly.structure.n_blocks, "termination": termination,
-                                "acting_arm": task.acting_arm}
+                                "acting_arm": task.acting_arm, "start_steps": self._start_steps}
         if termination is not None:  # the finished structure, for loggers: vector envs reset before callbacks see it
             info["final_structure"] = task.assembly.export()
         wanted = termination == SUCCESS if self.compute_margin == "final" else self.compute_margin == "always"

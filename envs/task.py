@@ -132,6 +132,7 @@ class SpanTask:
         # per gap: its Assembly, the grounds' static channels, their support targets and the reset masks
         self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray], np.ndarray]] = {}
         self.last_piece = 0
+        self._distance = 0.0  # free gap now; set by reset
 
     # ------------------------------------------------------------------ encoding
     def _build_action_table(self) -> None:
@@ -232,6 +233,11 @@ class SpanTask:
         if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.n_cols):
             raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.n_cols)}")
         return int(gap)
+
+    @property
+    def distance(self) -> float:
+        """The free gap now: the shortest distance (triangle widths) between the two sides' blocks and grounds."""
+        return float(self._distance)
 
     def category(self, gap: int) -> str:
         for name, (lo, hi) in self.categories.items():

@@ -99,7 +99,8 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     table = (tmp_path / "out" / "results.md").read_text()
     assert "| ppo_mask | 0 |" in table and "forced 1st action: hard" in table
     summary = (tmp_path / "out" / "summary.md").read_text()
-    assert "| ppo_mask | 1 | " in summary and "| paper: centralised SAC (~136k steps) |  |  |  | 0.96 | 0.57 |" in summary
+    assert "| ppo_mask | none | 1 | " in summary
+    assert "| paper: centralised SAC (~136k steps) |  |  |  |  | 0.96 | 0.57 |" in summary
     assert (tmp_path / "out" / "success_rate.png").stat().st_size > 0
     assert (tmp_path / "out" / "structures_ppo_mask.png").stat().st_size > 0
     capsys.readouterr()
@@ -156,7 +157,8 @@ def test_plot_experiment_names_bad_setups_and_empty_folders(tmp_path, capsys):
 
     with pytest.raises(SystemExit):
         plot.main(["--experiment", "exp2", "--setups", "decentralised"])
-    assert "unknown setups ['decentralised'] for exp2; allowed: sacd, sacd_demos, sacd_material," in capsys.readouterr().err
+    allowed = "allowed: sacd, sacd_demos, sacd_explore, sacd_demos_1_10, sacd_material,"
+    assert f"unknown setups ['decentralised'] for exp2; {allowed}" in capsys.readouterr().err
     assert plot.main(["--experiment", "exp1", "-f", str(tmp_path), "-o", str(tmp_path / "x.png")]) == 2
     assert "no training runs of" in capsys.readouterr().err
 
@@ -250,5 +252,19 @@ def test_summary_gives_min_median_max_over_seeds():
     rows = [{"setup": "sacd", "seed": k, "steps": 100, "wall_s": 60.0 * (k + 1),
              "per_category": {"easy": e, "hard": h}} for k, (e, h) in enumerate([(1.0, 0.0), (0.5, 1 / 3), (1.0, 1.0)])]
     table = ex.summary_table(exp, rows)
-    assert "| sacd | 3 | 100 | 2 | 0.50 / 1.00 / 1.00 | 0.00 / 0.33 / 1.00 |" in table
-    assert "| sacd | 1 | 100 | 1 | 1.00 | 0.00 |" in ex.summary_table(exp, rows[:1])
+    assert "| sacd | none | 3 | 100 | 2 | 0.50 / 1.00 / 1.00 | 0.00 / 0.33 / 1.00 |" in table
+    assert "| sacd | none | 1 | 100 | 1 | 1.00 | 0.00 |" in ex.summary_table(exp, rows[:1])
+
+
+def test_the_planner_output_a_setup_trains_with_is_read_from_its_hyperparameter_file():
+    exp2 = ex.EXPERIMENTS["exp2"]
+    evaluated = "ablation, planner designs of gaps 1-19: the evaluated gaps' answers"
+    assert ex.planner_input(exp2, "sacd_demos") == evaluated
+    assert ex.planner_input(exp2, "sacd_material") == evaluated
+    assert ex.planner_input(exp2, "sacd_demos_tf4") == evaluated  # -params do not change the callbacks
+    assert ex.planner_input(exp2, "sacd_demos_1_10") == "ablation, planner designs of gaps 1-10; 11-19 unseen"
+    for setup in ("sacd", "sacd_explore", "a2c_mask"):
+        assert ex.planner_input(exp2, setup) == "none"
+    # issue #26's headline recipe: nothing of the planner anywhere in its file
+    text = (ex.HYPERPARAMS_DIR / exp2.setups["sacd_explore"]["conf"]).read_text()
+    assert "planner" not in text.split("SpanHourglass-v0:")[1] and "plans" not in text.split("SpanHourglass-v0:")[1]

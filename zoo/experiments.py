@@ -102,6 +102,10 @@ EXPERIMENTS = {
         "SpanHourglass-v0", {}, CATEGORIES_EXP2,
         setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
                 "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
+                # issue #26: nothing from the planner; restarts from its own partial designs and self-imitation
+                "sacd_explore": {"algo": "sacd", "conf": "exp2_sacd_explore.yml"},
+                # issue #26's generalisation check: demonstrations of gaps 1-10 only, evaluated on 11-19 too
+                "sacd_demos_1_10": {"algo": "sacd", "conf": "exp2_sacd_demos_1_10.yml"},
                 "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
                 "sacd_material_heavy": {"algo": "sacd", "conf": "exp2_sacd_material_heavy.yml"},
                 # issue #15's sample-efficiency check: sacd_demos on the recipe before the speed-up (commit 6b33baf),
@@ -189,6 +193,30 @@ def setup_env_kwargs(exp: Experiment, setup_name: str) -> dict[str, Any]:
         return {}
     entry = yaml.safe_load((HYPERPARAMS_DIR / conf).read_text()).get(exp.env_id, {})
     return dict(entry.get("env_kwargs") or {})
+
+
+#: the callback that puts the exact planner's designs into the replay buffer (its gaps: the answers a run has seen)
+PLAN_DEMONSTRATIONS = "sb3_span.common.demonstrations.PlanDemonstrationsCallback"
+
+
+def planner_input(exp: Experiment, setup_name: str) -> str:
+    """What of the exact planner a setup's training uses, read from its hyperparameter file: ``"none"``, or the
+    gaps whose planner designs went into the replay buffer, marked as an ablation where they include gaps the
+    report evaluates (a row trained on the answers it is graded on)."""
+    import yaml
+
+    conf = exp.setups[setup_name].get("conf")
+    if conf is None:
+        return "none"
+    entry = yaml.safe_load((HYPERPARAMS_DIR / conf).read_text()).get(exp.env_id, {})
+    for item in entry.get("callback") or []:
+        if isinstance(item, dict) and PLAN_DEMONSTRATIONS in item:
+            gaps = sorted((item[PLAN_DEMONSTRATIONS] or {}).get("gaps") or exp.gaps)
+            shown = f"{gaps[0]}-{gaps[-1]}" if gaps == list(range(gaps[0], gaps[-1] + 1)) else ", ".join(map(str, gaps))
+            unseen = [g for g in exp.gaps if g not in gaps]
+            note = f"; {unseen[0]}-{unseen[-1]} unseen" if unseen else ": the evaluated gaps' answers"
+            return f"ablation, planner designs of gaps {shown}{note}"
+    return "none"
 
 
 def _set_aside_stale_run(seed_dir: Path, algo: str, env_name: str, marl: bool) -> None:
@@ -565,19 +593,20 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
 def summary_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
     """Markdown: one row per setup (mean and min-max of the greedy success over its seeds), then the references."""
     cats = list(exp.categories)
-    head = ["setup", "seeds", "steps", "wall (min)", *(f"{c} ({lo}-{hi})" for c, (lo, hi) in exp.categories.items())]
+    head = ["setup", "planner output in training", "seeds", "steps", "wall (min)",
+            *(f"{c} ({lo}-{hi})" for c, (lo, hi) in exp.categories.items())]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for setup in dict.fromkeys(r["setup"] for r in results):
         rows = [r for r in results if r["setup"] == setup]
         walls = [r["wall_s"] for r in rows if np.isfinite(r["wall_s"])]
-        cells = [setup, str(len(rows)), f"{int(np.mean([r['steps'] for r in rows])):,}",
+        cells = [setup, planner_input(exp, setup), str(len(rows)), f"{int(np.mean([r['steps'] for r in rows])):,}",
                  f"{np.mean(walls) / 60:.0f}" if walls else "n/a"]
         for c in cats:
             v = [r["per_category"][c] for r in rows]
             cells.append(f"{min(v):.2f} / {np.median(v):.2f} / {max(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
     for label, values in exp.reference.items():
-        lines.append("| " + " | ".join([label, "", "", "", *(values.get(c, "") for c in cats)]) + " |")
+        lines.append("| " + " | ".join([label, "", "", "", "", *(values.get(c, "") for c in cats)]) + " |")
     lines += ["", "Ours: greedy success of the final models, min / median / max over the seeds (one value for a single "
               "seed); steps and wall time per run (mean)."]
     return "\n".join(lines) + "\n"

@@ -31,7 +31,8 @@ _TRAINED_AGENT = re.compile(r"- - trained_agent\n\s*- (.*)\n")
 
 def load_episodes(run_dir: Path, offset: int = 0) -> np.ndarray:
     """Episodes of all monitor files of a run as rows (steps, gap, success, wall time), sorted by wall time;
-    ``offset`` is the step count the run started at (a continued run's checkpoint)."""
+    ``offset`` is the step count the run started at (a continued run's checkpoint). Episodes that began from a
+    partial design (a ``start_steps`` column above 0, restarts) count for the steps only."""
     from stable_baselines3.common.monitor import LoadMonitorResultsError, load_results
 
     try:
@@ -43,7 +44,10 @@ def load_episodes(run_dir: Path, offset: int = 0) -> np.ndarray:
         raise ValueError(f"the monitor files of {run_dir} lack the columns {sorted(missing)}; train with "
                          "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)")
     steps = df["l"].cumsum().to_numpy() + offset
-    return np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
+    rows = np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
+    if "start_steps" in df.columns:  # episodes that began from a partial design (restarts) are no success from scratch
+        rows = rows[df["start_steps"].to_numpy() == 0]
+    return rows
 
 
 def load_marl_episodes(run_dir: Path) -> np.ndarray:

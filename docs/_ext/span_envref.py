@@ -94,6 +94,8 @@ INFO = {
     "n_blocks": "blocks placed so far",
     "termination": "None while the episode runs, else one of the termination reasons below",
     "acting_arm": "the arm whose turn it is next",
+    "start_steps": "actions of the start design the episode began from (`reset(options={'gap': g, 'actions': [...]})`); "
+                   "0 from the bare grounds",
     "margin": "stability margin λ* (see `compute_margin`; `inf` when it exceeds 1000)",
 }
 

@@ -23,6 +23,9 @@ class SpanMetricsCallback(BaseCallback):
       average ``s <- (1 - ema) s + ema [success]`` over finished episodes of that gap / category;
     * ``span/episode_length``, ``span/blocks_used`` (means over the last 100 finished episodes),
       ``span/collapses``, ``span/truncations``, ``span/dead_ends``, ``span/invalid_actions`` (totals);
+    * ``span/restarts``, ``span/restart_successes`` (totals): episodes that began from a partial design
+      (``info["start_steps"] > 0``, :class:`~sb3_span.common.restarts.SelfRestartWrapper`); every other key
+      counts only the episodes that began from the bare grounds;
     * ``eval/greedy_success_<category>``: every ``eval_freq`` steps, greedy masked episodes on every gap of
       each category;
     * ``span/last_structure``: every ``image_freq`` steps, a picture of the last finished structure
@@ -91,6 +94,13 @@ class SpanMetricsCallback(BaseCallback):
     def _episode_end(self, info: dict[str, Any]) -> None:
         success = float(bool(info.get("is_success")))
         gap, category = int(info["gap"]), str(info.get("category", "all"))
+        if info.get("start_steps", 0):  # began from a partial design (restarts): not a success from the bare grounds
+            self.counts["restarts"] += 1
+            self.counts["restart_successes"] += int(success)
+            self.logger.record("span/restarts", self.counts["restarts"])
+            self.logger.record("span/restart_successes", self.counts["restart_successes"])
+            setattr(self.model, STATE_ATTRIBUTE, self.state_dict())
+            return
         self.success_gap[gap] = updated_rate(self.success_gap[gap], success, self.ema)
         self.success_category[category] = updated_rate(self.success_category[category], success, self.ema)
         self.logger.record(f"span/success_rate_gap_{gap}", self.success_gap[gap])
