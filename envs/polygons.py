@@ -8,11 +8,19 @@ JSON form (one structure; a file may also hold a list of them)::
 Optional per block: ``"mass"`` (default: area in lattice-triangle units, so a hexagon weighs 6, as on the
 lattice) and the lattice keys ``"type"``, ``"order"``, ``"arm"``. Contacts are collinear, opposite,
 overlapping edges of two polygons; the kernel applies to each overlap segment.
+
+Optional external point loads, in the same units as the masses (one lattice triangle's weight)::
+
+    "loads": [{"block": i, "point": [x, y], "force": [fx, fy]}, ...]
+
+``block`` indexes ``blocks`` (a free or held block, not a ground), ``point`` lies inside or on that block; a
+person of two triangles' weight standing at ``x`` on top of a block at height ``y`` is ``"force": [0, -2]``.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,6 +35,15 @@ _TOL = 1e-7
 #: largest coordinate magnitude accepted (lattice units; a 100-column grid spans 100): beyond it the LP's
 #: moments overflow and HiGHS answers a status that is not a verdict
 MAX_COORD = 1e6
+
+
+@dataclass(frozen=True)
+class PointLoad:
+    """An external force ``force`` at ``point`` of block ``block`` (an index into the structure's blocks)."""
+
+    block: int
+    point: tuple[float, float]
+    force: tuple[float, float]
 
 
 @dataclass
@@ -103,13 +120,14 @@ def parse_polygon(raw: Any, where: str) -> np.ndarray:
 
 
 def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
-    """Validate one structure in JSON form; returns the LP parameters and the polygons."""
+    """Validate one structure in JSON form; returns the LP parameters and the polygons (loads:
+    :func:`parse_loads`)."""
     if not isinstance(data, dict):
         raise ValueError(f"a structure must be a JSON object with a 'blocks' list, got {type(data).__name__}")
-    unknown = set(data) - set(DEFAULTS) - {"blocks", "grid", "gap", "layout"}
+    unknown = set(data) - set(DEFAULTS) - {"blocks", "grid", "gap", "layout", "loads"}
     if unknown:
         raise ValueError(f"unknown structure keys {sorted(unknown)}; "
-                         f"allowed: {[*sorted(DEFAULTS), 'blocks', 'gap', 'grid', 'layout']}")
+                         f"allowed: {[*sorted(DEFAULTS), 'blocks', 'gap', 'grid', 'layout', 'loads']}")
     params = {k: data.get(k, v) for k, v in DEFAULTS.items()}
     validate_params(**params)
     blocks = data.get("blocks")
@@ -129,6 +147,47 @@ def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
         polys.append(Polygon(v, support, float(mass)))
     _check_no_overlap(polys)
     return {k: float(v) for k, v in params.items()}, polys
+
+
+LOAD_KEYS = ("block", "point", "force")
+
+
+def parse_loads(data: dict[str, Any], polys: list[Polygon]) -> list[PointLoad]:
+    """Validate a structure's optional ``"loads"`` list against its (parsed) blocks."""
+    raw = data.get("loads", [])
+    if not isinstance(raw, list):
+        raise ValueError(f"'loads' must be a list of {{'block': i, 'point': [x, y], 'force': [fx, fy]}}, got {raw!r}")
+    out = []
+    for k, load in enumerate(raw):
+        where = f"load {k}"
+        if not isinstance(load, dict) or set(load) != set(LOAD_KEYS):
+            keys = sorted(load) if isinstance(load, dict) else type(load).__name__
+            raise ValueError(f"{where}: must be an object with exactly the keys {list(LOAD_KEYS)}, got {keys}")
+        i = load["block"]
+        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(polys):
+            raise ValueError(f"{where}: block {i!r} is not allowed; allowed: a block index 0..{len(polys) - 1}")
+        if polys[i].support == "ground":
+            raise ValueError(f"{where}: block {i} is a ground; loads go on free or held blocks")
+        point, force = (_number_pair(load[key], f"{where}: {key}") for key in ("point", "force"))
+        if not _covers(polys[i].vertices, point):
+            raise ValueError(f"{where}: point {list(point)} is not inside or on block {i}")
+        out.append(PointLoad(i, point, force))
+    return out
+
+
+def _number_pair(raw: Any, where: str) -> tuple[float, float]:
+    ok = isinstance(raw, list) and len(raw) == 2 and all(
+        not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) and abs(v) <= MAX_COORD for v in raw)
+    if not ok:
+        raise ValueError(f"{where} must be a pair of finite numbers [a, b] with |a|, |b| <= {MAX_COORD:g}, got {raw!r}")
+    return float(raw[0]), float(raw[1])
+
+
+def _covers(vertices: np.ndarray, point: tuple[float, float]) -> bool:
+    from shapely.geometry import Point
+    from shapely.geometry import Polygon as Shape
+
+    return bool(Shape(vertices).buffer(1e-9).covers(Point(point)))
 
 
 def _check_no_overlap(polys: list[Polygon]) -> None:
@@ -177,9 +236,10 @@ def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, n
     return out
 
 
-def build_model(params: dict[str, float], polys: list[Polygon]) -> tuple[StabilityModel, list[int]]:
-    """A :class:`~sb3_span.envs.stability.StabilityModel` of the polygons with holds applied, and the model index of
-    each polygon.
+def build_model(params: dict[str, float], polys: list[Polygon],
+                loads: Sequence[PointLoad] = ()) -> tuple[StabilityModel, list[int]]:
+    """A :class:`~sb3_span.envs.stability.StabilityModel` of the polygons with holds and loads applied, and the model
+    index of each polygon.
 
     Grounds enter the model first, so every contact has a free block as its newer piece whatever the
     order of the JSON list.
@@ -203,18 +263,29 @@ def build_model(params: dict[str, float], polys: list[Polygon]) -> tuple[Stabili
             model.add_block(p.mass, p.centroid, by_newer.get(r, []))
             if p.support == "held":
                 model.hold(r)
+    for load in loads:
+        model.add_load(rank[load.block], load.point, load.force)
     return model, [rank[j] for j in range(len(polys))]
 
 
 def check_structure(data: Any, margin: bool = False) -> dict[str, Any]:
-    """Check one JSON-form structure. Returns ``{"stable": bool|None, "status": str}`` (+ "margin")."""
+    """Check one JSON-form structure (under its loads, if any). Returns ``{"stable": bool|None, "status": str}``;
+    with ``margin`` also ``"margin"`` (the horizontal body-load factor, loads applied) and, with loads,
+    ``"load_margin"``: the largest factor on the loads before collapse, None when no finite factor exists (the
+    loads cannot make it fall, or, with ``"stable_without_loads": false``, it falls under its self-weight alone)."""
     params, polys = parse_structure(data)
-    model, rank = build_model(params, polys)
+    loads = parse_loads(data, polys)
+    model, rank = build_model(params, polys, loads)
     verdict: Verdict = model.check()
     out: dict[str, Any] = {"stable": verdict.stable, "status": verdict.status}
     if margin and verdict.stable:
         m = model.margin()
         out["margin"] = None if m is None or math.isinf(m) else round(m, 6)
+    if margin and loads:
+        lam = model.load_margin()
+        out["load_margin"] = None if lam is None or math.isinf(lam) else round(lam, 6)
+        if lam is None:
+            out["stable_without_loads"] = False
     if verdict.stable is False:
         moving = model.mechanism()
         out["moving_blocks"] = [j for j in range(len(polys)) if rank[j] in moving]

@@ -9,6 +9,9 @@ Formulation (after Whiting et al. 2009 and Frick et al. 2015; see ``docs/concept
   ``a, b >= 0`` (generator form: compression only and Coulomb friction, exact in 2-D);
 * a robot hold adds bounded free columns ``F_x, F_y`` at the centroid (``|F| <= robot_force``) and a
   torque column (``|M| <= robot_torque``, 0 by default: robots apply no torque);
+* external point loads (:meth:`StabilityModel.add_load`, in units of one lattice triangle's weight, like the
+  block weights) move to the right-hand side: a block's rows carry its weight minus the loads' wrench about
+  its centroid; :meth:`StabilityModel.load_margin` is the largest factor on the loads before collapse;
 * stable <=> the LP is feasible. HiGHS statuses other than optimal / infeasible are reported, not
   guessed.
 
@@ -154,6 +157,7 @@ class StabilityModel:
         self._weight: list[float] = []
         self._group: list[_Group | None] = []
         self._held: set[int] = set()
+        self._load: list[np.ndarray] = []  # per piece: external wrench (F_x, F_y, M about the centroid)
         self._n_rows = 0
         self._n_cols = 0
         self.last_verdict: Verdict | None = None
@@ -170,6 +174,7 @@ class StabilityModel:
         self._centroid.append(None)
         self._weight.append(0.0)
         self._group.append(None)
+        self._load.append(np.zeros(3))
         return self.n_pieces - 1
 
     def add_block(self, weight: float, centroid, contacts) -> int:
@@ -190,6 +195,7 @@ class StabilityModel:
         self._row_of.append(row)
         self._centroid.append(c)
         self._weight.append(float(weight))
+        self._load.append(np.zeros(3))
         group = self._assemble(idx, c, list(contacts))
         self._group.append(group)
         return idx
@@ -251,6 +257,76 @@ class StabilityModel:
     def held(self) -> frozenset[int]:
         return frozenset(self._held)
 
+    # ------------------------------------------------------------------ external loads
+    def add_load(self, piece: int, point, force) -> None:
+        """Apply an external point force ``force = (f_x, f_y)`` at ``point = (x, y)`` of free block ``piece``,
+        in units of one lattice triangle's weight (a hexagon weighs 6; ``(0, -1)`` pushes down like a triangle's
+        weight). Loads on one block add up; they stay until :meth:`clear_loads` or the block is removed."""
+        index_ok = isinstance(piece, (int, np.integer)) and not isinstance(piece, bool) and 0 <= piece < self.n_pieces
+        g = self._group[piece] if index_ok else None
+        if g is None:
+            raise ValueError(f"a load on piece {piece!r}: loads go on free blocks of this model (0..{self.n_pieces - 1}, "
+                             f"grounds excluded)")
+        (px, py), (fx, fy) = (float(v) for v in point), (float(v) for v in force)
+        if not all(math.isfinite(v) for v in (px, py, fx, fy)):
+            raise ValueError(f"a load on piece {piece}: point {point!r} and force {force!r} must be finite numbers")
+        c = self._centroid[piece]
+        assert c is not None  # free blocks have a centroid
+        self._load[piece] = self._load[piece] + (fx, fy, (px - c[0]) * fy - (py - c[1]) * fx)
+        self._set_rhs(piece, 1.0)
+
+    def clear_loads(self) -> None:
+        """Remove every external load."""
+        for piece, load in enumerate(self._load):
+            if load.any():
+                self._load[piece] = np.zeros(3)
+                self._set_rhs(piece, 1.0)
+
+    @property
+    def loaded(self) -> bool:
+        """Whether any external load is applied."""
+        return any(load.any() for load in self._load)
+
+    def _set_rhs(self, piece: int, factor: float) -> None:
+        """Right-hand side of ``piece``'s rows: its weight minus ``factor`` times its loads' wrench."""
+        row = self._row_of[piece]
+        rhs = np.array([0.0, self._weight[piece], 0.0]) - factor * self._load[piece]
+        self._h.changeRowsBounds(3, np.arange(row, row + 3, dtype=np.int32), rhs, rhs)  # type: ignore[attr-defined]  # missing from highspy's stubs
+
+    def load_margin(self) -> float | None:
+        """Largest factor lambda* on the external loads (self-weight unchanged) for which the structure stands.
+
+        ``None`` if it does not stand under its self-weight alone (lambda = 0); ``inf`` if lambda* exceeds 1000
+        (the loads cannot make it fall, or a hold carries them); below 1 the structure falls under the loads.
+        :raises ValueError: without loads
+        """
+        loaded = [i for i, load in enumerate(self._load) if load.any()]
+        if not loaded:
+            raise ValueError("load_margin() needs external loads (add_load)")
+        for i in loaded:
+            self._set_rhs(i, 0.0)
+        col = self._n_cols
+        try:
+            if self.check().stable is not True:
+                return None
+            rows = [self._row_of[i] + k for i in loaded for k in range(3)]
+            values = [self._load[i][k] for i in loaded for k in range(3)]
+            # A x + lambda L = weights: lambda times the loads moved to the left; maximise lambda
+            self._h.addCol(-1.0, 0.0, _MARGIN_CAP, len(rows), np.array(rows, np.int32), np.array(values))
+            self._h.run()
+            self.n_solves += 1
+            status = _status_name(self._h)
+            if status != "stable":
+                raise RuntimeError(f"the load-margin LP ended with HiGHS status {status!r}")
+            lam = float(self._h.getSolution().col_value[col])
+        finally:
+            if self._h.getNumCol() > col:
+                self._h.deleteCols(1, np.array([col], np.int32))
+            for i in loaded:
+                self._set_rhs(i, 1.0)
+        self.check()  # restore the verdict, basis and solution under the loads
+        return math.inf if lam >= _MARGIN_CAP * (1 - 1e-9) else lam
+
     def remove_last(self) -> None:
         """Delete the last added piece, its rows and its columns."""
         if not self.n_pieces:
@@ -260,6 +336,7 @@ class StabilityModel:
         row = self._row_of.pop()
         self._centroid.pop()
         self._weight.pop()
+        self._load.pop()
         self._held.discard(idx)
         if g is not None:
             n = self._n_cols - g.start
