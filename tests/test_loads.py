@@ -80,6 +80,29 @@ def test_a_two_block_tower_fails_by_its_weakest_joint():
     assert check_structure(tower(1.01 * collapse))["moving_blocks"] == [1, 2]  # both blocks tip together
 
 
+def two_block_arch(mu: float, scale: float = 1.0) -> dict:
+    """Two 2 x 1 blocks of weight 6 on piers x = -3..-1 and 1..3, leaning on each other at x = 0; a downward
+    load on each at the crown (0, 1)."""
+    return {"mu": mu, "kernel": KERNEL,
+            "blocks": [{"vertices": box(-3, -1, -1, 0), "support": "ground"},
+                       {"vertices": box(1, -1, 3, 0), "support": "ground"},
+                       {"vertices": box(-2, 0, 0, 1), "support": "free", "mass": 6},
+                       {"vertices": box(0, 0, 2, 1), "support": "free", "mass": 6}],
+            "loads": [{"block": b, "point": [0, 1], "force": [0, -scale]} for b in (2, 3)]}
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.7, 1.0])
+def test_a_two_block_arch_spreads_at_the_hand_computed_crown_load(mu):
+    # By symmetry the joint carries a thrust H only. Each block about its pier's inner contact point (x = -1.1)
+    # needs the thrust moment y H = 1.1 P + 0.1 W, and can get at most 0.9 mu (W + P) (the thrust at the joint's
+    # top point y = 0.9, limited by the pier's friction): the piers slide apart at
+    # P = W (0.9 mu - 0.1) / (1.1 - 0.9 mu) on each block.
+    collapse = 6 * (0.9 * mu - 0.1) / (1.1 - 0.9 * mu)
+    assert check_structure(two_block_arch(mu), margin=True)["load_margin"] == pytest.approx(collapse, rel=1e-6)
+    assert verdicts(two_block_arch(mu, 0.99 * collapse)) == (True, True)
+    assert verdicts(two_block_arch(mu, 1.01 * collapse)) == (False, False)
+
+
 def test_loads_on_the_incremental_model_add_up_clear_and_leave_with_their_block():
     model = StabilityModel(mu=1.0, kernel=KERNEL)
     model.add_support()
