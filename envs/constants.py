@@ -18,3 +18,5 @@ TERMINATIONS = (SUCCESS, COLLAPSE, TRUNCATED, INVALID, DEAD_END, COLLISION)
 CATEGORIES_EXP1 = {"easy": (1, 2), "hard": (3, 5), "wide": (6, 7)}
 #: Experiment 2 categories (the paper's section 4.2.1).
 CATEGORIES_EXP2 = {"easy": (1, 4), "intermediate": (5, 7), "hard": (8, 10), "extreme": (11, 19)}
+#: The wide task (``SpanHourglass-Wide-v0``): experiment 2's categories, and the gaps beyond its grid.
+CATEGORIES_WIDE = {**CATEGORIES_EXP2, "beyond": (20, 30)}

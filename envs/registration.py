@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from sb3_span.envs.blocks import BLOCK_TYPES
-from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
+from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2, CATEGORIES_WIDE
 from sb3_span.envs.task_args import task_defaults
 
 #: Gymnasium entry point of every id.
@@ -21,6 +21,10 @@ EXPERIMENT_1: dict[str, Any] = {
 #: base and a single right triangle where building starts (section 4.2).
 EXPERIMENT_2: dict[str, Any] = dict(n_cols=30, n_rows=20, block_types=BLOCK_TYPES, support="last", layout="long_left",
                                     start="right", gap_range=(1, 19), max_steps=40, categories=CATEGORIES_EXP2)
+#: Experiment 2's rules on a grid that holds every gap 1-30 (issue #27): 40 x 32 lattice, 60 steps; the gaps
+#: 20-30 lie beyond experiment 2's grid and form the category "beyond". Same action space as SpanHourglass-v0.
+WIDE: dict[str, Any] = {**EXPERIMENT_2, "n_cols": 40, "n_rows": 32, "gap_range": (1, 30), "max_steps": 60,
+                        "categories": CATEGORIES_WIDE}
 
 #: Registered Gymnasium ids and their default keyword arguments.
 ENV_IDS: dict[str, dict[str, Any]] = {
@@ -32,6 +36,7 @@ ENV_IDS: dict[str, dict[str, Any]] = {
     "SpanHourglass-Intermediate-v0": {**EXPERIMENT_2, "gap_range": (5, 7)},
     "SpanHourglass-Hard-v0": {**EXPERIMENT_2, "gap_range": (8, 10)},
     "SpanHourglass-Extreme-v0": {**EXPERIMENT_2, "gap_range": (11, 19)},
+    "SpanHourglass-Wide-v0": WIDE,
 }
 
 

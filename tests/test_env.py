@@ -1,6 +1,7 @@
 """The centralised Gymnasium environment."""
 
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -315,3 +316,21 @@ def test_truncated_step_keeps_the_real_mask():
     np.testing.assert_array_equal(obs["action_mask"][arm * n_sub:(arm + 1) * n_sub], expected.astype(np.int8))
     assert not obs["action_mask"][(1 - arm) * n_sub:(2 - arm) * n_sub].any()
     np.testing.assert_array_equal(env.unwrapped.action_masks(), obs["action_mask"].astype(bool))
+
+
+def test_the_wide_task_holds_gaps_1_to_30_and_the_planners_designs_of_1_to_19_succeed_there():
+    from sb3_span.common.demonstrations import demonstration_transitions, plan_actions
+
+    wide, exp2 = gym.make("SpanHourglass-Wide-v0"), gym.make("SpanHourglass-v0")
+    task = wide.unwrapped.task
+    assert task.gap_range == (1, 30) and task.category(25) == "beyond" and task.category(12) == "extreme"
+    assert wide.action_space == exp2.action_space  # actions are relative to a support: the grid size does not matter
+    for gap in (1, 30):
+        _, info = wide.reset(options={"gap": gap})
+        assert info["gap"] == gap
+    plans = Path(__file__).resolve().parents[1] / "docs" / "planner_results" / "SpanHourglass-v0" / "plans.json"
+    actions = plan_actions("SpanHourglass-v0", list(range(1, 20)), plans=plans)
+    assert sorted(actions) == list(range(1, 20))
+    # replayed in the wide env they are legal and each ends in success there (demonstration_transitions checks)
+    steps = demonstration_transitions("SpanHourglass-Wide-v0", actions)
+    assert sum(t["info"].get("termination") == "success" for t in steps) == 19

@@ -81,13 +81,21 @@ def test_train_enjoy_plot_ppo_mask(tmp_path):
     out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-f", "logs", "--load-best",
               "--first-action", first_legal_action(), cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert "success per gap: 1:" in out.stdout
+    assert "success per gap: 1:" in out.stdout and "warning" not in out.stderr
     enjoy_dir = run_dir / "enjoy"
     results = json.loads((enjoy_dir / "results.json").read_text())
     assert [r["gap"] for r in results] == [1, 2]
     assert (enjoy_dir / "gap01_ep0.png").exists() and (enjoy_dir / "gap01_ep0.gif").exists()
     structure = json.loads((enjoy_dir / "gap01_ep0.json").read_text())
     assert structure["blocks"] and structure["gap"] == 1
+
+    # a question outside training is answered, with one warning line that names it
+    out = run("sb3_span.zoo.enjoy", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-f", "logs", "--gaps", 3,
+              "--env-kwargs", "gap_range:(1,5)", "--no-render", "--out", "asked", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stderr.strip().splitlines() == [
+        "sb3-span-enjoy: warning: outside the agent's training: gaps [3] (trained on gaps 1-2); "
+        "gap_range=(1, 5) (trained with (1, 2))"]
 
     out = run("sb3_span.zoo.plot", "--algo", "ppo_mask", "--env", "Span-Easy-v0", "-f", "logs", "-o", "sr.png", cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
@@ -319,3 +327,14 @@ def test_the_decentralised_manifest_has_one_name_in_both_layers():
     from sb3_span.zoo.run_folders import MARL_MANIFEST
 
     assert MARL_MANIFEST == MANIFEST
+
+
+def test_outside_training_names_gaps_and_kwargs_the_agent_never_saw():
+    from sb3_span.zoo.enjoy import outside_training
+
+    assert outside_training("SpanHourglass-v0", {}, {}, list(range(1, 20))) is None
+    assert outside_training("SpanHourglass-v0", {"gap_range": [1, 12]}, {"gap_range": (1, 12)}, [12]) is None
+    assert outside_training("SpanHourglass-v0", {}, {"n_cols": 40, "mu": 0.7}, [20, 25]) == (
+        "outside the agent's training: gaps [20, 25] (trained on gaps 1-19); n_cols=40 (trained with 30)")
+    assert outside_training("SpanHourglass-v0", {"mu": 0.5}, {"mu": 0.7}, [3]) == (
+        "outside the agent's training: mu=0.7 (trained with 0.5)")

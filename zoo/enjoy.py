@@ -69,6 +69,33 @@ def saved_env_kwargs(log_path: Path, env_id: str) -> dict[str, Any]:
     return kwargs
 
 
+def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any], gaps: list[int]) -> str | None:
+    """One line naming what an evaluation asks that the agent was not trained on, or None.
+
+    :param trained: the env kwargs the run was trained with (:func:`saved_env_kwargs`); a key it lacks had the
+        env id's registered default, else :class:`~sb3_span.envs.task.SpanTask`'s
+    :param asked: the env kwargs of the evaluation (``--env-kwargs``)
+    :param gaps: the gaps the evaluation plays
+    """
+    from sb3_span.envs.registration import ENV_IDS
+    from sb3_span.envs.task_args import task_defaults
+
+    def trained_value(key: str) -> Any:
+        return trained.get(key, ENV_IDS.get(env_id, {}).get(key, task_defaults().get(key)))
+
+    def same(a: Any, b: Any) -> bool:  # YAML gives lists where the command line gives tuples
+        plain = lambda v: json.dumps(v, sort_keys=True, default=repr)  # noqa: E731
+        return plain(a) == plain(b)
+
+    parts = [f"{k}={v!r} (trained with {trained_value(k)!r})" for k, v in sorted(asked.items())
+             if not same(v, trained_value(k))]
+    lo, hi = trained_value("gap_range")
+    outside = [g for g in gaps if not lo <= g <= hi]
+    if outside:
+        parts.insert(0, f"gaps {outside} (trained on gaps {lo}-{hi})")
+    return "outside the agent's training: " + "; ".join(parts) if parts else None
+
+
 def run(args: argparse.Namespace) -> int:
     from rl_zoo3.utils import get_model_path
 
@@ -90,13 +117,17 @@ def run(args: argparse.Namespace) -> int:
     except (AssertionError, ValueError) as exc:
         print(f"sb3-span-enjoy: error: no trained {args.algo} agent for {args.env} in {args.folder!r}: {exc}", file=sys.stderr)
         return 2
-    env_kwargs = {**saved_env_kwargs(Path(log_path), args.env), **args.env_kwargs}
+    trained = saved_env_kwargs(Path(log_path), args.env)
+    env_kwargs = {**trained, **args.env_kwargs}
     out = args.out or Path(log_path) / "enjoy"
     try:
         check_model_file(model_path, "model")
         env = make_env(args.env, env_kwargs, "--env-kwargs", render_mode=None if args.no_render else "rgb_array")
         model = _load_model(algorithm_classes()[args.algo], model_path, args.device, env)
         gaps = _check_enjoy_args(args, env)
+        warning = outside_training(args.env, trained, args.env_kwargs, gaps)
+        if warning:
+            print(f"sb3-span-enjoy: warning: {warning}", file=sys.stderr)
         optimum = _optimal_designs(args.env, gaps, env_kwargs) if args.compare_optimal else {}
         print(f"loaded {model_path}")
         results = _play(args, model, env, gaps, optimum, out)
