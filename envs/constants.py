@@ -9,9 +9,10 @@ TRUNCATED = "truncated"  #: max_steps placements without success (truncated, not
 INVALID = "invalid"  #: a masked (illegal) action under invalid_action="penalize"
 DEAD_END = "dead_end"  #: no arm may place anything next (when arms alternate: the acting arm)
 COLLISION = "collision"  #: two arms placed overlapping blocks in the same step (decentralised env)
+OVERLOADED = "overloaded"  #: a span that stands empty but falls under a case of the ``live_load`` requirement
 
 #: Every value ``info["termination"]`` takes at an episode's end.
-TERMINATIONS = (SUCCESS, COLLAPSE, TRUNCATED, INVALID, DEAD_END, COLLISION)
+TERMINATIONS = (SUCCESS, COLLAPSE, TRUNCATED, INVALID, DEAD_END, COLLISION, OVERLOADED)
 
 #: Difficulty categories of the paper: experiment 1 (any support, hexagons) and experiment 2 (hourglasses).
 #: Gaps 6-7 of experiment 1 are outside the paper's two categories and are reported as "wide".

@@ -46,6 +46,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--max-solutions", type=int, default=20, help="minimum-block designs compared for the margin (default 20)")
     p.add_argument("--out", type=Path, help="folder for table.md, plans.json, gapNN.json and gapNN.png")
     p.add_argument("--dpi", type=int, default=60, help="resolution of the pictures (default 60)")
+    p.add_argument("--live-load", type=float, metavar="F",
+                   help="designs must also carry a vertical point load F (triangle weights) at every top point between "
+                        "the bases, one at a time (the env kwarg live_load=dict(force=F))")
     return p
 
 
@@ -57,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     from sb3_span.envs.planner import Planner, make_task
 
     try:
-        task = make_task(args.env)
+        task = make_task(args.env, **({} if args.live_load is None else {"live_load": {"force": args.live_load}}))
         bad = [g for g in gaps if not 1 <= g <= max_gap(task.n_cols)]
         if bad:
             raise ValueError(f"gap {bad[0]} does not fit {args.env}'s grid of {task.n_cols} columns; "

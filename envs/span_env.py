@@ -12,6 +12,7 @@ from gymnasium.error import InvalidAction, ResetNeeded
 
 from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import COLLAPSE, INVALID, MASK_KEY, OBS_KEY, SUCCESS
+from sb3_span.envs.live_load import overloaded_load_case
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.task import CHANNELS, SpanTask
 from sb3_span.envs.task_args import check_kwarg_names
@@ -147,7 +148,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         out = self.task.step({arm: sub})  # the game decides how the step ends; this face translates
         if self.render_mode == "human":
             self.render()
-        return self._obs(), float(out.reward), out.terminated, out.truncated, self._info(out.termination)
+        return self._obs(), float(out.reward), out.terminated, out.truncated, self._info(out.termination, out.overloaded_at)
 
     def action_masks(self) -> np.ndarray:
         """Legal actions now (bool, shape (N,)): the acting arm's legal placements."""
@@ -203,13 +204,15 @@ class SpanningEnv(ReplayPickle, gym.Env):
     def _obs(self) -> dict[str, np.ndarray]:
         return {OBS_KEY: self.task.observation(self.task.acting_arm), MASK_KEY: self.task.masks.reshape(-1).astype(np.int8)}
 
-    def _info(self, termination: str | None) -> dict[str, Any]:
+    def _info(self, termination: str | None, overloaded_at: tuple | None = None) -> dict[str, Any]:
         task = self.task
         info: dict[str, Any] = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
                                 "n_blocks": task.assembly.structure.n_blocks, "termination": termination,
                                 "acting_arm": task.acting_arm, "start_steps": self._start_steps}
         if termination is not None:  # the finished structure, for loggers: vector envs reset before callbacks see it
             info["final_structure"] = task.assembly.export()
+        if overloaded_at is not None:  # the live-load case it fell under: block (index in final_structure) and point
+            info["overloaded_at"] = overloaded_load_case(overloaded_at)
         wanted = termination == SUCCESS if self.compute_margin == "final" else self.compute_margin == "always"
         if wanted and termination not in (COLLAPSE, INVALID):
             m = task.margin()

@@ -21,6 +21,7 @@ from pettingzoo.utils import parallel_to_aec
 
 from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import MASK_KEY, OBS_KEY, SUCCESS
+from sb3_span.envs.live_load import overloaded_load_case
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1
 from sb3_span.envs.task import CHANNELS, SpanTask, StepOutcome
@@ -146,15 +147,18 @@ class raw_env(ReplayPickle, ParallelEnv):
         return {a: {OBS_KEY: self.task.observation(i), MASK_KEY: self.action_mask(a)}
                 for i, a in enumerate(AGENTS) if a in self.agents}
 
-    def _info(self, termination: str | None) -> dict[str, Any]:
+    def _info(self, termination: str | None, overloaded_at: tuple | None = None) -> dict[str, Any]:
         task = self.task
-        return {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
+        info = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
                 "n_blocks": task.assembly.structure.n_blocks, "termination": termination}
+        if overloaded_at is not None:
+            info["overloaded_at"] = overloaded_load_case(overloaded_at)
+        return info
 
     def _finish(self, out: StepOutcome):
         obs = self._observations()  # the task cleared the masks of a terminal state, kept a truncated one's
         agents = list(self.agents)
-        infos = {a: self._info(out.termination) for a in agents}
+        infos = {a: self._info(out.termination, out.overloaded_at) for a in agents}
         if out.terminated or out.truncated:
             self.agents = []
         return (obs, {a: float(out.reward) for a in agents}, {a: out.terminated for a in agents},

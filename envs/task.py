@@ -30,7 +30,8 @@ from sb3_span.envs import lattice as lt
 from sb3_span.envs import task_args as ta
 from sb3_span.envs.assembly import LAYOUTS, N_ARMS, Assembly, base_widths, max_gap
 from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
-from sb3_span.envs.constants import COLLAPSE, COLLISION, DEAD_END, INVALID, SUCCESS, TRUNCATED
+from sb3_span.envs.constants import COLLAPSE, COLLISION, DEAD_END, INVALID, OVERLOADED, SUCCESS, TRUNCATED
+from sb3_span.envs.live_load import LiveLoad, first_failure
 from sb3_span.envs.structure import PAD, blocked_at
 
 #: Observation features; each is two channels (up triangles, down triangles): channel 2f / 2f + 1.
@@ -64,6 +65,7 @@ class Rewards:
     dead_end: float = -2.0
     collision: float = -2.0  # decentralised env: both arms place overlapping blocks
     keep_holding: float = -0.1  # decentralised env: per arm that keeps holding instead of placing
+    overloaded: float = -2.0  # live_load: a finished span that falls under a load case (instead of success)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -98,6 +100,7 @@ class StepOutcome:
     released_at_success: dict[int, int] = field(default_factory=dict)
     last_piece: int = 0  # before the step
     distance: float = 0.0  # before the step
+    overloaded_at: tuple[int, tuple[float, float]] | None = None  # the failing load case (piece, point)
 
 
 class SpanTask:
@@ -108,7 +111,7 @@ class SpanTask:
                  max_steps: int = 20, mu: float = 0.7, kernel: float = 0.2, robot_force: float = 1000.0,
                  robot_torque: float = 0.0, rewards: Rewards | dict | None = None,
                  categories: dict[str, tuple[int, int]] | None = None, mask_unstable: bool = False,
-                 arms: str = "alternate") -> None:
+                 live_load: dict[str, Any] | None = None, arms: str = "alternate") -> None:
         self.n_cols, self.n_rows = ta.check_int("n_cols", n_cols), ta.check_int("n_rows", n_rows)
         self.max_steps = ta.check_int("max_steps", max_steps)
         self.support = ta.check_choice("support", support, ("any", "last"))
@@ -123,6 +126,7 @@ class SpanTask:
         self.categories = ta.check_categories(categories, self.gap_range, self.n_cols)
         self.training_gaps: tuple[int, ...] | None = None
         self.mask_unstable = ta.check_flag("mask_unstable", mask_unstable)
+        self.live_load = LiveLoad.from_kwarg(live_load)
         self.arms = ta.check_choice("arms", arms, ARM_MODES)
         self._build_action_table()
         #: legal placements per arm now, (N_ARMS, n_sub) bool; kept by :meth:`reset` and :meth:`step`
@@ -487,8 +491,14 @@ class SpanTask:
             out.released_at_success = dict(asm.held)
             for arm in list(asm.held):
                 asm.release(arm)
-            out.reward += rw.success + rw.success_per_block * asm.structure.n_blocks
-            out.terminated, out.termination = True, SUCCESS
+            out.terminated = True
+            out.overloaded_at = None if self.live_load is None else first_failure(asm, self.live_load)
+            if out.overloaded_at is None:
+                out.reward += rw.success + rw.success_per_block * asm.structure.n_blocks
+                out.termination = SUCCESS
+            else:
+                out.reward += rw.overloaded
+                out.termination = OVERLOADED
         return out
 
     def undo(self, out: StepOutcome) -> None:
@@ -548,4 +558,5 @@ class SpanTask:
                 "support": self.support, "layout": self.layout, "start": self.start,
                 "gap_range": list(self.gap_range), "max_steps": self.max_steps, **self.lp_params,
                 "rewards": asdict(self.rewards), "categories": {k: list(v) for k, v in self.categories.items()},
-                "mask_unstable": self.mask_unstable, "arms": self.arms}
+                "mask_unstable": self.mask_unstable, "arms": self.arms,
+                "live_load": None if self.live_load is None else asdict(self.live_load)}

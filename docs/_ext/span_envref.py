@@ -43,6 +43,9 @@ TASK_KWARGS = {
     "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate), and "
                      "every placement of an arm whose own release would collapse the structure now (with simultaneous "
                      "arms, where an arm may place twice in a row)",
+    "live_load": "None (default) or `dict(force=F, positions='top')`: a finished span must also carry a vertical "
+                 "point load F (triangle weights) at each top-surface point between the bases, one load case at a "
+                 "time, else the episode ends `overloaded` ({mod}`sb3_span.envs.live_load`); masks are unchanged",
 }
 
 #: Meaning of every Rewards field (checked against the dataclass).
@@ -59,6 +62,7 @@ REWARDS = {
     "dead_end": "added when no arm may place anything next (the acting arm, when arms alternate)",
     "collision": "decentralised env: the step's whole reward when both arms place overlapping blocks",
     "keep_holding": "decentralised env: per arm that keeps holding a block instead of placing",
+    "overloaded": "with `live_load`: added instead of `success` when the finished span falls under a load case",
 }
 
 #: Meaning of every observation feature (checked against FEATURES); each is an (up, down) channel pair.
@@ -84,6 +88,7 @@ TERMINATION_REWARD = {
     "invalid": "`collapse`",
     "dead_end": "step terms + `dead_end`",
     "collision": "`collision` (replaces the step terms)",
+    "overloaded": "step terms + `overloaded` (with `live_load`; `info['overloaded_at']` names the failing load case)",
 }
 
 #: Meaning of every info key of the Gymnasium env (checked against a real episode).
