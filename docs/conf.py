@@ -32,6 +32,7 @@ extensions = [
     "matplotlib.sphinxext.plot_directive",
     "sphinx_gallery.gen_gallery",
     "span_envref",
+    "span_live_load",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}

@@ -15,7 +15,8 @@ ORDER = {
     "plot_compare_algorithms.py": 3,
     "plot_two_decentralised_arms.py": 4,
     "plot_fabrication.py": 5,
-    "plot_exact_planner.py": 6,
+    "plot_live_load.py": 6,
+    "plot_exact_planner.py": 7,
 }
 
 
