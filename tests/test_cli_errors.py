@@ -7,6 +7,7 @@ console scripts themselves, Ctrl-C and ``-optimize`` are run as subprocesses bel
 from __future__ import annotations
 
 import json
+import re
 import os
 import signal
 import subprocess
@@ -42,6 +43,7 @@ def _files(tmp: Path) -> dict[str, str]:
         (run / "Span-v0.zip").write_bytes((tmp / folder).read_bytes())
     (tmp / "noentry.yml").write_text("CartPole-v1:\n  policy: MlpPolicy\n  n_timesteps: 100\n")
     (tmp / "misspelt.yml").write_text("Span-v0:\n  policy: MultiInputPolicy\n  n_timesteps: 100\n  bach_size: 32\n")
+    (tmp / "badvalue.yml").write_text("Span-v0:\n  policy: MultiInputPolicy\n  n_timesteps: 100\n  gamma: 2\n")
     (tmp / "broken.yml").write_text("Span-v0: [unclosed\n")
     (tmp / "badjson.json").write_text('{"blocks": [')
     overlap = {"blocks": [GROUND, {"vertices": [[1, 0.5], [2, 0.5], [2, 2], [1, 2]], "support": "free"}]}
@@ -75,6 +77,8 @@ CASES = [
     ("train", ["--env", "Span-v0", "-conf", "{noentry_yml}"], "has no entry for 'Span-v0'"),
     ("train", ["--env", "Span-v0", "-conf", "{misspelt_yml}"], "unknown hyperparameter(s) ['bach_size'] for SACD"),
     ("train", ["--env", "Span-v0", "-conf", "{broken_yml}"], "is not valid YAML"),
+    ("train", ["--env", "Span-v0", "-conf", "{badvalue_yml}"],
+     "(Span-v0): gamma=2 is not allowed; allowed: a number in (0, 1]"),
     ("train", ["--marl", "independent", "--env-kwargs", "n_cols:("], "is not a Python expression"),
     ("train", ["--marl", "independent", "-n", "-5"], "-n -5 must be an integer >= 1"),
     ("train", ["--marl", "independent", "--num-threads", "two"], "argument --num-threads: invalid int value: 'two'"),
@@ -208,3 +212,62 @@ def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
 
     data, _, _ = load_from_zip_file(tmp_path / "logs" / "sacd" / "Span-Easy-v0_2" / "Span-Easy-v0.zip")
     assert data["num_timesteps"] == steps + 100  # -i kept the checkpoint's step count
+
+
+#: one bad value per value-checked hyperparameter, with the allowed domain the message must name
+BAD_VALUES = [
+    ("n_timesteps", "0", "a number >= 1"), ("n_envs", "0", "an integer >= 1"),
+    ("buffer_size", "-5", "an integer >= 1"), ("batch_size", "0", "an integer >= 1"),
+    ("n_steps", "2.5", "an integer >= 1"), ("n_epochs", "0", "an integer >= 1"),
+    ("learning_starts", "-1", "an integer >= 0"), ("gradient_steps", "0", "an integer >= 1, or -1"),
+    ("target_update_interval", "0", "an integer >= 1"), ("learning_rate", "-1", "a number > 0 or 'lin_<x>'"),
+    ("learning_rate", "'lin_-0.1'", "a number > 0 or 'lin_<x>'"), ("clip_range", "0", "a number > 0"),
+    ("gamma", "2", "a number in (0, 1]"), ("gamma", "0", "a number in (0, 1]"), ("gae_lambda", "1.5", "a number in (0, 1]"),
+    ("tau", "0", "a number in (0, 1]"), ("max_grad_norm", "0", "a number > 0"), ("vf_coef", "-1", "a number >= 0"),
+    ("ent_coef", "'auto_-1'", "a number >= 0, 'auto' or 'auto_<x>'"), ("ent_coef", "1j", "a number >= 0"),
+    ("target_entropy", "'auto_x'", "a number, 'auto' or 'auto_<x>'"), ("train_freq", "0", "an integer >= 1 or [n,"),
+    ("train_freq", "(4,'minute')", "an integer >= 1 or [n, 'step' | 'episode']"),
+    ("batch_size", "True", "an integer >= 1"), ("gamma", "float('nan')", "a number in (0, 1]"),
+]
+
+
+@pytest.mark.parametrize("key,value,allowed", BAD_VALUES, ids=[f"{k}:{v}" for k, v, _ in BAD_VALUES])
+def test_hyperparameter_values_are_checked_before_a_run_starts(key, value, allowed):
+    import rl_zoo3
+
+    from sb3_span.zoo.algos import register
+    from sb3_span.zoo.cli_checks import UsageError, VALUE_RULES, check_hyperparam_values, parse_store_dict
+
+    register()
+    assert key in VALUE_RULES
+    algo = rl_zoo3.ALGOS["ppo_mask" if key in ("n_steps", "n_epochs", "clip_range", "gae_lambda", "vf_coef") else "sacd"]
+    with pytest.raises(UsageError, match="is not allowed; allowed: " + re.escape(allowed)):
+        check_hyperparam_values(algo, parse_store_dict("-params", [f"{key}:{value}"]), "-params")
+
+
+def test_every_shipped_hyperparameter_file_passes_the_value_checks():
+    import rl_zoo3
+    import yaml
+
+    from sb3_span.zoo.algos import HYPERPARAMS_DIR, register
+    from sb3_span.zoo.cli_checks import check_hyperparam_values
+
+    register()
+    for path in sorted(p for p in HYPERPARAMS_DIR.glob("*.yml") if p.stem != "distil"):  # distil: --marl's file
+        algo = {"a2c_mask": "a2c_mask", "ppo_mask": "ppo_mask"}.get(path.stem, "sacd")
+        for env_id, entry in yaml.safe_load(path.read_text()).items():
+            check_hyperparam_values(rl_zoo3.ALGOS[algo], entry, f"{path.name} ({env_id})")
+
+
+@pytest.mark.parametrize("params,message", [
+    (["buffer_size:-5"], "-params: buffer_size=-5 is not allowed; allowed: an integer >= 1"),
+    (["policy:'NopePolicy'"], "-params: policy='NopePolicy' is not a policy of SACD; allowed: CnnPolicy, MlpPolicy"),
+])
+def test_train_refuses_bad_hyperparameter_values_in_one_line(params, message, capsys, tmp_path, monkeypatch):
+    from sb3_span.zoo.train import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["--algo", "sacd", "--env", "Span-Easy-v0", "-n", "100", "-params", *params]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == f"sb3-span-train: error: {message}" or message in err.strip().splitlines()[-1], err
+    assert not (tmp_path / "logs").exists()

@@ -110,6 +110,77 @@ def check_hyperparam_keys(algo_class: type[BaseAlgorithm], keys, where: str) -> 
                          f"{sorted(allowed | ZOO_KEYS)}")
 
 
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_real(v: Any) -> bool:
+    import math
+
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _prefixed(v: Any, prefix: str) -> Any:
+    """The number in rl-zoo's / SB3's ``<prefix><x>`` strings (``lin_<x>``: a linear schedule from x to 0;
+    ``auto_<x>``: learned from x, or our per-state target-entropy scale x); other values as they are."""
+    if isinstance(v, str) and v.startswith(prefix):
+        try:
+            return float(v[len(prefix):])
+        except ValueError:
+            return v
+    return v
+
+
+def _schedule_value(v: Any) -> Any:
+    return _prefixed(v, "lin_")
+
+
+def _auto_value(v: Any) -> Any:
+    return 1.0 if v == "auto" else _prefixed(v, "auto_")
+
+
+#: value rules of the hyperparameters (key -> (test, what is allowed)), checked before a run folder exists
+VALUE_RULES: dict[str, tuple[Any, str]] = {
+    "n_timesteps": (lambda v: _is_real(v) and v >= 1, "a number >= 1"),
+    "n_envs": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "buffer_size": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "batch_size": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "n_steps": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "n_epochs": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "learning_starts": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
+    "gradient_steps": (lambda v: _is_int(v) and (v >= 1 or v == -1), "an integer >= 1, or -1 (as many as env steps)"),
+    "target_update_interval": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "learning_rate": (lambda v: _is_real(_schedule_value(v)) and _schedule_value(v) > 0,
+                      "a number > 0 or 'lin_<x>' with x > 0"),
+    "clip_range": (lambda v: _is_real(_schedule_value(v)) and _schedule_value(v) > 0, "a number > 0 or 'lin_<x>' with x > 0"),
+    "gamma": (lambda v: _is_real(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "gae_lambda": (lambda v: _is_real(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "tau": (lambda v: _is_real(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "max_grad_norm": (lambda v: _is_real(v) and v > 0, "a number > 0"),
+    "vf_coef": (lambda v: _is_real(v) and v >= 0, "a number >= 0"),
+    "ent_coef": (lambda v: _is_real(_auto_value(v)) and _auto_value(v) >= 0, "a number >= 0, 'auto' or 'auto_<x>' with x > 0"),
+    "target_entropy": (lambda v: v == "auto" or (_is_real(_auto_value(v)) and (not isinstance(v, str) or _auto_value(v) > 0)),
+                       "a number, 'auto' or 'auto_<x>' with x > 0"),
+    "train_freq": (lambda v: (_is_int(v) and v >= 1) or (isinstance(v, (list, tuple)) and len(v) == 2 and _is_int(v[0])
+                                                        and v[0] >= 1 and v[1] in ("step", "episode")),
+                   "an integer >= 1 or [n, 'step' | 'episode'] with n >= 1"),
+}
+
+
+def check_hyperparam_values(algo_class: type[BaseAlgorithm], hyperparams: dict[str, Any], where: str) -> None:
+    """Every value-checked hyperparameter (:data:`VALUE_RULES`) in its domain, and the policy a name the algorithm
+    knows (or a policy class)."""
+    for key, value in hyperparams.items():
+        rule = VALUE_RULES.get(key)
+        if rule is not None and not rule[0](value):
+            raise UsageError(f"{where}: {key}={value!r} is not allowed; allowed: {rule[1]}")
+    policy = hyperparams.get("policy")
+    aliases = sorted(getattr(algo_class, "policy_aliases", {}))
+    if policy is not None and not (isinstance(policy, type) or policy in aliases):
+        raise UsageError(f"{where}: policy={policy!r} is not a policy of {algo_class.__name__}; allowed: "
+                         f"{', '.join(aliases)} (or a policy class)")
+
+
 def check_model_file(path: str | Path, what: str = "-i") -> None:
     """A readable SB3 model zip (``what`` names the flag or role in the message)."""
     p = Path(path)
@@ -163,6 +234,10 @@ def check_train_argv(argv: list[str]) -> None:
         check_hyperparam_keys(algo_class, entry, f"-conf {args.conf_file} ({args.env})")
     params = parse_store_dict("-params", args.hyperparams)
     check_hyperparam_keys(algo_class, params, "-params")
+    # the values as the run will use them: -params replace the file's
+    check_hyperparam_values(algo_class, {k: v for k, v in entry.items() if k not in params},
+                            f"-conf {args.conf_file} ({args.env})")
+    check_hyperparam_values(algo_class, params, "-params")
     cli_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
     file_kwargs = params.get("env_kwargs", entry.get("env_kwargs")) or {}
     if not isinstance(file_kwargs, dict):

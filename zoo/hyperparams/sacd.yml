@@ -42,6 +42,10 @@ SpanHourglass-Hard-v0:
 SpanHourglass-Extreme-v0:
   <<: *hourglass
   n_timesteps: !!float 3e6
+# the wide grid (40 x 32, gaps 1-30): the flattening policies of these defaults are tied to its size
+SpanHourglass-Wide-v0:
+  <<: *hourglass
+  n_timesteps: !!float 3e6
 # Decentralised arms (sb3-span-train --marl independent|shared): the PettingZoo env, experiment-1 rules.
 span_parallel_v0:
   <<: *span
