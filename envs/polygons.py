@@ -35,6 +35,13 @@ _TOL = 1e-7
 #: largest coordinate magnitude accepted (lattice units; a 100-column grid spans 100): beyond it the LP's
 #: moments overflow and HiGHS answers a status that is not a verdict
 MAX_COORD = 1e6
+#: most blocks (grounds included) and vertices per block a structure may have: an env export has at most
+#: 2 x 100 ground triangles and max_steps <= 500 blocks; the contact search works in chunks of edges, so its
+#: memory stays linear in the number of edges (about 40 MB and 8 s at the limit)
+MAX_BLOCKS = 2000
+MAX_VERTICES = 64
+#: keys a block may have: its polygon and support, the mass, and the lattice keys of an env export
+BLOCK_KEYS = ("vertices", "support", "mass", "type", "order", "arm")
 
 
 @dataclass(frozen=True)
@@ -132,11 +139,18 @@ def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
     validate_params(**params)
     blocks = data.get("blocks")
     if not isinstance(blocks, list) or not blocks:
-        raise ValueError(f"'blocks' must be a non-empty list, got {blocks!r}")
+        raise ValueError(f"'blocks' must be a non-empty list, got {_short(blocks)}")
+    if len(blocks) > MAX_BLOCKS:
+        raise ValueError(f"the structure has {len(blocks)} blocks; allowed: at most {MAX_BLOCKS}")
     polys = []
     for i, b in enumerate(blocks):
         if not isinstance(b, dict) or "vertices" not in b:
-            raise ValueError(f"block {i}: must be an object with 'vertices' and 'support', got {b!r}")
+            raise ValueError(f"block {i}: must be an object with 'vertices' and 'support', got {_short(b)}")
+        unknown_keys = sorted(set(b) - set(BLOCK_KEYS))
+        if unknown_keys:
+            raise ValueError(f"block {i}: unknown keys {unknown_keys}; allowed: {list(BLOCK_KEYS)}")
+        if isinstance(b["vertices"], list) and len(b["vertices"]) > MAX_VERTICES:
+            raise ValueError(f"block {i}: {len(b['vertices'])} vertices; allowed: at most {MAX_VERTICES}")
         support = b.get("support", "free")
         if support not in SUPPORTS:
             raise ValueError(f"block {i}: support {support!r} is not allowed; allowed: {', '.join(SUPPORTS)}")
@@ -190,6 +204,12 @@ def _covers(vertices: np.ndarray, point: tuple[float, float]) -> bool:
     return bool(Shape(vertices).buffer(1e-9).covers(Point(point)))
 
 
+def _short(value: Any, limit: int = 80) -> str:
+    """``repr`` cut to ``limit`` characters, for messages about values of any size."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 def _check_no_overlap(polys: list[Polygon]) -> None:
     """Refuse blocks whose interiors overlap (touching along edges is a contact and allowed)."""
     from shapely import STRtree
@@ -216,24 +236,36 @@ def polygon_contacts(polys: list[Polygon]) -> list[tuple[int, int, np.ndarray, n
     length = np.linalg.norm(d, axis=1)
     u = d / length[:, None]
     scale = max(1.0, float(np.abs(s).max()))
-    opposite = (u @ u.T) < -1 + 1e-9
-    # distance of the other edge's end points from this edge's line
-    rel_s = s[None, :, :] - s[:, None, :]
-    rel_e = e[None, :, :] - s[:, None, :]
-    cross_s = u[:, None, 0] * rel_s[..., 1] - u[:, None, 1] * rel_s[..., 0]
-    cross_e = u[:, None, 0] * rel_e[..., 1] - u[:, None, 1] * rel_e[..., 0]
-    collinear = (np.abs(cross_s) < _TOL * scale) & (np.abs(cross_e) < _TOL * scale)
-    earlier = own[:, None] < own[None, :]
     out = []
-    for a, b in zip(*np.nonzero(opposite & collinear & earlier), strict=True):
-        ts = float(rel_s[a, b] @ u[a])
-        te = float(rel_e[a, b] @ u[a])
-        lo, hi = max(0.0, min(ts, te)), min(length[a], max(ts, te))
-        if hi - lo > _TOL * scale:
-            p0, p1 = s[a] + lo * u[a], s[a] + hi * u[a]
-            normal = np.array([u[a, 1], -u[a, 0]])  # outward normal of a CCW polygon's edge
-            out.append((int(own[a]), int(own[b]), p0, p1, normal))
+    for lo in range(0, len(s), _CHUNK):  # rows in chunks: memory linear in the number of edges
+        rows = slice(lo, min(lo + _CHUNK, len(s)))
+        for a, b, ts, te in _collinear_opposite(s, e, u, own, rows, scale):
+            lo_t, hi_t = max(0.0, min(ts, te)), min(length[a], max(ts, te))
+            if hi_t - lo_t > _TOL * scale:
+                p0, p1 = s[a] + lo_t * u[a], s[a] + hi_t * u[a]
+                normal = np.array([u[a, 1], -u[a, 0]])  # outward normal of a CCW polygon's edge
+                out.append((int(own[a]), int(own[b]), p0, p1, normal))
     return out
+
+
+_CHUNK = 64  # edges per chunk: (64 x edges) arrays, about 1 MB per 1,000 edges
+
+
+def _collinear_opposite(s: np.ndarray, e: np.ndarray, u: np.ndarray, own: np.ndarray, rows: slice, scale: float):
+    """Pairs (a, b) of edges, a in ``rows``, that lie on one line in opposite directions with own[a] < own[b],
+    and the positions of b's end points along a."""
+    opposite = (u[rows] @ u.T) < -1 + 1e-9
+    # distance of the other edge's end points from this edge's line
+    rel_s = s[None, :, :] - s[rows, None, :]
+    rel_e = e[None, :, :] - s[rows, None, :]
+    ur = u[rows]
+    cross_s = ur[:, None, 0] * rel_s[..., 1] - ur[:, None, 1] * rel_s[..., 0]
+    cross_e = ur[:, None, 0] * rel_e[..., 1] - ur[:, None, 1] * rel_e[..., 0]
+    collinear = (np.abs(cross_s) < _TOL * scale) & (np.abs(cross_e) < _TOL * scale)
+    earlier = own[rows, None] < own[None, :]
+    for i, b in zip(*np.nonzero(opposite & collinear & earlier), strict=True):
+        a = rows.start + int(i)
+        yield a, int(b), float(rel_s[i, b] @ u[a]), float(rel_e[i, b] @ u[a])
 
 
 def build_model(params: dict[str, float], polys: list[Polygon],

@@ -23,15 +23,28 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         text = sys.stdin.read() if args.file == "-" else open(args.file, encoding="utf-8").read()
+    except IsADirectoryError:
+        print(f"sb3-span-check: error: {args.file!r} is a directory; give a JSON file", file=sys.stderr)
+        return 2
     except OSError as exc:
         print(f"sb3-span-check: error: cannot read {args.file!r}: {exc.strerror}", file=sys.stderr)
+        return 2
+    except UnicodeDecodeError as exc:
+        print(f"sb3-span-check: error: {args.file!r} is not UTF-8 text ({exc.reason} at byte {exc.start})", file=sys.stderr)
         return 2
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         print(f"sb3-span-check: error: {args.file!r} is not valid JSON: {exc}", file=sys.stderr)
         return 2
+    except RecursionError:
+        print(f"sb3-span-check: error: {args.file!r} nests JSON too deeply to be a structure", file=sys.stderr)
+        return 2
     structures = data if isinstance(data, list) else [data]
+    if not structures:
+        print(f"sb3-span-check: error: {args.file!r} holds an empty list; give one structure object or a list of "
+              "them", file=sys.stderr)
+        return 2
     try:
         results = [check_structure(s, margin=args.margin) for s in structures]
     except ValueError as exc:

@@ -51,6 +51,12 @@ def _files(tmp: Path) -> dict[str, str]:
     huge = {"blocks": [GROUND, {"vertices": [[1, 1], [1e300, 1], [1e300, 2], [1, 2]], "support": "free"}]}
     (tmp / "huge.json").write_text(json.dumps(huge))
     (tmp / "badmu.json").write_text(json.dumps({"mu": -1, "blocks": [GROUND]}))
+    (tmp / "misspelt.json").write_text(json.dumps({"blocks": [{**GROUND, "support": "free", "suport": "ground"}]}))
+    (tmp / "emptylist.json").write_text("[]")
+    (tmp / "latin1.json").write_bytes('{"blocks": "caf\u00e9"}'.encode("latin-1"))
+    (tmp / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    (tmp / "toomany.json").write_text(json.dumps({"blocks": [GROUND] * 2001}))
+    (tmp / "adir").mkdir()
     return {p.name.replace(".", "_"): str(p) for p in tmp.iterdir()} | {"shipped": str(SHIPPED), "planned": str(PLANNED)}
 
 
@@ -102,6 +108,12 @@ CASES = [
     ("check", ["{overlap_json}"], "blocks 0 and 1 overlap"),
     ("check", ["{huge_json}"], "a vertex coordinate is 1e+300; allowed: |x|, |y| <= 1e+06"),
     ("check", ["check", "{badmu_json}"], "mu=-1 is not allowed"),
+    ("check", ["{misspelt_json}"], "block 0: unknown keys ['suport']; allowed: ['vertices', 'support', 'mass',"),
+    ("check", ["{emptylist_json}"], "holds an empty list; give one structure object or a list of them"),
+    ("check", ["{latin1_json}"], "is not UTF-8 text (invalid continuation byte at byte 15)"),
+    ("check", ["{deep_json}"], "nests JSON too deeply to be a structure"),
+    ("check", ["{toomany_json}"], "the structure has 2001 blocks; allowed: at most 2000"),
+    ("check", ["{adir}"], "is a directory; give a JSON file"),
     # sb3-span-plot
     ("plot", ["--ema", "1.5"], "--ema 1.5 is not allowed; allowed: a weight in (0, 1)"),
     ("plot", ["--ema", "0"], "--ema 0.0 is not allowed"),
