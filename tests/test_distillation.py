@@ -123,7 +123,8 @@ def test_distil_cli_learns_the_teachers_hand_overs_and_enjoy_replays_them(tmp_pa
     out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "success per gap: 1: 1/1, 2: 1/1, 3: 1/1" in out.stdout
-    assert (run_dir / "enjoy" / "gap03_ep0.gif").exists() and (run_dir / "enjoy" / "gap03_ep0.png").exists()
+    replay = tmp_path / "out" / "enjoy" / "sacd" / run_dir.name
+    assert (replay / "gap03_ep0.gif").exists() and (replay / "gap03_ep0.png").exists()
     out = run("sb3_span.zoo.plot", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "-o", "curves.png",
               cwd=tmp_path)
     assert out.returncode == 0 and (tmp_path / "curves.png").stat().st_size > 10_000, out.stderr[-2000:]

@@ -82,7 +82,8 @@ def test_train_enjoy_plot_ppo_mask(tmp_path):
               "--first-action", first_legal_action(), cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "success per gap: 1:" in out.stdout and "warning" not in out.stderr
-    enjoy_dir = run_dir / "enjoy"
+    enjoy_dir = tmp_path / "out" / "enjoy" / "ppo_mask" / "Span-Easy-v0_1"  # not into the run folder
+    assert not (run_dir / "enjoy").exists()
     results = json.loads((enjoy_dir / "results.json").read_text())
     assert [r["gap"] for r in results] == [1, 2]
     assert (enjoy_dir / "gap01_ep0.png").exists() and (enjoy_dir / "gap01_ep0.gif").exists()
@@ -150,7 +151,8 @@ def test_marl_independent_and_shared(tmp_path):
     assert list((tmp_path / "tensorboard" / "span_parallel_v0").rglob("events.out.tfevents.*"))
     out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert "success per gap: 1:" in out.stdout and (run_dir / "enjoy" / "gap01_ep0.png").exists()
+    assert "success per gap: 1:" in out.stdout
+    assert (tmp_path / "out" / "enjoy" / "sacd" / run_dir.name / "gap01_ep0.png").exists()
     out = run("sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "--first-action", 3,
               "--load-best", cwd=tmp_path)
     assert out.returncode == 2

@@ -43,7 +43,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--env-kwargs", type=str, nargs="+", help="override env kwargs (key:value, values as Python)")
     p.add_argument("--no-render", action="store_true", help="do not write PNG/GIF pictures")
-    p.add_argument("--out", type=Path, help="output folder (default: <log path>/enjoy)")
+    p.add_argument("--out", type=Path, help="output folder (default: out/enjoy/<algo>/<run folder>)")
     p.add_argument("--compare-optimal", action="store_true", help="report the planner's minimum block count per gap")
     p.add_argument("--device", default="auto")
     args = p.parse_args(argv)
@@ -67,6 +67,12 @@ def saved_env_kwargs(log_path: Path, env_id: str) -> dict[str, Any]:
             if isinstance(items.get("env_kwargs"), dict):
                 kwargs.update(items["env_kwargs"])
     return kwargs
+
+
+def default_out(algo: str, run_folder: Path) -> Path:
+    """Where a replay writes without ``--out``: ``out/enjoy/<algo>/<run folder name>`` under the working directory
+    (ignored by git), never into the run folder itself, which may be a shipped agent's."""
+    return Path("out") / "enjoy" / algo / run_folder.name
 
 
 def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any], gaps: list[int]) -> str | None:
@@ -119,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     trained = saved_env_kwargs(Path(log_path), args.env)
     env_kwargs = {**trained, **args.env_kwargs}
-    out = args.out or Path(log_path) / "enjoy"
+    out = args.out or default_out(args.algo, Path(log_path))
     try:
         check_model_file(model_path, "model")
         env = make_env(args.env, env_kwargs, "--env-kwargs", render_mode=None if args.no_render else "rgb_array")
@@ -225,8 +231,8 @@ def _run_marl(args: argparse.Namespace) -> int:
     if not (folder / MARL_MANIFEST).exists():
         print(f"sb3-span-enjoy: error: no decentralised run (marl.json) in {folder}", file=sys.stderr)
         return 2
-    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or folder / "enjoy", not args.no_render,
-               deterministic=not args.stochastic)
+    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or default_out(args.algo, folder),
+               not args.no_render, deterministic=not args.stochastic)
     return 0
 
 
