@@ -103,7 +103,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         """Play the actions of a start design (reset option ``actions``); each must be legal and none may end
         the episode."""
         try:
-            actions = [a for a in actions]
+            actions = list(actions)
         except TypeError:
             raise ValueError(f"reset option actions={actions!r} must be a list of action numbers") from None
         self._start_steps = 0
@@ -211,7 +211,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
                                 "acting_arm": task.acting_arm, "start_steps": self._start_steps}
         if termination is not None:  # the finished structure, for loggers: vector envs reset before callbacks see it
             info["final_structure"] = task.assembly.export()
-        if overloaded_at is not None:  # the live-load case it fell under: block (index in final_structure) and point
+        if overloaded_at is not None:  # the live-load case it fell under: the block's placement order and the point
             info["overloaded_at"] = overloaded_load_case(overloaded_at)
         wanted = termination == SUCCESS if self.compute_margin == "final" else self.compute_margin == "always"
         if wanted and termination not in (COLLAPSE, INVALID):
