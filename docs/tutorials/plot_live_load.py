@@ -10,9 +10,6 @@ the person everywhere along the span (``live_load``, see :doc:`/live_loads`). Th
 are computed when the docs are built.
 """
 
-import json
-from pathlib import Path
-
 import gymnasium as gym
 import matplotlib.pyplot as plt
 
@@ -23,17 +20,14 @@ from sb3_span.envs.planner import plan
 from sb3_span.envs.polygons import check_structure
 from sb3_span.envs.render import render_assembly
 
-PLANS = Path("planner_results/SpanHourglass-v0/plans.json")
-if not PLANS.exists():  # run from the repository root instead of docs/
-    PLANS = Path("docs") / PLANS
 PERSON = 1.0  # triangle weights
 
 # %%
 # The empty span
 # --------------
-# The planner's design of gap 6 replayed in the env: it stands once both arms let go.
+# The planner's fewest-block design of gap 6, replayed in the env: it stands once both arms let go.
 
-actions = next(p["actions"] for p in json.loads(PLANS.read_text())["plans"] if p["gap"] == 6)
+actions = plan("SpanHourglass-v0", 6, time_limit=60).actions
 env = gym.make("SpanHourglass-v0")
 env.reset(options={"gap": 6})
 for a in actions:
