@@ -85,14 +85,12 @@ class SelfRestartWrapper(gym.Wrapper):
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         if options is None and self.archive and self.np_random.random() < self.restart_prob:
-            cell = self._choose_cell()
-            if cell is not None:
-                gap, chosen = cell
-                chosen.chosen += 1
-                obs, info = self.env.reset(seed=seed, options={"gap": gap, "actions": list(chosen.actions)})
-                self._actions, self._restarted, self._pending = list(chosen.actions), True, None
-                self.n_restarts += 1
-                return obs, info
+            gap, chosen = self._choose_cell()
+            chosen.chosen += 1
+            obs, info = self.env.reset(seed=seed, options={"gap": gap, "actions": list(chosen.actions)})
+            self._actions, self._restarted, self._pending = list(chosen.actions), True, None
+            self.n_restarts += 1
+            return obs, info
         obs, info = self.env.reset(seed=seed, options=options)
         task = self._task
         self._start_distance.setdefault(task.gap, task.distance)
@@ -134,14 +132,12 @@ class SelfRestartWrapper(gym.Wrapper):
         # one block per action, so every sequence to a cell is as long: the first one stays
         self.archive.setdefault(gap, {}).setdefault(key, cell)
 
-    def _choose_cell(self) -> tuple[int, Cell] | None:
+    def _choose_cell(self) -> tuple[int, Cell]:
+        # every gap in the archive has a cell: _archive adds a gap together with its first cell
         rng = self.np_random
         gaps = sorted(self.archive)
-        gap_weights = [max(1e-3, 1.0 - self.success.get(g, 0.0)) for g in gaps]
-        gap = gaps[_draw(rng, gap_weights)]
+        gap = gaps[_draw(rng, [max(1e-3, 1.0 - self.success.get(g, 0.0)) for g in gaps])]
         cells = list(self.archive[gap].values())
-        if not cells:
-            return None
         return gap, cells[_draw(rng, [c.weight for c in cells])]
 
 
