@@ -123,10 +123,20 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "1", "-f", str(tmp_path / "logs"),
                     "--export-agents", str(agents)]) == 2
     assert "ppo_mask seed 1 has no finished run" in capsys.readouterr().err
+    # every run is checked before anything is written: seed 0 is finished, but the refused export writes nothing
+    refused = tmp_path / "refused"
+    assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "0", "1", "-f", str(tmp_path / "logs"),
+                    "--export-agents", str(refused)]) == 2
+    assert "ppo_mask seed 1 has no finished run" in capsys.readouterr().err
+    assert not refused.exists() or not any(refused.iterdir())
     target = agents / "ppo_mask" / "Span-v0_1"
     assert json.loads((agents / "index.json").read_text())["exp1/ppo_mask/seed0"]["path"] == "ppo_mask/Span-v0_1"
     assert {"Span-v0.zip", "history.csv", "Span-v0"} <= {p.name for p in target.iterdir()}
     assert (target / "Span-v0.zip").stat().st_size < (tmp_path / results[0]["model"]).stat().st_size
+    from sb3_span.zoo.trained_agents import PROJECT_ROOT
+
+    for record in (agents / "index.json", target / "Span-v0" / "args.yml", target / "Span-v0" / "config.yml"):
+        assert str(PROJECT_ROOT) not in record.read_text(), record  # shipped records are relative
     import shutil
 
     shutil.rmtree(tmp_path / "logs")

@@ -99,3 +99,50 @@ def test_shipped_model_names_an_unknown_agent():
     assert shipped_model("exp1/sacd_100k/seed1") == AGENTS / INDEX["exp1/sacd_100k/seed1"]["path"] / "Span-v0.zip"
     with pytest.raises(ValueError, match=r"'exp1/sacd_100k/seed9' is not a shipped agent of .*; shipped: exp1/"):
         shipped_model("exp1/sacd_100k/seed9")
+
+
+def test_no_shipped_record_holds_an_absolute_path():
+    import re
+
+    from sb3_span.zoo.trained_agents import relative_to_project, PROJECT_ROOT
+
+    absolute = re.compile(r"(?<![\w.~-])/(?:work|home|root|tmp|Users|mnt|opt|srv|var)/")
+    records = [p for p in AGENTS.rglob("*") if p.suffix in (".yml", ".json") and p.is_file()]
+    assert len(records) > 40
+    for record in records:
+        assert not absolute.search(record.read_text()), record
+    # the exporter's rewrite: paths below the checkout become relative to it, others stay as they are
+    text = f"-conf {PROJECT_ROOT / 'zoo' / 'hyperparams' / 'exp2_sacd.yml'} -f logs/x --cwd {PROJECT_ROOT} /opt/x"
+    assert relative_to_project(text) == "-conf zoo/hyperparams/exp2_sacd.yml -f logs/x --cwd . /opt/x"
+
+
+def test_an_acting_only_sacd_save_predicts_as_the_full_model_and_refuses_to_learn(tmp_path):
+    from sb3_span.sacd import SACD
+    from sb3_span.sacd.sacd import CRITIC_PREFIXES
+    from sb3_span.zoo.trained_agents import policy_only
+
+    full_zip = AGENTS / INDEX["exp2/sacd_demos/seed0"]["path"] / "SpanHourglass-v0.zip"
+    acting_zip = tmp_path / "acting.zip"
+    policy_only(full_zip, acting_zip, acting_only=True)
+    assert acting_zip.stat().st_size < 2_000_000 < full_zip.stat().st_size
+    full, acting = SACD.load(full_zip, device="cpu"), SACD.load(acting_zip, device="cpu")
+    assert not full.acting_only and acting.acting_only and acting.num_timesteps == full.num_timesteps
+    actor_state = acting.policy.state_dict()
+    for key, value in full.policy.state_dict().items():
+        if not key.startswith(CRITIC_PREFIXES):
+            assert th.equal(value, actor_state[key]), key
+    env = gym.make("SpanHourglass-v0")
+    for gap in (1, 7, 13, 19):  # the same greedy designs, action for action
+        ours, theirs = greedy_episode(acting, env, gap, seed=0), greedy_episode(full, env, gap, seed=0)
+        assert ours["actions"] == theirs["actions"] and ours["is_success"] == theirs["is_success"], gap
+    acting.set_env(env)
+    with pytest.raises(ValueError, match=r"acting-only save .* can predict but not learn"):
+        acting.learn(10)
+    # saved again, it is still acting-only (the flag travels with the model's data), and still refuses
+    acting.save(tmp_path / "again.zip")
+    again = SACD.load(tmp_path / "again.zip", device="cpu")
+    assert again.acting_only
+    # weights of another policy are named, not silently half-loaded
+    other = SACD("MultiInputPolicy", gym.make("Span-Easy-v0"), policy_kwargs=dict(net_arch=[8]), device="cpu")
+    with pytest.raises(ValueError, match="acting-only SACD weights do not fit this policy"):
+        other.set_parameters(str(acting_zip), exact_match=True, device="cpu")

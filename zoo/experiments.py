@@ -108,6 +108,12 @@ EXPERIMENTS = {
                 "sacd_demos_1_10": {"algo": "sacd", "conf": "exp2_sacd_demos_1_10.yml"},
                 "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
                 "sacd_material_heavy": {"algo": "sacd", "conf": "exp2_sacd_material_heavy.yml"},
+                # issue #26's ablation of each aid at 100,000 steps: the recipe's own 100k checkpoints (both aids),
+                # restarts only, self-imitation only (``sacd``: neither)
+                "sacd_explore_100k": {"algo": "sacd", "conf": "exp2_sacd_explore.yml",
+                                      "checkpoint_of": ("sacd_explore", 100_000)},
+                "sacd_explore_no_sil": {"algo": "sacd", "conf": "exp2_sacd_explore_no_sil.yml"},
+                "sacd_explore_no_restarts": {"algo": "sacd", "conf": "exp2_sacd_explore_no_restarts.yml"},
                 # issue #15's sample-efficiency check: sacd_demos on the recipe before the speed-up (commit 6b33baf),
                 # 40,000 steps, against the sacd_demos runs' 40,000-step checkpoints
                 "sacd_demos_previous": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",

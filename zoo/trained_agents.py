@@ -2,8 +2,11 @@
 
 ``<folder>/<algo>/<env>_<k>/<env>.zip`` is the final model of one training run with its optimiser *states*
 emptied (the policy's weights only, loadable with ``<Algo>.load`` and by ``sb3-span-enjoy -f <folder>
---exp-id k``: a few MB instead of 11, and no replay buffer), ``<env>/config.yml`` and ``<env>/args.yml`` are
-rl-zoo's records of the run (hyperparameters; command line, env kwargs included), and ``history.csv`` holds
+--exp-id k``: a few MB instead of 11, and no replay buffer); SACD agents exported since issue #31 are
+*acting-only* (the actor without the critics: ``SACD.load`` gives a model that predicts and refuses to learn,
+about a third of the size), ``<env>/config.yml`` and ``<env>/args.yml`` are
+rl-zoo's records of the run (hyperparameters; command line, env kwargs included; paths below the checkout
+written relative to it), and ``history.csv`` holds
 its training episodes (``steps,gap,success``, continued runs joined) for the curves. ``index.json`` maps each
 experiment run ``<experiment>/<setup>/seed<k>`` to its folder with its step count, wall time and commands,
 so that ``sb3-span-experiment ... --report-only --agents <folder>`` regenerates the tables and curves.
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import shutil
 import zipfile
 from pathlib import Path
@@ -20,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, History, logged_history, run_folders
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
@@ -27,11 +32,21 @@ INDEX = "index.json"
 MARL_ENV = "span_parallel_v0"
 #: Optimiser entries of an SB3 zip: their per-parameter states (Adam moments) are dropped, param groups kept.
 _OPTIMISER_SUFFIX = "optimizer.pth"
+#: The policy's weights in an SB3 zip.
+_POLICY_ENTRY = "policy.pth"
+#: The checkout the hyperparameter files lie in (records of runs name them by absolute path).
+PROJECT_ROOT = HYPERPARAMS_DIR.parent.parent
 
 
-def policy_only(model_zip: Path, target: Path) -> None:
-    """Write ``model_zip`` to ``target`` with every optimiser's state emptied (a fresh optimiser on load)."""
+def policy_only(model_zip: Path, target: Path, acting_only: bool = False) -> None:
+    """Write ``model_zip`` to ``target`` with every optimiser's state emptied (a fresh optimiser on load).
+
+    With ``acting_only`` (SACD), the critics and their target leave the policy's weights too and the critic
+    optimiser's state goes: ``SACD.load`` then gives a model that predicts but refuses to learn.
+    """
     import torch as th
+
+    from sb3_span.sacd.sacd import acting_only_policy_state
 
     target.parent.mkdir(parents=True, exist_ok=True)
     partial = target.with_suffix(".partial.zip")
@@ -40,11 +55,26 @@ def policy_only(model_zip: Path, target: Path) -> None:
             data = src.read(item.filename)
             if item.filename.endswith(_OPTIMISER_SUFFIX):
                 state = th.load(io.BytesIO(data), map_location="cpu", weights_only=True)
-                buffer = io.BytesIO()
-                th.save({"state": {}, "param_groups": state["param_groups"]}, buffer)
-                data = buffer.getvalue()
+                data = _torch_bytes({"state": {}, "param_groups": state["param_groups"]})
+            elif acting_only and item.filename == _POLICY_ENTRY:
+                data = _torch_bytes(acting_only_policy_state(th.load(io.BytesIO(data), map_location="cpu",
+                                                                     weights_only=True)))
             dst.writestr(item.filename, data)
     partial.replace(target)  # never a half-written agent under its final name
+
+
+def _torch_bytes(obj: Any) -> bytes:
+    import torch as th
+
+    buffer = io.BytesIO()
+    th.save(obj, buffer)
+    return buffer.getvalue()
+
+
+def relative_to_project(text: str) -> str:
+    """``text`` with the checkout's absolute path taken out of every path below it (shipped records are relative
+    to the project root, so that they read the same on every machine)."""
+    return text.replace(f"{PROJECT_ROOT}{os.sep}", "").replace(str(PROJECT_ROOT), ".")
 
 
 def _read_index(folder: Path) -> dict[str, Any]:
@@ -69,40 +99,47 @@ def export_agents(exp_name: str, setups: list[str], seeds: list[int], log_folder
     """
     exp = EXPERIMENTS[exp_name]
     index = _read_index(folder)
-    written = []
-    for name in setups:
-        setup = exp.setups[name]
+    runs = []
+    for name in setups:  # every run checked before anything is written: a refused export leaves no folder
         for seed in seeds:
             history = logged_history(exp, name, seed, log_folder)
             if history is None or not history.finished:
                 raise ValueError(f"{exp_name} {name} seed {seed} has no finished run in {log_folder}: train it first")
-            key = f"{exp_name}/{name}/seed{seed}"
-            env_name = MARL_ENV if setup.get("marl") else exp.env_id
-            path = index.get(key, {}).get("path") or _free_id(folder, setup["algo"], env_name,
-                                                                 {v["path"] for v in index.values()})
-            target = folder / path
-            if setup.get("marl"):
-                _copy_marl_run(run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1], target)
-            else:  # the final model, or the checkpoint of a checkpoint setup (rl-zoo's records lie beside both)
-                _copy_run(history.model, history.model.parent, env_name, target)
-            _write_history(target, history.episodes)
-            index[key] = {"path": path, "steps": history.steps, "wall_s": history.wall_s, "commands": history.commands}
-            written.append(path)
+            runs.append((name, seed, history))
+    written = []
+    for name, seed, history in runs:
+        setup = exp.setups[name]
+        key = f"{exp_name}/{name}/seed{seed}"
+        env_name = MARL_ENV if setup.get("marl") else exp.env_id
+        path = index.get(key, {}).get("path") or _free_id(folder, setup["algo"], env_name,
+                                                             {v["path"] for v in index.values()})
+        target = folder / path
+        acting_only = setup["algo"] == "sacd"
+        if setup.get("marl"):
+            _copy_marl_run(run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1], target,
+                           acting_only)
+        else:  # the final model, or the checkpoint of a checkpoint setup (rl-zoo's records lie beside both)
+            _copy_run(history.model, history.model.parent, env_name, target, acting_only)
+        _write_history(target, history.episodes)
+        index[key] = {"path": path, "steps": history.steps, "wall_s": history.wall_s,
+                      "commands": [relative_to_project(command) for command in history.commands]}
+        written.append(path)
     _write_index(folder, index)
     return written
 
 
-def _copy_run(model: Path, run: Path, env_name: str, target: Path) -> None:
-    policy_only(model, target / f"{env_name}.zip")
+def _copy_run(model: Path, run: Path, env_name: str, target: Path, acting_only: bool) -> None:
+    policy_only(model, target / f"{env_name}.zip", acting_only)
     (target / env_name).mkdir(parents=True, exist_ok=True)
     for record in ("config.yml", "args.yml"):
-        shutil.copyfile(run / env_name / record, target / env_name / record)
+        text = (run / env_name / record).read_text()
+        (target / env_name / record).write_text(relative_to_project(text))
 
 
-def _copy_marl_run(run: Path, target: Path) -> None:
+def _copy_marl_run(run: Path, target: Path, acting_only: bool) -> None:
     target.mkdir(parents=True, exist_ok=True)
     for model in sorted(run.glob("*.zip")):
-        policy_only(model, target / model.name)
+        policy_only(model, target / model.name, acting_only)
     for record in ("episodes.json", "evaluations.json", MARL_MANIFEST):  # the manifest last: a complete run
         if (run / record).exists():
             shutil.copyfile(run / record, target / record)

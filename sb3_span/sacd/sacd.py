@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -12,6 +13,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
 from torch.nn import functional as F
@@ -30,6 +32,14 @@ from sb3_span.sacd.target_entropy import parse_target_entropy
 from sb3_span.sacd.policies import Actor, CnnPolicy, DiscreteCritic, MlpPolicy, MultiInputPolicy, SACDPolicy
 
 SelfSACD = TypeVar("SelfSACD", bound="SACD")
+
+#: The policy's state-dict prefixes that acting does not need: the twin critics and their target.
+CRITIC_PREFIXES = ("critic.", "critic_target.")
+
+
+def acting_only_policy_state(policy_state: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
+    """The entries of a SACD policy's ``state_dict`` that ``predict`` uses (the actor and its extractor)."""
+    return {key: value for key, value in policy_state.items() if not key.startswith(CRITIC_PREFIXES)}
 
 
 def _min_q(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
@@ -195,6 +205,8 @@ class SACD(OffPolicyAlgorithm):
         self.ent_coef_optimizer: th.optim.Adam | None = None
         # Masks used to pick the last actions (action_masks() route), handed to the replay buffer
         self._last_action_masks: np.ndarray | None = None
+        # True once weights without the critics were loaded (an acting-only save): the model predicts, never learns
+        self.acting_only = False
         if _init_setup_model:
             self._setup_model()
 
@@ -430,6 +442,9 @@ class SACD(OffPolicyAlgorithm):
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfSACD:
+        if self.acting_only:
+            raise ValueError("this SACD model was loaded from an acting-only save (actor weights, no critics): it can "
+                             "predict but not learn; continue training from a full checkpoint of the run instead")
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,
@@ -438,6 +453,37 @@ class SACD(OffPolicyAlgorithm):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    def set_parameters(
+        self,
+        load_path_or_dict: str | Path | dict[str, Any],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """SB3's ``set_parameters``; also takes an acting-only save (a policy state without the critics).
+
+        Such a state must hold every actor entry (checked as ``exact_match`` asks); the critics keep their
+        initial weights and ``acting_only`` becomes True, so that ``learn`` refuses.
+        """
+        if isinstance(load_path_or_dict, dict):
+            params: dict[str, Any] = load_path_or_dict
+        else:
+            _, loaded, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)
+            params = dict(loaded or {})
+        policy_state: dict[str, th.Tensor] | None = params.get("policy")
+        if policy_state is None or any(key.startswith(CRITIC_PREFIXES) for key in policy_state):
+            super().set_parameters(params, exact_match=exact_match, device=device)
+            return
+        expected = set(acting_only_policy_state(self.policy.state_dict()))
+        if exact_match and set(policy_state) != expected:
+            missing, unexpected = sorted(expected - set(policy_state)), sorted(set(policy_state) - expected)
+            raise ValueError(f"acting-only SACD weights do not fit this policy: missing {missing[:5]}, "
+                             f"unexpected {unexpected[:5]}")
+        self.policy.load_state_dict(policy_state, strict=False)
+        rest = {name: value for name, value in params.items() if name != "policy"}
+        if rest:
+            super().set_parameters(rest, exact_match=False, device=device)
+        self.acting_only = True
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "critic_target", "_last_action_masks"]

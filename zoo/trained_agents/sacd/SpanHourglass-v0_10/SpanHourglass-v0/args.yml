@@ -2,7 +2,7 @@
 - - - algo
     - sacd
   - - conf_file
-    - /work/main/zoo/hyperparams/exp2_sacd.yml
+    - zoo/hyperparams/exp2_sacd.yml
   - - device
     - auto
   - - env

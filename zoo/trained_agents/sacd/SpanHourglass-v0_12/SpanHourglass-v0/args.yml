@@ -2,7 +2,7 @@
 - - - algo
     - sacd
   - - conf_file
-    - /work/main/zoo/hyperparams/exp2_sacd_material.yml
+    - zoo/hyperparams/exp2_sacd_material.yml
   - - device
     - auto
   - - env

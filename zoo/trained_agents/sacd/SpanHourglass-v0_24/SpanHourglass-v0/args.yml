@@ -2,7 +2,7 @@
 - - - algo
     - sacd
   - - conf_file
-    - /work/main/zoo/hyperparams/exp2_sacd_demos.yml
+    - zoo/hyperparams/exp2_sacd_demos.yml
   - - device
     - auto
   - - env

@@ -2,7 +2,7 @@
 - - - algo
     - sacd
   - - conf_file
-    - /tmp/mb/T4.yml
+    - T4.yml
   - - device
     - auto
   - - env
