@@ -467,6 +467,9 @@ class SpanTask:
         """
         asm = self.assembly
         rw = self.rewards
+        # Every placement is read against the state before the step: with simultaneous arms the second one's
+        # support slot ("last" support: the last placed block) must not move to the first one's new block.
+        resolved = {arm: self.placement(sub) for arm, sub in placements.items()}
         self.n_steps += 1
         out = StepOutcome(0.0, False, None, [], last_piece=self.last_piece, distance=self._distance)
         out.released = {arm: asm.release(arm) for arm in placements}
@@ -474,8 +477,7 @@ class SpanTask:
         if any(p is not None for p in out.released.values()) and asm.check().stable is not True:
             out.reward, out.terminated, out.termination = rw.collapse, True, COLLAPSE
             return out
-        for arm, sub in placements.items():
-            legal = self.placement(sub)
+        for arm, legal in resolved.items():
             assert legal is not None  # the caller passes legal placements only (see above)
             t, off = legal
             idx = asm.place(self.shapes[t], off, arm)

@@ -143,3 +143,32 @@ def test_pettingzoo_vec_env_sub_env_indices_follow_sb3():
     masks = venv.env_method("action_masks")
     assert len(masks) == 4 and all((m == o).all() for m, o in zip(masks, obs["action_mask"].astype(bool), strict=True))
     assert len(venv.env_method("action_masks", indices=1)) == 1 and len(venv.get_attr("render_mode", [0, 3])) == 2
+
+
+def test_joint_placements_under_last_block_support_are_read_against_the_state_before_the_step():
+    """Experiment 2's rules (the one support slot is the last placed block): the second arm's placement is the
+    one its mask offered, not the same action read against the first arm's new block (it was, and legal pairs
+    ended in an AssertionError or landed elsewhere)."""
+    from sb3_span.envs.registration import EXPERIMENT_2
+
+    env = span_parallel_v0.parallel_env(**EXPERIMENT_2)
+    checked = 0
+    for gap in (2, 6, 11):
+        # at the bare grounds every two placements against the one support overlap: arm 0 places a first block
+        obs, _ = env.reset(seed=0, options={"gap": gap})
+        first = int(np.flatnonzero(obs["arm_0"]["action_mask"][:-1])[0])
+        obs, *_ = env.step({"arm_0": first, "arm_1": env.keep_holding})
+        task = env.task
+        legal = np.flatnonzero(obs["arm_1"]["action_mask"][:-1] & obs["arm_0"]["action_mask"][:-1])
+        pairs = [(a, b) for a in legal for b in legal if a != b and not task.overlap(int(a), int(b))][:6]
+        assert pairs, gap
+        for a, b in pairs:
+            env.reset(seed=0, options={"gap": gap})
+            env.step({"arm_0": first, "arm_1": env.keep_holding})
+            expected = [env.task.placement(int(a)), env.task.placement(int(b))]  # (block type, offset) per arm
+            n_before = len(env.task.assembly.structure.pieces)
+            env.step({"arm_0": int(a), "arm_1": int(b)})
+            pieces = env.task.assembly.structure.pieces[n_before:]
+            assert [(env.task.shapes.index(p.shape), p.offset) for p in pieces] == expected, (gap, a, b)
+            checked += 1
+    assert checked == 18

@@ -18,10 +18,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from sb3_span.envs.blocks import BLOCK_TYPES
 from sb3_span.envs.fabrication.geometry import clean_polygon
 from sb3_span.envs.polygons import parse_polygon
 
-BLOCK_TYPES = ("hexagon", "hourglass-0", "hourglass-60", "hourglass-120")
 SUPPORTS = ("ground", "free", "held")
 ARMS = (0, 1)
 
