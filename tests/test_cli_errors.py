@@ -129,7 +129,7 @@ CASES = [
     ("experiment", ["exp1", "--seeds", "-1", "--report-only"], "--seeds -1 is not allowed; allowed: distinct integers >= 0"),
     ("experiment", ["exp1", "--seeds", "0", "0", "--report-only"], "--seeds 0 0 is not allowed"),
     ("experiment", ["exp1", "--jobs", "0"], "--jobs 0 is not allowed; allowed: an integer >= 1"),
-    ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents nowhere: no index.json there"),
+    ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents: nowhere is not a trained-agents folder"),
     ("experiment", ["exp1", "--ray", "local", "--export-agents", "x"],
      "--ray trains: not with --report-only or --export-agents"),
     ("experiment", ["exp1", "--ray", "local", "--report-only"], "--ray trains: not with --report-only or --export-agents"),

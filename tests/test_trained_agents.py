@@ -146,3 +146,55 @@ def test_an_acting_only_sacd_save_predicts_as_the_full_model_and_refuses_to_lear
     other = SACD("MultiInputPolicy", gym.make("Span-Easy-v0"), policy_kwargs=dict(net_arch=[8]), device="cpu")
     with pytest.raises(ValueError, match="acting-only SACD weights do not fit this policy"):
         other.set_parameters(str(acting_zip), exact_match=True, device="cpu")
+
+
+def test_enjoy_picks_a_shipped_agent_by_setup_and_seed(tmp_path, capsys):
+    from sb3_span.zoo import enjoy
+
+    key = "exp2/sacd_explore/seed1"
+    assert enjoy.main(["--setup", "exp2/sacd_explore", "--seed", "1", "--gaps", "19", "--no-render",
+                       "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert f"{key}: {AGENTS / INDEX[key]['path']}" in out  # -f defaults to the shipped agents
+    reported = int(_reported("exp2", "sacd_explore", 1)["per_gap"]["19"])
+    assert f"success per gap: 19: {reported}/1" in out
+    assert json.loads((tmp_path / "results.json").read_text())[0]["gap"] == 19
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--setup", "sacd", "--seed", "0"], "names 2 shipped agents (exp1/sacd/seed0, exp2/sacd/seed0); name the "
+                                         "experiment, e.g. exp1/sacd"),
+    (["--setup", "exp2/sacd_explore", "--seed", "9"], "no shipped agent --setup 'exp2/sacd_explore' --seed 9 in "),
+    (["--setup", "nope", "--seed", "0"], "shipped: exp1/"),
+])
+def test_enjoy_setup_names_a_bad_choice(argv, message, tmp_path, capsys):
+    from sb3_span.zoo import enjoy
+
+    assert enjoy.main([*argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("sb3-span-enjoy: error: ") and message in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_enjoy_setup_refuses_flags_that_name_another_agent_and_folders_without_an_index(tmp_path, capsys):
+    from sb3_span.zoo import enjoy
+
+    with pytest.raises(SystemExit):
+        enjoy.main(["--setup", "exp2/sacd_explore", "--exp-id", "3", "--env", "Span-v0"])
+    assert "--setup names the agent; --env, --exp-id would name another (drop it)" in capsys.readouterr().err
+    assert enjoy.main(["--setup", "exp2/sacd_explore", "-f", str(tmp_path)]) == 2
+    assert f"{tmp_path} is not a trained-agents folder (no index.json in it; such a folder" in capsys.readouterr().err
+
+
+def test_plot_draws_the_shipped_histories(tmp_path, capsys):
+    from sb3_span.zoo import plot
+
+    png = tmp_path / "curves.png"
+    assert plot.main(["--experiment", "exp2", "--agents", str(AGENTS), "--setups", "sacd_explore", "--seeds", "0", "1",
+                      "-o", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    assert plot.main(["--experiment", "exp2", "--agents", str(tmp_path), "-o", str(png)]) == 2
+    assert "is not a trained-agents folder (no index.json in it" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        plot.main(["--agents", str(AGENTS)])
+    assert "--agents needs --experiment" in capsys.readouterr().err

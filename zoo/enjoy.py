@@ -23,14 +23,22 @@ from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_model_file, 
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 
+DEFAULT_ENV, DEFAULT_ALGO = "Span-Easy-v0", "sacd"
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     from sb3_span.zoo.algos import OUR_ALGOS
 
     p = argparse.ArgumentParser(prog="sb3-span-enjoy", description=__doc__.splitlines()[0])
-    p.add_argument("--env", default="Span-Easy-v0", help="environment id")
-    p.add_argument("--algo", default="sacd", choices=sorted(set(OUR_ALGOS)), help="algorithm")
-    p.add_argument("-f", "--folder", default="logs", help="log folder (rl-zoo layout: <folder>/<algo>/<env>_<id>/)")
-    p.add_argument("--exp-id", type=int, default=0, help="experiment id (0: latest, -1: no <env>_<id> sub-folder)")
+    p.add_argument("--env", help=f"environment id (default {DEFAULT_ENV})")
+    p.add_argument("--algo", choices=sorted(set(OUR_ALGOS)), help=f"algorithm (default {DEFAULT_ALGO})")
+    p.add_argument("-f", "--folder", help="log folder (rl-zoo layout: <folder>/<algo>/<env>_<id>/; default logs, "
+                                          "with --setup the shipped agents)")
+    p.add_argument("--exp-id", type=int, help="experiment id (0: latest, the default; -1: no <env>_<id> sub-folder)")
+    p.add_argument("--setup", metavar="[EXP/]SETUP",
+                   help="a trained-agents folder's agent by what it is (index.json): its setup, e.g. "
+                        "exp2/sacd_explore, and its training seed --seed (which also seeds the episodes); "
+                        "instead of --algo/--env/--exp-id")
     p.add_argument("--load-best", action="store_true", help="load best_model.zip (saved by the evaluation callback)")
     p.add_argument("--load-checkpoint", type=int, help="load rl_model_<N>_steps.zip")
     p.add_argument("--load-last-checkpoint", action="store_true", help="load the latest checkpoint")
@@ -47,6 +55,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--compare-optimal", action="store_true", help="report the planner's minimum block count per gap")
     p.add_argument("--device", default="auto")
     args = p.parse_args(argv)
+    if args.setup is not None:
+        given = [flag for flag, value in (("--algo", args.algo), ("--env", args.env), ("--exp-id", args.exp_id))
+                 if value is not None]
+        if given:
+            p.error(f"--setup names the agent; {', '.join(given)} would name another (drop it)")
+    args.env = args.env or DEFAULT_ENV
+    args.algo = args.algo or DEFAULT_ALGO
+    args.exp_id = args.exp_id or 0
     if args.episodes_per_gap < 1:
         p.error(f"--episodes-per-gap {args.episodes_per_gap}: must be >= 1")
     if args.n_timesteps < 1:
@@ -109,6 +125,9 @@ def run(args: argparse.Namespace) -> int:
 
     register()
     try:
+        if args.setup is not None:
+            _pick_shipped(args)
+        args.folder = args.folder or "logs"
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
         if args.env == "span_parallel_v0":
             return _run_marl(args)
@@ -193,6 +212,23 @@ def _load_model(cls, path: str, device: str, env):
         raise UsageError(f"model {path!r} was trained for {model.action_space}, the env has {env.action_space} "
                          f"(other env kwargs?)")
     return model
+
+
+def _pick_shipped(args: argparse.Namespace) -> None:
+    """``--setup [EXP/]SETUP --seed K``: the algorithm, env and run folder of that agent of ``-f`` (default: the
+    shipped agents), from its ``index.json``."""
+    from sb3_span.zoo.experiments import TRAINED_AGENTS
+    from sb3_span.zoo.trained_agents import find_shipped
+
+    args.folder = args.folder or str(TRAINED_AGENTS)
+    try:
+        key, path = find_shipped(args.setup, args.seed, Path(args.folder))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    algo, run = path.split("/", 1)
+    args.algo, (args.env, exp_id) = algo, run.rsplit("_", 1)
+    args.exp_id = int(exp_id)
+    print(f"{key}: {Path(args.folder) / path}")
 
 
 def _check_enjoy_args(args: argparse.Namespace, env) -> list[int]:

@@ -733,8 +733,13 @@ def _check_args(p: argparse.ArgumentParser, args: argparse.Namespace, setups: li
         p.error("--ray trains: not with --report-only or --export-agents")
     if args.agents is not None and not args.report_only:
         p.error("--agents DIR reads shipped agents: it needs --report-only")
-    if args.agents is not None and not (args.agents / "index.json").exists():
-        p.error(f"--agents {args.agents}: no index.json there (a folder written by --export-agents)")
+    if args.agents is not None:
+        from sb3_span.zoo.trained_agents import check_trained_agents_folder  # it imports this module
+
+        try:
+            check_trained_agents_folder(args.agents)
+        except ValueError as exc:
+            p.error(f"--agents: {exc}")
     for flag, value in (("-n", steps), ("--save-freq", args.save_freq), ("--episodes-per-gap", args.episodes_per_gap),
                         ("--jobs", args.jobs)):
         if value < 1:

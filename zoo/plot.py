@@ -39,16 +39,22 @@ def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = PAPER_
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sb3_span.zoo.experiments import EXPERIMENTS
+
     p = argparse.ArgumentParser(prog="sb3-span-plot", description=__doc__.splitlines()[0])
     p.add_argument("--algo", nargs="+", default=["sacd"], help="one or more algorithms")
     p.add_argument("--env", default="Span-Easy-v0")
     p.add_argument("-f", "--folder", default="logs")
     p.add_argument("--exp-ids", type=int, nargs="+", help="runs to use (default: every <env>_<id> run of each algo)")
     p.add_argument("--ema", type=float, default=PAPER_EMA)
-    p.add_argument("-o", "--output", type=Path, default=Path("success_rate.png"))
-    p.add_argument("--experiment", choices=["exp1", "exp2"],
+    p.add_argument("-o", "--output", type=Path, default=Path("out") / "success_rate.png",
+                   help="the figure (default out/success_rate.png)")
+    p.add_argument("--experiment", choices=sorted(EXPERIMENTS),
                    help="plot the runs of sb3-span-experiment instead: -f is its log folder (default logs/<experiment>), "
                         "--setups and --seeds select the curves (--algo and --env are ignored)")
+    p.add_argument("--agents", type=Path, metavar="DIR",
+                   help="with --experiment: the training histories of the agents shipped in DIR (its index.json, "
+                        "e.g. zoo/trained_agents) instead of a log folder")
     p.add_argument("--setups", nargs="+", help="with --experiment: setups (default: all)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="with --experiment: seeds (default 0 1 2)")
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
@@ -58,6 +64,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--exp-ids {args.exp_ids}: run ids are integers >= 1 (the N of <env>_N)")
     if any(s < 0 for s in args.seeds):
         p.error(f"--seeds {args.seeds}: seeds are integers >= 0")
+    if args.agents is not None and not args.experiment:
+        p.error("--agents needs --experiment (it names the experiment whose shipped agents to plot)")
     if args.experiment:
         return _plot_experiment(args, p)
     import gymnasium as gym
@@ -150,6 +158,7 @@ def save_success_figure(fig, axes, path: Path) -> None:
 def _plot_experiment(args, parser) -> int:
     """The curves of ``sb3-span-experiment`` runs (chained continuations joined, one band per setup)."""
     from sb3_span.zoo.experiments import EXPERIMENTS, collect_histories, draw_curves
+    from sb3_span.zoo.trained_agents import check_trained_agents_folder
 
     exp = EXPERIMENTS[args.experiment]
     setups = args.setups or list(exp.setups)
@@ -158,9 +167,11 @@ def _plot_experiment(args, parser) -> int:
         parser.error(f"unknown setups {unknown} for {args.experiment}; allowed: {', '.join(exp.setups)}")
     folder = Path(args.folder) if args.folder != "logs" else Path("logs") / args.experiment
     try:
-        histories = collect_histories(exp, setups, args.seeds, folder)
+        if args.agents is not None:
+            check_trained_agents_folder(args.agents)
+        histories = collect_histories(exp, setups, args.seeds, folder, args.agents, args.experiment)
         if not histories:
-            raise ValueError(f"no training runs of {setups} (seeds {args.seeds}) in {folder}")
+            raise ValueError(f"no training runs of {setups} (seeds {args.seeds}) in {args.agents or folder}")
         draw_curves(exp, histories, args.output)
     except ValueError as exc:
         print(f"sb3-span-plot: error: {exc}", file=sys.stderr)

@@ -170,6 +170,34 @@ def shipped_model(key: str, folder: Path = TRAINED_AGENTS) -> Path:
     return folder / path / f"{_env_name(path)}.zip"
 
 
+def check_trained_agents_folder(folder: Path) -> dict[str, Any]:
+    """The index of a trained-agents folder; a folder without one is named (ValueError)."""
+    index = _read_index(folder)
+    if not index:
+        raise ValueError(f"{folder} is not a trained-agents folder (no {INDEX} in it; such a folder is written by "
+                         "sb3-span-experiment --export-agents)")
+    return index
+
+
+def find_shipped(setup: str, seed: int, folder: Path = TRAINED_AGENTS) -> tuple[str, str]:
+    """``(index key, folder path)`` of the agent of ``folder`` named by what it is: its setup (``SETUP`` or
+    ``EXP/SETUP``, e.g. ``exp2/sacd_explore``) and its training seed. A bare setup name must be unique."""
+    index = check_trained_agents_folder(folder)
+    exp_name, _, name = setup.rpartition("/")
+    runs = [key.split("/") for key in index]
+    matches = [f"{e}/{n}/{s}" for e, n, s in runs if n == name and s == f"seed{seed}" and exp_name in ("", e)]
+    if len(matches) > 1:
+        raise ValueError(f"--setup {setup!r} --seed {seed} names {len(matches)} shipped agents ({', '.join(matches)}); "
+                         f"name the experiment, e.g. {matches[0].rsplit('/', 1)[0]}")
+    if not matches:
+        shipped: dict[str, list[str]] = {}
+        for e, n, s in runs:
+            shipped.setdefault(f"{e}/{n}", []).append(s[len("seed"):])
+        allowed = "; ".join(f"{k} (seeds {', '.join(sorted(v, key=int))})" for k, v in sorted(shipped.items()))
+        raise ValueError(f"no shipped agent --setup {setup!r} --seed {seed} in {folder}; shipped: {allowed}")
+    return matches[0], index[matches[0]]["path"]
+
+
 def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> History | None:
     """The :class:`~sb3_span.zoo.experiments.History` of a shipped agent, or None when the index lacks it."""
     entry = _read_index(folder).get(f"{exp_name}/{setup_name}/seed{seed}")
