@@ -202,7 +202,8 @@ def test_jobs_train_seeds_at_once_in_separate_processes(tmp_path, capsys):
                                             (["--report-only", "--train-only"], "exclude each other"),
                                             (["--export-agents", "x", "--train-only"], "exclude each other"),
                                             (["--agents", "x"], "it needs --report-only"),
-                                            (["--report-only", "--agents", "nowhere"], "--agents: nowhere is not a trained-agents folder")])
+                                            (["--report-only", "--agents", "nowhere"],
+                                             "--agents: nowhere is not a trained-agents folder")])
 def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
     with pytest.raises(SystemExit) as exc:
         ex.main(["exp1", *flags])
