@@ -22,6 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
+from sb3_span.envs.cli_errors import check_output_dir, error_boundary
+
+#: the largest --dpi (a 19-gap picture at 1000 dpi is already ~100 MB of pixels)
+MAX_DPI = 1000
+
 
 def _gaps(text: str) -> list[int]:
     """``"5"`` -> [5]; ``"3-7"`` -> [3, 4, 5, 6, 7]."""
@@ -52,6 +57,7 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+@error_boundary("sb3-span-plan")
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
@@ -67,8 +73,10 @@ def main(argv: list[str] | None = None) -> int:
                              f"allowed: 1..{max_gap(task.n_cols)}")
         if args.max_blocks is not None and args.max_blocks < 1:
             raise ValueError(f"--max-blocks {args.max_blocks} must be >= 1")
-        if args.dpi < 10:
-            raise ValueError(f"--dpi {args.dpi} must be >= 10")
+        if not 10 <= args.dpi <= MAX_DPI:
+            raise ValueError(f"--dpi {args.dpi} is not allowed; allowed: 10..{MAX_DPI}")
+        if args.out is not None:
+            check_output_dir("--out", args.out)
         planner = Planner(task, time_limit=args.time_limit, node_limit=args.node_limit, max_solutions=args.max_solutions)
     except ValueError as exc:
         print(f"sb3-span-plan: error: {exc}", file=sys.stderr)

@@ -7,9 +7,11 @@ import argparse
 import json
 import sys
 
+from sb3_span.envs.cli_errors import error_boundary
 from sb3_span.envs.polygons import check_structure
 
 
+@error_boundary("sb3-span-check")
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in ("check", "-h", "--help"):

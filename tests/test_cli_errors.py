@@ -57,6 +57,8 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
     (tmp / "toomany.json").write_text(json.dumps({"blocks": [GROUND] * 2001}))
     (tmp / "adir").mkdir()
+    (tmp / "afile").write_text("a file where a folder is asked for\n")
+    (tmp / "latin1.yml").write_bytes("Span-v0:\n  policy: caf\u00e9\n".encode("latin-1"))
     return {p.name.replace(".", "_"): str(p) for p in tmp.iterdir()} | {"shipped": str(SHIPPED), "planned": str(PLANNED)}
 
 
@@ -85,6 +87,9 @@ CASES = [
     ("train", ["--env", "Span-v0", "-conf", "{broken_yml}"], "is not valid YAML"),
     ("train", ["--env", "Span-v0", "-conf", "{badvalue_yml}"],
      "(Span-v0): gamma=2 is not allowed; allowed: a number in (0, 1]"),
+    ("train", ["--env", "Span-v0", "-conf", "{adir}"], "is a folder; give a YAML hyperparameter file (.yml)"),
+    ("train", ["--env", "Span-v0", "-conf", "no.such.module"], "no such file, and no importable Python module"),
+    ("train", ["--env", "Span-v0", "-conf", "{latin1_yml}"], "is not UTF-8 text (invalid continuation byte at byte"),
     ("train", ["--marl", "independent", "--env-kwargs", "n_cols:("], "is not a Python expression"),
     ("train", ["--marl", "independent", "-n", "-5"], "-n -5 must be an integer >= 1"),
     ("train", ["--marl", "independent", "--num-threads", "two"], "argument --num-threads: invalid int value: 'two'"),
@@ -102,6 +107,7 @@ CASES = [
     ("enjoy", [*ENJOY, "--gaps", "40"], "--gaps [40]: the grid of Span-v0 holds gaps 1..13"),
     ("enjoy", [*ENJOY, "-n", "0"], "-n 0: must be >= 1"),
     ("enjoy", [*ENJOY, "--episodes-per-gap", "0"], "--episodes-per-gap 0: must be >= 1"),
+    ("enjoy", [*ENJOY, "--out", "{afile}/sub"], "lies below the file"),
     # sb3-span-check
     ("check", ["missing.json"], "cannot read 'missing.json'"),
     ("check", ["{badjson_json}"], "is not valid JSON"),
@@ -119,11 +125,16 @@ CASES = [
     ("plot", ["--ema", "0"], "--ema 0.0 is not allowed"),
     ("plot", ["--exp-ids", "0"], "run ids are integers >= 1"),
     ("plot", ["--env", "Spam-v0"], "Spam"),
+    ("plot", ["-o", "x.xyz"], "-o 'x.xyz': unknown extension '.xyz'; allowed: .png, .pdf, .svg"),
+    ("plot", ["-o", "{afile}/x.png"], "lies below the file"),
+    ("plot", ["-o", "{adir}"], "unknown extension '(none)'"),
     # sb3-span-plan
     ("plan", ["--gaps", "50"], "gap 50 does not fit Span-v0's grid of 15 columns; allowed: 1..13"),
     ("plan", ["--gaps", "1", "--time-limit", "-1"], "time_limit=-1.0 must be a positive number"),
     ("plan", ["--gaps", "1", "--env", "Spam"], "unknown env id 'Spam'"),
     ("plan", ["--gaps", "1", "--max-blocks", "0"], "--max-blocks 0 must be >= 1"),
+    ("plan", ["--gaps", "1", "--dpi", "100000"], "--dpi 100000 is not allowed; allowed: 10..1000"),
+    ("plan", ["--gaps", "1", "--out", "{afile}/sub"], "--out '{afile}/sub' lies below the file '{afile}'"),
     # sb3-span-experiment
     ("experiment", ["exp3"], "invalid choice: 'exp3'"),
     ("experiment", ["exp1", "--seeds", "-1", "--report-only"], "--seeds -1 is not allowed; allowed: distinct integers >= 0"),
@@ -134,6 +145,8 @@ CASES = [
      "--ray trains: not with --report-only or --export-agents"),
     ("experiment", ["exp1", "--ray", "local", "--report-only"], "--ray trains: not with --report-only or --export-agents"),
     ("experiment", ["exp1", "--fabricate", "sacd", "--train-only"], "--fabricate builds the designs of the report"),
+    ("experiment", ["exp1", "--report-only", "--out", "{afile}/sub"], "lies below the file"),
+    ("experiment", ["exp1", "--export-agents", "{afile}"], "--export-agents '{afile}' is a file; give a folder path"),
     ("experiment", ["exp2", "--setups", "sacd", "--fabricate", "sacd_demos", "--report-only"],
      "--fabricate sacd_demos: only setups of this report (sacd)"),
     # sb3-span-fabricate
@@ -146,6 +159,9 @@ CASES = [
     ("fabricate", ["{planned}", "--density", "0"], "density = 0.0 is not allowed: it must be a positive density in kg/m^3"),
     ("fabricate", ["{planned}", "--settle", "-1"], "settle_s = -1.0 is not allowed: it must be >= 0"),
     ("fabricate", ["{planned}", "--speed", "0"], "joint_speed = 0.0 is not allowed: it must be > 0"),
+    ("fabricate", ["{planned}", "--gif", "x.png"], "--gif 'x.png': unknown extension '.png'; allowed: .gif"),
+    ("fabricate", ["{planned}", "--frames", "{afile}"], "is a file; give a folder path"),
+    ("fabricate", ["{planned}", "--report", "{adir}"], "is a folder; give a file path"),
 ]
 MAINS = {
     "train": "sb3_span.zoo.train", "enjoy": "sb3_span.zoo.enjoy", "check": "sb3_span.envs.stability",
@@ -171,7 +187,7 @@ def test_console_scripts_refuse_bad_input_in_one_line(script, argv, message, bad
         rc = exc.code
     err = capsys.readouterr().err
     assert rc == 2, err
-    assert message in err
+    assert message.format(**bad_files) in err
     assert "Traceback" not in err
     last = err.strip().splitlines()[-1]
     assert last.startswith(f"sb3-span-{script}: error: "), last
@@ -283,3 +299,38 @@ def test_train_refuses_bad_hyperparameter_values_in_one_line(params, message, ca
     err = capsys.readouterr().err
     assert err.strip() == f"sb3-span-train: error: {message}" or message in err.strip().splitlines()[-1], err
     assert not (tmp_path / "logs").exists()
+
+
+def test_the_error_boundary_turns_user_errors_into_one_line_and_keeps_bugs_tracebacks(tmp_path, capsys):
+    import numpy as np
+
+    from sb3_span.envs.cli_errors import error_boundary
+
+    def failing(exc_factory):
+        @error_boundary("sb3-span-x")
+        def main() -> int:
+            exc_factory()
+            return 0
+        return main
+
+    from sb3_span.envs.task import SpanTask
+
+    cases = [  # a ValueError raised by the project's own code is a message to the user
+        (lambda: SpanTask(mu=-1), "sb3-span-x: error: mu=-1 is not allowed"),
+        (lambda: open(tmp_path / "missing.json"),
+         f"sb3-span-x: error: {tmp_path / 'missing.json'}: no such file or directory"),
+        (lambda: (tmp_path / "bad.txt").write_bytes(b"caf\xe9") and (tmp_path / "bad.txt").read_text(encoding="utf-8"),
+         "sb3-span-x: error: the input is not UTF-8 text (unexpected end of data at byte 3)"),
+        (lambda: json.loads('{"a": '), "sb3-span-x: error: not valid JSON: Expecting value (line 1, column 7)"),
+        (lambda: __import__("yaml").safe_load("a: [unclosed"), "sb3-span-x: error: not valid YAML: "),
+        (lambda: (_ for _ in ()).throw(MemoryError()), "sb3-span-x: error: out of memory"),
+    ]
+    for factory, line in cases:
+        assert failing(factory)() == 2
+        err = capsys.readouterr().err
+        assert err.startswith(line) and len(err.strip().splitlines()) == 1, err
+    # a ValueError from inside a library (numpy here) is a bug of ours: it keeps its traceback
+    with pytest.raises(ValueError, match="could not be broadcast"):
+        failing(lambda: np.zeros(2) + np.zeros(3))()
+    with pytest.raises(KeyError):
+        failing(lambda: {}["x"])()

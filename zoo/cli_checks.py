@@ -88,7 +88,9 @@ def hyperparams_entry(conf: str, env_id: str) -> dict[str, Any]:
     if not path.is_file():
         raise UsageError(f"-conf {conf!r}: no such file")
     try:
-        table = yaml.safe_load(path.read_text())
+        table = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"-conf {conf!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except yaml.YAMLError as exc:
         raise UsageError(f"-conf {conf!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(table, dict):
@@ -99,6 +101,22 @@ def hyperparams_entry(conf: str, env_id: str) -> dict[str, Any]:
     if not isinstance(entry, dict):
         raise UsageError(f"-conf {conf!r}: the entry for {env_id!r} must be a mapping, got {entry!r}")
     return entry
+
+
+def check_conf_module(conf: str) -> None:
+    """rl-zoo reads a ``-conf`` that is no ``.yml`` file as a Python module name (``hyperparams.python.x``)."""
+    import importlib.util
+
+    if Path(conf).exists():
+        what = "a folder" if Path(conf).is_dir() else "a file without the .yml/.yaml extension"
+        raise UsageError(f"-conf {conf!r} is {what}; give a YAML hyperparameter file (.yml) or a Python module name")
+    try:
+        found = importlib.util.find_spec(conf) is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        raise UsageError(f"-conf {conf!r}: no such file, and no importable Python module of that name; give a YAML "
+                         "hyperparameter file (.yml) or a module name such as hyperparams.python.ppo_config")
 
 
 def check_hyperparam_keys(algo_class: type[BaseAlgorithm], keys, where: str) -> None:
@@ -232,6 +250,8 @@ def check_train_argv(argv: list[str]) -> None:
     if args.conf_file and args.conf_file.endswith((".yml", ".yaml")):
         entry = hyperparams_entry(args.conf_file, args.env)
         check_hyperparam_keys(algo_class, entry, f"-conf {args.conf_file} ({args.env})")
+    elif args.conf_file:
+        check_conf_module(args.conf_file)
     params = parse_store_dict("-params", args.hyperparams)
     check_hyperparam_keys(algo_class, params, "-params")
     # the values as the run will use them: -params replace the file's

@@ -13,7 +13,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from sb3_span.envs.cli_errors import error_boundary
 
+
+@error_boundary("make demo")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="sacd", help="sacd (default), ppo_mask or a2c_mask")

@@ -19,6 +19,7 @@ from typing import Any
 
 import yaml
 
+from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_model_file, make_env, parse_store_dict
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
@@ -146,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
     env_kwargs = {**trained, **args.env_kwargs}
     out = args.out or default_out(args.algo, Path(log_path))
     try:
+        check_output_dir("--out", out)
         check_model_file(model_path, "model")
         env = make_env(args.env, env_kwargs, "--env-kwargs", render_mode=None if args.no_render else "rgb_array")
         model = _load_model(algorithm_classes()[args.algo], model_path, args.device, env)
@@ -267,8 +269,9 @@ def _run_marl(args: argparse.Namespace) -> int:
     if not (folder / MARL_MANIFEST).exists():
         print(f"sb3-span-enjoy: error: no decentralised run (marl.json) in {folder}", file=sys.stderr)
         return 2
-    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, args.out or default_out(args.algo, folder),
-               not args.no_render, deterministic=not args.stochastic)
+    out = check_output_dir("--out", args.out or default_out(args.algo, folder))
+    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, out, not args.no_render,
+               deterministic=not args.stochastic)
     return 0
 
 
@@ -315,6 +318,7 @@ def _print_summary(results: list[dict[str, Any]], task) -> None:
             print(f"success {cat}: {sum(vals) / len(vals):.2f} ({len(vals)} episodes)")
 
 
+@error_boundary("sb3-span-enjoy")
 def main(argv: list[str] | None = None) -> int:
     return run(parse_args(list(sys.argv[1:] if argv is None else argv)))
 

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
@@ -746,8 +747,15 @@ def _check_args(p: argparse.ArgumentParser, args: argparse.Namespace, setups: li
             p.error(f"{flag} {value} is not allowed; allowed: an integer >= 1")
     if any(seed < 0 for seed in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         p.error(f"--seeds {' '.join(map(str, args.seeds))} is not allowed; allowed: distinct integers >= 0")
+    try:  # output folders are checked before hours of training or minutes of evaluation
+        for flag, folder in (("--out", args.out), ("--export-agents", args.export_agents), ("-f", args.log_folder)):
+            if folder is not None:
+                check_output_dir(flag, folder)
+    except ValueError as exc:
+        p.error(str(exc))
 
 
+@error_boundary("sb3-span-experiment")
 def main(argv: list[str] | None = None) -> int:
     p = _parser()
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))

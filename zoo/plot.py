@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from sb3_span.envs.cli_errors import FIGURE_SUFFIXES, check_output_file, error_boundary
 from sb3_span.common.success_rate import PAPER_EMA, rate_curve
 from sb3_span.zoo.run_folders import MARL_MANIFEST, chain_episodes, load_episodes, load_marl_episodes, run_chains
 
@@ -38,6 +39,7 @@ def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = PAPER_
     return episodes[sel, 0], rate_curve(episodes[sel, 2], ema)
 
 
+@error_boundary("sb3-span-plot")
 def main(argv: list[str] | None = None) -> int:
     from sb3_span.zoo.experiments import EXPERIMENTS
 
@@ -64,6 +66,10 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--exp-ids {args.exp_ids}: run ids are integers >= 1 (the N of <env>_N)")
     if any(s < 0 for s in args.seeds):
         p.error(f"--seeds {args.seeds}: seeds are integers >= 0")
+    try:
+        check_output_file("-o", args.output, FIGURE_SUFFIXES)
+    except ValueError as exc:
+        p.error(str(exc))
     if args.agents is not None and not args.experiment:
         p.error("--agents needs --experiment (it names the experiment whose shipped agents to plot)")
     if args.experiment:

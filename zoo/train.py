@@ -17,6 +17,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sb3_span.envs.cli_errors import error_boundary
+
 
 DEFAULT_ALGO = "sacd"
 DEFAULT_ENV = "Span-Easy-v0"
@@ -47,6 +49,7 @@ def build_argv(argv: list[str]) -> list[str]:
             "--tensorboard-log", ours.tensorboard_log, *(["--conf-file", conf] if conf else [])]
 
 
+@error_boundary("sb3-span-train")
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     marl_parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)

@@ -12,6 +12,8 @@ import importlib.util
 import sys
 from collections.abc import Sequence
 
+from sb3_span.envs.cli_errors import check_output_dir, check_output_file, error_boundary
+
 PROG = "sb3-span-fabricate"
 
 
@@ -56,6 +58,13 @@ def _run(args: argparse.Namespace) -> int:
     cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
     structure = load_design(args.structure)
     size = _size(args.size)
+    # outputs are checked before minutes of simulation, not when they are written
+    if args.report is not None:
+        check_output_file("--report", args.report)
+    if args.gif is not None:
+        check_output_file("--gif", args.gif, (".gif",))
+    if args.frames is not None:
+        check_output_dir("--frames", args.frames)
     if args.frame_every < 0:
         raise ValueError(f"--frame-every {args.frame_every} is not allowed: 0 (frames at checkpoints only) or more")
     from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
@@ -77,6 +86,7 @@ def _run(args: argparse.Namespace) -> int:
     return 1 if any("error" in st for st in rep["steps"]) else 0
 
 
+@error_boundary(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
