@@ -47,8 +47,11 @@ class ReplayPickle:
         return "_np_random" if hasattr(self, "_np_random") else "np_random"
 
     def __getstate__(self) -> dict[str, Any]:
+        # Gymnasium's env keeps the seed beside the generator (np_random_seed): a copy keeps both, or reading
+        # its seed would draw a new generator
         return {"init": self._init_kwargs, "replay": copy.deepcopy(self._replay),
-                "training_gaps": self.task.training_gaps, "rng": copy.deepcopy(getattr(self, self._rng_name(), None))}
+                "training_gaps": self.task.training_gaps, "rng": copy.deepcopy(getattr(self, self._rng_name(), None)),
+                "rng_seed": getattr(self, "_np_random_seed", None)}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         type(self).__init__(self, **state["init"])
@@ -63,3 +66,5 @@ class ReplayPickle:
                 self._start_steps = replay["start_steps"]
                 self._replay = {**replay, "steps": list(replay["steps"])}
         setattr(self, self._rng_name(), state["rng"])
+        if hasattr(self, "_np_random_seed"):
+            self._np_random_seed = state.get("rng_seed")

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import highspy
 import numpy as np
@@ -162,6 +163,30 @@ class StabilityModel:
         self._n_cols = 0
         self.last_verdict: Verdict | None = None
         self.n_solves = 0  # HiGHS runs so far (benchmarks, planner statistics)
+
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        """Everything but the HiGHS instance (it does not pickle): the LP goes as its sparse arrays."""
+        state = {k: v for k, v in self.__dict__.items() if k != "_h"}
+        lp = self._h.getLp()
+        m = lp.a_matrix_
+        state["_lp"] = {"row_lower": np.asarray(lp.row_lower_), "row_upper": np.asarray(lp.row_upper_),
+                        "col_lower": np.asarray(lp.col_lower_), "col_upper": np.asarray(lp.col_upper_),
+                        "start": np.asarray(m.start_, np.int32), "index": np.asarray(m.index_, np.int32),
+                        "value": np.asarray(m.value_)}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        lp = state.pop("_lp")
+        self.__dict__.update(state)
+        self._h = new_highs()  # the same LP, built afresh (a copy solves cold once, then warm again)
+        n_rows, n_cols = len(lp["row_lower"]), len(lp["col_lower"])
+        if n_rows:
+            self._h.addRows(n_rows, lp["row_lower"], lp["row_upper"], 0, np.zeros(0, np.int32),
+                            np.zeros(0, np.int32), np.zeros(0))
+        if n_cols:
+            self._h.addCols(n_cols, np.zeros(n_cols), lp["col_lower"], lp["col_upper"], len(lp["index"]),
+                            lp["start"][:n_cols], lp["index"], lp["value"])
 
     # ------------------------------------------------------------------ building
     @property

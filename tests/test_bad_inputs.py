@@ -147,6 +147,11 @@ def test_copies_continue_exactly_like_the_original(env_id, clone):
         out = e.step(int(legal[-1]))
         e.reward_seen = (out[1], out[4]["termination"], e.unwrapped.np_random.integers(10**6))
     assert twin.reward_seen == env.reward_seen
+    # the copy keeps the seed it was reset with, and reading it does not re-seed the copy's generator
+    seeded = _play(gym.make(env_id), 1, seed=7)
+    copied = clone(seeded)
+    assert copied.unwrapped.np_random_seed == seeded.unwrapped.np_random_seed == 7
+    assert copied.unwrapped.np_random.integers(10**9) == seeded.unwrapped.np_random.integers(10**9)
     fresh = clone(gym.make(env_id))  # before any reset: copies too, and still needs a reset
     with pytest.raises(ResetNeeded):
         fresh.unwrapped.step(0)
@@ -159,3 +164,25 @@ def test_pettingzoo_env_pickles_mid_episode():
     twin = pickle.loads(pickle.dumps(env))
     assert twin.agents == env.agents and twin.task.n_steps == env.task.n_steps == 1
     assert (twin.state() == env.state()).all()
+
+
+def test_the_task_pickles_with_its_lp_so_subprocess_vec_envs_can_hand_it_out():
+    """The task holds a HiGHS model, which does not pickle: it travels as its LP's arrays and is rebuilt,
+    so ``SubprocVecEnv.get_attr("task")`` works (it killed the worker) and a copied task decides alike."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    env = _play(gym.make("SpanHourglass-v0"), 3, seed=2)
+    task = env.unwrapped.task
+    twin = pickle.loads(pickle.dumps(task))
+    assert (twin.masks == task.masks).all() and twin.gap == task.gap
+    for got, want in zip(twin.assembly.model.matrix(), task.assembly.model.matrix(), strict=True):
+        assert np.array_equal(got, want)
+    assert twin.assembly.check().stable == task.assembly.check().stable
+    vec = make_vec_env("sb3_span:Span-v0", n_envs=2, vec_env_cls=SubprocVecEnv)  # workers import sb3_span
+    try:
+        vec.reset()
+        tasks = vec.get_attr("task")
+        assert [type(t).__name__ for t in tasks] == ["SpanTask", "SpanTask"] and all(t.gap >= 1 for t in tasks)
+    finally:
+        vec.close()
