@@ -82,6 +82,15 @@ def test_no_runs_yet(tmp_path):
     assert ex.run_status(tmp_path, "sacd", "Span-v0", False) == (0, None, None)
 
 
+def test_a_report_of_nothing_trained_is_refused_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert ex.main(["exp1", "--setups", "ppo_mask", "sacd", "--seeds", "0", "1", "--report-only",
+                    "-f", str(tmp_path / "logs"), "--out", str(out)]) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]  # after one "left out" line per (setup, seed)
+    assert last.startswith("sb3-span-experiment: error: nothing to report: no model of ppo_mask, sacd (seeds 0 1) in ")
+    assert not out.exists()
+
+
 def test_decentralised_command_uses_the_parallel_env():
     exp = ex.EXPERIMENTS["exp1"]
     argv = ex.train_command(exp, "decentralised", 2, 500, Path("logs/exp1"), 100)

@@ -223,6 +223,15 @@ def test_continue_with_i_keeps_step_count_and_replay_buffer(tmp_path):
     assert after["counts"]["episodes"] == before["counts"]["episodes"] + new_episodes
     assert after["counts"]["collapses"] >= before["counts"]["collapses"]
     assert set(after["success_category"]) >= set(before["success_category"])
+    # an older checkpoint, whose buffer was pruned, continues with an empty buffer: said in one warning line;
+    # a half-written file that a killed write left behind is removed
+    stale = first / "rl_model_replay_buffer_300_steps.partial.pkl"
+    stale.write_bytes(b"half a buffer")
+    out = run("sb3_span.zoo.train", *common, "-n", 50, "-i", first / "rl_model_100_steps.zip", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert (f"sb3-span-train: warning: no replay buffer beside {first / 'rl_model_100_steps.zip'} (only the newest "
+            "checkpoints keep theirs): training continues from step 100 with an empty replay buffer") in out.stderr
+    assert not stale.exists() and (first / "rl_model_replay_buffer_200_steps.pkl").exists()
 
 
 def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path):

@@ -14,13 +14,15 @@ What it changes, and why:
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
 from rl_zoo3.exp_manager import ExperimentManager
 from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
 
-from sb3_span.zoo.resume import ResumableCheckpointCallback, checkpoint_replay_buffer
+from sb3_span.zoo.resume import ResumableCheckpointCallback, checkpoint_replay_buffer, remove_stale_partials
+from sb3_span.zoo.run_folders import CHECKPOINT
 
 
 class TrainingInterrupted(KeyboardInterrupt):
@@ -86,6 +88,12 @@ class SpanExperimentManager(ExperimentManager):
         if buffer is not None and hasattr(model, "load_replay_buffer"):
             print(f"Loading replay buffer {buffer}")
             model.load_replay_buffer(str(buffer))
+        elif hasattr(model, "load_replay_buffer") and CHECKPOINT.search(str(self.trained_agent)):
+            # only the newest checkpoints keep their buffer: an older one continues with an empty buffer
+            print(f"sb3-span-train: warning: no replay buffer beside {self.trained_agent} (only the newest "
+                  f"checkpoints keep theirs): training continues from step {model.num_timesteps} with an empty "
+                  "replay buffer", file=sys.stderr)
+        remove_stale_partials(Path(self.trained_agent).parent)
         return model
 
     def learn(self, model) -> None:

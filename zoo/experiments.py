@@ -554,9 +554,13 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     from sb3_span.zoo.decentralised_report import decentralised_extras
 
     exp = EXPERIMENTS[exp_name]
+    histories = collect_histories(exp, setups, seeds, log_folder, agents, exp_name)
+    if not histories:  # an empty report would pass for one: refuse it before anything is written
+        raise ValueError(f"nothing to report: no model of {', '.join(setups)} (seeds "
+                         f"{' '.join(map(str, seeds))}) in {agents or log_folder}; train them first, or give "
+                         "--agents with a trained-agents folder")
     out.mkdir(parents=True, exist_ok=True)
     classes = algorithm_classes()
-    histories = collect_histories(exp, setups, seeds, log_folder, agents, exp_name)
     results: list[dict[str, Any]] = []
     for h in histories:
         setup = exp.setups[h.setup]

@@ -71,6 +71,7 @@ class ResumableCheckpointCallback(CheckpointCallback):
         if self.save_vecnormalize and (vec_normalize := self.model.get_vec_normalize_env()) is not None:
             _atomic(vec_normalize.save, self._checkpoint_path("vecnormalize_", extension="pkl"))
         self._prune_replay_buffers()
+        remove_stale_partials(Path(self.save_path))
 
     def _prune_replay_buffers(self) -> None:
         pattern = re.compile(rf"{re.escape(self.name_prefix)}_replay_buffer_(\d+)_steps\.pkl$")
@@ -78,6 +79,15 @@ class ResumableCheckpointCallback(CheckpointCallback):
                        if (m := pattern.search(path.name)))
         for _, path in found[:-self.keep_replay_buffers]:
             path.unlink()
+
+
+def remove_stale_partials(folder: Path) -> list[Path]:
+    """Delete the ``*.partial.*`` files that a killed write left in ``folder`` (a complete file of the same
+    kind is written under its final name, so a leftover is never needed). :return: the files removed."""
+    stale = sorted(p for p in folder.glob("*.partial.*") if p.is_file())
+    for path in stale:
+        path.unlink()
+    return stale
 
 
 def checkpoint_replay_buffer(trained_agent: str) -> Path | None:
