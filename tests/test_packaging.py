@@ -39,3 +39,33 @@ def test_hyperparameter_files_load():
 
 def test_torch_is_pinned_to_the_cpu_build():
     assert "torch==2.13.0" in (ROOT / "constraints.txt").read_text().split()
+
+
+def test_a_built_wheel_ships_the_agents_and_replays_one_by_setup_and_seed(tmp_path):
+    """The shipped agents are package data: the wheel of the checkout, installed alone, holds every indexed
+    agent at the path a checkout uses, and ``sb3-span-enjoy --setup/--seed`` replays one without ``-f``."""
+    import json
+    import os
+
+    wheels, target = tmp_path / "wheels", tmp_path / "site"
+    out = subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation", "-q",
+                          "-w", str(wheels)], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    (wheel,) = wheels.glob("sb3_span-*.whl")
+    out = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    shipped = target / "sb3_span" / "zoo" / "trained_agents"
+    index = json.loads((shipped / "index.json").read_text())
+    assert index == json.loads((ROOT / "zoo" / "trained_agents" / "index.json").read_text())
+    for entry in index.values():
+        assert (shipped / entry["path"]).is_dir() and any((shipped / entry["path"]).glob("*.zip")), entry["path"]
+    env = {**os.environ, "PYTHONPATH": str(target), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    code = ("import sys, sb3_span.zoo.enjoy as e; print('from', e.__file__); "
+            "sys.exit(e.main(['--setup', 'exp2/sacd_explore', '--seed', '0', '--gaps', '19', '--no-render', "
+            f"'--out', {str(tmp_path / 'replay')!r}]))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert f"from {target}" in out.stdout  # the wheel's code, not the checkout's
+    assert f"{shipped / index['exp2/sacd_explore/seed0']['path']}" in out.stdout
+    assert "success per gap: 19: 1/1" in out.stdout
