@@ -43,6 +43,7 @@ docs: venv
 bench: venv
 	$(PY) benchmarks/bench_stability.py
 	$(PY) benchmarks/bench_env.py
+	$(PY) benchmarks/bench_pettingzoo.py
 	$(PY) benchmarks/bench_train.py
 
 clean:

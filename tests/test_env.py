@@ -334,3 +334,28 @@ def test_the_wide_task_holds_gaps_1_to_30_and_the_planners_designs_of_1_to_19_su
     # replayed in the wide env they are legal and each ends in success there (demonstration_transitions checks)
     steps = demonstration_transitions("SpanHourglass-Wide-v0", actions)
     assert sum(t["info"].get("termination") == "success" for t in steps) == 19
+
+
+def test_gymnasium_vector_env_masks_around_its_next_step_autoreset():
+    """``gymnasium.make_vec`` (Gymnasium's NEXT_STEP autoreset): the step that ends an episode returns its
+    terminal observation, whose mask is empty; the next step's action for that sub-env is ignored (whatever it
+    is) and returns the reset observation, reward 0, with the new episode's mask. (SB3's VecEnvs reset inside
+    the ending step instead and put the terminal observation in ``info["terminal_observation"]``.)"""
+    envs = gym.make_vec("Span-Easy-v0", num_envs=2, vectorization_mode="sync")
+    obs, _ = envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    ended = np.zeros(2, bool)
+    resets = 0
+    for _ in range(60):
+        masks = obs["action_mask"].astype(bool)
+        # an empty mask marks a sub-env that just ended: any action will do (0 is masked there, and ignored)
+        actions = np.array([rng.choice(np.flatnonzero(m)) if m.any() else 0 for m in masks])
+        assert (masks.any(axis=1) | ended).all()
+        obs, reward, terminated, truncated, _ = envs.step(actions)
+        for i in np.flatnonzero(ended):  # the step after an end was the reset
+            assert reward[i] == 0.0 and not terminated[i] and not truncated[i] and obs["action_mask"][i].any()
+            resets += 1
+        assert not obs["action_mask"][terminated].any()  # a terminal observation offers no action
+        ended = terminated | truncated
+    assert resets >= 3
+    envs.close()

@@ -4,7 +4,7 @@ import numpy as np
 import pettingzoo
 import pytest
 from gymnasium.error import InvalidAction
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, state_test
 
 import sb3_span  # noqa: F401
 from sb3_span.envs import span_parallel_v0
@@ -172,3 +172,13 @@ def test_joint_placements_under_last_block_support_are_read_against_the_state_be
             assert [(env.task.shapes.index(p.shape), p.offset) for p in pieces] == expected, (gap, a, b)
             checked += 1
     assert checked == 18
+
+
+@pytest.mark.parametrize("rules", ["exp1", "exp2"])
+def test_pettingzoo_state_test_under_both_rule_sets(rules):
+    """PettingZoo's ``state_test`` (the global ``state()`` against ``state_space``, AEC and parallel) for the
+    default rules and experiment 2's (last-block support, hourglasses)."""
+    from sb3_span.envs.registration import EXPERIMENT_2
+
+    kwargs = {} if rules == "exp1" else EXPERIMENT_2
+    state_test(span_parallel_v0.env(**kwargs), span_parallel_v0.parallel_env(**kwargs), num_cycles=100)
