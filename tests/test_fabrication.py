@@ -606,3 +606,49 @@ def test_two_arm_gap3_arch_has_no_arm_arm_or_arm_structure_collision() -> None:
     assert rep["completed"] and rep["error"] is None and rep["final_stood"] and rep["lp_stable"] is True
     assert fab.n_checks > 1000
     assert fab.hits == []
+
+
+def _without_clocks(report: dict) -> dict:
+    """A report without its wall-clock figures (the only part a seed does not fix)."""
+    if isinstance(report, dict):
+        return {k: _without_clocks(v) for k, v in report.items()
+                if k not in ("wall_s", "planning_s", "seconds_per_block", "report")}
+    if isinstance(report, list):
+        return [_without_clocks(v) for v in report]
+    return report
+
+
+def test_the_same_seed_gives_the_same_build_and_repeats_give_a_standing_rate() -> None:
+    """Each repeat is built in a fresh process, so a seed fixes every random choice, OMPL's included (the same
+    --seed 0 twice gave two verdicts while OMPL was unseeded)."""
+    from sb3_span.envs.fabrication.repeats import repeat_builds
+
+    planner = "ompl" if path_planner.ompl_available() else "rrt"
+    out = repeat_builds(cantilever(), [0, 0, 1], settings=FabricationSettings(planner=planner, **FAST))
+    first, again, other = out["runs"]
+    assert _without_clocks(first) == _without_clocks(again) and first["seed"] == 0 and first["reproducible"]
+    assert other["seed"] == 1 and other["planner"]["backend"] == planner
+    assert out["seeds"] == [0, 0, 1] and out["stood"] == [False, False, False] and out["standing_rate"] == 0.0
+    with pytest.raises(ValueError, match=r"seeds \[-1\] are not allowed; allowed: one or more integers >= 0"):
+        repeat_builds(cantilever(), [-1])
+
+
+def test_progress_is_reported_block_by_block() -> None:
+    calls: list[tuple[int, int]] = []
+    fabricate(DATA / "example_column.json", settings=FabricationSettings(planner="rrt", **FAST),
+              progress=lambda i, n: calls.append((i, n)))
+    n = len([b for b in json.loads((DATA / "example_column.json").read_text())["blocks"] if b["support"] != "ground"])
+    assert calls == [(i, n) for i in range(1, n + 1)] and n >= 2
+
+
+def test_cli_repeats_prints_each_seed_and_the_rate(tmp_path: Path) -> None:
+    path = tmp_path / "cantilever.json"
+    path.write_text(json.dumps(cantilever()))
+    out = _cli(str(path), "--repeats", "2", "--seed", "3", "--planner", "rrt", "--settle", "0.2", "--final", "0.5",
+               "--speed", "4", "--report", str(tmp_path / "r.json"))
+    assert out.returncode == 0, out.stderr
+    assert "seed 3: 1/1 blocks placed; final structure did not stand" in out.stdout
+    assert "stood in 0 of 2 builds (seeds 3-4): standing rate 0.00" in out.stdout
+    assert json.loads((tmp_path / "r.json").read_text())["seeds"] == [3, 4]
+    bad = _cli(str(path), "--repeats", "2", "--gif", str(tmp_path / "x.gif"))
+    assert bad.returncode == 2 and "--gif and --frames draw one build: not with --repeats above 1" in bad.stderr

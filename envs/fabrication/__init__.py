@@ -36,6 +36,8 @@ _LAZY = {
     "load_design": "design",
     "parse_design": "design",
     "Design": "design",
+    "repeat_builds": "repeats",
+    "seed_ompl": "path_planner",
 }
 
 __all__ = sorted(_LAZY)

@@ -1,4 +1,7 @@
-"""``sb3-span-fabricate STRUCTURE.json [--report out.json] [--gif out.gif]``.
+"""``sb3-span-fabricate STRUCTURE.json [--report out.json] [--gif out.gif] [--seed S] [--repeats K]``.
+
+``--seed`` seeds every random choice (IK restarts, the path planner, OMPL included): the same seed gives the
+same report. ``--repeats K`` builds seeds S..S+K-1, each in a fresh process, and reports how often it stood.
 
 Exit status: 0 when the sequence was executed (whatever the physics verdict),
 1 when the robots could not finish it (no IK or no collision-free path),
@@ -10,7 +13,8 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from sb3_span.envs.cli_errors import check_output_dir, check_output_file, error_boundary
 
@@ -35,7 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0, help="joint speed in rad/s for executed moves (default 1)")
     p.add_argument("--size", default="160x120", help="frame size WIDTHxHEIGHT (default 160x120)")
     p.add_argument("--frame-every", type=int, default=25, help="frame every n path states (default 25)")
-    p.add_argument("--seed", type=int, default=0, help="seed of IK restarts and planners (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of IK restarts and planners, OMPL included (default 0)")
+    p.add_argument("--repeats", type=int, default=1,
+                   help="build seeds SEED..SEED+K-1, each in a fresh process, and report the standing rate (default 1)")
     p.add_argument("--holds", default="press", help="press (before one arm lets go, the other applies the "
                    "LP's hold force) or rigid (stiff position holds throughout) (default press)")
     return p
@@ -58,6 +64,12 @@ def _run(args: argparse.Namespace) -> int:
     cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
     structure = load_design(args.structure)
     size = _size(args.size)
+    if args.seed < 0:
+        raise ValueError(f"--seed {args.seed} is not allowed; allowed: an integer >= 0")
+    if args.repeats < 1:
+        raise ValueError(f"--repeats {args.repeats} is not allowed; allowed: an integer >= 1")
+    if args.repeats > 1 and (args.gif is not None or args.frames is not None):
+        raise ValueError("--gif and --frames draw one build: not with --repeats above 1 (draw one seed with --seed)")
     # outputs are checked before minutes of simulation, not when they are written
     if args.report is not None:
         check_output_file("--report", args.report)
@@ -74,16 +86,43 @@ def _run(args: argparse.Namespace) -> int:
                                    frame_every=args.frame_every, image_size=size, hold=args.holds)
     if importlib.util.find_spec("pybullet") is None:
         raise ValueError("pybullet is not installed: pip install 'sb3-span[fabrication]'")
+    if args.repeats > 1:
+        return _repeat(args, cfg, settings)
     rep = fabricate(structure, cell_config=cfg, settings=settings, report=args.report, gif=args.gif,
-                    frames_dir=args.frames)
-    lp = {True: "stable", False: "unstable", None: "n/a"}[rep["lp_stable"]]
-    print(f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
-          f"{'stood' if rep['final_stood'] else 'did not stand'} "
-          f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm); LP: {lp}; "
-          f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}")
+                    frames_dir=args.frames, progress=_progress_printer())
+    print(_summary_line(rep))
     if rep["error"]:
         print(f"{PROG}: {rep['error']}", file=sys.stderr)
     return 1 if any("error" in st for st in rep["steps"]) else 0
+
+
+def _summary_line(rep: dict[str, Any]) -> str:
+    lp = {True: "stable", False: "unstable", None: "n/a"}[rep["lp_stable"]]
+    return (f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
+            f"{'stood' if rep['final_stood'] else 'did not stand'} "
+            f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm); LP: {lp}; "
+            f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}")
+
+
+def _progress_printer() -> Callable[[int, int], None] | None:
+    """Block i of n on stderr, in a terminal only (a log or a pipe stays clean)."""
+    if not sys.stderr.isatty():
+        return None
+    return lambda i, n: print(f"\r{PROG}: block {i} of {n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
+
+
+def _repeat(args: argparse.Namespace, cfg: Any, settings: Any) -> int:
+    from sb3_span.envs.fabrication.report import write_json
+    from sb3_span.envs.fabrication.repeats import repeat_builds
+
+    seeds = list(range(args.seed, args.seed + args.repeats))
+    out = repeat_builds(args.structure, seeds, cfg, settings,
+                        on_build=lambda seed, rep: print(f"seed {seed}: {_summary_line(rep)}", flush=True))
+    print(f"stood in {sum(out['stood'])} of {len(seeds)} builds (seeds {seeds[0]}-{seeds[-1]}): standing rate "
+          f"{out['standing_rate']:.2f}")
+    if args.report is not None:
+        write_json(out, args.report)
+    return 1 if not all(out["completed"]) else 0
 
 
 @error_boundary(PROG)

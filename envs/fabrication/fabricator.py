@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from sb3_span.envs.fabrication.cell import Cell, CellConfig, pick_station
 from sb3_span.envs.fabrication.holds import FRICTION_RESERVE, lp_hold_force, partial_structure, released
 from sb3_span.envs.fabrication.ik import tcp_pose
 from sb3_span.envs.fabrication.motion import ArmMotion, Pose, pick_orientations, place_orientations
-from sb3_span.envs.fabrication.path_planner import PlanningError, resolve_backend
+from sb3_span.envs.fabrication.path_planner import PlanningError, resolve_backend, seed_ompl
 from sb3_span.envs.fabrication.report import LPCheck, default_lp_check, lp_verdict, measure
 from sb3_span.envs.fabrication.design import Design, load_design, parse_design
 from sb3_span.envs.fabrication.suction import GRAVITY
@@ -56,7 +56,8 @@ class FabricationSettings:
     :param joint_speed: rad/s used to time executed moves (GoFa axes 1-2 reach 2.18 rad/s)
     :param approach: straight approach and retreat distance along the tool axis (m)
     :param plan_time: seconds per RRT-Connect attempt (3 attempts per transit)
-    :param seed: seed of IK restarts and our RRT (OMPL's own RNG is not seeded)
+    :param seed: seed of IK restarts, our RRT and OMPL (whose process-wide generator is seeded by the first
+        build of a process: see :func:`~sb3_span.envs.fabrication.path_planner.seed_ompl`)
     :param displacement_tol: metres a block may move and the state still counts as standing
     :param rotation_tol: radians a block may turn and the state still counts as standing
     :param planner: ``"auto"`` (OMPL if installed), ``"ompl"`` or ``"rrt"`` (ours)
@@ -116,7 +117,7 @@ class Fabricator:
 
     def __init__(self, structure: Design | Mapping[str, Any] | str | Path, cell_config: CellConfig | None = None,
                  settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
-                 record: bool = False) -> None:
+                 record: bool = False, progress: Callable[[int, int], None] | None = None) -> None:
         if isinstance(structure, (str, Path)):
             structure = load_design(structure)
         elif not isinstance(structure, Design):
@@ -126,12 +127,17 @@ class Fabricator:
         self.settings = settings or FabricationSettings()
         self.lp_check = default_lp_check() if lp_check is _USE_DEFAULT else lp_check
         self.record = record
+        self.progress = progress  # called with (block i, of n) before each block is built
         self.frames: list[np.ndarray] = []
+        self.reproducible = True
 
     def run(self) -> dict[str, Any]:
         """Build the structure and return the report dict (see ``docs/fabrication.md``)."""
         t0 = time.perf_counter()
         s = self.settings
+        if resolve_backend(s.planner) == "ompl":
+            # the first OMPL build of a process follows its seed; later ones continue OMPL's sequence
+            self.reproducible = seed_ompl(s.seed)
         with Cell(self.structure, self.cfg, dt=s.dt, solver_iterations=s.solver_iterations) as cell:
             self.cell = cell
             self.targets = {k: (spec.position, spec.orientation) for k, spec in enumerate(cell.specs)}
@@ -149,6 +155,8 @@ class Fabricator:
     def _build(self) -> tuple[list[dict[str, Any]], str | None]:
         steps: list[dict[str, Any]] = []
         for order, block in enumerate(self.structure.blocks):
+            if self.progress is not None:
+                self.progress(order + 1, len(self.structure.blocks))
             t = time.perf_counter()
             rec: dict[str, Any] = {"step": order, "order": order, "block_index": block.index,
                                    "type": block.kind, "arm": block.arm, "support": block.support}
@@ -393,6 +401,8 @@ class Fabricator:
             "suction_limit_N": round(self.arms[0].suction.max_force, 3),
             "physics": {"dt_s": s.dt, "solver_iterations": s.solver_iterations, "settle_s": s.settle_s,
                         "hold_s": s.hold_s, "final_s": s.final_s, "joint_speed_rad_s": s.joint_speed},
+            "seed": s.seed,
+            "reproducible": self.reproducible,
             "planner": {"backend": resolve_backend(s.planner), "plans": sum(st.plans for st in stats),
                         "planning_s": round(sum(st.planner_s for st in stats), 4),
                         "waypoints": sum(st.waypoints for st in stats)},
@@ -411,6 +421,10 @@ class Fabricator:
     def _notes(self, steps: list[dict[str, Any]], error: str | None) -> list[str]:
         """Plain-language remarks on how the physics relates to the LP (holds, held marks)."""
         notes = []
+        if not self.reproducible:
+            notes.append("OMPL seeds its generator once per process, and an earlier build of this process used it: "
+                         "this build's paths do not follow its seed alone (build each seed in its own process, as "
+                         "sb3-span-fabricate and repeat_builds do, or use planner='rrt')")
         held = [b.order for b in self.structure.blocks if b.support == "held"]
         if held:
             notes.append(f"the JSON marks blocks {held} as held; both arms let go at the end, so lp_stable is the "
@@ -447,7 +461,7 @@ class Fabricator:
 def fabricate(structure: Design | Mapping[str, Any] | str | Path, *, cell_config: CellConfig | None = None,
               settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
               report: str | Path | None = None, gif: str | Path | None = None,
-              frames_dir: str | Path | None = None) -> dict[str, Any]:
+              frames_dir: str | Path | None = None, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """Build ``structure`` in the cell; optionally write the JSON report, a GIF and PNG frames.
 
     :return: the report dict
@@ -455,7 +469,8 @@ def fabricate(structure: Design | Mapping[str, Any] | str | Path, *, cell_config
     """
     from sb3_span.envs.fabrication.report import write_gif, write_json, write_pngs
 
-    fab = Fabricator(structure, cell_config, settings, lp_check, record=gif is not None or frames_dir is not None)
+    fab = Fabricator(structure, cell_config, settings, lp_check, record=gif is not None or frames_dir is not None,
+                     progress=progress)
     out = fab.run()
     if gif is not None and fab.frames:
         out["gif"] = str(write_gif(fab.frames, gif))
