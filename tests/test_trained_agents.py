@@ -198,3 +198,55 @@ def test_plot_draws_the_shipped_histories(tmp_path, capsys):
     with pytest.raises(SystemExit):
         plot.main(["--agents", str(AGENTS)])
     assert "--agents needs --experiment" in capsys.readouterr().err
+
+
+def test_every_shipped_agent_has_its_generated_model_card_and_records():
+    """README.md (model-index metadata), results.json and env_kwargs.yml of every shipped agent are what the
+    generator makes from the committed reports now (python -m sb3_span.zoo.model_cards write): never typed."""
+    import yaml
+
+    from sb3_span.zoo.model_cards import records
+
+    files = records(AGENTS)
+    assert len(files) == 3 * len(INDEX)
+    for path, text in files.items():
+        assert path.exists() and path.read_text() == text, f"{path} is stale: run python -m sb3_span.zoo.model_cards write"
+    card = (AGENTS / INDEX["exp2/sacd_explore/seed0"]["path"] / "README.md").read_text()
+    meta = yaml.safe_load(card.split("---")[1])
+    metrics = {m["type"]: m["value"] for m in meta["model-index"][0]["results"][0]["metrics"]}
+    reported = _reported("exp2", "sacd_explore", 0)["per_category"]
+    assert metrics == {f"greedy_success_{cat}": round(v, 4) for cat, v in reported.items()}
+    assert meta["model-index"][0]["results"][0]["dataset"]["name"] == "SpanHourglass-v0"
+    assert "* planner output in training: none" in card
+
+
+def test_an_agent_staged_for_the_hub_loads_back_the_way_rl_zoo_lays_it_out(tmp_path, capsys):
+    """``stage`` writes the files rl-zoo's load_from_hub asks for; laid out as load_from_hub lays them (its own
+    copy steps, no network), sb3-span-enjoy replays the agent from there."""
+    import shutil
+    import zipfile
+
+    from huggingface_sb3 import ModelName
+
+    from sb3_span.zoo import enjoy
+    from sb3_span.zoo.model_cards import main as cards_main
+
+    hub = tmp_path / "hub"
+    assert cards_main(["stage", "exp2/sacd_explore/seed2", str(hub)]) == 0
+    name = ModelName("sacd", "SpanHourglass-v0")
+    wanted = {name.filename, "config.yml", "args.yml", "env_kwargs.yml", "train_eval_metrics.zip"}
+    assert wanted <= {p.name for p in hub.iterdir()} and (hub / "README.md").exists()
+    run = tmp_path / "logs" / "sacd" / "SpanHourglass-v0_1"  # rl_zoo3.load_from_hub's layout
+    (run / "SpanHourglass-v0").mkdir(parents=True)
+    shutil.copy(hub / name.filename, run / "SpanHourglass-v0.zip")
+    for record in ("args.yml", "config.yml", "env_kwargs.yml"):
+        shutil.copy(hub / record, run / "SpanHourglass-v0" / record)
+    with zipfile.ZipFile(hub / "train_eval_metrics.zip") as z:
+        z.extractall(run)
+    capsys.readouterr()
+    assert enjoy.main(["--algo", "sacd", "--env", "SpanHourglass-v0", "-f", str(tmp_path / "logs"), "--gaps", "19",
+                       "--no-render", "--out", str(tmp_path / "replay")]) == 0
+    reported = int(_reported("exp2", "sacd_explore", 2)["per_gap"]["19"])
+    assert f"success per gap: 19: {reported}/1" in capsys.readouterr().out
+    assert cards_main(["stage", "exp1/distilled/seed0", str(tmp_path / "marl")]) == 2
+    assert "is a decentralised run (one model per arm)" in capsys.readouterr().err
