@@ -11,6 +11,11 @@ Example::
 
     python benchmarks/time_to_solution.py exp2 sacd_explore --seeds 0 1 2 3 4 -f logs/exp2
 
+``--keep PREVIOUS.md`` keeps the rows of the seeds whose checkpoints are not on disk any more from an earlier
+output of this script (e.g. the committed ``docs/experiments/exp2/time_to_solution.md``), so a table grows seed
+by seed across machines: ``--seeds 0 1 2 3 4 --keep docs/experiments/exp2/time_to_solution.md`` with only seed
+4's logs here evaluates seed 4 and copies seeds 0-3.
+
 Not a test: it reports what the runs on disk learned.
 """
 
@@ -37,7 +42,31 @@ def category_success(model_zip: Path, algo: str, exp, env) -> dict[str, float]:
     return category_means(exp, greedy_success_by_gap(model, env, exp.robust_gaps))
 
 
+def previous_rows(text: str, setup: str) -> dict[int, tuple[list[str], str]]:
+    """seed -> (its checkpoint rows, its 'first steps' row) in an earlier output of this script, for ``setup``."""
+    section = text.split(f"**{setup}**", 1)[1].split("\n**", 1)[0] if f"**{setup}**" in text else ""
+    rows: dict[int, tuple[list[str], str]] = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not line.startswith("| ") or not cells[0].isdigit():
+            continue
+        checkpoint_rows, _ = rows.setdefault(int(cells[0]), ([], ""))
+        if len(cells) == 3:  # | seed | first steps | wall |
+            rows[int(cells[0])] = (checkpoint_rows, line)
+        else:
+            checkpoint_rows.append(line)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
+    keep = None
+    if argv is None:
+        import sys
+
+        argv = sys.argv[1:]
+    if "--keep" in argv:  # parse_runs' shared parser does not know it
+        i = argv.index("--keep")
+        keep, argv = Path(argv[i + 1]).read_text(), argv[:i] + argv[i + 2:]
     args, exp, folder = parse_runs(__doc__.split("\n\n")[0], argv, [0, 1, 2, 3, 4])
     targets = TARGETS_EXP2 if args.experiment == "exp2" else {c: 1.0 for c in exp.categories}
     env = gym.make(exp.env_id, **exp.env_kwargs)
@@ -48,10 +77,17 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\n**{setup}**\n\n| seed | steps | " + " | ".join(cats) + " | targets met |")
         print("|---|---|" + "---|" * (len(cats) + 1))
         first: dict[int, tuple[int, float] | None] = {}
+        kept = previous_rows(keep, setup) if keep is not None else {}
+        kept_first: dict[int, str] = {}
         for seed in args.seeds:
             seed_dir = folder / setup / f"seed{seed}"
+            on_disk = checkpoints(seed_dir)
+            if not on_disk and seed in kept:  # evaluated earlier, on another machine: its rows as they were
+                print("\n".join(kept[seed][0]), flush=True)
+                kept_first[seed] = kept[seed][1]
+                continue
             first[seed] = None
-            for step, path in sorted(checkpoints(seed_dir).items()):
+            for step, path in sorted(on_disk.items()):
                 means = category_success(path, algo, exp, env)
                 met = all(means[c] >= targets[c] - 1e-9 for c in cats)
                 if met and first[seed] is None:
@@ -60,11 +96,20 @@ def main(argv: list[str] | None = None) -> None:
                 print(f"| {seed} | {step:,} | " + " | ".join(f"{means[c]:.2f}" for c in cats) + f" | {'yes' if met else ''} |",
                       flush=True)
         print("\n| seed | first steps meeting the targets | wall (min) up to them |\n|---|---|---|")
-        for seed, hit in first.items():
+        hits = []
+        for seed in args.seeds:
+            if seed in kept_first:
+                print(kept_first[seed])
+                cell = kept_first[seed].strip().strip("|").split("|")[1].strip()
+                if cell != "not met":
+                    hits.append(int(cell.replace(",", "")))
+                continue
+            hit = first[seed]
             print(f"| {seed} | " + ("not met | -" if hit is None else f"{hit[0]:,} | {hit[1] / 60:.0f}") + " |")
-        hits = [h[0] for h in first.values() if h is not None]
+            if hit is not None:
+                hits.append(hit[0])
         if hits:
-            print(f"\nSeeds meeting the targets: {len(hits)} of {len(first)}; steps min / median / max "
+            print(f"\nSeeds meeting the targets: {len(hits)} of {len(args.seeds)}; steps min / median / max "
                   f"{min(hits):,} / {np.median(hits):,.0f} / {max(hits):,}")
     env.close()
 
