@@ -379,6 +379,10 @@ def test_arch_stands_and_report_fields(tmp_path: Path) -> None:
     rep = fabricate(DATA / "example_arch.json", settings=FabricationSettings(planner="rrt", **FAST), lp_check=lp,
                     report=tmp_path / "r.json", gif=tmp_path / "r.gif", frames_dir=tmp_path / "png")
     assert rep["completed"] and rep["final_stood"] and rep["final"]["max_displacement_m"] < 2e-3
+    assert rep["final_stood_in_plane"] and rep["final_out_of_plane_ok"]
+    final = rep["final"]  # the in-plane and out-of-plane parts never exceed the whole
+    assert final["max_in_plane_displacement_m"] <= final["max_displacement_m"] + 1e-9
+    assert final["max_out_of_plane_displacement_m"] <= final["max_displacement_m"] + 1e-9
     assert rep["lp_stable"] is True and rep["agrees_with_lp"] is True and calls[0]["mu"] == 0.7
     step = rep["steps"][0]
     assert step["after_release"] is None and step["after_hold"]["stood"] and step["arm"] == 0
@@ -398,6 +402,8 @@ def test_cantilever_falls_after_release() -> None:
     assert rep["steps"][0]["after_hold"]["stood"]  # held by arm 1 it stays put
     assert rep["completed"] and not rep["final_stood"]
     assert rep["final"]["max_displacement_m"] > 0.02
+    # it tips over in the build plane (the LP's question), whatever it does out of it
+    assert not rep["final_stood_in_plane"] and rep["final"]["max_in_plane_displacement_m"] > 0.02
     assert rep["lp_stable"] is None and rep["agrees_with_lp"] is None
 
 

@@ -100,7 +100,9 @@ def _summary_line(rep: dict[str, Any]) -> str:
     lp = {True: "stable", False: "unstable", None: "n/a"}[rep["lp_stable"]]
     return (f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
             f"{'stood' if rep['final_stood'] else 'did not stand'} "
-            f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm); LP: {lp}; "
+            f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm; in the build plane "
+            f"{'stood' if rep['final_stood_in_plane'] else 'fell'}, out of it "
+            f"{rep['final']['max_out_of_plane_rotation_rad']:.3f} rad); LP: {lp}; "
             f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}")
 
 

@@ -382,6 +382,9 @@ class Fabricator:
             "steps": steps,
             "final": final,
             "final_stood": final_stood,
+            # the LP's question (in the build plane) and the twist it cannot see, judged apart (issue #28)
+            "final_stood_in_plane": bool(completed and final["stood_in_plane"]),
+            "final_out_of_plane_ok": bool(completed and final["out_of_plane_ok"]),
             "lp_stable": lp,
             "lp_error": lp_error,
             "agrees_with_lp": None if lp is None or not completed else lp == final_stood,

@@ -26,31 +26,42 @@ def measure(sim: Any, bodies: Mapping[int, int], targets: Mapping[int, tuple], d
             rotation_tol: float) -> dict[str, Any]:
     """Per-block displacement (m) and rotation (rad) from the designed poses, and the verdict.
 
-    The verdict uses the whole rotation. It is also split into its in-plane part (about the prism axis,
-    world y: what the 2-D design and LP describe) and its out-of-plane part (tilting or spinning about
-    an axis in the build plane), reported for diagnosis only.
+    The verdict ``stood`` uses the whole rotation and displacement. Both are also split into their in-plane
+    part (rotation about the prism axis, world y, and displacement in the x-z build plane: what the 2-D design
+    and the LP describe) and their out-of-plane part (tilting or spinning about an axis in the build plane,
+    sliding along y), with a verdict each: ``stood_in_plane`` is the LP's question, ``out_of_plane_ok`` the
+    third dimension the LP has no variable for (a build can stand in-plane and twist out of it).
     """
     from sb3_span.envs.fabrication.suction import rotation_error
 
-    disp, rot, in_plane, out_plane = [], [], [], []
+    disp, rot, in_plane, out_plane, disp_in, disp_out = [], [], [], [], [], []
     for order in sorted(bodies):
         pos, orn = sim.getBasePositionAndOrientation(bodies[order])
         tpos, torn = targets[order]
-        disp.append(float(np.linalg.norm(np.subtract(pos, tpos))))
+        delta = np.subtract(pos, tpos)
+        disp.append(float(np.linalg.norm(delta)))
+        disp_in.append(float(np.hypot(delta[0], delta[2])))
+        disp_out.append(abs(float(delta[1])))
         rot.append(orientation_error(orn, torn))
         vec = rotation_error(torn, orn)
         in_plane.append(abs(float(vec[1])))
         out_plane.append(float(np.hypot(vec[0], vec[2])))
     max_d, max_r = max(disp, default=0.0), max(rot, default=0.0)
+    max_in_r, max_out_r = max(in_plane, default=0.0), max(out_plane, default=0.0)
+    max_in_d, max_out_d = max(disp_in, default=0.0), max(disp_out, default=0.0)
     return {
         "orders": sorted(bodies),
         "displacement_m": [round(d, 6) for d in disp],
         "rotation_rad": [round(r, 6) for r in rot],
         "max_displacement_m": round(max_d, 6),
         "max_rotation_rad": round(max_r, 6),
-        "max_in_plane_rotation_rad": round(max(in_plane, default=0.0), 6),
-        "max_out_of_plane_rotation_rad": round(max(out_plane, default=0.0), 6),
+        "max_in_plane_rotation_rad": round(max_in_r, 6),
+        "max_out_of_plane_rotation_rad": round(max_out_r, 6),
+        "max_in_plane_displacement_m": round(max_in_d, 6),
+        "max_out_of_plane_displacement_m": round(max_out_d, 6),
         "stood": bool(max_d <= displacement_tol and max_r <= rotation_tol),
+        "stood_in_plane": bool(max_in_d <= displacement_tol and max_in_r <= rotation_tol),
+        "out_of_plane_ok": bool(max_out_d <= displacement_tol and max_out_r <= rotation_tol),
     }
 
 
