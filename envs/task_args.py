@@ -98,15 +98,21 @@ def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -
         return {"all": gap_range}
     if not isinstance(categories, dict) or not categories:
         raise ValueError(f"categories must be a non-empty dict name -> (lo, hi), got {categories!r}")
-    out = {}
+    out: dict[str, tuple[int, int]] = {}
     for name, rng in categories.items():
+        if not isinstance(name, str) or not name.strip():
+            raise ValueError(f"category name {name!r} is not allowed; names are non-empty strings, e.g. 'easy'")
         if not _is_int_pair(rng):
             raise ValueError(f"category {name!r}: range {rng!r} must be (lo, hi) integers")
         lo, hi = int(rng[0]), int(rng[1])
         if not 1 <= lo <= hi <= max_gap(n_cols):
             raise ValueError(f"category {name!r}: range {rng!r} must satisfy 1 <= lo <= hi <= {max_gap(n_cols)} "
                              f"(the gaps a grid of {n_cols} columns holds)")
-        out[str(name)] = (lo, hi)
+        for other, (olo, ohi) in out.items():  # a gap belongs to one category (its success counts once)
+            if lo <= ohi and olo <= hi:
+                raise ValueError(f"categories {other!r} {(olo, ohi)} and {name!r} {(lo, hi)} overlap; each gap may "
+                                 "belong to one category only")
+        out[name] = (lo, hi)
     return out
 
 

@@ -233,3 +233,25 @@ def test_linprog_reference_agrees_on_the_analytic_cases():
         params, polys = parse_structure(data)
         model, _ = build_model(params, polys)
         assert check_linprog(*model.matrix()).stable == model.check().stable
+
+
+def test_the_lp_gives_a_verdict_on_every_planner_design_at_the_parameter_limits():
+    """Where the allowed ranges end (MU_MAX, ROBOT_MAX), HiGHS still answers: each of the planner's 19 stable
+    designs of SpanHourglass-v0 stays stable (more friction, a stronger hold: never less stable)."""
+    import copy
+    import json
+    from pathlib import Path
+
+    from sb3_span.envs.polygons import check_structure
+    from sb3_span.envs.stability import MU_MAX, ROBOT_MAX
+
+    designs = sorted((Path(__file__).resolve().parents[1] / "docs" / "planner_results" / "SpanHourglass-v0").glob("gap*.json"))
+    assert len(designs) == 19
+    for path in designs:
+        design = json.loads(path.read_text())
+        at_mu = {**copy.deepcopy(design), "mu": MU_MAX}
+        held = copy.deepcopy(design)
+        held["robot_force"] = ROBOT_MAX
+        held["blocks"][-1]["support"] = "held"
+        assert check_structure(at_mu)["stable"] is True, path.name
+        assert check_structure(held)["stable"] is True, path.name

@@ -33,13 +33,14 @@ TASK_KWARGS = {
     "start": 'with `support="last"`: the base the first block goes against (`"left"` or `"right"`)',
     "gap_range": "(lo, hi), inclusive: each reset draws the gap uniformly from it (unless `options={'gap': g}`)",
     "max_steps": "placements per episode before truncation; an integer in [1, 500] (and at most 200,000 actions in all)",
-    "mu": "Coulomb friction coefficient of every contact",
+    "mu": "Coulomb friction coefficient of every contact, a number in [0, 1e6] (HiGHS gives every verdict up to "
+          "1e7 on the planner's designs, none for some from 1e8)",
     "kernel": "safety kernel κ: fraction of each contact side removed (κ/2 at each end)",
-    "robot_force": "bound on each force component of a hold, in block-triangle weights",
-    "robot_torque": "bound on the torque of a hold (0: arms apply no torque)",
+    "robot_force": "bound on each force component of a hold, in block-triangle weights; a number in [0, 1e9]",
+    "robot_torque": "bound on the torque of a hold (0: arms apply no torque); a number in [0, 1e9]",
     "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below)",
-    "categories": "name -> (lo, hi) gap ranges reported as `info['category']`, each inside the gaps the grid holds "
-                  "(default: one category `all`)",
+    "categories": "name -> (lo, hi) gap ranges reported as `info['category']`: string names, integer ranges inside "
+                  "the gaps the grid holds, no two overlapping (default: one category `all`)",
     "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate), and "
                      "every placement of an arm whose own release would collapse the structure now (with simultaneous "
                      "arms, where an arm may place twice in a row)",
