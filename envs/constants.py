@@ -2,6 +2,7 @@
 
 OBS_KEY = "observation"  #: key of the (C, rows, cols) lattice grid in a Dict observation
 MASK_KEY = "action_mask"  #: key of the int8 action mask in a Dict observation
+PARALLEL_ENV = "span_parallel_v0"  #: the PettingZoo env's name (its metadata, run folders, --env of the zoo)
 
 SUCCESS = "success"  #: an edge-contact chain links the bases and the structure stands with both arms released
 COLLAPSE = "collapse"  #: a release left a structure that the stability LP finds infeasible

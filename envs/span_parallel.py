@@ -20,7 +20,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
 from sb3_span.envs.assembly import N_ARMS
-from sb3_span.envs.constants import MASK_KEY, OBS_KEY, SUCCESS
+from sb3_span.envs.constants import MASK_KEY, OBS_KEY, PARALLEL_ENV, SUCCESS
 from sb3_span.envs.live_load import overloaded_load_case
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1
@@ -40,7 +40,7 @@ class raw_env(ReplayPickle, ParallelEnv):
     """
 
     metadata: ClassVar[dict[str, Any]] = {
-        "name": "span_parallel_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2,
+        "name": PARALLEL_ENV, "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2,
     }
 
     def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", **task_kwargs: Any) -> None:

@@ -20,6 +20,7 @@ from typing import Any
 import yaml
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
+from sb3_span.envs.constants import PARALLEL_ENV
 from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_model_file, make_env, parse_store_dict
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
@@ -130,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
             _pick_shipped(args)
         args.folder = args.folder or "logs"
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
-        if args.env == "span_parallel_v0":
+        if args.env == PARALLEL_ENV:
             return _run_marl(args)
         check_env_id(args.env)
     except UsageError as exc:

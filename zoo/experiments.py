@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
-from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2
+from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2, PARALLEL_ENV
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
@@ -143,7 +143,7 @@ EXPERIMENTS = {
 
 # ---------------------------------------------------------------------------------------------- runs on disk
 def _env_name(exp: Experiment, setup: dict[str, Any]) -> str:
-    return "span_parallel_v0" if setup.get("marl") else exp.env_id
+    return PARALLEL_ENV if setup.get("marl") else exp.env_id
 
 
 def run_folders(seed_dir: Path, algo: str, env_name: str) -> list[Path]:

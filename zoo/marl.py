@@ -24,13 +24,13 @@ import yaml
 
 from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.success_rate import updated_rate
-from sb3_span.envs.constants import OBS_KEY
+from sb3_span.envs.constants import OBS_KEY, PARALLEL_ENV
 from sb3_span.marl.independent import MANIFEST, write_manifest
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
 from sb3_span.zoo.train import DEFAULT_THREADS
 
-ENV_NAME = "span_parallel_v0"
+ENV_NAME = PARALLEL_ENV
 MODES = ("independent", "shared", "distil")
 DISTIL_CONF = HYPERPARAMS_DIR / "distil.yml"
 #: Hyperparameters of ``--marl distil`` (the rest of its YAML entry: n_timesteps, env_kwargs).

@@ -30,13 +30,13 @@ from typing import Any
 import yaml
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
+from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, planner_input
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 from sb3_span.zoo.trained_agents import PROJECT_ROOT, check_trained_agents_folder
 
 #: Where the reports that the cards quote lie (each experiment's main report first, then its sub-reports).
 REPORTS = PROJECT_ROOT / "docs" / "experiments"
-MARL_ENV = "span_parallel_v0"
 
 
 def reported_row(exp_name: str, setup: str, seed: int, reports: Path = REPORTS) -> dict[str, Any]:

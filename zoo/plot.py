@@ -22,13 +22,13 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from sb3_span.envs.cli_errors import FIGURE_SUFFIXES, check_output_file, error_boundary
+from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.common.success_rate import PAPER_EMA, rate_curve
 from sb3_span.zoo.run_folders import MARL_MANIFEST, chain_episodes, load_episodes, load_marl_episodes, run_chains
 
 if TYPE_CHECKING:
     from sb3_span.envs.span_env import SpanningEnv
 
-MARL_ENV = "span_parallel_v0"
 
 __all__ = ["band", "band_values", "load_episodes", "main", "save_success_figure", "success_ema"]
 

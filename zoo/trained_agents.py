@@ -24,12 +24,12 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, History, logged_history, run_folders
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 INDEX = "index.json"
-MARL_ENV = "span_parallel_v0"
 #: Optimiser entries of an SB3 zip: their per-parameter states (Adam moments) are dropped, param groups kept.
 _OPTIMISER_SUFFIX = "optimizer.pth"
 #: The policy's weights in an SB3 zip.
