@@ -57,6 +57,14 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
     (tmp / "toomany.json").write_text(json.dumps({"blocks": [GROUND] * 2001}))
     (tmp / "adir").mkdir()
+    import sb3_span  # noqa: F401  (registers the env ids)
+    from sb3_contrib import MaskablePPO  # another algorithm's model, where a SACD one is expected
+    import gymnasium as gym
+
+    other = tmp / "otheralgo_run" / "sacd" / "Span-v0_1"
+    (other / "Span-v0").mkdir(parents=True)
+    MaskablePPO("MultiInputPolicy", gym.make("Span-v0"), n_steps=32, batch_size=32).save(other / "Span-v0.zip")
+    (tmp / "otheralgo.zip").write_bytes((other / "Span-v0.zip").read_bytes())
     (tmp / "afile").write_text("a file where a folder is asked for\n")
     (tmp / "latin1.yml").write_bytes("Span-v0:\n  policy: caf\u00e9\n".encode("latin-1"))
     return {p.name.replace(".", "_"): str(p) for p in tmp.iterdir()} | {"shipped": str(SHIPPED), "planned": str(PLANNED)}
@@ -81,6 +89,8 @@ CASES = [
     ("train", ["--env", "Span-v0", "-i", "{truncated_zip}"], "is not a model .zip file"),
     ("train", ["--env", "Span-v0", "-i", "{corrupted_zip}"], "is damaged"),
     ("train", ["--env", "Span-v0", "-i", "{notamodel_zip}"], "not a saved SB3 model"),
+    ("train", ["--env", "Span-v0", "-i", "{otheralgo_zip}"], "was saved with policy MaskableMultiInputActorCriticPolicy "
+     "(sb3_contrib.common.maskable.policies), not a SACD policy (SACDPolicy): give the --algo it was trained with"),
     ("train", ["--env", "Span-v0", "-conf", "missing.yml"], "-conf 'missing.yml': no such file"),
     ("train", ["--env", "Span-v0", "-conf", "{noentry_yml}"], "has no entry for 'Span-v0'"),
     ("train", ["--env", "Span-v0", "-conf", "{misspelt_yml}"], "unknown hyperparameter(s) ['bach_size'] for SACD"),
@@ -100,6 +110,7 @@ CASES = [
     ("enjoy", ["-f", "{empty_run}", "--env", "Span-v0"], "is not a model .zip file (empty, truncated or another format)"),
     ("enjoy", ["-f", "{corrupted_run}", "--env", "Span-v0"], "is damaged"),
     ("enjoy", ["-f", "nowhere", "--env", "Span-v0"], "no trained sacd agent for Span-v0 in 'nowhere'"),
+    ("enjoy", ["-f", "{otheralgo_run}", "--env", "Span-v0"], "not a SACD policy (SACDPolicy): give the --algo"),
     ("enjoy", [*ENJOY, "--first-action", "99999"], "--first-action 99999 is outside the action space; allowed: 0..1847"),
     ("enjoy", [*ENJOY, "--env-kwargs", "foo:1"], "unknown keyword arguments ['foo']"),
     ("enjoy", [*ENJOY, "--env-kwargs", "n_cols:("], "is not a Python expression"),

@@ -218,6 +218,27 @@ def check_model_file(path: str | Path, what: str = "-i") -> None:
         raise UsageError(f"{what} {str(path)!r} is a zip file but not a saved SB3 model (no 'data' entry)")
 
 
+def check_model_algorithm(path: str | Path, algo_class: type[BaseAlgorithm], what: str = "model") -> None:
+    """A model zip saved by ``algo_class`` (its policy is one of the algorithm's policies), read from the zip's
+    ``data`` alone: loading another algorithm's model would first build that algorithm (a 1M-transition replay
+    buffer for SACD) and then fail deep inside it."""
+    import json
+
+    from stable_baselines3.common.save_util import json_to_data
+
+    with zipfile.ZipFile(path) as z:
+        raw = z.read("data").decode()
+    saved = json_to_data(raw).get("policy_class")
+    aliases = list(algo_class.policy_aliases.values())
+    if not isinstance(saved, type) or not aliases:
+        return  # nothing to compare (a policy that does not unpickle here fails, clearly, when it loads)
+    base = next(c for c in aliases[0].__mro__ if all(issubclass(a, c) for a in aliases))  # the nearest common base
+    if not issubclass(saved, base):
+        module = json.loads(raw).get("policy_class", {}).get("__module__", "?")
+        raise UsageError(f"{what} {str(path)!r} was saved with policy {saved.__name__} ({module}), not a "
+                         f"{algo_class.__name__} policy ({base.__name__}): give the --algo it was trained with")
+
+
 def make_env(env_id: str, kwargs: dict[str, Any], flag: str, **extra: Any):
     """``gymnasium.make(env_id, **extra, **kwargs)``; the env's own checks of ``kwargs`` (named by ``flag``)
     become a UsageError."""
@@ -246,6 +267,8 @@ def check_train_argv(argv: list[str]) -> None:
     if args.trained_agent:
         check_model_file(args.trained_agent, "-i")
     algo_class = rl_zoo3.ALGOS[args.algo]
+    if args.trained_agent:
+        check_model_algorithm(args.trained_agent, algo_class, "-i")
     entry: dict[str, Any] = {}
     if args.conf_file and args.conf_file.endswith((".yml", ".yaml")):
         entry = hyperparams_entry(args.conf_file, args.env)

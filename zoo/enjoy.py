@@ -21,7 +21,8 @@ import yaml
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV
-from sb3_span.zoo.cli_checks import UsageError, check_env_id, check_model_file, make_env, parse_store_dict
+from sb3_span.zoo.cli_checks import (UsageError, check_env_id, check_model_algorithm, check_model_file, make_env,
+                                     parse_store_dict)
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 
@@ -207,6 +208,7 @@ def _load_model(cls, path: str, device: str, env):
     """Load ``path`` as ``cls``; a file SB3 cannot read, or a model for other spaces, is a UsageError."""
     import zipfile
 
+    check_model_algorithm(path, cls)
     try:
         model = cls.load(path, device=device)
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
