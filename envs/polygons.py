@@ -159,7 +159,7 @@ def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
         if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not math.isfinite(mass) or mass <= 0:
             raise ValueError(f"block {i}: mass {mass!r} must be a finite number > 0")
         polys.append(Polygon(v, support, float(mass)))
-    _check_no_overlap(polys)
+    check_no_overlap([p.vertices for p in polys])
     return {k: float(v) for k, v in params.items()}, polys
 
 
@@ -210,12 +210,13 @@ def _short(value: Any, limit: int = 80) -> str:
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def _check_no_overlap(polys: list[Polygon]) -> None:
-    """Refuse blocks whose interiors overlap (touching along edges is a contact and allowed)."""
+def check_no_overlap(vertices: list[np.ndarray]) -> None:
+    """Refuse blocks (their corner arrays, numbered as given) whose interiors overlap; touching along edges is a
+    contact and allowed."""
     from shapely import STRtree
     from shapely.geometry import Polygon as Shape
 
-    shapes = [Shape(p.vertices) for p in polys]
+    shapes = [Shape(v) for v in vertices]
     tree = STRtree(shapes)
     for i, j in zip(*tree.query(shapes, predicate="intersects"), strict=True):
         if i < j:

@@ -117,6 +117,11 @@ def test_lp_hold_force_of_the_arch_pushes_block_2_into_block_1() -> None:
     (lambda s: s["blocks"][2].update(order=3), "must be 0, 1, ..., n-1"),
     (lambda s: s["blocks"][0].update(support="floating"), "support 'floating' is not allowed"),
     (lambda s: s.update(mu=-1), "mu = -1.0 is not allowed"),
+    # overlapping blocks, and a type that its vertices do not have, are refused before the cell is built
+    (lambda s: s["blocks"].append({**s["blocks"][2], "order": 1, "arm": 0}), "blocks 2 and 3 overlap"),
+    (lambda s: s["blocks"][2].update(type="hourglass-0"), "its vertices are not a hourglass-0 of the lattice"),
+    (lambda s: s["blocks"][2].update(vertices=[[-0.5, 0.0], [0.5, 0.0], [0.0, 0.866]]),
+     "the type does not match the vertices"),
 ])
 def test_parse_rejects_bad_structures(mutate, message: str) -> None:
     s = cantilever()
@@ -483,10 +488,13 @@ def test_cli_builds_example(tmp_path: Path) -> None:
     ("type", [], "block type 'pentagon' is not allowed; use one of ['hexagon'"),
     ("two", [], "blocks[2]: a polygon needs at least 3 vertices, got 2"),
     ("ok", ["--scale", "-0.05"], "scale = -0.05 is not allowed: it must be a positive length"),
+    ("folder", [], "is a folder; give a structure JSON file"),
 ])
 def test_cli_bad_input(tmp_path: Path, content: str | None, extra: list[str], message: str) -> None:
     path = tmp_path / "s.json"
-    if content == "{not json":
+    if content == "folder":
+        path.mkdir()
+    elif content == "{not json":
         path.write_text(content)
     elif content is not None:
         s = cantilever()

@@ -18,9 +18,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sb3_span.envs.blocks import BLOCK_TYPES
+from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
 from sb3_span.envs.fabrication.geometry import clean_polygon
-from sb3_span.envs.polygons import parse_polygon
+from sb3_span.envs import lattice as lt
+from sb3_span.envs.polygons import check_no_overlap, parse_polygon
 
 SUPPORTS = ("ground", "free", "held")
 ARMS = (0, 1)
@@ -64,6 +65,8 @@ def load_design(path: str | Path) -> Design:
     :raises ValueError: missing file, malformed JSON or an invalid structure.
     """
     p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"structure file {str(p)!r} is a folder; give a structure JSON file")
     if not p.is_file():
         raise ValueError(f"structure file {str(p)!r} does not exist (expected a structure JSON file)")
     try:
@@ -93,6 +96,7 @@ def parse_design(data: Any) -> Design:
     orders = [s.order for s in placed]
     if orders != list(range(len(placed))):
         raise ValueError(f"block orders {orders} are not allowed: they must be 0, 1, ..., n-1 without gaps")
+    check_no_overlap([s.vertices for s in specs])  # the simulator's check: blocks touch, never overlap
     return Design(ground=ground, blocks=placed, mu=mu, raw=dict(data))
 
 
@@ -121,12 +125,24 @@ def _parse_block(block: Any, index: int) -> BlockSpec:
     kind = block.get("type")
     if kind not in BLOCK_TYPES:
         raise ValueError(f"{where}: block type {kind!r} is not allowed; use one of {list(BLOCK_TYPES)}")
+    if not _has_shape_of(poly, kind):
+        raise ValueError(f"{where}: its vertices are not a {kind} of the lattice (in that orientation, edge 1): the "
+                         "type does not match the vertices")
     order, arm = block.get("order"), block.get("arm")
     if isinstance(order, bool) or not isinstance(order, int) or order < 0:
         raise ValueError(f"{where}: order {order!r} is not allowed; expected an integer >= 0")
     if arm not in ARMS or isinstance(arm, bool):
         raise ValueError(f"{where}: arm {arm!r} is not allowed; use 0 or 1")
     return BlockSpec(poly, raw, support, kind, order, int(arm), index)
+
+
+def _has_shape_of(poly: np.ndarray, kind: str) -> bool:
+    """Whether the cleaned polygon ``poly`` is the lattice block ``kind`` moved (not turned or scaled)."""
+    shape = clean_polygon(lt.to_real(np.array(block_shape(kind).boundary(), dtype=float)))
+    if len(shape) != len(poly):
+        return False
+    ours, theirs = poly - poly.mean(axis=0), shape - shape.mean(axis=0)
+    return all(np.min(np.linalg.norm(theirs - v, axis=1)) < 1e-6 for v in ours)
 
 
 def _placement_order(spec: BlockSpec) -> int:
