@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 AGENTS = ROOT / "zoo" / "trained_agents"
 INDEX = json.loads((AGENTS / "index.json").read_text())
 #: The headline rows of the experiment pages: every seed of them must be shipped.
-HEADLINES = {"exp2": ("sacd_demos", range(5)), "exp1": ("sacd", range(3))}
+HEADLINES = {"exp2": ("sacd_explore", range(5)), "exp1": ("sacd", range(3))}
 
 th.set_num_threads(1)
 
@@ -61,6 +61,10 @@ def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
     assert model.observation_space == env.observation_space and model.action_space == env.action_space
     assert model.num_timesteps == entry["steps"]
     assert (folder / f"{env_name}.zip").stat().st_size < 8_000_000  # policy only: no buffer, no optimiser moments
+    if algo == "sacd" and model.acting_only:  # saved for acting: the actor alone
+        assert (folder / f"{env_name}.zip").stat().st_size < 2_000_000
+    if setup_name == HEADLINES[exp_name][0] and exp_name == "exp2":  # the headline agents are acting-only saves
+        assert model.acting_only
     for gap in exp.gaps:  # the env is deterministic given the gap: one greedy episode per gap is the result
         assert float(greedy_episode(model, env, gap, seed=0)["is_success"]) == reported["per_gap"][str(gap)], gap
 
