@@ -39,8 +39,25 @@ def connect(address: str) -> None:
         import ray
     except ImportError:
         raise ValueError("--ray needs Ray: pip install 'sb3-span[distributed]'") from None
+    if address not in ("local", "auto"):
+        check_listening(address)
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
     ray.init(address=None if address == "local" else address, **kwargs)
+
+
+def check_listening(address: str, timeout: float = 3.0) -> None:
+    """Refuse a ``host:port`` (or ``ray://host:port``) at which nothing accepts connections: Ray's own error for
+    it talks about authentication tokens instead."""
+    import socket
+
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"--ray {address!r} is not allowed; allowed: local, auto, HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise ValueError(f"--ray {address}: nothing accepts connections at {host}:{port} ({exc.strerror or exc}); "
+                         f"start a Ray head there (ray start --head --port {port}) or use --ray local") from None
 
 
 def train_on_ray(exp_name: str, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int,
