@@ -78,6 +78,8 @@ CASES = [
     ("train", ["--env", "CartPole-v1"], "has no entry for 'CartPole-v1' (nor 'default')"),
     ("train", ["--env", "Span-v0", "-n", "-5"], "-n -5 must be an integer >= 1"),
     ("train", ["--env", "Span-v0", "-n", "0"], "-n 0 must be an integer >= 1"),
+    ("train", ["--env", "Span-v0", "--num-threads", "0"], "--num-threads 0 is not allowed; allowed: -1 (torch's default)"),
+    ("train", ["--env", "Span-v0", "--num-threads", "-4"], "--num-threads -4 is not allowed"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "foo:1"], "--env-kwargs for Span-v0: unknown keyword arguments ['foo']"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "n_cols:15.7"], "n_cols=15.7 is not allowed"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range:(1,"], "the value '(1,' is not a Python expression"),

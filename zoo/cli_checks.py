@@ -40,6 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", nargs="+")
     p.add_argument("--eval-env-kwargs", nargs="+")
     p.add_argument("-params", "--hyperparams", nargs="+")
+    p.add_argument("--num-threads")
     return p
 
 
@@ -57,6 +58,19 @@ def parse_store_dict(flag: str, items: list[str] | None) -> dict[str, Any]:
         except Exception as exc:  # any Python error in the user's text
             raise UsageError(f"{flag} {item!r}: the value {text!r} is not a Python expression ({exc})") from None
     return out
+
+
+def check_num_threads(value: str | None) -> None:
+    """``--num-threads``: -1 (torch's default, rl-zoo's convention) or a thread count >= 1, when given (rl-zoo
+    silently ignores 0 and other negative numbers)."""
+    if value is None:
+        return
+    try:
+        number = int(value)
+    except ValueError:
+        raise UsageError(f"--num-threads {value!r} is not allowed; allowed: -1 (torch's default) or an integer >= 1") from None
+    if number == 0 or number < -1:
+        raise UsageError(f"--num-threads {number} is not allowed; allowed: -1 (torch's default) or an integer >= 1")
 
 
 def check_steps(flag: str, value: str | int | None) -> None:
@@ -264,6 +278,7 @@ def check_train_argv(argv: list[str]) -> None:
         raise UsageError(f"--algo {args.algo!r} is unknown; allowed: {', '.join(sorted(rl_zoo3.ALGOS))}")
     check_env_id(args.env)
     check_steps("-n", args.n_timesteps)
+    check_num_threads(args.num_threads)
     if args.trained_agent:
         check_model_file(args.trained_agent, "-i")
     algo_class = rl_zoo3.ALGOS[args.algo]
