@@ -43,6 +43,10 @@ CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
 ARM_MODES = ("alternate", "simultaneous")
 
 
+#: The largest reward weight in magnitude: a 40-step return of such weights stays far inside float32.
+MAX_REWARD_WEIGHT = 1e6
+
+
 @dataclass(frozen=True)
 class Rewards:
     """Reward weights (defaults: the paper code's large configuration).
@@ -72,6 +76,9 @@ class Rewards:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not math.isfinite(v):
                 raise ValueError(f"reward weight {f.name}={v!r} must be a finite number")
+            if abs(v) > MAX_REWARD_WEIGHT:  # returns of such weights overflow the critics' float32 targets
+                raise ValueError(f"reward weight {f.name}={v!r} is not allowed; allowed: |weight| <= "
+                                 f"{MAX_REWARD_WEIGHT:g}")
 
     @classmethod
     def from_kwargs(cls, rewards: Rewards | dict[str, float] | None) -> Rewards:

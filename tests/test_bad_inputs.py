@@ -50,6 +50,7 @@ BAD_KWARGS = [
     ("rewards", {"success": "5"}, "reward weight success='5' must be a finite number"),
     ("rewards", {"closer_per_width": float("nan")}, "reward weight closer_per_width=nan must be a finite number"),
     ("rewards", {"success_per_block": True}, "reward weight success_per_block=True must be a finite number"),
+    ("rewards", {"success": 1e300}, "reward weight success=1e+300 is not allowed; allowed: |weight| <= 1e+06"),
     ("categories", {"x": (50, 60)}, "category 'x': range (50, 60) must satisfy 1 <= lo <= hi <="),
     ("categories", {"x": (1.5, 2)}, "category 'x': range (1.5, 2) must be (lo, hi) integers"),
     ("categories", [(1, 2)], "categories must be a non-empty dict"),

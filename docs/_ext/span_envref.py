@@ -38,7 +38,8 @@ TASK_KWARGS = {
     "kernel": "safety kernel κ: fraction of each contact side removed (κ/2 at each end)",
     "robot_force": "bound on each force component of a hold, in block-triangle weights; a number in [0, 1e9]",
     "robot_torque": "bound on the torque of a hold (0: arms apply no torque); a number in [0, 1e9]",
-    "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below)",
+    "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below), each a "
+               "finite number with |weight| <= 1e6",
     "categories": "name -> (lo, hi) gap ranges reported as `info['category']`: string names, integer ranges inside "
                   "the gaps the grid holds, no two overlapping (default: one category `all`)",
     "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate), and "
