@@ -76,7 +76,7 @@ class Rewards:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not math.isfinite(v):
                 raise ValueError(f"reward weight {f.name}={v!r} must be a finite number")
-            if abs(v) > MAX_REWARD_WEIGHT:  # returns of such weights overflow the critics' float32 targets
+            if abs(float(v)) > MAX_REWARD_WEIGHT:  # returns of such weights overflow the critics' float32 targets
                 raise ValueError(f"reward weight {f.name}={v!r} is not allowed; allowed: |weight| <= "
                                  f"{MAX_REWARD_WEIGHT:g}")
 
