@@ -177,6 +177,8 @@ CASES = [
     ("fabricate", ["{planned}", "--settle", "-1"], "settle_s = -1.0 is not allowed: it must be >= 0"),
     ("fabricate", ["{planned}", "--speed", "0"], "joint_speed = 0.0 is not allowed: it must be > 0"),
     ("fabricate", ["{planned}", "--gif", "x.png"], "--gif 'x.png': unknown extension '.png'; allowed: .gif"),
+    ("fabricate", ["{planned}", "--repeats", "0"], "--repeats 0 is not allowed; allowed: an integer >= 1"),
+    ("fabricate", ["{planned}", "--seed", "-3"], "--seed -3 is not allowed; allowed: an integer >= 0"),
     ("fabricate", ["{planned}", "--frames", "{afile}"], "is a file; give a folder path"),
     ("fabricate", ["{planned}", "--report", "{adir}"], "is a folder; give a file path"),
 ]
