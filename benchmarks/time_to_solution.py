@@ -66,7 +66,13 @@ def main(argv: list[str] | None = None) -> None:
         argv = sys.argv[1:]
     if "--keep" in argv:  # parse_runs' shared parser does not know it
         i = argv.index("--keep")
-        keep, argv = Path(argv[i + 1]).read_text(), argv[:i] + argv[i + 2:]
+        if i + 1 >= len(argv):
+            raise SystemExit("time_to_solution.py: error: --keep needs an earlier output of this script (a .md file)")
+        try:
+            keep = Path(argv[i + 1]).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SystemExit(f"time_to_solution.py: error: --keep {argv[i + 1]!r}: {exc}") from None
+        argv = argv[:i] + argv[i + 2:]
     args, exp, folder = parse_runs(__doc__.split("\n\n")[0], argv, [0, 1, 2, 3, 4])
     targets = TARGETS_EXP2 if args.experiment == "exp2" else {c: 1.0 for c in exp.categories}
     env = gym.make(exp.env_id, **exp.env_kwargs)
