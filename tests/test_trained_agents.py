@@ -27,14 +27,11 @@ th.set_num_threads(1)
 
 
 def _reported(exp_name: str, setup: str, seed: int) -> dict:
-    """The row of (setup, seed) in the experiment's reports (its main one or a sub-report such as exp2/speed)."""
-    folder = ROOT / "docs" / "experiments" / exp_name
-    # the main report first: an older sub-report (e.g. exp1/baselines_15k) may hold other runs of the same setup
-    for path in [folder / "results.json", *sorted(p for p in folder.glob("*/results.json"))]:
-        row = next((r for r in json.loads(path.read_text()) if r["setup"] == setup and r["seed"] == seed), None)
-        if row is not None:
-            return row
-    raise AssertionError(f"{exp_name} {setup} seed {seed} is shipped but in no report under docs/experiments/{exp_name}")
+    """The row of (setup, seed) in the experiment's reports (its main one or a sub-report such as exp2/speed);
+    a shipped agent in no report fails."""
+    from sb3_span.zoo.model_cards import reported_row
+
+    return reported_row(exp_name, setup, seed, ROOT / "docs" / "experiments")
 
 
 def test_every_headline_seed_is_shipped():

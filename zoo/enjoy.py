@@ -223,16 +223,14 @@ def _pick_shipped(args: argparse.Namespace) -> None:
     """``--setup [EXP/]SETUP --seed K``: the algorithm, env and run folder of that agent of ``-f`` (default: the
     shipped agents), from its ``index.json``."""
     from sb3_span.zoo.experiments import TRAINED_AGENTS
-    from sb3_span.zoo.trained_agents import find_shipped
+    from sb3_span.zoo.trained_agents import find_shipped, run_path_parts
 
     args.folder = args.folder or str(TRAINED_AGENTS)
     try:
         key, path = find_shipped(args.setup, args.seed, Path(args.folder))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    algo, run = path.split("/", 1)
-    args.algo, (args.env, exp_id) = algo, run.rsplit("_", 1)
-    args.exp_id = int(exp_id)
+    args.algo, args.env, args.exp_id = run_path_parts(path)
     print(f"{key}: {Path(args.folder) / path}")
 
 

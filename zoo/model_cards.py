@@ -33,7 +33,7 @@ from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, planner_input
 from sb3_span.zoo.run_folders import MARL_MANIFEST
-from sb3_span.zoo.trained_agents import PROJECT_ROOT, check_trained_agents_folder
+from sb3_span.zoo.trained_agents import PROJECT_ROOT, check_trained_agents_folder, run_path_parts
 
 #: Where the reports that the cards quote lie (each experiment's main report first, then its sub-reports).
 REPORTS = PROJECT_ROOT / "docs" / "experiments"
@@ -76,7 +76,7 @@ def model_card(key: str, entry: dict[str, Any], row: dict[str, Any], acting_only
     """The ``README.md`` of one shipped agent: model-index front matter, then what it is and how to replay it."""
     exp_name, setup, seed_text = key.split("/")
     exp = EXPERIMENTS[exp_name]
-    algo, env_name = entry["path"].split("/")[0], entry["path"].split("/")[1].rsplit("_", 1)[0]
+    algo, env_name, _ = run_path_parts(entry["path"])
     env_id = exp.env_id
     front = yaml.safe_dump(_metadata(algo, env_id, row, exp.categories), sort_keys=False)
     per_cat = " | ".join(f"{cat} {value:.2f}" for cat, value in row["per_category"].items())
@@ -122,7 +122,7 @@ def records(folder: Path = TRAINED_AGENTS, reports: Path = REPORTS) -> dict[Path
         exp_name, setup, seed_text = key.split("/")
         row = reported_row(exp_name, setup, int(seed_text[len("seed"):]), reports)
         target = folder / entry["path"]
-        env_name = entry["path"].split("/")[1].rsplit("_", 1)[0]
+        env_name = run_path_parts(entry["path"])[1]
         results = {"key": key, "per_category": row["per_category"], "per_gap": row["per_gap"],
                    "is_deterministic": True, "n_eval_episodes": len(row["per_gap"]), "steps": row["steps"]}
         kwargs_dir = target if env_name == MARL_ENV else target / env_name
@@ -169,7 +169,7 @@ def stage_for_hub(folder: Path, key: str, out: Path) -> Path:
     if key not in index:
         raise ValueError(f"{key!r} is not an agent of {folder}; agents: {', '.join(sorted(index))}")
     path = index[key]["path"]
-    algo, env_name = path.split("/")[0], path.split("/")[1].rsplit("_", 1)[0]
+    algo, env_name, _ = run_path_parts(path)
     if env_name == MARL_ENV:
         raise ValueError(f"{key} is a decentralised run (one model per arm): rl-zoo's Hub layout holds one model")
     source = folder / path

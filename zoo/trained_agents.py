@@ -156,9 +156,11 @@ def _write_index(folder: Path, index: dict[str, Any]) -> None:
     tmp.replace(folder / INDEX)
 
 
-def _env_name(path: str) -> str:
-    """The env of an index path ``<algo>/<env>_<k>``."""
-    return path.split("/", 1)[1].rsplit("_", 1)[0]
+def run_path_parts(path: str) -> tuple[str, str, int]:
+    """``(algo, env, k)`` of an index path ``<algo>/<env>_<k>`` (rl-zoo's run folder of an agent)."""
+    algo, run = path.split("/", 1)
+    env, k = run.rsplit("_", 1)
+    return algo, env, int(k)
 
 
 def shipped_model(key: str, folder: Path = TRAINED_AGENTS) -> Path:
@@ -167,7 +169,7 @@ def shipped_model(key: str, folder: Path = TRAINED_AGENTS) -> Path:
     if key not in index:
         raise ValueError(f"{key!r} is not a shipped agent of {folder}; shipped: {', '.join(sorted(index)) or 'none'}")
     path = index[key]["path"]
-    return folder / path / f"{_env_name(path)}.zip"
+    return folder / path / f"{run_path_parts(path)[1]}.zip"
 
 
 def check_trained_agents_folder(folder: Path) -> dict[str, Any]:
@@ -204,7 +206,7 @@ def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> 
     if entry is None:
         return None
     target = folder / entry["path"]
-    env_name = _env_name(entry["path"])
+    env_name = run_path_parts(entry["path"])[1]
     episodes = np.loadtxt(target / "history.csv", delimiter=",", skiprows=1, ndmin=2)
     model = target if env_name == MARL_ENV else target / f"{env_name}.zip"  # a decentralised run is its folder
     return History(setup_name, seed, model, int(entry["steps"]), True, episodes,

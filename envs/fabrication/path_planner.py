@@ -122,26 +122,27 @@ class RRTConnect:
         return out[::-1]
 
 
-#: The seed OMPL's process-wide generator was given (OMPL seeds once per process, before its first planner).
-_OMPL_SEED: int | None = None
+#: Whether OMPL's process-wide generator was seeded (OMPL seeds once per process, before its first planner).
+_OMPL_SEEDED = False
 
 
 def seed_ompl(seed: int) -> bool:
     """Seed OMPL's process-wide random generator with ``seed``; it can be seeded once per process only.
 
-    :return: True when this process's OMPL plans follow ``seed`` (seeded now, or earlier with the same seed:
-        then they continue the earlier builds' sequence, so a build is reproducible by its seed only as the first
-        of its process; :func:`~sb3_span.envs.fabrication.repeats.repeat_builds` gives each build a process)
+    :return: True when it was seeded now, so this build's OMPL plans follow ``seed``; False when an earlier build
+        of the process seeded it (its plans continue that sequence, whatever ``seed`` is): a build is reproducible
+        by its seed only as the first of its process, which is why
+        :func:`~sb3_span.envs.fabrication.repeats.repeat_builds` gives each build a process
     """
-    global _OMPL_SEED
-    if _OMPL_SEED is None:
-        from ompl import util as ou
+    global _OMPL_SEEDED
+    if _OMPL_SEEDED:
+        return False
+    from ompl import util as ou
 
-        ou.setLogLevel(ou.LogLevel.LOG_NONE)
-        ou.RNG.setSeed(int(seed))
-        _OMPL_SEED = int(seed)
-        return True
-    return False
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(int(seed))
+    _OMPL_SEEDED = True
+    return True
 
 
 def _ompl_solve(start: np.ndarray, goal: np.ndarray, valid: Valid, lower: np.ndarray, upper: np.ndarray,
