@@ -54,6 +54,24 @@ def test_a_span_that_stands_empty_but_not_under_a_person_ends_overloaded():
     assert check_structure(info["final_structure"])["stable"] is True
 
 
+@pytest.mark.parametrize("force, falling", [(4, [2, 6, 13, 15, 16, 19]),
+                                            (8, [2, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 18, 19])])
+def test_a_person_rules_out_part_of_the_unloaded_minimum_designs(force, falling):
+    # exp2_load8 (zoo/experiments.py) takes F=8: it rules out more than a third of the planner's 19 unloaded minima
+    env = gym.make("SpanHourglass-v0", live_load={"force": force})
+    ended = {g: play(env, g, plan(g))[2]["termination"] for g in range(1, 20)}
+    assert sorted(g for g, t in ended.items() if t == OVERLOADED) == falling
+    assert all(t == SUCCESS for g, t in ended.items() if g not in falling)
+
+
+def test_the_loaded_planners_designs_carry_the_load():
+    plans = json.loads((PLANS.parents[1] / "live_load" / "F8" / "plans.json").read_text())["plans"]
+    env = gym.make("SpanHourglass-v0", live_load={"force": 8})
+    assert [p["gap"] for p in plans] == list(range(1, 13))
+    for p in plans:
+        assert play(env, p["gap"], p["actions"])[2]["termination"] == SUCCESS, p["gap"]
+
+
 def test_a_span_that_carries_every_load_case_succeeds():
     env = gym.make("SpanHourglass-v0", live_load={"force": 0.5})
     _, _, info, _ = play(env, 5, plan(5))

@@ -10,7 +10,7 @@ import pytest
 
 from sb3_span.envs.constants import CATEGORIES_EXP2
 from sb3_span.zoo.material import (design_structure, excess_by_category, material_table, planner_designs,
-                                   same_rules)
+                                   planner_results_folder, same_rules)
 
 ROOT = Path(__file__).resolve().parents[1]
 MINIMUM_EXP2 = [2, 2, 3, 4, 5, 5, 6, 7, 8, 8, 9, 10, 10, 11, 12, 12, 13, 14, 14]  # gaps 1-19, the planner's table
@@ -52,6 +52,20 @@ def test_material_table_reports_min_median_max_over_seeds_and_every_gap():
 def test_rewards_do_not_change_the_rules_the_plans_hold_for():
     assert same_rules({"rewards": {"success_per_block": -0.3}})
     assert not same_rules({"max_steps": 30})
+
+
+def test_a_live_load_reads_the_loaded_planners_results_and_other_rules_none():
+    results = ROOT / "docs" / "planner_results"
+    assert planner_results_folder("SpanHourglass-v0", {"rewards": {"collapse": -2}}) == results / "SpanHourglass-v0"
+    loaded = planner_designs("SpanHourglass-v0", {"live_load": {"force": 8}})
+    assert planner_results_folder("SpanHourglass-v0", {"live_load": {"force": 8.0, "positions": "top"}}) == (
+        results / "live_load" / "F8")
+    # docs/planner_results/live_load/F8/table.md: the minimum grows on gaps 2, 6, 7 and 10 under the load
+    assert {g: p["n_blocks"] for g, p in loaded.items()} == {**dict(enumerate(MINIMUM_EXP2[:12], 1)),
+                                                             2: 3, 6: 6, 7: 7, 10: 9}
+    assert planner_designs("SpanHourglass-v0", {"live_load": {"force": 3}}) == {}  # no committed table at F=3
+    assert planner_designs("Span-v0", {"live_load": {"force": 8}}) == {}  # the F=8 table is SpanHourglass-v0's
+    assert planner_designs("SpanHourglass-v0", {"max_steps": 30}) == {}
 
 
 def test_a_planned_design_replays_to_the_committed_structure():

@@ -278,11 +278,12 @@ def _run_marl(args: argparse.Namespace) -> int:
 
 def _optimal_designs(env_id: str, gaps: list[int], env_kwargs: dict[str, Any]) -> dict[int, tuple[int, float | None]]:
     """gap -> (fewest blocks, margin of the planner's max-margin fewest-block design): the committed planner
-    results when the env's rules are the id's (only reward weights may differ), else planned now (60 s per gap)."""
+    results that hold under the env's rules (the id's, reward weights aside, or a committed live load), else
+    planned now (60 s per gap)."""
     from sb3_span.envs.planner import plan
-    from sb3_span.zoo.material import planner_designs, same_rules
+    from sb3_span.zoo.material import planner_designs
 
-    committed = planner_designs(env_id) if same_rules(env_kwargs) else {}
+    committed = planner_designs(env_id, env_kwargs)
     out = {}
     for gap in gaps:
         if gap in committed:

@@ -17,6 +17,9 @@ finished yet through ``sb3-span-train`` and then writes the report; ``--report-o
   ``sacd_demos_tf4`` (an update every 4 steps), ``sacd_demos_lr2x`` / ``sacd_demos_lr2x_tau2x`` (twice the step
   size, and twice the target rate) and ``sacd_demos_b128`` (twice the batch); compare them at equal steps with
   ``benchmarks/sample_efficiency.py``.
+* ``exp2_load8`` (issue #29): experiment 2 with a live load (``live_load={"force": 8}``: the finished span must
+  also carry 8 triangle weights at each top-surface point, one at a time). Setup ``sacd_explore`` (the unloaded
+  headline recipe, 300,000 steps); the report sets its designs against the loaded planner's minima.
 
 Layout: ``<log-folder>/<setup>/seed<k>/`` is the rl-zoo log folder of one (setup, seed). A run that was
 stopped continues from its newest checkpoint with ``sb3-span-train -i`` (model, replay buffer, step count) in a
@@ -138,6 +141,13 @@ EXPERIMENTS = {
                                                 "extreme": "0"},
                    "target (issue #14), greedy, minimum over 5 seeds": {
                        "easy": ">= 0.95", "intermediate": ">= 0.9", "hard": ">= 0.6", "extreme": ">= 0.3 (median >= 0.6)"}}),
+    # issue #29: experiment 2 whose finished span must also carry a person, a vertical load of 8 triangle weights at
+    # each top-surface point between the bases (one load case at a time); it rules out 13 of the planner's 19
+    # unloaded minimum designs (tests/test_live_load.py). The loaded planner's minima: docs/planner_results/live_load/F8
+    "exp2_load8": Experiment(
+        "SpanHourglass-v0", {"live_load": {"force": 8}}, CATEGORIES_EXP2,
+        setups={"sacd_explore": {"algo": "sacd", "conf": "exp2_sacd_explore.yml"}},
+        default_steps=300_000, robust_gaps=tuple(range(1, 20))),
 }
 
 
@@ -576,7 +586,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         if h.seed == seeds[0] and row["designs"]:
             _draw_structures(exp, row["designs"], out / f"structures_{h.setup}.png",
                              f"{h.setup}, seed {h.seed}, {h.steps} steps")
-            if planner_designs(exp.env_id):
+            if planner_designs(exp.env_id, exp.env_kwargs):
                 draw_designs_vs_planner(exp.env_id, exp.env_kwargs, row["designs"], out / f"designs_vs_planner_{h.setup}.png",
                                         f"{h.setup}, seed {h.seed}: greedy designs (left) and the exact planner's (right)")
     if results:
@@ -586,7 +596,7 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     table = results_table(exp, results, episodes_per_gap)
     (out / "results.md").write_text(table)
     (out / "summary.md").write_text(summary_table(exp, results))
-    material = material_table(results, exp.env_id, exp.categories)
+    material = material_table(results, exp.env_id, exp.categories, env_kwargs=exp.env_kwargs)
     if material:
         (out / "material.md").write_text(material)
     if fabricate:
@@ -650,15 +660,15 @@ def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_g
                        + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
         if r["designs"]:
             per_gap.append("| | | blocks | " + " | ".join(str(r["designs"][g]["blocks"]) for g in exp.gaps) + " |")
-    minimum = planner_minimum(exp.env_id)
+    minimum = planner_minimum(exp.env_id, exp.env_kwargs)
     if minimum:
         per_gap.append("| planner | | min blocks | " + " | ".join(str(minimum.get(g, "-")) for g in exp.gaps) + " |")
     return "\n".join(lines + per_gap) + "\n"
 
 
-def planner_minimum(env_id: str) -> dict[int, int]:
-    """Fewest blocks per gap from the committed planner results (``docs/planner_results/<env>/plans.json``), if present."""
-    return {g: p["n_blocks"] for g, p in planner_designs(env_id).items()}
+def planner_minimum(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[int, int]:
+    """Fewest blocks per gap from the committed planner results that hold under ``env_kwargs``, if present."""
+    return {g: p["n_blocks"] for g, p in planner_designs(env_id, env_kwargs).items()}
 
 
 def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: Path, title: str) -> None:

@@ -19,10 +19,27 @@ PLANNER_RESULTS = Path(__file__).resolve().parents[1] / "docs" / "planner_result
 RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories"})
 
 
-def planner_designs(env_id: str) -> dict[int, dict[str, Any]]:
-    """gap -> ``{"n_blocks", "margin", "actions", "proven"}`` of the committed planner results ({} if none)."""
-    path = PLANNER_RESULTS / env_id / "plans.json"
-    if not path.exists():
+def planner_results_folder(env_id: str, env_kwargs: dict[str, Any] | None = None) -> Path | None:
+    """The committed planner results that hold under ``env_kwargs``: ``docs/planner_results/<env>/`` for the id's
+    own rules (only reward-like kwargs differ), ``docs/planner_results/live_load/F<force>/`` for a live load on
+    top (its plans.json names the env id), else None (no committed plans hold)."""
+    kwargs = dict(env_kwargs or {})
+    if same_rules(kwargs):
+        return PLANNER_RESULTS / env_id
+    load = kwargs.pop("live_load", None)
+    if not same_rules(kwargs) or not isinstance(load, dict) or load.get("positions", "top") != "top":
+        return None
+    folder = PLANNER_RESULTS / "live_load" / f"F{load.get('force'):g}"
+    plans = folder / "plans.json"
+    return folder if plans.exists() and json.loads(plans.read_text()).get("env") == env_id else None
+
+
+def planner_designs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[int, dict[str, Any]]:
+    """gap -> ``{"n_blocks", "margin", "actions", "proven"}`` of the committed planner results that hold under
+    ``env_kwargs`` ({} if none do)."""
+    folder = planner_results_folder(env_id, env_kwargs)
+    path = folder / "plans.json" if folder is not None else None
+    if path is None or not path.exists():
         return {}
     return {int(p["gap"]): {"n_blocks": int(p["n_blocks"]), "margin": p.get("margin"), "actions": p["actions"],
                             "proven": bool(p.get("proven"))}
@@ -52,10 +69,11 @@ def _fmt_margin(m: Any) -> str:
 
 
 def material_table(results: list[dict[str, Any]], env_id: str, categories: dict[str, tuple[int, int]],
-                   target: float = 1.10) -> str:
+                   target: float = 1.10, env_kwargs: dict[str, Any] | None = None) -> str:
     """Markdown: per setup the category means of blocks / minimum (min / median / max over seeds), then per gap
-    the minimum, the planner design's margin and every seed's blocks and margin."""
-    plans = planner_designs(env_id)
+    the minimum, the planner design's margin and every seed's blocks and margin (the committed plans that hold
+    under ``env_kwargs``)."""
+    plans = planner_designs(env_id, env_kwargs)
     if not plans:
         return ""
     minimum = {g: p["n_blocks"] for g, p in plans.items()}
@@ -167,7 +185,7 @@ def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: di
     import sb3_span  # noqa: F401
     from sb3_span.common.evaluation import replay_actions
 
-    plans = planner_designs(env_id)
+    plans = planner_designs(env_id, env_kwargs)
     gaps = sorted(g for g in designs if g in plans)
     env = gym.make(env_id, render_mode="rgb_array", **env_kwargs)
     rows = -(-len(gaps) // pairs_per_row)
