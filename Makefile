@@ -12,7 +12,7 @@ $(STAMP): setup.cfg pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet --upgrade pip
 	# torch first, pinned: the CPU build on this machine's disk (any other request pulls a CUDA build)
 	$(PY) -m pip install --quiet -c constraints.txt torch==2.13.0
-	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,lint,docs,fabrication,distributed]"
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,lint,docs,fabrication,distributed,data]"
 	touch $(STAMP)
 
 venv: $(STAMP)

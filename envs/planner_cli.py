@@ -7,8 +7,10 @@ Usage::
 prints one JSON line per gap and, with ``--out``, writes ``table.md`` (rewritten after every gap),
 ``plans.json`` (every result with its action sequence), and for every design found ``gapNN.json`` (the
 final structure in the checker's JSON form: the input of ``sb3-span-check`` and ``sb3-span-fabricate``) and
-``gapNN.png``. Bad input (unknown env id, a gap the grid cannot hold, a limit < 1) exits with status 2 and
-one ``sb3-span-plan: error: ...`` line, before any search.
+``gapNN.png``. ``--minari ID`` also stores the designs found as the Minari dataset ``ID`` (one episode per gap;
+see :mod:`sb3_span.envs.plan_dataset`), e.g. ``--minari sb3span/SpanHourglass-v0/plans-v0``. Bad input (unknown
+env id, a gap the grid cannot hold, a limit < 1, a taken dataset id) exits with status 2 and one
+``sb3-span-plan: error: ...`` line, before any search.
 """
 
 from __future__ import annotations
@@ -54,6 +56,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--live-load", type=float, metavar="F",
                    help="designs must also carry a vertical point load F (triangle weights) at every top point between "
                         "the bases, one at a time (the env kwarg live_load=dict(force=F))")
+    p.add_argument("--minari", metavar="ID",
+                   help="also store the designs as the Minari dataset ID, e.g. sb3span/SpanHourglass-v0/plans-v0 (in "
+                        "$MINARI_DATASETS_PATH or ~/.minari/datasets; needs the data extra)")
     return p
 
 
@@ -66,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     from sb3_span.envs.planner import Planner, make_task
 
     try:
-        task = make_task(args.env, **({} if args.live_load is None else {"live_load": {"force": args.live_load}}))
+        task = make_task(args.env, **task_kwargs(args))
         bad = [g for g in gaps if not 1 <= g <= max_gap(task.n_cols)]
         if bad:
             raise ValueError(f"gap {bad[0]} does not fit {args.env}'s grid of {task.n_cols} columns; "
@@ -77,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--dpi {args.dpi} is not allowed; allowed: 10..{MAX_DPI}")
         if args.out is not None:
             check_output_dir("--out", args.out)
+        if args.minari is not None:
+            _check_minari(args.minari)
         planner = Planner(task, time_limit=args.time_limit, node_limit=args.node_limit, max_solutions=args.max_solutions)
     except ValueError as exc:
         print(f"sb3-span-plan: error: {exc}", file=sys.stderr)
@@ -97,7 +104,32 @@ def main(argv: list[str] | None = None) -> int:
                      for r in rows]
             (args.out / "plans.json").write_text(json.dumps({"env": args.env, "command": command, "plans": plans},
                                                             indent=1, default=_json_float) + "\n")
+    if args.minari is not None:
+        from sb3_span.envs.plan_dataset import write_plan_dataset
+
+        found = {r.gap: r.actions for r in rows if r.found}
+        if not found:
+            raise ValueError(f"--minari {args.minari}: the planner found no design, so there is no dataset to write")
+        dataset = write_plan_dataset(args.minari, args.env, found, task_kwargs(args), code=command)
+        print(f"Minari dataset {args.minari}: {dataset.total_episodes} episodes (gaps "
+              f"{', '.join(map(str, found))}), {dataset.total_steps} steps", flush=True)
     return 0
+
+
+def task_kwargs(args: argparse.Namespace) -> dict:
+    """The env kwargs the designs were planned under (beyond the id's own)."""
+    return {} if args.live_load is None else {"live_load": {"force": args.live_load}}
+
+
+def _check_minari(dataset_id: str) -> None:
+    """Refuse a bad or taken dataset id, or a missing Minari, before any search."""
+    from sb3_span.envs.plan_dataset import check_dataset_id
+
+    try:
+        import minari  # noqa: F401
+    except ImportError:
+        raise ValueError("--minari needs Minari: pip install 'sb3-span[data]'") from None
+    check_dataset_id(dataset_id, new=True)
 
 
 def _json_float(v):  # pragma: no cover - json calls it for numpy scalars only

@@ -2,9 +2,10 @@
 
 :func:`add_plan_to_replay_buffer` plans each gap with :func:`sb3_span.envs.planner.plan` (or takes the
 action sequences of a ``plans.json`` that ``sb3-span-plan --out`` wrote), replays every sequence in a fresh
-``gymnasium.make(env_id)`` env and adds each step ``(obs, next_obs, action, reward, done, infos)`` to
-``model.replay_buffer``, exactly as SB3's ``collect_rollouts`` would have stored it: arrays of shape
-``(n_envs, ...)``, ``done = terminated or truncated`` and ``info["TimeLimit.truncated"]``. With masks inside
+``gymnasium.make(env_id)`` env (:func:`~sb3_span.envs.plan_dataset.demonstration_transitions`) and adds each
+step ``(obs, next_obs, action, reward, done, infos)`` to ``model.replay_buffer``, exactly as SB3's
+``collect_rollouts`` would have stored it: arrays of shape ``(n_envs, ...)``, ``done = terminated or truncated``
+and ``info["TimeLimit.truncated"]``. With masks inside
 the Dict observation (our envs) the buffer is SB3's ``DictReplayBuffer``, which stores them with the
 observations; for the maskable buffers the masks of ``s`` and ``s'`` also go into ``infos``.
 
@@ -19,6 +20,9 @@ rl-zoo hyperparameter files::
         - sb3_span.common.demonstrations.PlanDemonstrationsCallback:
             gaps: [1, 2, 3, 4]
             repeats: 10
+
+``dataset: sb3span/SpanHourglass-v0/plans-v0`` takes the transitions from a Minari dataset that ``sb3-span-plan
+--minari`` wrote instead (the same transitions; see :mod:`sb3_span.envs.plan_dataset`).
 """
 
 from __future__ import annotations
@@ -32,7 +36,11 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_span.common.buffers import MASK_INFO_KEY, NEXT_MASK_INFO_KEY
-from sb3_span.envs.constants import MASK_KEY, SUCCESS
+from sb3_span.envs.constants import MASK_KEY
+from sb3_span.envs.plan_dataset import dataset_transitions, demonstration_transitions
+
+__all__ = ["PlanDemonstrationsCallback", "add_plan_to_replay_buffer", "add_transitions", "dataset_transitions",
+           "demonstration_transitions", "plan_actions"]
 
 
 def plan_actions(env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, time_limit: float = 60.0,
@@ -69,45 +77,6 @@ def plan_actions(env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, ti
         else:
             warnings.warn(f"the planner found no design for gap {gap} of {env_id} within {time_limit} s "
                           f"({r.stop_reason}); no demonstration for it", stacklevel=2)
-    return out
-
-
-def demonstration_transitions(env_id: str, actions_by_gap: dict[int, list[int]],
-                              env_kwargs: dict[str, Any] | None = None) -> list[dict[str, Any]]:
-    """Replay action sequences in ``gymnasium.make(env_id, invalid_action="raise", **env_kwargs)``.
-
-    :return: one dict per step with ``obs``, ``next_obs`` (Dict observations), ``action``, ``reward``,
-        ``terminated``, ``truncated`` and ``info``
-    :raises ValueError: a sequence that does not end in success there (another rule set than it was planned for)
-    """
-    import gymnasium as gym
-
-    import sb3_span  # noqa: F401  (registers the ids)
-
-    kwargs = {k: v for k, v in (env_kwargs or {}).items() if k not in ("render_mode", "invalid_action")}
-    env = gym.make(env_id, invalid_action="raise", **kwargs)
-    out: list[dict[str, Any]] = []
-    try:
-        for gap, actions in actions_by_gap.items():
-            obs, _ = env.reset(options={"gap": int(gap)})
-            info: dict[str, Any] = {}
-            played = 0
-            for i, action in enumerate(actions):
-                try:
-                    next_obs, reward, terminated, truncated, info = env.step(int(action))
-                except gym.error.InvalidAction as exc:
-                    raise ValueError(f"gap {gap}: step {i} of the plan is illegal in {env_id}: {exc}") from None
-                out.append({"obs": obs, "next_obs": next_obs, "action": int(action), "reward": float(reward),
-                            "terminated": bool(terminated), "truncated": bool(truncated), "info": info})
-                obs = next_obs
-                played += 1
-                if terminated or truncated:
-                    break
-            if info.get("termination") != SUCCESS or played != len(actions):
-                raise ValueError(f"gap {gap}: after {played} of {len(actions)} steps the plan ends in "
-                                 f"{info.get('termination')!r}, not in success, in {env_id}")
-    finally:
-        env.close()
     return out
 
 
@@ -171,29 +140,50 @@ class PlanDemonstrationsCallback(BaseCallback):
     The env id and keyword arguments default to those of the training env (its ``spec``), so the
     demonstrations have the model's spaces.
 
-    :param gaps: gaps to demonstrate (default: the training env's whole gap range)
+    :param gaps: gaps to demonstrate (default: the training env's whole gap range; with ``dataset``: all it holds)
     :param repeats: copies of each demonstration
     :param time_limit: planner seconds per gap
     :param plans: a ``plans.json`` from ``sb3-span-plan --out`` (or a dict gap -> actions) to skip planning
+    :param dataset: the id of a Minari dataset from ``sb3-span-plan --minari`` to take the transitions from (no
+        planning, no replay); its env must give the model's spaces
     :param env_id: rules to plan under, instead of the training env's
     :param env_kwargs: keyword arguments of that env, instead of the training env's
     """
 
     def __init__(self, gaps=None, repeats: int = 1, time_limit: float = 60.0, plans: str | dict | None = None,
-                 env_id: str | None = None, env_kwargs: dict[str, Any] | None = None, verbose: int = 0) -> None:
+                 env_id: str | None = None, env_kwargs: dict[str, Any] | None = None, verbose: int = 0,
+                 dataset: str | None = None) -> None:
         super().__init__(verbose)
         if gaps is not None:
             _check_gaps(gaps)
         if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
             raise ValueError(f"repeats={repeats!r} must be an integer >= 1")
+        if dataset is not None and (plans is not None or env_id is not None or env_kwargs is not None):
+            raise ValueError(f"dataset={dataset!r} holds its own designs and env: not with plans, env_id or env_kwargs")
         self.gaps, self.repeats, self.time_limit, self.plans = gaps, repeats, time_limit, plans
-        self.env_id, self.env_kwargs = env_id, env_kwargs
+        self.env_id, self.env_kwargs, self.dataset = env_id, env_kwargs, dataset
         self.n_added = 0
         self._done_for: int | None = None
 
     def _on_training_start(self) -> None:
         if self._done_for == id(self.model):  # learn() called again on the same model: already there
             return
+        if self.dataset is not None:
+            gaps = None if self.gaps is None else _check_gaps(self.gaps)
+            env_id, _, transitions = dataset_transitions(self.dataset, gaps)
+            self.n_added = add_transitions(self.model, transitions * self.repeats)
+        else:
+            env_id, gaps, env_kwargs = self._rules()
+            self.n_added = add_plan_to_replay_buffer(self.model, env_id, gaps, env_kwargs, self.repeats,
+                                                     self.time_limit, self.plans)
+        self._done_for = id(self.model)
+        self.logger.record("demonstrations/transitions", self.n_added)
+        if self.verbose:
+            print(f"PlanDemonstrationsCallback: {self.n_added} planner transitions in the replay buffer "
+                  f"({env_id}, gaps {gaps or 'all of ' + str(self.dataset)})")
+
+    def _rules(self) -> tuple[str, list[int], dict[str, Any]]:
+        """(env id, gaps, env kwargs) to plan under: the given ones, else the training env's."""
         env_id, env_kwargs = self.env_id, self.env_kwargs
         if env_id is None or env_kwargs is None:
             spec = self.training_env.get_attr("spec")[0]
@@ -205,13 +195,7 @@ class PlanDemonstrationsCallback(BaseCallback):
         if gaps is None:
             lo, hi = self.training_env.get_attr("unwrapped")[0].task.gap_range
             gaps = list(range(lo, hi + 1))
-        self.n_added = add_plan_to_replay_buffer(self.model, env_id, gaps, env_kwargs, self.repeats, self.time_limit,
-                                                 self.plans)
-        self._done_for = id(self.model)
-        self.logger.record("demonstrations/transitions", self.n_added)
-        if self.verbose:
-            print(f"PlanDemonstrationsCallback: {self.n_added} planner transitions in the replay buffer "
-                  f"({env_id}, gaps {gaps})")
+        return env_id, gaps, env_kwargs
 
     def _on_step(self) -> bool:
         return True
