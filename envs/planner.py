@@ -51,6 +51,8 @@ from sb3_span.envs.task_args import check_kwarg_names
 _UNREACHABLE = np.iinfo(np.int32).max // 2
 #: Env keyword arguments that do not change the rules (accepted by :func:`plan` and ignored).
 ENV_ONLY_KWARGS = ("render_mode", "invalid_action", "compute_margin")
+#: how often (in search nodes) :attr:`Planner.on_nodes` hears of the search (progress bars)
+TICK_EVERY = 100
 
 
 @dataclass
@@ -236,6 +238,7 @@ class Planner:
         self.task = task
         self.time_limit, self.node_limit, self.max_solutions = float(time_limit), int(node_limit), int(max_solutions)
         self._relax: dict[int, _Relaxation] = {}
+        self.on_nodes: Callable[..., None] | None = None  # called with the node count every TICK_EVERY nodes
 
     # ------------------------------------------------------------------ entry point
     def plan(self, gap: int, max_blocks: int | None = None) -> PlanResult:
@@ -347,6 +350,8 @@ class Planner:
     def _tick(self) -> None:
         """Count a node; stop the search at its node or time limit."""
         self.nodes += 1
+        if self.on_nodes is not None and self.nodes % TICK_EVERY == 0:
+            self.on_nodes(self.nodes)
         if self.nodes > self.node_limit:
             raise _Stop("node_limit")
         if time.perf_counter() - self._t0 > self.time_limit:

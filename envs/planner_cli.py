@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
+from sb3_span.envs.progress import counter
 
 #: the largest --dpi (a 19-gap picture at 1000 dpi is already ~100 MB of pixels)
 MAX_DPI = 1000
@@ -91,7 +92,11 @@ def main(argv: list[str] | None = None) -> int:
     command = "sb3-span-plan " + " ".join(shlex.quote(a) for a in argv)
     rows = []
     for gap in gaps:
+        bar = counter(f"sb3-span-plan: gap {gap}", "node")
+        planner.on_nodes = bar
         r = planner.plan(gap, args.max_blocks)
+        if bar is not None:
+            bar(r.nodes, r.nodes)
         rows.append(r)
         print(json.dumps(r.summary()), flush=True)
         if args.out:

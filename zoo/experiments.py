@@ -46,6 +46,7 @@ import numpy as np
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2, PARALLEL_ENV
+from sb3_span.envs.progress import progress
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
                                   planner_designs)
@@ -449,8 +450,9 @@ def category_means(exp: Experiment, per_gap: dict[int, float]) -> dict[str, floa
     return {c: float(np.mean([per_gap[g] for g in range(lo, hi + 1)])) for c, (lo, hi) in exp.categories.items()}
 
 
-def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool) -> dict[str, Any]:
-    """Greedy success per gap and category; with ``first_actions`` the Figure-14 test on ``exp.robust_gaps``."""
+def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool, desc: str = "evaluation") -> dict[str, Any]:
+    """Greedy success per gap and category; with ``first_actions`` the Figure-14 test on ``exp.robust_gaps``
+    (a progress bar named ``desc`` in a terminal)."""
     import gymnasium as gym
 
     from sb3_span.common.masking import masked_action
@@ -458,7 +460,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
 
     env = gym.make(exp.env_id, **exp.env_kwargs)
     per_gap, designs = {}, {}
-    for gap in exp.gaps:
+    for gap in progress(exp.gaps, f"{desc}: greedy gaps", unit="gap"):
         results = [greedy_episode(model, env, gap, seed=k) for k in range(episodes_per_gap)]
         per_gap[gap] = float(np.mean([r["is_success"] for r in results]))
         margin = results[0].get("margin")  # lambda* of the freestanding design (successful episodes)
@@ -469,7 +471,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool)
     out["per_category"] = category_means(exp, per_gap)
     if first_actions:
         forced: dict[str, list[bool]] = {c: [] for c in exp.categories}
-        for gap in exp.robust_gaps:
+        for gap in progress(exp.robust_gaps, f"{desc}: forced first actions", unit="gap"):
             obs, _ = env.reset(seed=0, options={"gap": gap})
             mask = cast("SpanningEnv", env.unwrapped).action_masks()
             greedy = masked_action(model, obs, mask)
@@ -578,7 +580,8 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         if setup.get("marl"):
             row = evaluate_marl(exp, h.model, episodes_per_gap, first_actions)
         else:
-            row = evaluate(exp, classes[setup["algo"]].load(h.model, device="cpu"), episodes_per_gap, first_actions)
+            row = evaluate(exp, classes[setup["algo"]].load(h.model, device="cpu"), episodes_per_gap, first_actions,
+                           f"{h.setup} seed {h.seed}")
         row.update(setup=h.setup, seed=h.seed, steps=h.steps, finished=h.finished, wall_s=h.wall_s, model=str(h.model),
                    eval_s=time.time() - t0, commands=h.commands)
         results.append(row)

@@ -13,10 +13,11 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from sb3_span.envs.cli_errors import check_output_dir, check_output_file, error_boundary
+from sb3_span.envs.progress import counter
 
 PROG = "sb3-span-fabricate"
 
@@ -89,7 +90,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.repeats > 1:
         return _repeat(args, cfg, settings)
     rep = fabricate(structure, cell_config=cfg, settings=settings, report=args.report, gif=args.gif,
-                    frames_dir=args.frames, progress=_progress_printer())
+                    frames_dir=args.frames, progress=counter(f"{PROG}: block", "block"))
     print(_summary_line(rep))
     if rep["error"]:
         print(f"{PROG}: {rep['error']}", file=sys.stderr)
@@ -104,13 +105,6 @@ def _summary_line(rep: dict[str, Any]) -> str:
             f"{'stood' if rep['final_stood_in_plane'] else 'fell'}, out of it "
             f"{rep['final']['max_out_of_plane_rotation_rad']:.3f} rad); LP: {lp}; "
             f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}")
-
-
-def _progress_printer() -> Callable[[int, int], None] | None:
-    """Block i of n on stderr, in a terminal only (a log or a pipe stays clean)."""
-    if not sys.stderr.isatty():
-        return None
-    return lambda i, n: print(f"\r{PROG}: block {i} of {n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
 
 
 def _repeat(args: argparse.Namespace, cfg: Any, settings: Any) -> int:
