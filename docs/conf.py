@@ -33,6 +33,7 @@ extensions = [
     "sphinx_gallery.gen_gallery",
     "span_envref",
     "span_live_load",
+    "span_results",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
