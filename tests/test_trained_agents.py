@@ -117,15 +117,30 @@ def test_no_shipped_record_holds_an_absolute_path():
     assert relative_to_project(text) == "-conf zoo/hyperparams/exp2_sacd.yml -f logs/x --cwd . /opt/x"
 
 
+def full_sacd_zip(path: Path, steps: int = 300) -> Path:
+    """A SACD save with its critics (the exp-2 recipe's network, trained a little), as agents were shipped before
+    issue #31."""
+    from sb3_span.common.extractors import TriangleGridCNN
+    from sb3_span.sacd import SACD
+
+    kwargs = dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(
+        n_channels=16, n_conv_layers=2, padding=1, first_stride=2, stride=1, features_dim=128))
+    model = SACD("MultiInputPolicy", gym.make("SpanHourglass-v0"), policy_kwargs=kwargs, learning_starts=100,
+                 batch_size=16, buffer_size=1000, seed=0, device="cpu")
+    model.learn(steps)
+    model.save(path)
+    return path
+
+
 def test_an_acting_only_sacd_save_predicts_as_the_full_model_and_refuses_to_learn(tmp_path):
     from sb3_span.sacd import SACD
     from sb3_span.sacd.sacd import CRITIC_PREFIXES
     from sb3_span.zoo.trained_agents import policy_only
 
-    full_zip = AGENTS / INDEX["exp2/sacd_demos/seed0"]["path"] / "SpanHourglass-v0.zip"
+    full_zip = full_sacd_zip(tmp_path / "full.zip")
     acting_zip = tmp_path / "acting.zip"
     policy_only(full_zip, acting_zip, acting_only=True)
-    assert acting_zip.stat().st_size < 2_000_000 < full_zip.stat().st_size
+    assert acting_zip.stat().st_size < 0.4 * full_zip.stat().st_size
     full, acting = SACD.load(full_zip, device="cpu"), SACD.load(acting_zip, device="cpu")
     assert not full.acting_only and acting.acting_only and acting.num_timesteps == full.num_timesteps
     actor_state = acting.policy.state_dict()
@@ -251,3 +266,32 @@ def test_an_agent_staged_for_the_hub_loads_back_the_way_rl_zoo_lays_it_out(tmp_p
     assert f"success per gap: 19: {reported}/1" in capsys.readouterr().out
     assert cards_main(["stage", "exp1/distilled/seed0", str(tmp_path / "marl")]) == 2
     assert "is a decentralised run (one model per arm)" in capsys.readouterr().err
+
+
+def test_shrink_rewrites_a_shipped_sacd_agent_acting_only_in_place(tmp_path, capsys):
+    import shutil
+
+    from sb3_span.sacd import SACD
+    from sb3_span.zoo.trained_agents import main as agents_main
+
+    folder = tmp_path / "agents"
+    run = folder / "sacd" / "SpanHourglass-v0_1"
+    run.mkdir(parents=True)
+    full = full_sacd_zip(run / "SpanHourglass-v0.zip")
+    shutil.copy(full, tmp_path / "full.zip")
+    (folder / "index.json").write_text(json.dumps({"exp2/sacd/seed0": {"path": "sacd/SpanHourglass-v0_1",
+                                                                        "steps": 300, "wall_s": 1.0}}))
+    before = full.stat().st_size
+    assert agents_main(["shrink", "exp2/sacd/seed0", "-f", str(folder)]) == 0
+    assert f"exp2/sacd/seed0: {before / 1e6:.2f} MB -> " in capsys.readouterr().out
+    shrunk = SACD.load(full, device="cpu")
+    assert shrunk.acting_only and full.stat().st_size < 0.4 * before
+    env = gym.make("SpanHourglass-v0")
+    original = SACD.load(tmp_path / "full.zip", device="cpu")
+    for gap in (1, 10, 19):
+        assert greedy_episode(shrunk, env, gap, seed=0)["actions"] == greedy_episode(original, env, gap, seed=0)["actions"]
+    size = full.stat().st_size  # shrinking again changes nothing
+    assert agents_main(["shrink", "exp2/sacd/seed0", "-f", str(folder)]) == 0 and full.stat().st_size == size
+    with pytest.raises(SystemExit):  # an unknown key: argparse's error, exit 2
+        agents_main(["shrink", "exp2/sacd/seed9", "-f", str(folder)])
+    assert "'exp2/sacd/seed9' is not a shipped agent" in capsys.readouterr().err

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.envs.cli_errors import error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, History, logged_history, run_folders
@@ -211,3 +212,59 @@ def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> 
     model = target if env_name == MARL_ENV else target / f"{env_name}.zip"  # a decentralised run is its folder
     return History(setup_name, seed, model, int(entry["steps"]), True, episodes,
                    float(entry["wall_s"]), list(entry.get("commands", [])))
+
+
+def shrink_to_acting_only(key: str, folder: Path = TRAINED_AGENTS) -> tuple[int, int]:
+    """Rewrite the shipped centralised SACD agent ``key`` acting-only in place (agents shipped before issue #31
+    carry their critics), once its greedy design of every gap of its experiment is checked to be the same,
+    action for action, as the full model's. :return: the zip's bytes before and after."""
+    import gymnasium as gym
+
+    from sb3_span.common.evaluation import greedy_episode
+    from sb3_span.sacd import SACD
+    from sb3_span.zoo.experiments import setup_env_kwargs
+
+    exp_name, setup, _ = key.split("/")
+    exp = EXPERIMENTS[exp_name]
+    if exp.setups[setup]["algo"] != "sacd" or exp.setups[setup].get("marl"):
+        raise ValueError(f"{key} is not a centralised SACD agent: only those have critics to leave out")
+    model_zip = shipped_model(key, folder)
+    full = SACD.load(model_zip, device="cpu")
+    if full.acting_only:
+        return model_zip.stat().st_size, model_zip.stat().st_size
+    acting_zip = model_zip.with_name(model_zip.stem + ".acting.zip")
+    policy_only(model_zip, acting_zip, acting_only=True)
+    acting = SACD.load(acting_zip, device="cpu")
+    env = gym.make(exp.env_id, **setup_env_kwargs(exp, setup))
+    for gap in exp.gaps:
+        want, got = (greedy_episode(m, env, gap, seed=0)["actions"] for m in (full, acting))
+        if want != got:
+            acting_zip.unlink()
+            raise ValueError(f"{key}: the acting-only save plays {got} on gap {gap}, the full model {want}; kept")
+    before = model_zip.stat().st_size
+    acting_zip.replace(model_zip)
+    return before, model_zip.stat().st_size
+
+
+@error_boundary("python -m sb3_span.zoo.trained_agents")
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m sb3_span.zoo.trained_agents",
+                                description="maintain the shipped agents: shrink KEY... rewrites SACD agents acting-only")
+    p.add_argument("command", choices=["shrink"])
+    p.add_argument("keys", nargs="+", metavar="KEY", help="index keys, e.g. exp2/sacd/seed0")
+    p.add_argument("-f", "--folder", type=Path, default=TRAINED_AGENTS)
+    args = p.parse_args(argv)
+    index = check_trained_agents_folder(args.folder)
+    unknown = [k for k in args.keys if k not in index]
+    if unknown:
+        p.error(f"{unknown[0]!r} is not a shipped agent of {args.folder}; shipped: {', '.join(sorted(index))}")
+    for key in args.keys:
+        before, after = shrink_to_acting_only(key, args.folder)
+        print(f"{key}: {before / 1e6:.2f} MB -> {after / 1e6:.2f} MB", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
