@@ -74,3 +74,24 @@ def test_a_figure_the_reports_lack_is_an_error(text, match):
 def test_a_json_value_that_is_not_there_is_an_error(text, match):
     with pytest.raises(span_results.ResultError, match=match):
         span_results.json_value(text)
+
+
+@pytest.mark.parametrize("role, ok", [("{result}`exp2 sacd_explore extreme min`", True),
+                                      ("{result}`exp2 sacd_explore roof min`", False),
+                                      ("{json}`planner_results/SpanHourglass-v0/plans.json plans.len`", True),
+                                      ("{json}`planner_results/SpanHourglass-v0/plans.json nothing`", False)])
+def test_a_page_with_a_figure_the_files_lack_fails_the_warnings_as_errors_build(tmp_path, role, ok):
+    import subprocess
+
+    (tmp_path / "conf.py").write_text(f"import sys\nsys.path.insert(0, {str(ROOT / 'docs' / '_ext')!r})\n"
+                                      "extensions = ['myst_parser', 'span_results']\n")
+    (tmp_path / "index.md").write_text(f"# Page\n\nThe minimum is {role}.\n")
+    run = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", str(tmp_path), str(tmp_path / "_b")],
+                         capture_output=True, text=True, timeout=120)
+    assert (run.returncode == 0) == ok, run.stderr
+    if ok:
+        shown = span_results.result(role.split("`")[1]) if role.startswith("{result}") else span_results.json_value(
+            role.split("`")[1])
+        assert f"The minimum is {shown}." in (tmp_path / "_b" / "index.html").read_text()
+    else:
+        assert "not" in run.stderr or "unknown" in run.stderr

@@ -16,7 +16,9 @@ import numpy as np
 
 PLANNER_RESULTS = Path(__file__).resolve().parents[1] / "docs" / "planner_results"
 #: env kwargs that do not change the rules the planner solved (rewards only change what an agent prefers)
-RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories"})
+#: (gap_range only picks which gaps are drawn: a gap's fewest-block design is the same)
+RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories",
+                                 "gap_range"})
 
 
 def planner_results_folder(env_id: str, env_kwargs: dict[str, Any] | None = None) -> Path | None:

@@ -4,12 +4,15 @@ Two roles, so that no page types a measured figure by hand:
 
 * ``{result}`REPORT SETUP FIELD [STAT]``: a figure of an experiment report, ``docs/experiments/REPORT/
   results.json`` (written by ``sb3-span-experiment``; REPORT is e.g. ``exp2`` or ``exp2/aids``). FIELD is a
-  category (``extreme``), ``gapN`` (greedy success on gap N), ``bridged`` (gaps with greedy success > 0),
+  category (``extreme``), ``gapN`` (greedy success on gap N), ``blocks_ratio_CATEGORY`` (the material table's
+  mean of blocks / the planner's minimum over the bridged gaps), ``forced_CATEGORY`` (Figure 14: success with the
+  first action forced to another legal placement), ``bridged`` (gaps with greedy success > 0),
   ``widest`` (the widest of those), ``steps``, ``wall_min`` (training wall minutes) or ``seeds`` (how many).
   STAT is ``min``, ``median``, ``max`` or ``mean`` over the setup's seeds, or ``seedK`` for one seed; without it,
   ``min / median / max`` (one value for a single seed).
 * ``{json}`FILE KEY [FORMAT]``: one value of a JSON file under ``docs/`` (KEY is a dotted path; list
-  indices are numbers; ``len`` as the last part counts), formatted with the Python format spec FORMAT.
+  indices are numbers; ``len`` counts a list, ``count:FIELD`` the items of a list whose FIELD is true),
+  formatted with the Python format spec FORMAT.
 
 A figure that the files do not hold (a setup, gap, key that is not there) is a build warning, so ``make docs``
 (``-W``) fails. The README cannot run roles: its results paragraph is written between
@@ -40,7 +43,7 @@ def _rows(report: str, setup: str) -> list[dict[str, Any]]:
     path = DOCS / "experiments" / report / "results.json"
     if not path.exists():
         raise ResultError(f"no report {report!r}: {path.relative_to(DOCS)} does not exist")
-    rows = [r for r in json.loads(path.read_text()) if r["setup"] == setup]
+    rows = [{**r, "_report": report} for r in json.loads(path.read_text()) if r["setup"] == setup]
     if not rows:
         setups = sorted({r["setup"] for r in json.loads(path.read_text())})
         raise ResultError(f"report {report!r} has no setup {setup!r}; it has {', '.join(setups)}")
@@ -55,6 +58,13 @@ def _field(row: dict[str, Any], field: str) -> tuple[float, str]:
         if field[3:] not in row["per_gap"]:
             raise ResultError(f"gap {field[3:]} is not in the report")
         return float(row["per_gap"][field[3:]]), ".2f"
+    if field.startswith("forced_"):  # the Figure-14 test: success with the first action forced elsewhere
+        forced = row.get("forced_first_action") or {}
+        if field[len("forced_"):] not in forced:
+            raise ResultError(f"{field}: the report has no forced-first-action figure of {field[len('forced_'):]!r}")
+        return float(forced[field[len("forced_"):]][0]), ".2f"
+    if field.startswith("blocks_ratio_"):  # the material table's figure: mean blocks / planner minimum, bridged gaps
+        return _blocks_ratio(row, field[len("blocks_ratio_"):]), ".2f"
     bridged = [int(g) for g, v in row["per_gap"].items() if float(v) > 0]
     values = {"bridged": (len(bridged), "d"), "widest": (max(bridged, default=0), "d"), "steps": (row["steps"], ","),
               "wall_min": (row["wall_s"] / 60, ".0f")}
@@ -62,6 +72,18 @@ def _field(row: dict[str, Any], field: str) -> tuple[float, str]:
         raise ResultError(f"unknown field {field!r}; allowed: a category ({', '.join(row['per_category'])}), gapN, "
                           f"{', '.join(values)}, seeds")
     return values[field]
+
+
+def _blocks_ratio(row: dict[str, Any], category: str) -> float:
+    from sb3_span.zoo.experiments import EXPERIMENTS
+    from sb3_span.zoo.material import excess_by_category, planner_designs
+
+    exp = EXPERIMENTS[row["_report"].split("/")[0]]
+    if category not in exp.categories:
+        raise ResultError(f"blocks_ratio_{category}: no category {category!r}; allowed: {', '.join(exp.categories)}")
+    minimum = {g: p["n_blocks"] for g, p in planner_designs(exp.env_id, exp.env_kwargs).items()}
+    designs = {int(g): d for g, d in row["designs"].items()}
+    return excess_by_category(designs, minimum, exp.categories)[category][0]
 
 
 def result(text: str) -> str:
@@ -108,6 +130,8 @@ def json_value(text: str) -> str:
     for part in key.split("."):
         if part == "len":
             value = len(value)
+        elif part.startswith("count:") and isinstance(value, list):  # items whose field is true
+            value = sum(1 for item in value if isinstance(item, dict) and item.get(part[len("count:"):]))
         elif isinstance(value, list) and part.lstrip("-").isdigit() and -len(value) <= int(part) < len(value):
             value = value[int(part)]
         elif isinstance(value, dict) and part in value:

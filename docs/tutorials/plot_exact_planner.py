@@ -4,8 +4,8 @@ The exact planner
 
 :func:`sb3_span.envs.planner.plan` searches the assembly sequences of an environment for the design with the
 **fewest blocks**, under exactly the env's rules (alternating arms, every release checked, the success test),
-and breaks ties by the largest stability margin. Here it plans gaps 1, 2 and 5 of ``Span-v0``; each takes a few
-seconds. See :doc:`/planner` for how it works.
+and breaks ties by the largest stability margin. Here it plans gaps 1, 2 and 5 of ``Span-v0`` (each result
+records its wall time). See :doc:`/planner` for how it works.
 """
 
 import os
