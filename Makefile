@@ -28,6 +28,7 @@ test-slow: venv
 
 lint: venv
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 
 # mypy on the installed layout: links put envs/ and zoo/ inside sb3_span/ as package_dir installs them
 TYPECHECK := build/typecheck

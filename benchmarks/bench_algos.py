@@ -35,9 +35,9 @@ import argparse
 import ast
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -48,8 +48,8 @@ from stable_baselines3.common.logger import Logger
 
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD
-from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN
 from sb3_span.common.evaluation import greedy_success_by_gap
+from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN
 
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams" / "sacd.yml"
 #: Keys of a zoo entry that are not SACD arguments.
@@ -101,12 +101,23 @@ GRAD_CONFIGS: dict[str, dict[str, Any]] = {
 }
 
 
-def grad_rate(env: gym.Env, policy_kwargs: dict[str, Any], batch_size: int, n_threads: int, fill: int,
-              min_seconds: float) -> tuple[float, int]:
+def grad_rate(
+    env: gym.Env, policy_kwargs: dict[str, Any], batch_size: int, n_threads: int, fill: int, min_seconds: float
+) -> tuple[float, int]:
     """:return: SACD gradient steps/s on a buffer of ``fill`` real transitions, and the number of parameters."""
     th.set_num_threads(n_threads)
-    model = quiet(SACD("MultiInputPolicy", env, learning_starts=10**9, batch_size=batch_size, buffer_size=max(fill, 1000),
-                       policy_kwargs=policy_kwargs, seed=0, device="cpu"))
+    model = quiet(
+        SACD(
+            "MultiInputPolicy",
+            env,
+            learning_starts=10**9,
+            batch_size=batch_size,
+            buffer_size=max(fill, 1000),
+            policy_kwargs=policy_kwargs,
+            seed=0,
+            device="cpu",
+        )
+    )
     model.learn(fill)  # uniform valid actions only: fills the buffer with real observations
     model.train(gradient_steps=1, batch_size=batch_size)  # allocator warm-up
     seconds = timed(lambda: model.train(gradient_steps=1, batch_size=batch_size), min_seconds, 200)
@@ -116,15 +127,18 @@ def grad_rate(env: gym.Env, policy_kwargs: dict[str, Any], batch_size: int, n_th
 def bench_grad(args: argparse.Namespace) -> None:
     env = gym.make("SpanHourglass-v0")
     zoo = zoo_entry("SpanHourglass-v0")
-    print(f"\n== SACD gradient steps/s on SpanHourglass-v0 observations {env.observation_space['observation'].shape}, "
-          f"{env.action_space.n} actions, batch {args.batch_size}, twin critics (target: >= 150/s) ==")
+    print(
+        f"\n== SACD gradient steps/s on SpanHourglass-v0 observations {env.observation_space['observation'].shape}, "
+        f"{env.action_space.n} actions, batch {args.batch_size}, twin critics (target: >= 150/s) =="
+    )
     print(f"{'config':55s} {'params':>9s} " + " ".join(f"{f'{n} thr':>9s}" for n in args.threads) + "  (grad steps/s)")
     best = None
     for name, policy_kwargs in GRAD_CONFIGS.items():
         rates = []
         for n_threads in args.threads:
-            rate, n_params = grad_rate(env, policy_kwargs or zoo["policy_kwargs"], args.batch_size, n_threads, args.fill,
-                                       args.min_seconds)
+            rate, n_params = grad_rate(
+                env, policy_kwargs or zoo["policy_kwargs"], args.batch_size, n_threads, args.fill, args.min_seconds
+            )
             rates.append(rate)
         print(f"{name:55s} {n_params:9d} " + " ".join(f"{r:9.2f}" for r in rates), flush=True)
         if max(rates) >= 150 and best is None:
@@ -134,12 +148,15 @@ def bench_grad(args: argparse.Namespace) -> None:
     smallest = list(GRAD_CONFIGS)[-2:]
     print(f"\nsmaller batches, SpanHourglass-v0, {args.threads[0]} thread(s):")
     for name in smallest:
-        rates = [grad_rate(env, GRAD_CONFIGS[name], batch, args.threads[0], args.fill, args.min_seconds)[0]
-                 for batch in (64, 32)]
+        rates = [
+            grad_rate(env, GRAD_CONFIGS[name], batch, args.threads[0], args.fill, args.min_seconds)[0] for batch in (64, 32)
+        ]
         print(f"{name:55s} batch 64: {rates[0]:7.2f}/s   batch 32: {rates[1]:7.2f}/s", flush=True)
     easy = gym.make("Span-Easy-v0")
-    print(f"\nSpan-Easy-v0 observations {easy.observation_space['observation'].shape}, {easy.action_space.n} actions, "
-          f"batch 64, {args.threads[0]} thread(s):")
+    print(
+        f"\nSpan-Easy-v0 observations {easy.observation_space['observation'].shape}, {easy.action_space.n} actions, "
+        f"batch 64, {args.threads[0]} thread(s):"
+    )
     for name, policy_kwargs in (
         ("zoo Span-Easy-v0 (32 ch x 2 conv, fc 128, [128, 128])", zoo_entry("Span-Easy-v0")["policy_kwargs"]),
         ("8 ch x 1 conv, fc 64, [64]", GRAD_CONFIGS["8 ch x 1 conv, fc 64, [64]"]),
@@ -160,8 +177,10 @@ def bench_extractors(args: argparse.Namespace) -> None:
         obs, _, terminated, truncated, _ = env.step(int(rng.choice(np.flatnonzero(obs["action_mask"]))))
         if terminated or truncated:
             obs, _ = env.reset()
-    batch = {"observation": th.as_tensor(np.stack(grids), dtype=th.float32),
-             "action_mask": th.zeros((args.batch_size, env.action_space.n))}
+    batch = {
+        "observation": th.as_tensor(np.stack(grids), dtype=th.float32),
+        "action_mask": th.zeros((args.batch_size, env.action_space.n)),
+    }
     space = env.observation_space
     configs = [
         ("CNN zoo SpanHourglass (64 ch x 3, pad 1)", TriangleGridCNN(space, n_channels=64, n_conv_layers=3, padding=1)),
@@ -172,10 +191,13 @@ def bench_extractors(args: argparse.Namespace) -> None:
         ("graph hidden 16 x 2 layers", TriangleGraphExtractor(space, hidden_dim=16, n_layers=2)),
     ]
     th.set_num_threads(args.threads[0])
-    print(f"\n== extractor forward + backward, batch {args.batch_size} SpanHourglass-v0 observations, "
-          f"{args.threads[0]} torch thread(s) ==")
+    print(
+        f"\n== extractor forward + backward, batch {args.batch_size} SpanHourglass-v0 observations, "
+        f"{args.threads[0]} torch thread(s) =="
+    )
     times = {}
     for name, extractor in configs:
+
         def step(extractor: th.nn.Module = extractor) -> None:
             extractor.zero_grad(set_to_none=True)
             extractor(batch).sum().backward()
@@ -203,8 +225,16 @@ PRESETS: dict[str, dict[str, Any]] = {
 class GreedySuccessStop(BaseCallback):
     """Every ``check_every`` steps: greedy masked success on ``gaps``; stops training at ``target``."""
 
-    def __init__(self, eval_env: gym.Env, gaps: tuple[int, ...], episodes: int, check_every: int, target: float,
-                 confirm: int = 0, verbose: int = 0):
+    def __init__(
+        self,
+        eval_env: gym.Env,
+        gaps: tuple[int, ...],
+        episodes: int,
+        check_every: int,
+        target: float,
+        confirm: int = 0,
+        verbose: int = 0,
+    ):
         super().__init__(verbose)
         self.start = time.perf_counter()
         self.confirm = confirm
@@ -255,8 +285,10 @@ def bench_learn(args: argparse.Namespace) -> None:
     kwargs = zoo_entry("Span-Easy-v0")
     kwargs.update(PRESETS[args.preset])
     kwargs.update(parse_overrides(args.set))
-    print(f"\n== SACD on Span-Easy-v0 to >= {args.target} greedy success (gaps 1, 2; {args.episodes} episodes each), "
-          f"checked every {args.check_every} steps, cap {args.cap} steps, {args.threads[0]} torch thread(s) ==")
+    print(
+        f"\n== SACD on Span-Easy-v0 to >= {args.target} greedy success (gaps 1, 2; {args.episodes} episodes each), "
+        f"checked every {args.check_every} steps, cap {args.cap} steps, {args.threads[0]} torch thread(s) =="
+    )
     print(f"preset {args.preset!r} + overrides {parse_overrides(args.set)}:")
     print("  " + ", ".join(f"{k}={v!r}" for k, v in kwargs.items()))
     results = []
@@ -264,8 +296,15 @@ def bench_learn(args: argparse.Namespace) -> None:
         start = time.perf_counter()
         cpu_start = time.process_time()
         model = quiet(SACD("MultiInputPolicy", "Span-Easy-v0", seed=seed, device="cpu", **kwargs))
-        stop = GreedySuccessStop(gym.make("Span-Easy-v0"), (1, 2), args.episodes, args.check_every, args.target,
-                                 confirm=args.confirm, verbose=int(args.verbose))
+        stop = GreedySuccessStop(
+            gym.make("Span-Easy-v0"),
+            (1, 2),
+            args.episodes,
+            args.check_every,
+            args.target,
+            confirm=args.confirm,
+            verbose=int(args.verbose),
+        )
         setup = time.perf_counter() - start
         model.learn(args.cap, callback=stop)
         wall = time.perf_counter() - start
@@ -275,14 +314,19 @@ def bench_learn(args: argparse.Namespace) -> None:
         status = f"solved at {stop.solved_at} steps" if stop.solved_at else f"NOT solved within {args.cap} steps"
         if args.confirm and stop.solved_at:
             status += f", {'stayed' if stop.stays_solved() else 'did NOT stay'} solved for {args.confirm} more checks"
-        print(f"  seed {seed}: {status}; wall {train_wall:6.1f} s training to it (checks excluded; "
-              f"run: {wall:6.1f} s wall, {cpu:6.1f} s process CPU, {model._n_updates} grad steps)  [{trace}]", flush=True)
+        print(
+            f"  seed {seed}: {status}; wall {train_wall:6.1f} s training to it (checks excluded; "
+            f"run: {wall:6.1f} s wall, {cpu:6.1f} s process CPU, {model._n_updates} grad steps)  [{trace}]",
+            flush=True,
+        )
         results.append((stop.solved_at, train_wall, train_wall + stop.eval_seconds))
     solved = [r for r in results if r[0] is not None]
     if solved:
-        print(f"  solved {len(solved)}/{len(results)} seeds; median steps {np.median([r[0] for r in solved]):.0f}, "
-              f"median wall {np.median([r[1] for r in solved]):.1f} s training ({np.median([r[2] for r in solved]):.1f} s "
-              f"with checks), max wall {max(r[2] for r in solved):.1f} s")
+        print(
+            f"  solved {len(solved)}/{len(results)} seeds; median steps {np.median([r[0] for r in solved]):.0f}, "
+            f"median wall {np.median([r[1] for r in solved]):.1f} s training ({np.median([r[2] for r in solved]):.1f} s "
+            f"with checks), max wall {max(r[2] for r in solved):.1f} s"
+        )
     else:
         print(f"  solved 0/{len(results)} seeds")
 

@@ -26,9 +26,33 @@ def grid_wall(cpus: int, steps: int) -> float:
 
     with local_head(cpus) as (address, env), tempfile.TemporaryDirectory() as logs:
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "sb3_span.zoo.experiments", "exp1", "--setups", "sacd", "--seeds", "0", "1",
-                        "-n", str(steps), "--save-freq", str(steps), "-f", logs, "--train-only", "--ray", address],
-                       cwd=ROOT, env=env, check=True, capture_output=True, timeout=3600)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "sb3_span.zoo.experiments",
+                "exp1",
+                "--setups",
+                "sacd",
+                "--seeds",
+                "0",
+                "1",
+                "-n",
+                str(steps),
+                "--save-freq",
+                str(steps),
+                "-f",
+                logs,
+                "--train-only",
+                "--ray",
+                address,
+            ],
+            cwd=ROOT,
+            env=env,
+            check=True,
+            capture_output=True,
+            timeout=3600,
+        )
         return time.perf_counter() - t0
 
 

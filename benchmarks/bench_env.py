@@ -44,8 +44,10 @@ def main() -> None:
         rate, cpu_rate, ends = run(env_id, args.steps)
         n_eps = sum(ends.values())
         # per CPU second: what one core gives when nothing else competes for it (the wall rate falls with load)
-        print(f"{env_id:>18}: {rate:7.0f} steps/s, {cpu_rate:7.0f} steps per CPU second  ({n_eps} episodes, "
-              f"{args.steps / max(n_eps, 1):.1f} steps each; {ends})")
+        print(
+            f"{env_id:>18}: {rate:7.0f} steps/s, {cpu_rate:7.0f} steps per CPU second  ({n_eps} episodes, "
+            f"{args.steps / max(n_eps, 1):.1f} steps each; {ends})"
+        )
     prof = cProfile.Profile()
     prof.enable()
     run("SpanHourglass-v0", args.steps // 2)

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from sb3_span.envs.fabrication import path_planner
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
 from sb3_span.envs.fabrication.cell import connect
 from sb3_span.envs.fabrication.collision import CollisionChecker
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
 from sb3_span.envs.fabrication.robot import joint_limits, load_gofa, write_urdf
 
 DATA = Path(__file__).resolve().parents[1] / "envs" / "fabrication" / "data"
@@ -40,8 +40,10 @@ def wall_queries(backends: list[str], seeds: int) -> None:
             times.append(time.perf_counter() - t)
             checks.append(chk.n_checks)
             points.append(res.n_waypoints)
-        print(f"  {backend:5s} {statistics.median(times):.3f} / {statistics.mean(times):.3f} s, "
-              f"{statistics.mean(checks):.0f} checks, {statistics.mean(points):.0f} waypoints")
+        print(
+            f"  {backend:5s} {statistics.median(times):.3f} / {statistics.mean(times):.3f} s, "
+            f"{statistics.mean(checks):.0f} checks, {statistics.mean(points):.0f} waypoints"
+        )
     c.disconnect()
     tmp.cleanup()
 
@@ -52,11 +54,12 @@ def full_runs(backends: list[str], quick: bool) -> None:
     print("full runs: structure, backend, s per placed block, planning s, simulated s, final stood")
     for name in ("example_arch.json", "example_column.json", "arch_gap5.json"):
         for backend in backends:
-            rep = Fabricator(DATA / name, settings=FabricationSettings(planner=backend, **settings),
-                             lp_check=None).run()
-            print(f"  {name:20s} {backend:5s} {rep['seconds_per_block']:.2f} s/block, "
-                  f"planning {rep['planner']['planning_s']:.2f} s in {rep['planner']['plans']} plans, "
-                  f"simulated {rep['simulated_s']:.1f} s, stood={rep['final_stood']}")
+            rep = Fabricator(DATA / name, settings=FabricationSettings(planner=backend, **settings), lp_check=None).run()
+            print(
+                f"  {name:20s} {backend:5s} {rep['seconds_per_block']:.2f} s/block, "
+                f"planning {rep['planner']['planning_s']:.2f} s in {rep['planner']['plans']} plans, "
+                f"simulated {rep['simulated_s']:.1f} s, stood={rep['final_stood']}"
+            )
 
 
 def main() -> None:

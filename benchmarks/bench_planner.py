@@ -32,13 +32,22 @@ def bench(env_id: str, gaps: list[int], time_limit: float) -> list[dict]:
     rows = []
     for gap in gaps:
         r = planner.plan(gap)
-        rows.append({"env": env_id, "gap": gap, "blocks": r.n_blocks if r.found else "-",
-                     "proven": "yes" if r.proven else f"no ({r.stop_reason})", "lower bound": r.lower_bound,
-                     "nodes": r.nodes,
-                     "LPs": r.lp_calls, "first s": "-" if r.first_design_s is None else f"{r.first_design_s:.2f}",
-                     "total s": f"{r.wall_s:.2f}", "CPU s": f"{r.cpu_s:.2f}",
-                     "nodes/s": f"{r.nodes / max(r.wall_s, 1e-9):.0f}",
-                     "LPs/s": f"{r.lp_calls / max(r.wall_s, 1e-9):.0f}"})
+        rows.append(
+            {
+                "env": env_id,
+                "gap": gap,
+                "blocks": r.n_blocks if r.found else "-",
+                "proven": "yes" if r.proven else f"no ({r.stop_reason})",
+                "lower bound": r.lower_bound,
+                "nodes": r.nodes,
+                "LPs": r.lp_calls,
+                "first s": "-" if r.first_design_s is None else f"{r.first_design_s:.2f}",
+                "total s": f"{r.wall_s:.2f}",
+                "CPU s": f"{r.cpu_s:.2f}",
+                "nodes/s": f"{r.nodes / max(r.wall_s, 1e-9):.0f}",
+                "LPs/s": f"{r.lp_calls / max(r.wall_s, 1e-9):.0f}",
+            }
+        )
         print("  ".join(f"{k}={v}" for k, v in rows[-1].items()), flush=True)
     return rows
 
@@ -60,8 +69,11 @@ def main() -> None:
     args = parser.parse_args()
     if args.gaps and not args.env:
         parser.error("--gaps needs --env")
-    plan = {args.env: [g for grp in args.gaps for g in grp] if args.gaps else DEFAULT.get(args.env, [1, 2, 3])} \
-        if args.env else DEFAULT
+    plan = (
+        {args.env: [g for grp in args.gaps for g in grp] if args.gaps else DEFAULT.get(args.env, [1, 2, 3])}
+        if args.env
+        else DEFAULT
+    )
     prof = cProfile.Profile() if args.profile else None
     t0 = time.perf_counter()
     if prof:

@@ -60,8 +60,10 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=th.get_num_threads())
     args = parser.parse_args()
     th.set_num_threads(args.threads)
-    print(f"SACD on MaskedCorridorEnv {args.grid[0]}x{args.grid[1]}, extractor={args.extractor}, "
-          f"net_arch={args.net_arch}, batch={args.batch_size}, torch threads={args.threads}, torch {th.__version__}")
+    print(
+        f"SACD on MaskedCorridorEnv {args.grid[0]}x{args.grid[1]}, extractor={args.extractor}, "
+        f"net_arch={args.net_arch}, batch={args.batch_size}, torch threads={args.threads}, torch {th.__version__}"
+    )
 
     model = make_model(args, learning_starts=10**9)
     start = time.perf_counter()

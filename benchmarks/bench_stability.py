@@ -91,8 +91,9 @@ def grow(seed: int, target: int, rec: dict[str, list]) -> None:
         ta = time.perf_counter() - t0
         sc, tc = bare_highs_check(asm.model._h.getLp())
         if not (sa == sc == stable):
-            raise AssertionError(f"verdicts differ at {asm.structure.n_blocks} blocks: "
-                                 f"linprog {sa}, highs {sc}, incremental {stable}")
+            raise AssertionError(
+                f"verdicts differ at {asm.structure.n_blocks} blocks: linprog {sa}, highs {sc}, incremental {stable}"
+            )
         rec["n"].append(asm.structure.n_blocks)
         rec["a"].append(ta)
         rec["b"].append(tb)
@@ -112,16 +113,21 @@ def main() -> None:
     for seed in range(args.seeds):
         grow(seed, max(SIZES) + 2, rec)
     n = np.array(rec["n"])
-    print(f"{'blocks':>8} {'checks':>7} {'stable':>7} {'(a) linprog rebuild':>20} {'(b) incremental':>16} "
-          f"{'(c) bare HiGHS':>15} {'(a)/(b)':>8} {'lattice placement':>18}")
+    print(
+        f"{'blocks':>8} {'checks':>7} {'stable':>7} {'(a) linprog rebuild':>20} {'(b) incremental':>16} "
+        f"{'(c) bare HiGHS':>15} {'(a)/(b)':>8} {'lattice placement':>18}"
+    )
     for size in SIZES:
         sel = np.abs(n - size) <= 2
         a, b, c, lat = (1e3 * np.median(np.array(rec[k])[sel]) for k in ("a", "b", "c", "lattice"))
         share = np.mean(np.array(rec["stable"])[sel])
-        print(f"{size:>8} {sel.sum():>7} {share:>7.2f} {a:>17.3f} ms {b:>13.3f} ms {c:>12.3f} ms {a / b:>7.1f}x "
-              f"{lat:>15.3f} ms")
-    print("(b) = adding the block's rows/columns to the live HiGHS model + warm-started run; the lattice "
-          "placement (contacts from adjacency) is listed apart and is the same for every path.")
+        print(
+            f"{size:>8} {sel.sum():>7} {share:>7.2f} {a:>17.3f} ms {b:>13.3f} ms {c:>12.3f} ms {a / b:>7.1f}x {lat:>15.3f} ms"
+        )
+    print(
+        "(b) = adding the block's rows/columns to the live HiGHS model + warm-started run; the lattice "
+        "placement (contacts from adjacency) is listed apart and is the same for every path."
+    )
 
 
 if __name__ == "__main__":

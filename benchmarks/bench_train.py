@@ -54,11 +54,22 @@ ENV_ID = "SpanHourglass-v0"
 CURRENT = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams" / "exp2_sacd.yml"
 #: exp2_sacd.yml's SACD settings up to commit 6b33baf (the recipe of the single-seed results).
 PREVIOUS: dict[str, Any] = dict(
-    ent_coef="auto_0.1", target_entropy="auto_0.3", buffer_size=100_000, learning_starts=1000, batch_size=64,
-    train_freq=4, gradient_steps=1, gamma=0.95, tau=0.01, learning_rate=5e-4,
-    policy_kwargs=dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN,
-                       features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, stride=2,
-                                                      features_dim=128)))
+    ent_coef="auto_0.1",
+    target_entropy="auto_0.3",
+    buffer_size=100_000,
+    learning_starts=1000,
+    batch_size=64,
+    train_freq=4,
+    gradient_steps=1,
+    gamma=0.95,
+    tau=0.01,
+    learning_rate=5e-4,
+    policy_kwargs=dict(
+        net_arch=[128, 128],
+        features_extractor_class=TriangleGridCNN,
+        features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128),
+    ),
+)
 
 
 def build(recipe: dict[str, Any], seed: int) -> SACD:
@@ -80,8 +91,11 @@ def timed_stretch(model: SACD, steps: int) -> tuple[float, int]:
 def _cumulative(stats: pstats.Stats, file_part: str, name: str) -> float:
     """Cumulative seconds of the functions called ``name`` defined in a file whose path contains ``file_part``
     (outermost calls only: pstats' cumulative time already counts recursion once)."""
-    return sum(value[3] for (path, _, func), value in stats.stats.items()  # type: ignore[attr-defined]
-               if func == name and file_part in path)
+    return sum(
+        value[3]
+        for (path, _, func), value in stats.stats.items()  # type: ignore[attr-defined]
+        if func == name and file_part in path
+    )
 
 
 def profile_shares(model: SACD, steps: int) -> dict[str, float]:
@@ -98,10 +112,14 @@ def profile_shares(model: SACD, steps: int) -> dict[str, float]:
     optimiser = _cumulative(stats, "torch/optim/optimizer.py", "wrapper")  # Optimizer.step's profiling wrapper
     acting = _cumulative(stats, "sb3_span/sacd/sacd.py", "_sample_action")
     env = _cumulative(stats, "envs/span_env.py", "step") + _cumulative(stats, "envs/span_env.py", "reset")
-    return {"update: forward, losses, sampling": (update - backward - optimiser) / total,
-            "update: backward": backward / total, "update: optimiser steps": optimiser / total,
-            "acting (policy forward)": acting / total, "env step/reset": env / total,
-            "other (wrappers, buffer, callbacks)": (total - update - acting - env) / total}
+    return {
+        "update: forward, losses, sampling": (update - backward - optimiser) / total,
+        "update: backward": backward / total,
+        "update: optimiser steps": optimiser / total,
+        "acting (policy forward)": acting / total,
+        "env step/reset": env / total,
+        "other (wrappers, buffer, callbacks)": (total - update - acting - env) / total,
+    }
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -121,8 +139,11 @@ def main(argv: list[str] | None = None) -> None:
     th.set_num_threads(args.threads)
     recipes = {"previous (exp2_sacd.yml at 6b33baf)": PREVIOUS, f"current ({CURRENT.name})": zoo_entry(ENV_ID, CURRENT)}
     recipes.update({f"{path}": zoo_entry(ENV_ID, path) for path in args.conf})
-    print(f"== SACD training throughput on {ENV_ID}, {args.threads} torch thread(s), {args.steps} steady-state steps "
-          f"x {args.repeats} interleaved repeats per recipe ==", flush=True)
+    print(
+        f"== SACD training throughput on {ENV_ID}, {args.threads} torch thread(s), {args.steps} steady-state steps "
+        f"x {args.repeats} interleaved repeats per recipe ==",
+        flush=True,
+    )
     models = {name: build(recipe, args.seed) for name, recipe in recipes.items()}
     seconds: dict[str, list[float]] = {name: [] for name in models}
     updates: dict[str, list[int]] = {name: [] for name in models}

@@ -33,21 +33,28 @@ from typing import Any
 import numpy as np
 
 from sb3_span.envs.assembly import Assembly
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
 from sb3_span.envs.fabrication.cell import Cell, CellConfig
+from sb3_span.envs.fabrication.design import parse_design
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
 from sb3_span.envs.fabrication.holds import released
 from sb3_span.envs.fabrication.report import measure
-from sb3_span.envs.fabrication.design import parse_design
 from sb3_span.envs.polygons import check_structure
 from sb3_span.envs.task import SpanTask
 
 FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.0, planner="rrt")
-PLANNED = (("Span-v0", 1), ("Span-v0", 2), ("Span-v0", 3),
-           ("SpanHourglass-v0", 1), ("SpanHourglass-v0", 2), ("SpanHourglass-v0", 3))
+PLANNED = (
+    ("Span-v0", 1),
+    ("Span-v0", 2),
+    ("Span-v0", 3),
+    ("SpanHourglass-v0", 1),
+    ("SpanHourglass-v0", 2),
+    ("SpanHourglass-v0", 3),
+)
 
 
-def settle_alone(structure: dict[str, Any], final_s: float = 1.0, displacement_tol: float = 3e-3,
-                 rotation_tol: float = 0.02) -> dict[str, Any]:
+def settle_alone(
+    structure: dict[str, Any], final_s: float = 1.0, displacement_tol: float = 3e-3, rotation_tol: float = 0.02
+) -> dict[str, Any]:
     """Physics only: all blocks spawned at their designed poses, free, then ``final_s`` s of physics."""
     st = parse_design(released(structure))
     with Cell(st, CellConfig()) as cell:
@@ -80,8 +87,12 @@ def lp_stable(structure: dict[str, Any]) -> bool | None:
 
 def robot_run(structure: dict[str, Any], final_s: float) -> dict[str, Any]:
     rep = Fabricator(structure, settings=FabricationSettings(**{**FAST, "final_s": final_s}), lp_check=None).run()
-    return {"stood": bool(rep["final_stood"]), "completed": rep["completed"], "error": rep["error"],
-            "max_displacement_m": rep["final"]["max_displacement_m"]}
+    return {
+        "stood": bool(rep["final_stood"]),
+        "completed": rep["completed"],
+        "error": rep["error"],
+        "max_displacement_m": rep["final"]["max_displacement_m"],
+    }
 
 
 def save_picture(structure: dict[str, Any], path: Path, title: str) -> Path:
@@ -94,16 +105,25 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=50, help="random build sequences (default 50)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--planned", choices=("robot", "settle", "none"), default="robot",
-                    help="physics path of the planner's designs (default: full two-arm run)")
+    ap.add_argument(
+        "--planned",
+        choices=("robot", "settle", "none"),
+        default="robot",
+        help="physics path of the planner's designs (default: full two-arm run)",
+    )
     ap.add_argument("--final", type=float, default=1.0, help="simulated seconds after the release (default 1)")
     ap.add_argument("--pictures", type=Path, default=Path("docs/lp_vs_physics"))
     args = ap.parse_args(argv)
     from sb3_span.envs.planner import plan
 
     rng = np.random.default_rng(args.seed)
-    task = SpanTask(n_cols=7, n_rows=4, block_types=("hexagon", "hourglass-0", "hourglass-60", "hourglass-120"),
-                    gap_range=(1, 3), max_steps=6)
+    task = SpanTask(
+        n_cols=7,
+        n_rows=4,
+        block_types=("hexagon", "hourglass-0", "hourglass-60", "hourglass-120"),
+        gap_range=(1, 3),
+        max_steps=6,
+    )
     designs: list[tuple[str, str, dict[str, Any]]] = []
     while len(designs) < args.n:
         s = random_sequence(rng, task)
@@ -124,16 +144,21 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         stood = bool(res["stood"])
         n_blocks = sum(1 for b in s["blocks"] if b.get("support") != "ground")
         rows.append(dict(name=name, path=path, lp=lp, stood=stood, n=n_blocks, s=s, res=res))
-        print(f"{name:24s} {path:6s} {n_blocks:6d} {'stable' if lp else 'unstable':>8s} "
-              f"{'stood' if stood else 'fell':>8s} {1e3 * res['max_displacement_m']:11.2f}  "
-              f"{'yes' if lp == stood else 'NO'}" + (f"  ({res['error']})" if res.get("error") else ""))
-    conf = {(lp, st): sum(1 for r in rows if r["lp"] == lp and r["stood"] == st) for lp in (True, False)
-            for st in (True, False)}
+        print(
+            f"{name:24s} {path:6s} {n_blocks:6d} {'stable' if lp else 'unstable':>8s} "
+            f"{'stood' if stood else 'fell':>8s} {1e3 * res['max_displacement_m']:11.2f}  "
+            f"{'yes' if lp == stood else 'NO'}" + (f"  ({res['error']})" if res.get("error") else "")
+        )
+    conf = {
+        (lp, st): sum(1 for r in rows if r["lp"] == lp and r["stood"] == st) for lp in (True, False) for st in (True, False)
+    }
     agree = sum(1 for r in rows if r["lp"] == r["stood"])
     n_stable = conf[True, True] + conf[True, False]
     n_unstable = conf[False, True] + conf[False, False]
-    print(f"\n{len(rows)} designs ({sum(r['path'] == 'settle' for r in rows)} settle, "
-          f"{sum(r['path'] == 'robot' for r in rows)} robot), {time.perf_counter() - t0:.0f} s")
+    print(
+        f"\n{len(rows)} designs ({sum(r['path'] == 'settle' for r in rows)} settle, "
+        f"{sum(r['path'] == 'robot' for r in rows)} robot), {time.perf_counter() - t0:.0f} s"
+    )
     print(f"agreement overall: {agree}/{len(rows)} = {agree / len(rows):.1%}")
     if n_stable:
         print(f"agreement on LP-stable: {conf[True, True]}/{n_stable} = {conf[True, True] / n_stable:.1%}")
@@ -144,9 +169,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"  LP unstable: stood {conf[False, True]:3d}   fell {conf[False, False]:3d}")
     for r in rows:
         if r["lp"] != r["stood"]:
-            p = save_picture(r["s"], args.pictures / f"{r['name']}.png",
-                             f"{r['name']}: LP {'stable' if r['lp'] else 'unstable'}, physics "
-                             f"{'stood' if r['stood'] else 'fell'}")
+            p = save_picture(
+                r["s"],
+                args.pictures / f"{r['name']}.png",
+                f"{r['name']}: LP {'stable' if r['lp'] else 'unstable'}, physics {'stood' if r['stood'] else 'fell'}",
+            )
             print(f"disagreement picture: {p}")
     return {"rows": rows, "confusion": conf}
 

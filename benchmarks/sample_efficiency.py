@@ -69,8 +69,10 @@ def parse_runs(description: str, argv: list[str] | None, seeds: list[int]) -> tu
 def main(argv: list[str] | None = None) -> None:
     args, exp, folder = parse_runs(__doc__.split("\n\n")[0], argv, [0, 1, 2])
     gaps = tuple(exp.robust_gaps)
-    print(f"Greedy gaps bridged out of {len(gaps)} (one deterministic episode per gap) at each checkpoint, seeds "
-          f"{', '.join(map(str, args.seeds))}.")
+    print(
+        f"Greedy gaps bridged out of {len(gaps)} (one deterministic episode per gap) at each checkpoint, seeds "
+        f"{', '.join(map(str, args.seeds))}."
+    )
     for setup in args.setups:
         algo = exp.setups[setup]["algo"]
         per_seed = {seed: checkpoints(folder / setup / f"seed{seed}") for seed in args.seeds}
@@ -78,8 +80,9 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\n**{setup}**\n\n| steps | " + " | ".join(f"seed {s}" for s in args.seeds) + " | min / median / max |")
         print("|---|" + "---|" * (len(args.seeds) + 1))
         for step in steps:
-            counts = [gaps_bridged(per_seed[s][step], algo, exp.env_id, gaps) if step in per_seed[s] else None
-                      for s in args.seeds]
+            counts = [
+                gaps_bridged(per_seed[s][step], algo, exp.env_id, gaps) if step in per_seed[s] else None for s in args.seeds
+            ]
             done = [c for c in counts if c is not None]
             stats = f"{min(done)} / {np.median(done):g} / {max(done)}" if len(done) == len(counts) else "(seeds missing)"
             print(f"| {step:,} | " + " | ".join("-" if c is None else str(c) for c in counts) + f" | {stats} |", flush=True)

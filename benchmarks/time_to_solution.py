@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> None:
             keep = Path(argv[i + 1]).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise SystemExit(f"time_to_solution.py: error: --keep {argv[i + 1]!r}: {exc}") from None
-        argv = argv[:i] + argv[i + 2:]
+        argv = argv[:i] + argv[i + 2 :]
     args, exp, folder = parse_runs(__doc__.split("\n\n")[0], argv, [0, 1, 2, 3, 4])
     targets = TARGETS_EXP2 if args.experiment == "exp2" else {c: 1.0 for c in exp.categories}
     env = gym.make(exp.env_id, **exp.env_kwargs)
@@ -99,8 +99,10 @@ def main(argv: list[str] | None = None) -> None:
                 if met and first[seed] is None:
                     _, wall = joined_episodes(seed_dir, algo, exp.env_id, False, step)
                     first[seed] = (step, wall)
-                print(f"| {seed} | {step:,} | " + " | ".join(f"{means[c]:.2f}" for c in cats) + f" | {'yes' if met else ''} |",
-                      flush=True)
+                print(
+                    f"| {seed} | {step:,} | " + " | ".join(f"{means[c]:.2f}" for c in cats) + f" | {'yes' if met else ''} |",
+                    flush=True,
+                )
         print("\n| seed | first steps meeting the targets | wall (min) up to them |\n|---|---|---|")
         hits = []
         for seed in args.seeds:
@@ -115,8 +117,10 @@ def main(argv: list[str] | None = None) -> None:
             if hit is not None:
                 hits.append(hit[0])
         if hits:
-            print(f"\nSeeds meeting the targets: {len(hits)} of {len(args.seeds)}; steps min / median / max "
-                  f"{min(hits):,} / {np.median(hits):,.0f} / {max(hits):,}")
+            print(
+                f"\nSeeds meeting the targets: {len(hits)} of {len(args.seeds)}; steps min / median / max "
+                f"{min(hits):,} / {np.median(hits):,.0f} / {max(hits):,}"
+            )
     env.close()
 
 

@@ -39,8 +39,17 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 # experiments/<exp>/**/*.md are the report's fragments, included by the experiment pages
-exclude_patterns = ["_build", "_generated", "_ext", "experiments/*/*.md", "experiments/*/*/*.md",
-                    "tutorials/GALLERY_HEADER.rst", "sg_execution_times.rst", "Thumbs.db", ".DS_Store"]
+exclude_patterns = [
+    "_build",
+    "_generated",
+    "_ext",
+    "experiments/*/*.md",
+    "experiments/*/*/*.md",
+    "tutorials/GALLERY_HEADER.rst",
+    "sg_execution_times.rst",
+    "Thumbs.db",
+    ".DS_Store",
+]
 templates_path: list[str] = []
 
 # ---------------------------------------------------------------------------- MyST

@@ -46,8 +46,17 @@ class Assembly:
     Piece 0 is the left base, piece 1 the right base, pieces 2.. are blocks in placement order.
     """
 
-    def __init__(self, n_cols: int, n_rows: int, gap: int, layout: str = "centred", mu: float = 0.7,
-                 kernel: float = 0.2, robot_force: float = 1000.0, robot_torque: float = 0.0) -> None:
+    def __init__(
+        self,
+        n_cols: int,
+        n_rows: int,
+        gap: int,
+        layout: str = "centred",
+        mu: float = 0.7,
+        kernel: float = 0.2,
+        robot_force: float = 1000.0,
+        robot_torque: float = 0.0,
+    ) -> None:
         self.structure = Structure(n_cols, n_rows)
         self.model = StabilityModel(mu, kernel, robot_force, robot_torque)
         self.gap, self.layout = int(gap), layout
@@ -169,19 +178,41 @@ class Assembly:
         held = set(self.held.values())
         for idx in self.blocks:
             piece = self.structure.pieces[idx]
-            blocks.append({"vertices": _rounded(piece.boundary_real()), "support": "held" if idx in held else "free",
-                           "type": piece.shape.name, "order": piece.order, "arm": piece.arm})
-        return {"mu": m.mu, "kernel": m.kernel, "robot_force": m.robot_force, "robot_torque": m.robot_torque,
-                "grid": [self.structure.n_cols, self.structure.n_rows], "gap": self.gap, "layout": self.layout,
-                "blocks": blocks}
+            blocks.append(
+                {
+                    "vertices": _rounded(piece.boundary_real()),
+                    "support": "held" if idx in held else "free",
+                    "type": piece.shape.name,
+                    "order": piece.order,
+                    "arm": piece.arm,
+                }
+            )
+        return {
+            "mu": m.mu,
+            "kernel": m.kernel,
+            "robot_force": m.robot_force,
+            "robot_torque": m.robot_torque,
+            "grid": [self.structure.n_cols, self.structure.n_rows],
+            "gap": self.gap,
+            "layout": self.layout,
+            "blocks": blocks,
+        }
 
     @classmethod
     def from_export(cls, data: dict[str, Any]) -> Assembly:
         """Rebuild a lattice assembly from :meth:`export` output (needs the lattice keys)."""
         try:
             n_cols, n_rows = data["grid"]
-            asm = cls(int(n_cols), int(n_rows), int(data["gap"]), data.get("layout", "centred"), data.get("mu", 0.7),
-                      data.get("kernel", 0.2), data.get("robot_force", 1000.0), data.get("robot_torque", 0.0))
+            asm = cls(
+                int(n_cols),
+                int(n_rows),
+                int(data["gap"]),
+                data.get("layout", "centred"),
+                data.get("mu", 0.7),
+                data.get("kernel", 0.2),
+                data.get("robot_force", 1000.0),
+                data.get("robot_torque", 0.0),
+            )
         except (KeyError, TypeError) as exc:
             raise ValueError(f"a lattice structure needs 'grid': [n_cols, n_rows] and 'gap' keys ({exc})") from None
         lattice_blocks = [b for b in data.get("blocks", []) if b.get("support") != "ground"]
@@ -200,8 +231,11 @@ def _ground_triangles(layout: str, n_cols: int, n_rows: int, gap: int) -> tuple[
     structure = Structure(n_cols, n_rows)
     for x0, width in base_widths(layout, n_cols, gap):
         structure.add_ground(width, x0)
-    return tuple(tuple(map(tuple, _rounded(lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float)))))
-                 for piece in structure.pieces for cell in piece.cells)
+    return tuple(
+        tuple(map(tuple, _rounded(lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float)))))
+        for piece in structure.pieces
+        for cell in piece.cells
+    )
 
 
 def _rounded(v: np.ndarray) -> list[list[float]]:

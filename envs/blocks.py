@@ -9,7 +9,7 @@ up triangles to up triangles, so a placement is pure integer arithmetic.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property, cache
+from functools import cache, cached_property
 
 import numpy as np
 

@@ -67,8 +67,11 @@ def raised_by_project(exc: BaseException) -> bool:
     if not frames:
         return False
     where = Path(frames[-1].filename).resolve()
-    roots = [Path(module.__file__).resolve().parent for name in PROJECT_PACKAGES
-             if (module := sys.modules.get(name)) is not None and module.__file__]
+    roots = [
+        Path(module.__file__).resolve().parent
+        for name in PROJECT_PACKAGES
+        if (module := sys.modules.get(name)) is not None and module.__file__
+    ]
     return any(where.is_relative_to(root) for root in roots)
 
 
@@ -92,8 +95,9 @@ def check_output_file(flag: str, path: Path | str, suffixes: Sequence[str] | Non
     (``suffixes``) its extension is one of those allowed. Checked before any work starts; :return: the path."""
     path = Path(path)
     if suffixes is not None and path.suffix.lower() not in suffixes:
-        raise ValueError(f"{flag} {str(path)!r}: unknown extension {path.suffix or '(none)'!r}; "
-                         f"allowed: {', '.join(suffixes)}")
+        raise ValueError(
+            f"{flag} {str(path)!r}: unknown extension {path.suffix or '(none)'!r}; allowed: {', '.join(suffixes)}"
+        )
     if path.is_dir():
         raise ValueError(f"{flag} {str(path)!r} is a folder; give a file path")
     _check_parents(flag, path)

@@ -44,13 +44,20 @@ class LiveLoad:
         if value is None or isinstance(value, LiveLoad):
             return value
         if not isinstance(value, dict) or "force" not in value or set(value) - {"force", "positions"}:
-            raise ValueError(f"live_load={value!r} is not allowed; allowed: None or a dict(force=F, positions='top') "
-                             f"with F a number in (0, {MAX_FORCE:g}] triangle weights")
+            raise ValueError(
+                f"live_load={value!r} is not allowed; allowed: None or a dict(force=F, positions='top') "
+                f"with F a number in (0, {MAX_FORCE:g}] triangle weights"
+            )
         force, positions = value["force"], value.get("positions", "top")
-        if (isinstance(force, bool) or not isinstance(force, (int, float, np.number)) or not math.isfinite(force)
-                or not 0 < force <= MAX_FORCE):
-            raise ValueError(f"live_load force={force!r} is not allowed; allowed: a number in (0, {MAX_FORCE:g}] "
-                             f"(triangle weights)")
+        if (
+            isinstance(force, bool)
+            or not isinstance(force, (int, float, np.number))
+            or not math.isfinite(force)
+            or not 0 < force <= MAX_FORCE
+        ):
+            raise ValueError(
+                f"live_load force={force!r} is not allowed; allowed: a number in (0, {MAX_FORCE:g}] (triangle weights)"
+            )
         if positions not in POSITIONS:
             raise ValueError(f"live_load positions={positions!r} is not allowed; allowed: {', '.join(POSITIONS)}")
         return cls(float(force), positions)

@@ -28,6 +28,7 @@ class ReplayPickle:
     _start_steps: int  # SpanningEnv: actions of the episode's start design (its reset option "actions")
 
     if TYPE_CHECKING:  # provided by the env this is mixed into
+
         def __init__(self, **kwargs: Any) -> None: ...
         def _start(self, gap: int) -> None: ...
         def step(self, action: Any) -> Any: ...
@@ -49,9 +50,13 @@ class ReplayPickle:
     def __getstate__(self) -> dict[str, Any]:
         # Gymnasium's env keeps the seed beside the generator (np_random_seed): a copy keeps both, or reading
         # its seed would draw a new generator
-        return {"init": self._init_kwargs, "replay": copy.deepcopy(self._replay),
-                "training_gaps": self.task.training_gaps, "rng": copy.deepcopy(getattr(self, self._rng_name(), None)),
-                "rng_seed": getattr(self, "_np_random_seed", None)}
+        return {
+            "init": self._init_kwargs,
+            "replay": copy.deepcopy(self._replay),
+            "training_gaps": self.task.training_gaps,
+            "rng": copy.deepcopy(getattr(self, self._rng_name(), None)),
+            "rng_seed": getattr(self, "_np_random_seed", None),
+        }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         type(self).__init__(self, **state["init"])

@@ -24,8 +24,9 @@ DATASET_ID_FORM = "(namespace/)name-v<version>, e.g. sb3span/SpanHourglass-v0/pl
 _DATASET_ID = re.compile(r"(?:[\w.-]+/)*[\w.-]+-v\d+")
 
 
-def demonstration_transitions(env_id: str, actions_by_gap: dict[int, list[int]],
-                              env_kwargs: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+def demonstration_transitions(
+    env_id: str, actions_by_gap: dict[int, list[int]], env_kwargs: dict[str, Any] | None = None
+) -> list[dict[str, Any]]:
     """Replay action sequences in ``gymnasium.make(env_id, invalid_action="raise", **env_kwargs)``.
 
     :return: one dict per step with ``obs``, ``next_obs`` (Dict observations), ``action``, ``reward``,
@@ -49,16 +50,27 @@ def demonstration_transitions(env_id: str, actions_by_gap: dict[int, list[int]],
                     next_obs, reward, terminated, truncated, info = env.step(int(action))
                 except gym.error.InvalidAction as exc:
                     raise ValueError(f"gap {gap}: step {i} of the plan is illegal in {env_id}: {exc}") from None
-                out.append({"obs": obs, "next_obs": next_obs, "action": int(action), "reward": float(reward),
-                            "terminated": bool(terminated), "truncated": bool(truncated), "info": info,
-                            "gap": int(gap)})
+                out.append(
+                    {
+                        "obs": obs,
+                        "next_obs": next_obs,
+                        "action": int(action),
+                        "reward": float(reward),
+                        "terminated": bool(terminated),
+                        "truncated": bool(truncated),
+                        "info": info,
+                        "gap": int(gap),
+                    }
+                )
                 obs = next_obs
                 played += 1
                 if terminated or truncated:
                     break
             if info.get("termination") != SUCCESS or played != len(actions):
-                raise ValueError(f"gap {gap}: after {played} of {len(actions)} steps the plan ends in "
-                                 f"{info.get('termination')!r}, not in success, in {env_id}")
+                raise ValueError(
+                    f"gap {gap}: after {played} of {len(actions)} steps the plan ends in "
+                    f"{info.get('termination')!r}, not in success, in {env_id}"
+                )
     finally:
         env.close()
     return out
@@ -72,12 +84,20 @@ def check_dataset_id(dataset_id: str, new: bool) -> None:
         from minari.storage import get_dataset_path
 
         if (get_dataset_path(dataset_id) / "data").exists():
-            raise ValueError(f"dataset {dataset_id} exists already at {get_dataset_path(dataset_id)}; Minari never "
-                             "overwrites one: pick another name or version, or delete it (minari delete ID)")
+            raise ValueError(
+                f"dataset {dataset_id} exists already at {get_dataset_path(dataset_id)}; Minari never "
+                "overwrites one: pick another name or version, or delete it (minari delete ID)"
+            )
 
 
-def write_plan_dataset(dataset_id: str, env_id: str, actions_by_gap: dict[int, list[int]],
-                       env_kwargs: dict[str, Any] | None = None, description: str = "", code: str = ""):
+def write_plan_dataset(
+    dataset_id: str,
+    env_id: str,
+    actions_by_gap: dict[int, list[int]],
+    env_kwargs: dict[str, Any] | None = None,
+    description: str = "",
+    code: str = "",
+):
     """Replay every gap's design and store the episodes as the Minari dataset ``dataset_id``.
 
     :param code: what wrote it (the command line; Minari's ``code_permalink``)
@@ -93,20 +113,34 @@ def write_plan_dataset(dataset_id: str, env_id: str, actions_by_gap: dict[int, l
     for k, gap in enumerate(dict.fromkeys(t["gap"] for t in transitions)):
         steps = [t for t in transitions if t["gap"] == gap]
         observations = {key: [steps[0]["obs"][key], *(s["next_obs"][key] for s in steps)] for key in steps[0]["obs"]}
-        episodes.append(EpisodeBuffer(id=k, options={"gap": gap}, observations=observations,
-                                      actions=[s["action"] for s in steps], rewards=[s["reward"] for s in steps],
-                                      terminations=[s["terminated"] for s in steps],
-                                      truncations=[s["truncated"] for s in steps], infos={}))
+        episodes.append(
+            EpisodeBuffer(
+                id=k,
+                options={"gap": gap},
+                observations=observations,
+                actions=[s["action"] for s in steps],
+                rewards=[s["reward"] for s in steps],
+                terminations=[s["terminated"] for s in steps],
+                truncations=[s["truncated"] for s in steps],
+                infos={},
+            )
+        )
     kwargs = {k: v for k, v in (env_kwargs or {}).items() if k not in ("render_mode", "invalid_action")}
     env = gym.make(env_id, **kwargs)
     with warnings.catch_warnings():  # no author e-mail to give: Minari's reminder would print on every write
         warnings.filterwarnings("ignore", message="`author_email` is set to None", category=UserWarning)
         return minari.create_dataset_from_buffers(
-            dataset_id, episodes, env=env, eval_env=env.spec,
+            dataset_id,
+            episodes,
+            env=env,
+            eval_env=env.spec,
             algorithm_name="sb3-span exact planner (fewest blocks, max margin)",
-            author="sb3-span", code_permalink=code or "sb3-span", description=description or
-            f"The exact planner's fewest-block design of each gap of {env_id}: one episode per gap (the gap in the "
-            "episode's options), replayed in the env.")
+            author="sb3-span",
+            code_permalink=code or "sb3-span",
+            description=description
+            or f"The exact planner's fewest-block design of each gap of {env_id}: one episode per gap (the gap in the "
+            "episode's options), replayed in the env.",
+        )
 
 
 def dataset_transitions(dataset_id: str, gaps: list[int] | None = None) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
@@ -122,8 +156,10 @@ def dataset_transitions(dataset_id: str, gaps: list[int] | None = None) -> tuple
     try:
         dataset = minari.load_dataset(dataset_id)
     except FileNotFoundError:
-        raise ValueError(f"no Minari dataset {dataset_id} here; write one with sb3-span-plan --minari "
-                         f"{dataset_id}, or list them with minari list local") from None
+        raise ValueError(
+            f"no Minari dataset {dataset_id} here; write one with sb3-span-plan --minari "
+            f"{dataset_id}, or list them with minari list local"
+        ) from None
     spec = dataset.env_spec
     if spec is None:
         raise ValueError(f"dataset {dataset_id} has no env spec: it was not written by sb3-span-plan --minari")
@@ -131,8 +167,10 @@ def dataset_transitions(dataset_id: str, gaps: list[int] | None = None) -> tuple
     gap_of = {int(m["id"]): int(m.get("options", {}).get("gap", -1)) for m in metadata}
     held = sorted(set(gap_of.values()))
     if gaps is not None and set(gaps) - set(held):
-        raise ValueError(f"dataset {dataset_id} holds no episode of gap {sorted(set(gaps) - set(held))[0]}; "
-                         f"allowed: {', '.join(map(str, held))}")
+        raise ValueError(
+            f"dataset {dataset_id} holds no episode of gap {sorted(set(gaps) - set(held))[0]}; "
+            f"allowed: {', '.join(map(str, held))}"
+        )
     out: list[dict[str, Any]] = []
     for episode in dataset.iterate_episodes():
         gap = gap_of[int(episode.id)]
@@ -140,9 +178,17 @@ def dataset_transitions(dataset_id: str, gaps: list[int] | None = None) -> tuple
             continue
         obs = episode.observations
         for t in range(len(episode.actions)):
-            out.append({"obs": _at(obs, t), "next_obs": _at(obs, t + 1), "action": int(episode.actions[t]),
-                        "reward": float(episode.rewards[t]), "terminated": bool(episode.terminations[t]),
-                        "truncated": bool(episode.truncations[t]), "gap": gap})
+            out.append(
+                {
+                    "obs": _at(obs, t),
+                    "next_obs": _at(obs, t + 1),
+                    "action": int(episode.actions[t]),
+                    "reward": float(episode.rewards[t]),
+                    "terminated": bool(episode.terminations[t]),
+                    "truncated": bool(episode.truncations[t]),
+                    "gap": gap,
+                }
+            )
     return spec.id, dict(spec.kwargs), out
 
 

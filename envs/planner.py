@@ -92,8 +92,19 @@ class PlanResult:
         return self.found and self.n_blocks == self.lower_bound
 
     def summary(self) -> dict[str, Any]:
-        keys = ("gap", "found", "proven", "n_blocks", "lower_bound", "margin", "min_step_margin", "candidates",
-                "nodes", "lp_calls", "stop_reason")
+        keys = (
+            "gap",
+            "found",
+            "proven",
+            "n_blocks",
+            "lower_bound",
+            "margin",
+            "min_step_margin",
+            "candidates",
+            "nodes",
+            "lp_calls",
+            "stop_reason",
+        )
         d = {k: getattr(self, k) for k in keys}
         d["first_design_s"] = None if self.first_design_s is None else round(self.first_design_s, 3)
         d["wall_s"] = round(self.wall_s, 3)
@@ -128,8 +139,9 @@ class _Relaxation:
             c = shape.cell_array
             ox: np.ndarray
             oy: np.ndarray
-            ox, oy = np.meshgrid(np.arange(-c[:, 0].min(), nc - c[:, 0].max()),
-                                 np.arange(-c[:, 1].min(), nr - c[:, 1].max()), indexing="ij")
+            ox, oy = np.meshgrid(
+                np.arange(-c[:, 0].min(), nc - c[:, 0].max()), np.arange(-c[:, 1].min(), nr - c[:, 1].max()), indexing="ij"
+            )
             ox, oy = ox.ravel(), oy.ravel()
             cells = c[None] + np.stack([ox, oy, np.zeros_like(ox)], -1)[:, None]
             free = (s.occ[cells[..., 0], cells[..., 1], cells[..., 2]] < 0).all(-1)  # off the grounds
@@ -179,8 +191,9 @@ class _Relaxation:
             idx = np.flatnonzero(self.types == t)
             if not len(idx):
                 continue
-            nbc = (shape.outer_sides[0][None]
-                   + np.concatenate([self.offsets[idx], np.zeros((len(idx), 1), np.int64)], 1)[:, None])
+            nbc = (
+                shape.outer_sides[0][None] + np.concatenate([self.offsets[idx], np.zeros((len(idx), 1), np.int64)], 1)[:, None]
+            )
             inside = (nbc[..., 0] >= 0) & (nbc[..., 0] < nc) & (nbc[..., 1] >= 0) & (nbc[..., 1] < nr)
             other = np.full(inside.shape, -1, dtype=np.int64)
             other[inside] = s.occ[nbc[..., 0][inside], nbc[..., 1][inside], nbc[..., 2][inside]]
@@ -247,8 +260,9 @@ class Planner:
 
         task = self.task
         if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(task.n_cols):
-            raise ValueError(f"gap={gap!r} does not fit a grid of {task.n_cols} columns; "
-                             f"allowed: integers 1..{max_gap(task.n_cols)}")
+            raise ValueError(
+                f"gap={gap!r} does not fit a grid of {task.n_cols} columns; allowed: integers 1..{max_gap(task.n_cols)}"
+            )
         limit = task.max_steps if max_blocks is None else max_blocks
         if isinstance(limit, bool) or not isinstance(limit, (int, np.integer)) or limit < 1:
             raise ValueError(f"max_blocks={max_blocks!r} must be an integer >= 1")
@@ -479,8 +493,10 @@ class Planner:
             ends = ends_rel + lt.to_real(off.astype(float))
             s = self.task.assembly.structure
             inside = lt.in_grid(nb, s.n_cols, s.n_rows)
-            sides = [(tuple(int(v) for v in nb[h]), tuple(ends[h][0]), tuple(ends[h][1]), tuple(-normals[h]))
-                     for h in np.flatnonzero(inside)]
+            sides = [
+                (tuple(int(v) for v in nb[h]), tuple(ends[h][0]), tuple(ends[h][1]), tuple(-normals[h]))
+                for h in np.flatnonzero(inside)
+            ]
             geo = self._geo[pid] = (shape.weight, shape.centroid() + lt.to_real(off.astype(float)), sides)
         return geo
 
@@ -572,8 +588,15 @@ def make_task(env_id: str, **env_kwargs: Any) -> SpanTask:
     return SpanTask(**kwargs)
 
 
-def plan(env_id: str, gap: int, max_blocks: int | None = None, time_limit: float = 60.0, node_limit: int = 2_000_000,
-         max_solutions: int = 20, **env_kwargs: Any) -> PlanResult:
+def plan(
+    env_id: str,
+    gap: int,
+    max_blocks: int | None = None,
+    time_limit: float = 60.0,
+    node_limit: int = 2_000_000,
+    max_solutions: int = 20,
+    **env_kwargs: Any,
+) -> PlanResult:
     """Fewest-block design for ``gap`` under the rules of a registered env id (kwargs override its defaults).
 
     :param env_id: a registered id (its grid, blocks, support rule, layout, LP settings and ``max_steps``)

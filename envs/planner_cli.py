@@ -54,12 +54,19 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--max-solutions", type=int, default=20, help="minimum-block designs compared for the margin (default 20)")
     p.add_argument("--out", type=Path, help="folder for table.md, plans.json, gapNN.json and gapNN.png")
     p.add_argument("--dpi", type=int, default=60, help="resolution of the pictures (default 60)")
-    p.add_argument("--live-load", type=float, metavar="F",
-                   help="designs must also carry a vertical point load F (triangle weights) at every top point between "
-                        "the bases, one at a time (the env kwarg live_load=dict(force=F))")
-    p.add_argument("--minari", metavar="ID",
-                   help="also store the designs as the Minari dataset ID, e.g. sb3span/SpanHourglass-v0/plans-v0 (in "
-                        "$MINARI_DATASETS_PATH or ~/.minari/datasets; needs the data extra)")
+    p.add_argument(
+        "--live-load",
+        type=float,
+        metavar="F",
+        help="designs must also carry a vertical point load F (triangle weights) at every top point between "
+        "the bases, one at a time (the env kwarg live_load=dict(force=F))",
+    )
+    p.add_argument(
+        "--minari",
+        metavar="ID",
+        help="also store the designs as the Minari dataset ID, e.g. sb3span/SpanHourglass-v0/plans-v0 (in "
+        "$MINARI_DATASETS_PATH or ~/.minari/datasets; needs the data extra)",
+    )
     return p
 
 
@@ -75,8 +82,9 @@ def main(argv: list[str] | None = None) -> int:
         task = make_task(args.env, **task_kwargs(args))
         bad = [g for g in gaps if not 1 <= g <= max_gap(task.n_cols)]
         if bad:
-            raise ValueError(f"gap {bad[0]} does not fit {args.env}'s grid of {task.n_cols} columns; "
-                             f"allowed: 1..{max_gap(task.n_cols)}")
+            raise ValueError(
+                f"gap {bad[0]} does not fit {args.env}'s grid of {task.n_cols} columns; allowed: 1..{max_gap(task.n_cols)}"
+            )
         if args.max_blocks is not None and args.max_blocks < 1:
             raise ValueError(f"--max-blocks {args.max_blocks} must be >= 1")
         if not 10 <= args.dpi <= MAX_DPI:
@@ -105,10 +113,10 @@ def main(argv: list[str] | None = None) -> int:
                 (args.out / f"gap{gap:02d}.json").write_text(json.dumps(r.structure, indent=1) + "\n")
                 _picture(r, args.env, args.out / f"gap{gap:02d}.png", args.dpi)
             (args.out / "table.md").write_text(table(rows, args.env, command, pictures=True))
-            plans = [{**r.summary(), "optimal": r.optimal, "actions": r.actions, "step_margins": r.step_margins}
-                     for r in rows]
-            (args.out / "plans.json").write_text(json.dumps({"env": args.env, "command": command, "plans": plans},
-                                                            indent=1, default=_json_float) + "\n")
+            plans = [{**r.summary(), "optimal": r.optimal, "actions": r.actions, "step_margins": r.step_margins} for r in rows]
+            (args.out / "plans.json").write_text(
+                json.dumps({"env": args.env, "command": command, "plans": plans}, indent=1, default=_json_float) + "\n"
+            )
     if args.minari is not None:
         from sb3_span.envs.plan_dataset import write_plan_dataset
 
@@ -116,8 +124,11 @@ def main(argv: list[str] | None = None) -> int:
         if not found:
             raise ValueError(f"--minari {args.minari}: the planner found no design, so there is no dataset to write")
         dataset = write_plan_dataset(args.minari, args.env, found, task_kwargs(args), code=command)
-        print(f"Minari dataset {args.minari}: {dataset.total_episodes} episodes (gaps "
-              f"{', '.join(map(str, found))}), {dataset.total_steps} steps", flush=True)
+        print(
+            f"Minari dataset {args.minari}: {dataset.total_episodes} episodes (gaps "
+            f"{', '.join(map(str, found))}), {dataset.total_steps} steps",
+            flush=True,
+        )
     return 0
 
 
@@ -158,17 +169,30 @@ def status(r) -> str:
 
 def table(rows, env_id: str, command: str, pictures: bool = False) -> str:
     """Markdown table of planner results (the ``table.md`` that ``--out`` writes)."""
-    lines = ["---", "orphan: true", "---", "", f"# Fewest-block designs: `{env_id}`", "", "Written by:", "",
-             "```console", f"$ {command}", "```", "",
-             "| gap | min blocks | proven | no design below | margin λ* | min step margin "
-             "| nodes | LP calls | wall s | CPU s |"
-             + (" design |" if pictures else ""),
-             "|---|---|---|---|---|---|---|---|---|---|" + ("---|" if pictures else "")]
+    lines = [
+        "---",
+        "orphan: true",
+        "---",
+        "",
+        f"# Fewest-block designs: `{env_id}`",
+        "",
+        "Written by:",
+        "",
+        "```console",
+        f"$ {command}",
+        "```",
+        "",
+        "| gap | min blocks | proven | no design below | margin λ* | min step margin "
+        "| nodes | LP calls | wall s | CPU s |" + (" design |" if pictures else ""),
+        "|---|---|---|---|---|---|---|---|---|---|" + ("---|" if pictures else ""),
+    ]
     for r in rows:
         pic = f" ![gap {r.gap}](gap{r.gap:02d}.png) |" if pictures and r.found else (" |" if pictures else "")
-        lines.append(f"| {r.gap} | {r.n_blocks if r.found else '-'} | {status(r)} | {r.lower_bound} "
-                     f"| {fmt_margin(r.margin)} | {fmt_margin(r.min_step_margin)} | {r.nodes} | {r.lp_calls} "
-                     f"| {r.wall_s:.1f} | {r.cpu_s:.1f} |{pic}")
+        lines.append(
+            f"| {r.gap} | {r.n_blocks if r.found else '-'} | {status(r)} | {r.lower_bound} "
+            f"| {fmt_margin(r.margin)} | {fmt_margin(r.min_step_margin)} | {r.nodes} | {r.lp_calls} "
+            f"| {r.wall_s:.1f} | {r.cpu_s:.1f} |{pic}"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -187,12 +211,12 @@ def crop(rgb: np.ndarray, margin: int = 8) -> np.ndarray:
     rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
     if not len(rows):
         return rgb
-    out = rgb[max(rows[0] - margin, 0):rows[-1] + margin + 1, max(cols[0] - margin, 0):cols[-1] + margin + 1]
+    out = rgb[max(rows[0] - margin, 0) : rows[-1] + margin + 1, max(cols[0] - margin, 0) : cols[-1] + margin + 1]
     rows = rows - max(rows[0] - margin, 0)
     gaps = np.diff(rows)
     j = int(np.argmax(gaps)) if len(gaps) else 0
     if len(gaps) and gaps[j] > 4 * margin:
-        out = np.concatenate([out[:rows[j] + 2 * margin], out[rows[j + 1] - 2 * margin:]])
+        out = np.concatenate([out[: rows[j] + 2 * margin], out[rows[j + 1] - 2 * margin :]])
     return np.ascontiguousarray(out)
 
 

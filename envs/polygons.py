@@ -81,21 +81,28 @@ def segments_cross(p, q, r, s, touching: bool = True) -> bool:
     """Whether closed segments pq and rs meet: where they cross (a proper intersection) and, with ``touching``,
     also where an end of one lies on the other (the structure checks here); without it, only a proper crossing
     counts (the fabrication cell's diagonal test, where chords share corners)."""
+
     def orient(a, b, c):
         v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
         return 0 if abs(v) < 1e-12 else (1 if v > 0 else -1)
 
     def on_seg(a, b, c):
-        return (min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12
-                and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12)
+        return (
+            min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12
+            and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12
+        )
 
     o1, o2, o3, o4 = orient(p, q, r), orient(p, q, s), orient(r, s, p), orient(r, s, q)
     if o1 != o2 and o3 != o4 and (touching or 0 not in (o1, o2, o3, o4)):
         return True
     if not touching:
         return False
-    return ((o1 == 0 and on_seg(p, q, r)) or (o2 == 0 and on_seg(p, q, s))
-            or (o3 == 0 and on_seg(r, s, p)) or (o4 == 0 and on_seg(r, s, q)))
+    return (
+        (o1 == 0 and on_seg(p, q, r))
+        or (o2 == 0 and on_seg(p, q, s))
+        or (o3 == 0 and on_seg(r, s, p))
+        or (o4 == 0 and on_seg(r, s, q))
+    )
 
 
 def parse_polygon(raw: Any, where: str) -> np.ndarray:
@@ -133,8 +140,10 @@ def parse_structure(data: Any) -> tuple[dict[str, float], list[Polygon]]:
         raise ValueError(f"a structure must be a JSON object with a 'blocks' list, got {type(data).__name__}")
     unknown = set(data) - set(DEFAULTS) - {"blocks", "grid", "gap", "layout", "loads"}
     if unknown:
-        raise ValueError(f"unknown structure keys {sorted(unknown)}; "
-                         f"allowed: {[*sorted(DEFAULTS), 'blocks', 'gap', 'grid', 'layout', 'loads']}")
+        raise ValueError(
+            f"unknown structure keys {sorted(unknown)}; "
+            f"allowed: {[*sorted(DEFAULTS), 'blocks', 'gap', 'grid', 'layout', 'loads']}"
+        )
     params = {k: data.get(k, v) for k, v in DEFAULTS.items()}
     validate_params(**params)
     blocks = data.get("blocks")
@@ -190,8 +199,13 @@ def parse_loads(data: dict[str, Any], polys: list[Polygon]) -> list[PointLoad]:
 
 
 def _number_pair(raw: Any, where: str) -> tuple[float, float]:
-    ok = isinstance(raw, list) and len(raw) == 2 and all(
-        not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) and abs(v) <= MAX_COORD for v in raw)
+    ok = (
+        isinstance(raw, list)
+        and len(raw) == 2
+        and all(
+            not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) and abs(v) <= MAX_COORD for v in raw
+        )
+    )
     if not ok:
         raise ValueError(f"{where} must be a pair of finite numbers [a, b] with |a|, |b| <= {MAX_COORD:g}, got {raw!r}")
     return float(raw[0]), float(raw[1])
@@ -269,16 +283,18 @@ def _collinear_opposite(s: np.ndarray, e: np.ndarray, u: np.ndarray, own: np.nda
         yield a, int(b), float(rel_s[i, b] @ u[a]), float(rel_e[i, b] @ u[a])
 
 
-def build_model(params: dict[str, float], polys: list[Polygon],
-                loads: Sequence[PointLoad] = ()) -> tuple[StabilityModel, list[int]]:
+def build_model(
+    params: dict[str, float], polys: list[Polygon], loads: Sequence[PointLoad] = ()
+) -> tuple[StabilityModel, list[int]]:
     """A :class:`~sb3_span.envs.stability.StabilityModel` of the polygons with holds and loads applied, and the model
     index of each polygon.
 
     Grounds enter the model first, so every contact has a free block as its newer piece whatever the
     order of the JSON list.
     """
-    order = ([i for i, p in enumerate(polys) if p.support == "ground"]
-             + [i for i, p in enumerate(polys) if p.support != "ground"])
+    order = [i for i, p in enumerate(polys) if p.support == "ground"] + [
+        i for i, p in enumerate(polys) if p.support != "ground"
+    ]
     rank = {j: r for r, j in enumerate(order)}
     by_newer: dict[int, list] = {}
     for i, j, p0, p1, n in polygon_contacts(polys):

@@ -15,18 +15,34 @@ ENTRY_POINT = "sb3_span.envs.span_env:SpanningEnv"
 _TASK_DEFAULTS = task_defaults()
 EXPERIMENT_1: dict[str, Any] = {
     **{k: _TASK_DEFAULTS[k] for k in ("n_cols", "n_rows", "block_types", "support", "layout", "gap_range", "max_steps")},
-    "categories": CATEGORIES_EXP1}
+    "categories": CATEGORIES_EXP1,
+}
 #: Experiment 2's blocks, pinned: the action space (and so every shipped agent) depends on this list, so a block
 #: type added to :data:`~sb3_span.envs.blocks.BLOCK_TYPES` must not enter it.
 EXPERIMENT_2_BLOCKS = ("hexagon", "hourglass-0", "hourglass-60", "hourglass-120")
 #: Experiment 2: hexagons and hourglasses, last-block support, the paper code's 30x20 grid with a long left
 #: base and a single right triangle where building starts (section 4.2).
-EXPERIMENT_2: dict[str, Any] = dict(n_cols=30, n_rows=20, block_types=EXPERIMENT_2_BLOCKS, support="last", layout="long_left",
-                                    start="right", gap_range=(1, 19), max_steps=40, categories=CATEGORIES_EXP2)
+EXPERIMENT_2: dict[str, Any] = dict(
+    n_cols=30,
+    n_rows=20,
+    block_types=EXPERIMENT_2_BLOCKS,
+    support="last",
+    layout="long_left",
+    start="right",
+    gap_range=(1, 19),
+    max_steps=40,
+    categories=CATEGORIES_EXP2,
+)
 #: Experiment 2's rules on a grid that holds every gap 1-30 (issue #27): 40 x 32 lattice, 60 steps; the gaps
 #: 20-30 lie beyond experiment 2's grid and form the category "beyond". Same action space as SpanHourglass-v0.
-WIDE: dict[str, Any] = {**EXPERIMENT_2, "n_cols": 40, "n_rows": 32, "gap_range": (1, 30), "max_steps": 60,
-                        "categories": CATEGORIES_WIDE}
+WIDE: dict[str, Any] = {
+    **EXPERIMENT_2,
+    "n_cols": 40,
+    "n_rows": 32,
+    "gap_range": (1, 30),
+    "max_steps": 60,
+    "categories": CATEGORIES_WIDE,
+}
 
 #: Registered Gymnasium ids and their default keyword arguments.
 ENV_IDS: dict[str, dict[str, Any]] = {

@@ -12,8 +12,9 @@ ARM_COLOURS = ("#f28e2b", "#edc948")  # arm 0 orange, arm 1 yellow (the paper's 
 GROUND_COLOUR = "#7f7f7f"
 
 
-def render_assembly(assembly, forces: bool = False, mechanism: bool = False, title: str | None = None,
-                    dpi: int = 80) -> np.ndarray:
+def render_assembly(
+    assembly, forces: bool = False, mechanism: bool = False, title: str | None = None, dpi: int = 80
+) -> np.ndarray:
     """RGB array (H, W, 3) of an :class:`~sb3_span.envs.assembly.Assembly`.
 
     :param forces: draw the contact forces of a feasible solution as arrows (scaled to the largest)
@@ -37,8 +38,16 @@ def render_assembly(assembly, forces: bool = False, mechanism: bool = False, tit
                 tri = lt.to_real(np.array(lt.cell_vertices(*map(int, cell)), dtype=float))
                 ax.add_patch(MplPolygon(tri, closed=True, fc=GROUND_COLOUR, ec="k", lw=0.6))
             continue
-        ax.add_patch(MplPolygon(piece.boundary_real(), closed=True, fc=ARM_COLOURS[piece.arm % 2], ec="k",
-                                lw=2.5 if idx in held else 0.8, hatch="//" if idx in held else None))
+        ax.add_patch(
+            MplPolygon(
+                piece.boundary_real(),
+                closed=True,
+                fc=ARM_COLOURS[piece.arm % 2],
+                ec="k",
+                lw=2.5 if idx in held else 0.8,
+                hatch="//" if idx in held else None,
+            )
+        )
         c = piece.centroid()
         ax.text(c[0], c[1], str(piece.order), ha="center", va="center", fontsize=8)
     if forces:

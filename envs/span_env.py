@@ -52,10 +52,16 @@ class SpanningEnv(ReplayPickle, gym.Env):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 2}  # noqa: RUF012  (gymnasium.Env declares it)
     action_space: spaces.Discrete
 
-    def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", compute_margin: str = "final",
-                 **task_kwargs: Any) -> None:
-        self._remember_init(render_mode=render_mode, invalid_action=invalid_action, compute_margin=compute_margin,
-                            **task_kwargs)
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        invalid_action: str = "penalize",
+        compute_margin: str = "final",
+        **task_kwargs: Any,
+    ) -> None:
+        self._remember_init(
+            render_mode=render_mode, invalid_action=invalid_action, compute_margin=compute_margin, **task_kwargs
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not allowed; allowed: None, {self.metadata['render_modes']}")
         if invalid_action not in INVALID_ACTION_MODES:
@@ -70,10 +76,12 @@ class SpanningEnv(ReplayPickle, gym.Env):
         self.action_shape = (N_ARMS, *self.task.sub_shape)
         n = self.task.n_actions
         self.action_space = spaces.Discrete(n)
-        self.observation_space = spaces.Dict({
-            OBS_KEY: spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8),
-            MASK_KEY: spaces.Box(0, 1, (n,), np.int8),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                OBS_KEY: spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8),
+                MASK_KEY: spaces.Box(0, 1, (n,), np.int8),
+            }
+        )
         self.observation_channels = CHANNELS
         self._window: Figure | None = None
         self._start_steps = 0  # actions of the start design of this episode (reset option "actions")
@@ -114,12 +122,16 @@ class SpanningEnv(ReplayPickle, gym.Env):
                 raise ValueError(f"reset option actions, step {i}: {exc}") from None
             arm, sub = divmod(int(action), self.task.n_sub)
             if not self.task.is_legal(arm, sub):
-                raise ValueError(f"reset option actions: action {int(action)} (step {i}) is illegal there: "
-                                 f"{self.describe_action(int(action))}")
+                raise ValueError(
+                    f"reset option actions: action {int(action)} (step {i}) is illegal there: "
+                    f"{self.describe_action(int(action))}"
+                )
             if self.task.step({arm: sub}).termination is not None:
                 self._start(self.task.gap)  # leave no ended episode behind
-                raise ValueError(f"reset option actions: step {i} (action {int(action)}) ends the episode; a start "
-                                 f"design must leave it running")
+                raise ValueError(
+                    f"reset option actions: step {i} (action {int(action)}) ends the episode; a start "
+                    f"design must leave it running"
+                )
             self._remember_step(int(action))
             self._start_steps += 1
         if self._replay is not None:
@@ -138,13 +150,17 @@ class SpanningEnv(ReplayPickle, gym.Env):
 
     def _step(self, action):
         if self.task.over:
-            raise ResetNeeded("step() called after the episode ended (terminated or truncated) or before the "
-                              "first reset(); call reset() first")
+            raise ResetNeeded(
+                "step() called after the episode ended (terminated or truncated) or before the "
+                "first reset(); call reset() first"
+            )
         self._check_action(action)
         arm, sub = divmod(int(action), self.task.n_sub)
         if self.invalid_action == "raise" and not self.task.is_legal(arm, sub):
-            raise InvalidAction(f"action {int(action)} is masked (illegal) now: {self.describe_action(int(action))}; "
-                                f"use env.action_masks() or the 'action_mask' observation")
+            raise InvalidAction(
+                f"action {int(action)} is masked (illegal) now: {self.describe_action(int(action))}; "
+                f"use env.action_masks() or the 'action_mask' observation"
+            )
         out = self.task.step({arm: sub})  # the game decides how the step ends; this face translates
         if self.render_mode == "human":
             self.render()
@@ -191,24 +207,35 @@ class SpanningEnv(ReplayPickle, gym.Env):
 
     def describe_action(self, action: int) -> str:
         arm, slot, t, k, i_sup, i_new = (int(v) for v in np.unravel_index(int(action), self.action_shape))
-        return (f"arm {arm} puts side {i_new} of orientation k{k} of a {self.task.block_types[t]} against side "
-                f"{i_sup} of orientation k{(k + 3) % 6} of support slot {slot}")
+        return (
+            f"arm {arm} puts side {i_new} of orientation k{k} of a {self.task.block_types[t]} against side "
+            f"{i_sup} of orientation k{(k + 3) % 6} of support slot {slot}"
+        )
 
     def _check_action(self, action) -> None:
-        ok = isinstance(action, (int, np.integer)) or (isinstance(action, np.ndarray) and action.shape == ()
-                                                       and np.issubdtype(action.dtype, np.integer))
+        ok = isinstance(action, (int, np.integer)) or (
+            isinstance(action, np.ndarray) and action.shape == () and np.issubdtype(action.dtype, np.integer)
+        )
         if not ok or isinstance(action, bool) or not 0 <= int(action) < self.action_space.n:
-            raise InvalidAction(f"action {action!r} is outside the action space Discrete({self.action_space.n}); "
-                                f"allowed: integers 0..{self.action_space.n - 1}")
+            raise InvalidAction(
+                f"action {action!r} is outside the action space Discrete({self.action_space.n}); "
+                f"allowed: integers 0..{self.action_space.n - 1}"
+            )
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {OBS_KEY: self.task.observation(self.task.acting_arm), MASK_KEY: self.task.masks.reshape(-1).astype(np.int8)}
 
     def _info(self, termination: str | None, overloaded_at: tuple | None = None) -> dict[str, Any]:
         task = self.task
-        info: dict[str, Any] = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
-                                "n_blocks": task.assembly.structure.n_blocks, "termination": termination,
-                                "acting_arm": task.acting_arm, "start_steps": self._start_steps}
+        info: dict[str, Any] = {
+            "is_success": termination == SUCCESS,
+            "gap": task.gap,
+            "category": task.category(task.gap),
+            "n_blocks": task.assembly.structure.n_blocks,
+            "termination": termination,
+            "acting_arm": task.acting_arm,
+            "start_steps": self._start_steps,
+        }
         if termination is not None:  # the finished structure, for loggers: vector envs reset before callbacks see it
             info["final_structure"] = task.assembly.export()
         if overloaded_at is not None:  # the live-load case it fell under: the block's placement order and the point

@@ -40,7 +40,10 @@ class raw_env(ReplayPickle, ParallelEnv):
     """
 
     metadata: ClassVar[dict[str, Any]] = {
-        "name": PARALLEL_ENV, "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 2,
+        "name": PARALLEL_ENV,
+        "render_modes": ["rgb_array"],
+        "is_parallelizable": True,
+        "render_fps": 2,
     }
 
     def __init__(self, render_mode: str | None = None, invalid_action: str = "penalize", **task_kwargs: Any) -> None:
@@ -57,8 +60,7 @@ class raw_env(ReplayPickle, ParallelEnv):
         self.keep_holding = self.task.n_sub  # action number of "keep holding"
         n = self.task.n_sub + 1
         grid = spaces.Box(0, 1, (len(CHANNELS), self.task.n_rows, self.task.n_cols), np.uint8)
-        self._obs_space = {a: spaces.Dict({OBS_KEY: grid, MASK_KEY: spaces.Box(0, 1, (n,), np.int8)})
-                           for a in AGENTS}
+        self._obs_space = {a: spaces.Dict({OBS_KEY: grid, MASK_KEY: spaces.Box(0, 1, (n,), np.int8)}) for a in AGENTS}
         self._act_space = {a: spaces.Discrete(n) for a in AGENTS}
         self.state_space = grid
         self.np_random = np.random.default_rng()
@@ -130,11 +132,13 @@ class raw_env(ReplayPickle, ParallelEnv):
     # ------------------------------------------------------------------ helpers
     def _check_action(self, agent: str, action) -> int:
         n = self._act_space[agent].n
-        ok = isinstance(action, (int, np.integer)) or (isinstance(action, np.ndarray) and action.shape == ()
-                                                       and np.issubdtype(action.dtype, np.integer))
+        ok = isinstance(action, (int, np.integer)) or (
+            isinstance(action, np.ndarray) and action.shape == () and np.issubdtype(action.dtype, np.integer)
+        )
         if not ok or isinstance(action, bool) or not 0 <= int(action) < n:
-            raise InvalidAction(f"{agent}: action {action!r} is outside Discrete({n}); allowed: integers 0..{n - 1} "
-                                f"({n - 1} = keep holding)")
+            raise InvalidAction(
+                f"{agent}: action {action!r} is outside Discrete({n}); allowed: integers 0..{n - 1} ({n - 1} = keep holding)"
+            )
         return int(action)
 
     def action_mask(self, agent: str) -> np.ndarray:
@@ -144,13 +148,21 @@ class raw_env(ReplayPickle, ParallelEnv):
         return np.append(self.task.masks[AGENTS.index(agent)], True).astype(np.int8)
 
     def _observations(self) -> dict[str, dict[str, np.ndarray]]:
-        return {a: {OBS_KEY: self.task.observation(i), MASK_KEY: self.action_mask(a)}
-                for i, a in enumerate(AGENTS) if a in self.agents}
+        return {
+            a: {OBS_KEY: self.task.observation(i), MASK_KEY: self.action_mask(a)}
+            for i, a in enumerate(AGENTS)
+            if a in self.agents
+        }
 
     def _info(self, termination: str | None, overloaded_at: tuple | None = None) -> dict[str, Any]:
         task = self.task
-        info = {"is_success": termination == SUCCESS, "gap": task.gap, "category": task.category(task.gap),
-                "n_blocks": task.assembly.structure.n_blocks, "termination": termination}
+        info = {
+            "is_success": termination == SUCCESS,
+            "gap": task.gap,
+            "category": task.category(task.gap),
+            "n_blocks": task.assembly.structure.n_blocks,
+            "termination": termination,
+        }
         if overloaded_at is not None:
             info["overloaded_at"] = overloaded_load_case(overloaded_at)
         return info
@@ -161,8 +173,13 @@ class raw_env(ReplayPickle, ParallelEnv):
         infos = {a: self._info(out.termination, out.overloaded_at) for a in agents}
         if out.terminated or out.truncated:
             self.agents = []
-        return (obs, {a: float(out.reward) for a in agents}, {a: out.terminated for a in agents},
-                {a: out.truncated for a in agents}, infos)
+        return (
+            obs,
+            {a: float(out.reward) for a in agents},
+            {a: out.terminated for a in agents},
+            {a: out.truncated for a in agents},
+            infos,
+        )
 
 
 def parallel_env(**kwargs: Any) -> raw_env:

@@ -59,6 +59,8 @@ def new_highs() -> highspy.Highs:
         _BANNER_SHOWN = True
     h.setOptionValue("output_flag", False)
     return h
+
+
 _MARGIN_CAP = 1e3  # a load factor this large means "held or jammed": reported as inf
 
 
@@ -78,8 +80,12 @@ def validate_params(mu: float, kernel: float, robot_force: float, robot_torque: 
         ("robot_torque", robot_torque, lambda v: 0 <= v <= ROBOT_MAX, f"a number in [0, {ROBOT_MAX:g}]"),
     )
     for name, value, ok, allowed in checks:
-        if (isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value)
-                or not ok(value)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float, np.number))
+            or not math.isfinite(value)
+            or not ok(value)
+        ):
             raise ValueError(f"{name}={value!r} is not allowed; {name} must be {allowed}")
 
 
@@ -177,10 +183,15 @@ class StabilityModel:
         state = {k: v for k, v in self.__dict__.items() if k != "_h"}
         lp = self._h.getLp()
         m = lp.a_matrix_
-        state["_lp"] = {"row_lower": np.asarray(lp.row_lower_), "row_upper": np.asarray(lp.row_upper_),
-                        "col_lower": np.asarray(lp.col_lower_), "col_upper": np.asarray(lp.col_upper_),
-                        "start": np.asarray(m.start_, np.int32), "index": np.asarray(m.index_, np.int32),
-                        "value": np.asarray(m.value_)}
+        state["_lp"] = {
+            "row_lower": np.asarray(lp.row_lower_),
+            "row_upper": np.asarray(lp.row_upper_),
+            "col_lower": np.asarray(lp.col_lower_),
+            "col_upper": np.asarray(lp.col_upper_),
+            "start": np.asarray(m.start_, np.int32),
+            "index": np.asarray(m.index_, np.int32),
+            "value": np.asarray(m.value_),
+        }
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -189,11 +200,20 @@ class StabilityModel:
         self._h = new_highs()  # the same LP, built afresh (a copy solves cold once, then warm again)
         n_rows, n_cols = len(lp["row_lower"]), len(lp["col_lower"])
         if n_rows:
-            self._h.addRows(n_rows, lp["row_lower"], lp["row_upper"], 0, np.zeros(0, np.int32),
-                            np.zeros(0, np.int32), np.zeros(0))
+            self._h.addRows(
+                n_rows, lp["row_lower"], lp["row_upper"], 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0)
+            )
         if n_cols:
-            self._h.addCols(n_cols, np.zeros(n_cols), lp["col_lower"], lp["col_upper"], len(lp["index"]),
-                            lp["start"][:n_cols], lp["index"], lp["value"])
+            self._h.addCols(
+                n_cols,
+                np.zeros(n_cols),
+                lp["col_lower"],
+                lp["col_upper"],
+                len(lp["index"]),
+                lp["start"][:n_cols],
+                lp["index"],
+                lp["value"],
+            )
 
     # ------------------------------------------------------------------ building
     @property
@@ -221,8 +241,15 @@ class StabilityModel:
         idx = self.n_pieces
         c = np.asarray(centroid, float)
         row = self._n_rows
-        self._h.addRows(3, np.array([0.0, weight, 0.0]), np.array([0.0, weight, 0.0]), 0,
-                        np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+        self._h.addRows(
+            3,
+            np.array([0.0, weight, 0.0]),
+            np.array([0.0, weight, 0.0]),
+            0,
+            np.zeros(0, np.int32),
+            np.zeros(0, np.int32),
+            np.zeros(0),
+        )
         self._n_rows += 3
         self._row_of.append(row)
         self._centroid.append(c)
@@ -268,10 +295,23 @@ class StabilityModel:
         n_new = n_contact + 3
         upper = np.full(n_new, INF)
         upper[n_contact:] = 0.0
-        self._h.addCols(n_new, np.zeros(n_new), np.zeros(n_new), upper, len(index), np.array(starts, np.int32),
-                        np.array(index, np.int32), np.array(value))
-        group = _Group(self._n_cols, n_contact, np.array(points).reshape(-1, 2), np.array(forces).reshape(-1, 2),
-                       np.array(older, np.int64))
+        self._h.addCols(
+            n_new,
+            np.zeros(n_new),
+            np.zeros(n_new),
+            upper,
+            len(index),
+            np.array(starts, np.int32),
+            np.array(index, np.int32),
+            np.array(value),
+        )
+        group = _Group(
+            self._n_cols,
+            n_contact,
+            np.array(points).reshape(-1, 2),
+            np.array(forces).reshape(-1, 2),
+            np.array(older, np.int64),
+        )
         self._n_cols += n_new
         return group
 
@@ -297,8 +337,9 @@ class StabilityModel:
         index_ok = isinstance(piece, (int, np.integer)) and not isinstance(piece, bool) and 0 <= piece < self.n_pieces
         g = self._group[piece] if index_ok else None
         if g is None:
-            raise ValueError(f"a load on piece {piece!r}: loads go on free blocks of this model (0..{self.n_pieces - 1}, "
-                             f"grounds excluded)")
+            raise ValueError(
+                f"a load on piece {piece!r}: loads go on free blocks of this model (0..{self.n_pieces - 1}, grounds excluded)"
+            )
         (px, py), (fx, fy) = (float(v) for v in point), (float(v) for v in force)
         if not all(math.isfinite(v) for v in (px, py, fx, fy)):
             raise ValueError(f"a load on piece {piece}: point {point!r} and force {force!r} must be finite numbers")
@@ -411,7 +452,7 @@ class StabilityModel:
         for p in sorted(self._held):
             g = self._group[p]
             assert g is not None  # hold() accepts only free blocks, which have a column group
-            out[p] = x[g.hold_start:g.hold_start + 3].copy()
+            out[p] = x[g.hold_start : g.hold_start + 3].copy()
         return out
 
     def margin(self) -> float | None:
@@ -459,8 +500,8 @@ class StabilityModel:
         scale = max(np.abs(v).max(), 1e-300)
         out = {}
         for i, r in enumerate(self._row_of):
-            if r >= 0 and np.abs(v[r:r + 3]).max() > 1e-6 * scale:
-                out[i] = v[r:r + 3] / scale
+            if r >= 0 and np.abs(v[r : r + 3]).max() > 1e-6 * scale:
+                out[i] = v[r : r + 3] / scale
         return out
 
     # ------------------------------------------------------------------ matrix export (references, benchmarks)
@@ -471,7 +512,7 @@ class StabilityModel:
         m = lp.a_matrix_
         starts, index, value = np.asarray(m.start_), np.asarray(m.index_), np.asarray(m.value_)
         for j in range(lp.num_col_):
-            a[index[starts[j]:starts[j + 1]], j] = value[starts[j]:starts[j + 1]]
+            a[index[starts[j] : starts[j + 1]], j] = value[starts[j] : starts[j + 1]]
         return a, np.asarray(lp.row_lower_), np.asarray(lp.col_lower_), np.asarray(lp.col_upper_)
 
 

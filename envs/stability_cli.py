@@ -16,10 +16,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in ("check", "-h", "--help"):
         argv = ["check", *argv]  # the documented short form: sb3-span-check FILE.json
-    parser = argparse.ArgumentParser(prog="sb3-span-check",
-                                     description="Check the static stability of block structures given as JSON.")
+    parser = argparse.ArgumentParser(
+        prog="sb3-span-check", description="Check the static stability of block structures given as JSON."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
-    chk = sub.add_parser("check", help="print one JSON line per structure: {\"stable\": true|false, ...}")
+    chk = sub.add_parser("check", help='print one JSON line per structure: {"stable": true|false, ...}')
     chk.add_argument("file", help="JSON file with one structure object or a list of them ('-' for stdin)")
     chk.add_argument("--margin", action="store_true", help="also report the horizontal load-factor margin")
     args = parser.parse_args(argv)
@@ -44,8 +45,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     structures = data if isinstance(data, list) else [data]
     if not structures:
-        print(f"sb3-span-check: error: {args.file!r} holds an empty list; give one structure object or a list of "
-              "them", file=sys.stderr)
+        print(
+            f"sb3-span-check: error: {args.file!r} holds an empty list; give one structure object or a list of them",
+            file=sys.stderr,
+        )
         return 2
     try:
         results = [check_structure(s, margin=args.margin) for s in structures]

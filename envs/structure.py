@@ -160,8 +160,9 @@ class Structure:
         shift = lt.to_real(np.array(piece.offset, dtype=float))
         ends = ends_rel[hit] + shift
         # The new piece's outward normal points into the other piece: flip it (normals point older -> newer).
-        return [Contact(int(other[h]), idx, tuple(e[0]), tuple(e[1]), tuple(-normals[h]))
-                for h, e in zip(hit, ends, strict=True)]
+        return [
+            Contact(int(other[h]), idx, tuple(e[0]), tuple(e[1]), tuple(-normals[h])) for h, e in zip(hit, ends, strict=True)
+        ]
 
     # ------------------------------------------------------------------ queries
     @property
@@ -198,12 +199,14 @@ class Structure:
         k_sup = lt.mating_orientation(k_new)
         n_sup = len(self.pieces[support].shape.sides_by_k[k_sup])
         if not 0 <= i_sup < n_sup:
-            raise ValueError(f"piece {support} has {n_sup} side(s) of orientation k{k_sup}: "
-                             f"i_sup={i_sup!r} must be in 0..{n_sup - 1}")
+            raise ValueError(
+                f"piece {support} has {n_sup} side(s) of orientation k{k_sup}: i_sup={i_sup!r} must be in 0..{n_sup - 1}"
+            )
         n_new = len(shape.sides_by_k[k_new])
         if not 0 <= i_new < n_new:
-            raise ValueError(f"a {shape.name} has {n_new} side(s) of orientation k{k_new}: "
-                             f"i_new={i_new!r} must be in 0..{n_new - 1}")
+            raise ValueError(
+                f"a {shape.name} has {n_new} side(s) of orientation k{k_new}: i_new={i_new!r} must be in 0..{n_new - 1}"
+            )
         offset = self.relative_offset(support, k_new, i_sup, shape, i_new)
         assert offset is not None  # both side numbers were checked above
         return self.place(shape, offset, arm)

@@ -35,8 +35,19 @@ from sb3_span.envs.live_load import LiveLoad, first_failure
 from sb3_span.envs.structure import PAD, blocked_at
 
 #: Observation features; each is two channels (up triangles, down triangles): channel 2f / 2f + 1.
-FEATURES = ("occupied", "side_0", "side_1", "side_2", "last_block", "ground", "held_arm_0", "held_arm_1",
-            "turn", "left_region", "right_region")
+FEATURES = (
+    "occupied",
+    "side_0",
+    "side_1",
+    "side_2",
+    "last_block",
+    "ground",
+    "held_arm_0",
+    "held_arm_1",
+    "turn",
+    "left_region",
+    "right_region",
+)
 #: Names of the observation channels, in order ("<feature>_up", "<feature>_down").
 CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
 #: Turn structures of the game (:attr:`SpanTask.arms`): the env faces choose one.
@@ -77,8 +88,7 @@ class Rewards:
             if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not math.isfinite(v):
                 raise ValueError(f"reward weight {f.name}={v!r} must be a finite number")
             if abs(float(v)) > MAX_REWARD_WEIGHT:  # returns of such weights overflow the critics' float32 targets
-                raise ValueError(f"reward weight {f.name}={v!r} is not allowed; allowed: |weight| <= "
-                                 f"{MAX_REWARD_WEIGHT:g}")
+                raise ValueError(f"reward weight {f.name}={v!r} is not allowed; allowed: |weight| <= {MAX_REWARD_WEIGHT:g}")
 
     @classmethod
     def from_kwargs(cls, rewards: Rewards | dict[str, float] | None) -> Rewards:
@@ -113,12 +123,26 @@ class StepOutcome:
 class SpanTask:
     """Rules and state of one construction episode (see module docstring for the action encoding)."""
 
-    def __init__(self, n_cols: int = 15, n_rows: int = 10, block_types: tuple[str, ...] = ("hexagon",),
-                 support: str = "any", layout: str = "centred", start: str = "right", gap_range: tuple[int, int] = (1, 7),
-                 max_steps: int = 20, mu: float = 0.7, kernel: float = 0.2, robot_force: float = 1000.0,
-                 robot_torque: float = 0.0, rewards: Rewards | dict | None = None,
-                 categories: dict[str, tuple[int, int]] | None = None, mask_unstable: bool = False,
-                 live_load: dict[str, Any] | None = None, arms: str = "alternate") -> None:
+    def __init__(
+        self,
+        n_cols: int = 15,
+        n_rows: int = 10,
+        block_types: tuple[str, ...] = ("hexagon",),
+        support: str = "any",
+        layout: str = "centred",
+        start: str = "right",
+        gap_range: tuple[int, int] = (1, 7),
+        max_steps: int = 20,
+        mu: float = 0.7,
+        kernel: float = 0.2,
+        robot_force: float = 1000.0,
+        robot_torque: float = 0.0,
+        rewards: Rewards | dict | None = None,
+        categories: dict[str, tuple[int, int]] | None = None,
+        mask_unstable: bool = False,
+        live_load: dict[str, Any] | None = None,
+        arms: str = "alternate",
+    ) -> None:
         self.n_cols, self.n_rows = ta.check_int("n_cols", n_cols), ta.check_int("n_rows", n_rows)
         self.max_steps = ta.check_int("max_steps", max_steps)
         self.support = ta.check_choice("support", support, ("any", "last"))
@@ -147,16 +171,19 @@ class SpanTask:
 
     # ------------------------------------------------------------------ encoding
     def _build_action_table(self) -> None:
-        widths = [w for g in range(self.gap_range[0], self.gap_range[1] + 1)
-                  for _, w in base_widths(self.layout, self.n_cols, g)]
+        widths = [
+            w for g in range(self.gap_range[0], self.gap_range[1] + 1) for _, w in base_widths(self.layout, self.n_cols, g)
+        ]
         max_block_sides = max(max(s.side_counts()) for s in self.shapes)
         if self.support == "any":
             self.n_slots = 2 + self.max_steps
             max_sup = max(max(widths), max_block_sides)
         else:
             self.n_slots = 1
-            start_w = [base_widths(self.layout, self.n_cols, g)[self.start == "right"][1]
-                       for g in range(self.gap_range[0], self.gap_range[1] + 1)]
+            start_w = [
+                base_widths(self.layout, self.n_cols, g)[self.start == "right"][1]
+                for g in range(self.gap_range[0], self.gap_range[1] + 1)
+            ]
             max_sup = max(max(start_w), max_block_sides)
         self.sub_shape = (self.n_slots, len(self.shapes), 6, max_sup, max_block_sides)
         self.n_sub = int(np.prod(self.sub_shape))
@@ -172,8 +199,9 @@ class SpanTask:
         self._target_templates: dict[str, np.ndarray] = {}
         # cell lists of all types in one array; shorter shapes repeat their first cell (same occupancy test)
         n_max = max(len(s.cells) for s in self.shapes)
-        self._cell_stack = np.stack([np.concatenate([s.cell_array, np.repeat(s.cell_array[:1], n_max - len(s.cells), 0)])
-                                     for s in self.shapes])
+        self._cell_stack = np.stack(
+            [np.concatenate([s.cell_array, np.repeat(s.cell_array[:1], n_max - len(s.cells), 0)]) for s in self.shapes]
+        )
 
     @property
     def assembly(self) -> Assembly:
@@ -230,8 +258,10 @@ class SpanTask:
         except (TypeError, ValueError):
             ok = False
         if not ok or not all(self.gap_range[0] <= g <= self.gap_range[1] for g in values):
-            raise ValueError(f"training gaps {gaps!r} are not allowed; allowed: a non-empty list of integers in "
-                             f"{self.gap_range[0]}..{self.gap_range[1]} (the env's gap_range), or None")
+            raise ValueError(
+                f"training gaps {gaps!r} are not allowed; allowed: a non-empty list of integers in "
+                f"{self.gap_range[0]}..{self.gap_range[1]} (the env's gap_range), or None"
+            )
         self.training_gaps = tuple(sorted(set(values)))
 
     def choose_gap(self, gap, rng: np.random.Generator) -> int:
@@ -266,7 +296,7 @@ class SpanTask:
             template = np.full((6, self.sub_shape[3], 3), -PAD, dtype=np.int64)
             for k_sup in range(6):
                 # only the first max_sup sides are addressable (the long base in "last" mode is never a support)
-                for i, side in enumerate(piece.shape.sides_by_k[k_sup][:self.sub_shape[3]]):
+                for i, side in enumerate(piece.shape.sides_by_k[k_sup][: self.sub_shape[3]]):
                     template[(k_sup + 3) % 6, i] = lt.neighbour(*side.cell, side.d)
             self._target_templates[piece.shape.name] = template
         out = template.copy()
@@ -304,8 +334,10 @@ class SpanTask:
         # offset of the new block for every (P, T, k, i_sup, i_new)
         off = target[:, None, :, :, None, :2] - self._side_cell[None, :, :, None, :, :]
         ok = (target[:, None, :, :, None, 0] != -PAD) & self._side_ok[None, :, :, None, :]
-        cells = self._cell_stack[None, :, None, None, None, :, :] + np.concatenate(
-            [off, np.zeros((*off.shape[:-1], 1), np.int64)], -1)[..., None, :]
+        cells = (
+            self._cell_stack[None, :, None, None, None, :, :]
+            + np.concatenate([off, np.zeros((*off.shape[:-1], 1), np.int64)], -1)[..., None, :]
+        )
         free = ~blocked_at(self.assembly.structure.blocked, cells).any(-1)
         mask[live] = ok & free
         flat = mask.reshape(-1)
@@ -425,10 +457,13 @@ class SpanTask:
             raise ResetNeeded("step() called after the episode ended or before the first reset(); call reset() first")
         rw = self.rewards
         for arm, sub in actions.items():
-            if arm not in range(N_ARMS) or not (sub is None or (isinstance(sub, (int, np.integer))
-                                                                and not isinstance(sub, bool) and 0 <= sub < self.n_sub)):
-                raise ValueError(f"actions {dict(actions)!r}: arm {arm!r} -> {sub!r} is not allowed; allowed: arms "
-                                 f"0..{N_ARMS - 1}, each a sub-action 0..{self.n_sub - 1} or None (keep holding)")
+            if arm not in range(N_ARMS) or not (
+                sub is None or (isinstance(sub, (int, np.integer)) and not isinstance(sub, bool) and 0 <= sub < self.n_sub)
+            ):
+                raise ValueError(
+                    f"actions {dict(actions)!r}: arm {arm!r} -> {sub!r} is not allowed; allowed: arms "
+                    f"0..{N_ARMS - 1}, each a sub-action 0..{self.n_sub - 1} or None (keep holding)"
+                )
         placements = {int(arm): int(sub) for arm, sub in actions.items() if sub is not None}
         turn_ok = self.arms == "simultaneous" or list(placements) == [self.acting_arm]
         if not turn_ok or not all(self.is_legal(arm, sub) for arm, sub in placements.items()):
@@ -563,9 +598,19 @@ class SpanTask:
             self._static[5, o, y, x] = 1
 
     def config(self) -> dict[str, Any]:
-        return {"n_cols": self.n_cols, "n_rows": self.n_rows, "block_types": list(self.block_types),
-                "support": self.support, "layout": self.layout, "start": self.start,
-                "gap_range": list(self.gap_range), "max_steps": self.max_steps, **self.lp_params,
-                "rewards": asdict(self.rewards), "categories": {k: list(v) for k, v in self.categories.items()},
-                "mask_unstable": self.mask_unstable, "arms": self.arms,
-                "live_load": None if self.live_load is None else asdict(self.live_load)}
+        return {
+            "n_cols": self.n_cols,
+            "n_rows": self.n_rows,
+            "block_types": list(self.block_types),
+            "support": self.support,
+            "layout": self.layout,
+            "start": self.start,
+            "gap_range": list(self.gap_range),
+            "max_steps": self.max_steps,
+            **self.lp_params,
+            "rewards": asdict(self.rewards),
+            "categories": {k: list(v) for k, v in self.categories.items()},
+            "mask_unstable": self.mask_unstable,
+            "arms": self.arms,
+            "live_load": None if self.live_load is None else asdict(self.live_load),
+        }

@@ -69,8 +69,9 @@ def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
 
 def check_block_types(value: Any, known: tuple[str, ...]) -> tuple[str, ...]:
     if isinstance(value, str) or not isinstance(value, (list, tuple)) or not value:
-        raise ValueError(f"block_types={value!r} is not allowed; it must be a non-empty list of names from {known}, "
-                         f"e.g. ['hexagon']")
+        raise ValueError(
+            f"block_types={value!r} is not allowed; it must be a non-empty list of names from {known}, e.g. ['hexagon']"
+        )
     for name in value:
         if not isinstance(name, str) or name not in known:
             raise ValueError(f"block_types={value!r}: {name!r} is not a block type; allowed: {known}")
@@ -81,8 +82,11 @@ def check_block_types(value: Any, known: tuple[str, ...]) -> tuple[str, ...]:
 
 def _is_int_pair(value: Any) -> bool:
     """A list or tuple of exactly two integers (numpy integers too; bools are not integers here)."""
-    return isinstance(value, (list, tuple)) and len(value) == 2 and all(
-        isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in value)
+    return (
+        isinstance(value, (list, tuple))
+        and len(value) == 2
+        and all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in value)
+    )
 
 
 def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -> dict[str, tuple[int, int]]:
@@ -106,21 +110,27 @@ def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -
             raise ValueError(f"category {name!r}: range {rng!r} must be (lo, hi) integers")
         lo, hi = int(rng[0]), int(rng[1])
         if not 1 <= lo <= hi <= max_gap(n_cols):
-            raise ValueError(f"category {name!r}: range {rng!r} must satisfy 1 <= lo <= hi <= {max_gap(n_cols)} "
-                             f"(the gaps a grid of {n_cols} columns holds)")
+            raise ValueError(
+                f"category {name!r}: range {rng!r} must satisfy 1 <= lo <= hi <= {max_gap(n_cols)} "
+                f"(the gaps a grid of {n_cols} columns holds)"
+            )
         for other, (olo, ohi) in out.items():  # a gap belongs to one category (its success counts once)
             if lo <= ohi and olo <= hi:
-                raise ValueError(f"categories {other!r} {(olo, ohi)} and {name!r} {(lo, hi)} overlap; each gap may "
-                                 "belong to one category only")
+                raise ValueError(
+                    f"categories {other!r} {(olo, ohi)} and {name!r} {(lo, hi)} overlap; each gap may "
+                    "belong to one category only"
+                )
         out[name] = (lo, hi)
     return out
 
 
 def check_action_count(n_actions: int, sub_shape: tuple[int, ...]) -> None:
     if n_actions > MAX_ACTIONS:
-        raise ValueError(f"these arguments make {n_actions:,} actions (sub-action shape {sub_shape} per arm); at most "
-                         f"{MAX_ACTIONS:,} are allowed: lower max_steps (support='any' has 2 + max_steps slots) "
-                         f"or the block types")
+        raise ValueError(
+            f"these arguments make {n_actions:,} actions (sub-action shape {sub_shape} per arm); at most "
+            f"{MAX_ACTIONS:,} are allowed: lower max_steps (support='any' has 2 + max_steps slots) "
+            f"or the block types"
+        )
 
 
 def check_gap_range(gap_range: Any, n_cols: int) -> tuple[int, int]:
@@ -128,6 +138,8 @@ def check_gap_range(gap_range: Any, n_cols: int) -> tuple[int, int]:
     from sb3_span.envs.assembly import max_gap
 
     if not _is_int_pair(gap_range) or not 1 <= gap_range[0] <= gap_range[1] <= max_gap(n_cols):
-        raise ValueError(f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "
-                         f"allowed: (lo, hi) integers with 1 <= lo <= hi <= {max_gap(n_cols)}")
+        raise ValueError(
+            f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "
+            f"allowed: (lo, hi) integers with 1 <= lo <= hi <= {max_gap(n_cols)}"
+        )
     return int(gap_range[0]), int(gap_range[1])

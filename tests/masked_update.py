@@ -10,8 +10,9 @@ from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 from torch import nn
 
 
-def assert_masked_logits_frozen(hooked: nn.Module, head: nn.Linear, valid: th.Tensor, update: Callable[[], None],
-                                never_valid: int = 5) -> None:
+def assert_masked_logits_frozen(
+    hooked: nn.Module, head: nn.Linear, valid: th.Tensor, update: Callable[[], None], never_valid: int = 5
+) -> None:
     """Run ``update`` (one optimizer step of the algorithm's own loss) with a hook on ``hooked`` (whose output
     are the raw logits) and check: masked logits get exactly zero gradient, valid ones some, and the output
     weights of the action ``never_valid`` (masked in every row) get no gradient and do not move."""

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from masked_update import assert_masked_logits_frozen, rollout_batch
 from sb3_contrib import MaskablePPO
 from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
 from stable_baselines3 import A2C
@@ -13,7 +14,6 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
-from masked_update import assert_masked_logits_frozen, rollout_batch
 from toy_envs import Corridor, MaskedBanditEnv, MaskedCorridorEnv
 
 from sb3_span import MaskableA2C
@@ -93,15 +93,21 @@ def test_greedy_rollouts_take_the_argmax_and_predict_is_unaffected():
 
 
 @pytest.mark.parametrize("route", ["explicit", "both"])  # "obs": tests/test_contracts.py
-@pytest.mark.parametrize("algo, kwargs", [(MaskableA2C, dict(ent_coef=0.01, use_rms_prop=False)),
-                                          (MaskableA2C, dict(ent_coef=0.01)),
-                                          (MaskablePPO, dict(n_steps=64, batch_size=40, n_epochs=1, ent_coef=0.01))],
-                         ids=["a2c_adam", "a2c_rmsprop", "ppo"])
+@pytest.mark.parametrize(
+    "algo, kwargs",
+    [
+        (MaskableA2C, dict(ent_coef=0.01, use_rms_prop=False)),
+        (MaskableA2C, dict(ent_coef=0.01)),
+        (MaskablePPO, dict(n_steps=64, batch_size=40, n_epochs=1, ent_coef=0.01)),
+    ],
+    ids=["a2c_adam", "a2c_rmsprop", "ppo"],
+)
 def test_explicit_and_combined_masks_get_zero_probability_and_zero_gradient(algo, kwargs, route):
     # sb3-contrib masks after normalising the logits, which leaves ~1e-9 gradients on masked logits (Adam
     # turns them into real steps); this package's policies must give exact zeros
-    model = algo(MultiInputPolicy, MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu",
-                 **kwargs)
+    model = algo(
+        MultiInputPolicy, MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu", **kwargs
+    )
     model.set_logger(configure(None, []))
     data, valid = rollout_batch(route=route)
     with th.no_grad():

@@ -7,8 +7,8 @@ console scripts themselves, Ctrl-C and ``-optimize`` are run as subprocesses bel
 from __future__ import annotations
 
 import json
-import re
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -57,9 +57,10 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
     (tmp / "toomany.json").write_text(json.dumps({"blocks": [GROUND] * 2001}))
     (tmp / "adir").mkdir()
-    import sb3_span  # noqa: F401  (registers the env ids)
-    from sb3_contrib import MaskablePPO  # another algorithm's model, where a SACD one is expected
     import gymnasium as gym
+    from sb3_contrib import MaskablePPO  # another algorithm's model, where a SACD one is expected
+
+    import sb3_span  # noqa: F401  (registers the env ids)
 
     other = tmp / "otheralgo_run" / "sacd" / "Span-v0_1"
     (other / "Span-v0").mkdir(parents=True)
@@ -84,21 +85,31 @@ CASES = [
     ("train", ["--env", "Span-v0", "--env-kwargs", "n_cols:15.7"], "n_cols=15.7 is not allowed"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range:(1,"], "the value '(1,' is not a Python expression"),
     ("train", ["--env", "Span-v0", "--env-kwargs", "gap_range"], "--env-kwargs 'gap_range': expected KEY:VALUE"),
-    ("train", ["--env", "Span-v0", "-params", "lerning_rate:0.1"],
-     "-params: unknown hyperparameter(s) ['lerning_rate'] for SACD"),
+    (
+        "train",
+        ["--env", "Span-v0", "-params", "lerning_rate:0.1"],
+        "-params: unknown hyperparameter(s) ['lerning_rate'] for SACD",
+    ),
     ("train", ["--env", "Span-v0", "-i", "missing.zip"], "-i 'missing.zip': no such file"),
     ("train", ["--env", "Span-v0", "-i", "{empty_zip}"], "is not a model .zip file"),
     ("train", ["--env", "Span-v0", "-i", "{truncated_zip}"], "is not a model .zip file"),
     ("train", ["--env", "Span-v0", "-i", "{corrupted_zip}"], "is damaged"),
     ("train", ["--env", "Span-v0", "-i", "{notamodel_zip}"], "not a saved SB3 model"),
-    ("train", ["--env", "Span-v0", "-i", "{otheralgo_zip}"], "was saved with policy MaskableMultiInputActorCriticPolicy "
-     "(sb3_contrib.common.maskable.policies), not a SACD policy (SACDPolicy): give the --algo it was trained with"),
+    (
+        "train",
+        ["--env", "Span-v0", "-i", "{otheralgo_zip}"],
+        "was saved with policy MaskableMultiInputActorCriticPolicy "
+        "(sb3_contrib.common.maskable.policies), not a SACD policy (SACDPolicy): give the --algo it was trained with",
+    ),
     ("train", ["--env", "Span-v0", "-conf", "missing.yml"], "-conf 'missing.yml': no such file"),
     ("train", ["--env", "Span-v0", "-conf", "{noentry_yml}"], "has no entry for 'Span-v0'"),
     ("train", ["--env", "Span-v0", "-conf", "{misspelt_yml}"], "unknown hyperparameter(s) ['bach_size'] for SACD"),
     ("train", ["--env", "Span-v0", "-conf", "{broken_yml}"], "is not valid YAML"),
-    ("train", ["--env", "Span-v0", "-conf", "{badvalue_yml}"],
-     "(Span-v0): gamma=2 is not allowed; allowed: a number in (0, 1]"),
+    (
+        "train",
+        ["--env", "Span-v0", "-conf", "{badvalue_yml}"],
+        "(Span-v0): gamma=2 is not allowed; allowed: a number in (0, 1]",
+    ),
     ("train", ["--env", "Span-v0", "-conf", "{adir}"], "is a folder; give a YAML hyperparameter file (.yml)"),
     ("train", ["--env", "Span-v0", "-conf", "no.such.module"], "no such file, and no importable Python module"),
     ("train", ["--env", "Span-v0", "-conf", "{latin1_yml}"], "is not UTF-8 text (invalid continuation byte at byte"),
@@ -154,18 +165,30 @@ CASES = [
     ("experiment", ["exp1", "--seeds", "0", "0", "--report-only"], "--seeds 0 0 is not allowed"),
     ("experiment", ["exp1", "--jobs", "0"], "--jobs 0 is not allowed; allowed: an integer >= 1"),
     ("experiment", ["exp1", "--agents", "nowhere", "--report-only"], "--agents: nowhere is not a trained-agents folder"),
-    ("experiment", ["exp1", "--ray", "local", "--export-agents", "x"],
-     "--ray trains: not with --report-only or --export-agents"),
+    (
+        "experiment",
+        ["exp1", "--ray", "local", "--export-agents", "x"],
+        "--ray trains: not with --report-only or --export-agents",
+    ),
     ("experiment", ["exp1", "--ray", "local", "--report-only"], "--ray trains: not with --report-only or --export-agents"),
-    ("experiment", ["exp1", "--ray", "127.0.0.1:1", "--setups", "sacd", "-n", "10"],
-     "--ray 127.0.0.1:1: nothing accepts connections at 127.0.0.1:1"),
-    ("experiment", ["exp1", "--ray", "nonsense", "--setups", "sacd", "-n", "10"],
-     "--ray 'nonsense' is not allowed; allowed: local, auto, HOST:PORT or ray://HOST:PORT"),
+    (
+        "experiment",
+        ["exp1", "--ray", "127.0.0.1:1", "--setups", "sacd", "-n", "10"],
+        "--ray 127.0.0.1:1: nothing accepts connections at 127.0.0.1:1",
+    ),
+    (
+        "experiment",
+        ["exp1", "--ray", "nonsense", "--setups", "sacd", "-n", "10"],
+        "--ray 'nonsense' is not allowed; allowed: local, auto, HOST:PORT or ray://HOST:PORT",
+    ),
     ("experiment", ["exp1", "--fabricate", "sacd", "--train-only"], "--fabricate builds the designs of the report"),
     ("experiment", ["exp1", "--report-only", "--out", "{afile}/sub"], "lies below the file"),
     ("experiment", ["exp1", "--export-agents", "{afile}"], "--export-agents '{afile}' is a file; give a folder path"),
-    ("experiment", ["exp2", "--setups", "sacd", "--fabricate", "sacd_demos", "--report-only"],
-     "--fabricate sacd_demos: only setups of this report (sacd)"),
+    (
+        "experiment",
+        ["exp2", "--setups", "sacd", "--fabricate", "sacd_demos", "--report-only"],
+        "--fabricate sacd_demos: only setups of this report (sacd)",
+    ),
     # sb3-span-fabricate
     ("fabricate", ["missing.json"], "structure file 'missing.json' does not exist"),
     ("fabricate", ["{badjson_json}"], "is not valid JSON"),
@@ -183,8 +206,12 @@ CASES = [
     ("fabricate", ["{planned}", "--report", "{adir}"], "is a folder; give a file path"),
 ]
 MAINS = {
-    "train": "sb3_span.zoo.train", "enjoy": "sb3_span.zoo.enjoy", "check": "sb3_span.envs.stability",
-    "plot": "sb3_span.zoo.plot", "plan": "sb3_span.envs.planner_cli", "experiment": "sb3_span.zoo.experiments",
+    "train": "sb3_span.zoo.train",
+    "enjoy": "sb3_span.zoo.enjoy",
+    "check": "sb3_span.envs.stability",
+    "plot": "sb3_span.zoo.plot",
+    "plan": "sb3_span.envs.planner_cli",
+    "experiment": "sb3_span.zoo.experiments",
     "fabricate": "sb3_span.envs.fabrication.cli",
 }
 
@@ -222,22 +249,46 @@ def test_the_documented_check_form_works_as_a_console_script(tmp_path):
         out = subprocess.run([_script("check"), *argv], capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, out.stderr
         assert json.loads(out.stdout.splitlines()[0])["stable"] is True
-    out = subprocess.run([_script("train"), "--env", "Span-v0", "-n", "-5"], capture_output=True, text=True, timeout=300,
-                         cwd=tmp_path)
-    assert out.returncode == 2 and out.stderr.strip() == ("sb3-span-train: error: -n -5 must be an integer >= 1 "
-                                                          "(number of training steps)")
+    out = subprocess.run(
+        [_script("train"), "--env", "Span-v0", "-n", "-5"], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert out.returncode == 2 and out.stderr.strip() == (
+        "sb3-span-train: error: -n -5 must be an integer >= 1 (number of training steps)"
+    )
 
 
 def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    cmd = [_script("train"), "--env", "Span-Easy-v0", "-n", "100000", "-f", "logs", "--eval-freq", "-1",
-           "--save-freq", "200", "-params", "learning_starts:50", "batch_size:16", "buffer_size:2000"]
+    cmd = [
+        _script("train"),
+        "--env",
+        "Span-Easy-v0",
+        "-n",
+        "100000",
+        "-f",
+        "logs",
+        "--eval-freq",
+        "-1",
+        "--save-freq",
+        "200",
+        "-params",
+        "learning_starts:50",
+        "batch_size:16",
+        "buffer_size:2000",
+    ]
     # a small replay buffer: SB3 pickles the whole preallocated buffer at every checkpoint (660 MB at the
     # default 100,000 for this grid), which made the save after Ctrl-C take minutes on a loaded machine
     # SIGINT back to its default in the child: a runner that started the tests in the background (SIGINT
     # ignored, as a non-interactive shell does) would pass the ignore on, and Python keeps an inherited ignore
-    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        cmd,
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     run = tmp_path / "logs" / "sacd" / "Span-Easy-v0_1"
     deadline = time.time() + 240
     while not (run / "rl_model_400_steps.zip").exists() and time.time() < deadline and proc.poll() is None:
@@ -251,9 +302,30 @@ def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
     newest = max(run.glob("rl_model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[2]))
     steps = int(newest.stem.split("_")[2])
     assert (run / f"rl_model_replay_buffer_{steps}_steps.pkl").exists()
-    out = subprocess.run([_script("train"), "--env", "Span-Easy-v0", "-n", "100", "-f", "logs", "--eval-freq", "-1",
-                          "-i", str(newest), "-params", "learning_starts:50", "batch_size:16", "buffer_size:2000"],
-                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [
+            _script("train"),
+            "--env",
+            "Span-Easy-v0",
+            "-n",
+            "100",
+            "-f",
+            "logs",
+            "--eval-freq",
+            "-1",
+            "-i",
+            str(newest),
+            "-params",
+            "learning_starts:50",
+            "batch_size:16",
+            "buffer_size:2000",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     from stable_baselines3.common.save_util import load_from_zip_file
 
@@ -263,18 +335,31 @@ def test_ctrl_c_saves_the_run_and_exits_130_and_minus_i_continues(tmp_path):
 
 #: one bad value per value-checked hyperparameter, with the allowed domain the message must name
 BAD_VALUES = [
-    ("n_timesteps", "0", "a number >= 1"), ("n_envs", "0", "an integer >= 1"),
-    ("buffer_size", "-5", "an integer >= 1"), ("batch_size", "0", "an integer >= 1"),
-    ("n_steps", "2.5", "an integer >= 1"), ("n_epochs", "0", "an integer >= 1"),
-    ("learning_starts", "-1", "an integer >= 0"), ("gradient_steps", "0", "an integer >= 1, or -1"),
-    ("target_update_interval", "0", "an integer >= 1"), ("learning_rate", "-1", "a number > 0 or 'lin_<x>'"),
-    ("learning_rate", "'lin_-0.1'", "a number > 0 or 'lin_<x>'"), ("clip_range", "0", "a number > 0"),
-    ("gamma", "2", "a number in (0, 1]"), ("gamma", "0", "a number in (0, 1]"), ("gae_lambda", "1.5", "a number in (0, 1]"),
-    ("tau", "0", "a number in (0, 1]"), ("max_grad_norm", "0", "a number > 0"), ("vf_coef", "-1", "a number >= 0"),
-    ("ent_coef", "'auto_-1'", "a number >= 0, 'auto' or 'auto_<x>'"), ("ent_coef", "1j", "a number >= 0"),
-    ("target_entropy", "'auto_x'", "a number, 'auto' or 'auto_<x>'"), ("train_freq", "0", "an integer >= 1 or [n,"),
+    ("n_timesteps", "0", "a number >= 1"),
+    ("n_envs", "0", "an integer >= 1"),
+    ("buffer_size", "-5", "an integer >= 1"),
+    ("batch_size", "0", "an integer >= 1"),
+    ("n_steps", "2.5", "an integer >= 1"),
+    ("n_epochs", "0", "an integer >= 1"),
+    ("learning_starts", "-1", "an integer >= 0"),
+    ("gradient_steps", "0", "an integer >= 1, or -1"),
+    ("target_update_interval", "0", "an integer >= 1"),
+    ("learning_rate", "-1", "a number > 0 or 'lin_<x>'"),
+    ("learning_rate", "'lin_-0.1'", "a number > 0 or 'lin_<x>'"),
+    ("clip_range", "0", "a number > 0"),
+    ("gamma", "2", "a number in (0, 1]"),
+    ("gamma", "0", "a number in (0, 1]"),
+    ("gae_lambda", "1.5", "a number in (0, 1]"),
+    ("tau", "0", "a number in (0, 1]"),
+    ("max_grad_norm", "0", "a number > 0"),
+    ("vf_coef", "-1", "a number >= 0"),
+    ("ent_coef", "'auto_-1'", "a number >= 0, 'auto' or 'auto_<x>'"),
+    ("ent_coef", "1j", "a number >= 0"),
+    ("target_entropy", "'auto_x'", "a number, 'auto' or 'auto_<x>'"),
+    ("train_freq", "0", "an integer >= 1 or [n,"),
     ("train_freq", "(4,'minute')", "an integer >= 1 or [n, 'step' | 'episode']"),
-    ("batch_size", "True", "an integer >= 1"), ("gamma", "float('nan')", "a number in (0, 1]"),
+    ("batch_size", "True", "an integer >= 1"),
+    ("gamma", "float('nan')", "a number in (0, 1]"),
 ]
 
 
@@ -283,7 +368,7 @@ def test_hyperparameter_values_are_checked_before_a_run_starts(key, value, allow
     import rl_zoo3
 
     from sb3_span.zoo.algos import register
-    from sb3_span.zoo.cli_checks import UsageError, VALUE_RULES, check_hyperparam_values, parse_store_dict
+    from sb3_span.zoo.cli_checks import VALUE_RULES, UsageError, check_hyperparam_values, parse_store_dict
 
     register()
     assert key in VALUE_RULES
@@ -306,10 +391,13 @@ def test_every_shipped_hyperparameter_file_passes_the_value_checks():
             check_hyperparam_values(rl_zoo3.ALGOS[algo], entry, f"{path.name} ({env_id})")
 
 
-@pytest.mark.parametrize("params,message", [
-    (["buffer_size:-5"], "-params: buffer_size=-5 is not allowed; allowed: an integer >= 1"),
-    (["policy:'NopePolicy'"], "-params: policy='NopePolicy' is not a policy of SACD; allowed: CnnPolicy, MlpPolicy"),
-])
+@pytest.mark.parametrize(
+    "params,message",
+    [
+        (["buffer_size:-5"], "-params: buffer_size=-5 is not allowed; allowed: an integer >= 1"),
+        (["policy:'NopePolicy'"], "-params: policy='NopePolicy' is not a policy of SACD; allowed: CnnPolicy, MlpPolicy"),
+    ],
+)
 def test_train_refuses_bad_hyperparameter_values_in_one_line(params, message, capsys, tmp_path, monkeypatch):
     from sb3_span.zoo.train import main
 
@@ -330,16 +418,21 @@ def test_the_error_boundary_turns_user_errors_into_one_line_and_keeps_bugs_trace
         def main() -> int:
             exc_factory()
             return 0
+
         return main
 
     from sb3_span.envs.task import SpanTask
 
     cases = [  # a ValueError raised by the project's own code is a message to the user
         (lambda: SpanTask(mu=-1), "sb3-span-x: error: mu=-1 is not allowed"),
-        (lambda: open(tmp_path / "missing.json"),
-         f"sb3-span-x: error: {tmp_path / 'missing.json'}: no such file or directory"),
-        (lambda: (tmp_path / "bad.txt").write_bytes(b"caf\xe9") and (tmp_path / "bad.txt").read_text(encoding="utf-8"),
-         "sb3-span-x: error: the input is not UTF-8 text (unexpected end of data at byte 3)"),
+        (
+            lambda: open(tmp_path / "missing.json"),
+            f"sb3-span-x: error: {tmp_path / 'missing.json'}: no such file or directory",
+        ),
+        (
+            lambda: (tmp_path / "bad.txt").write_bytes(b"caf\xe9") and (tmp_path / "bad.txt").read_text(encoding="utf-8"),
+            "sb3-span-x: error: the input is not UTF-8 text (unexpected end of data at byte 3)",
+        ),
         (lambda: json.loads('{"a": '), "sb3-span-x: error: not valid JSON: Expecting value (line 1, column 7)"),
         (lambda: __import__("yaml").safe_load("a: [unclosed"), "sb3-span-x: error: not valid YAML: "),
         (lambda: (_ for _ in ()).throw(MemoryError()), "sb3-span-x: error: out of memory"),

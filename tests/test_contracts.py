@@ -50,17 +50,46 @@ class Learner:
 
 
 LEARNERS = {
-    "sacd": Learner(SACD, "MultiInputPolicy", "MlpPolicy", dict(learning_starts=20, batch_size=16, buffer_size=1000),
-                    ("train/ent_coef", "train/entropy", "train/critic_loss", "train/actor_loss", "train/target_entropy"),
-                    "SACD", dict(learning_starts=200, batch_size=64, buffer_size=10_000, learning_rate=1e-3, gamma=0.95,
-                                 policy_kwargs=dict(net_arch=[64, 64])), 1, 1500),
-    "a2c_mask": Learner(MaskableA2C, "MultiInputPolicy", "MlpPolicy", dict(n_steps=8),
-                        ("train/policy_loss", "train/value_loss", "train/entropy_loss", "train/explained_variance"),
-                        "MaskableA2C", dict(ent_coef=0.01, policy_kwargs=dict(net_arch=[64, 64])), 4, 10_000),
-    "ppo_mask": Learner(MaskablePPO, MultiInputPolicy, MlpPolicy, dict(n_steps=8, batch_size=8, n_epochs=1),
-                        ("train/policy_gradient_loss", "train/value_loss", "train/entropy_loss", "train/approx_kl"),
-                        "MaskablePPO", dict(n_steps=64, batch_size=64, n_epochs=4, ent_coef=0.01,
-                                            policy_kwargs=dict(net_arch=[64, 64])), 4, 10_000),
+    "sacd": Learner(
+        SACD,
+        "MultiInputPolicy",
+        "MlpPolicy",
+        dict(learning_starts=20, batch_size=16, buffer_size=1000),
+        ("train/ent_coef", "train/entropy", "train/critic_loss", "train/actor_loss", "train/target_entropy"),
+        "SACD",
+        dict(
+            learning_starts=200,
+            batch_size=64,
+            buffer_size=10_000,
+            learning_rate=1e-3,
+            gamma=0.95,
+            policy_kwargs=dict(net_arch=[64, 64]),
+        ),
+        1,
+        1500,
+    ),
+    "a2c_mask": Learner(
+        MaskableA2C,
+        "MultiInputPolicy",
+        "MlpPolicy",
+        dict(n_steps=8),
+        ("train/policy_loss", "train/value_loss", "train/entropy_loss", "train/explained_variance"),
+        "MaskableA2C",
+        dict(ent_coef=0.01, policy_kwargs=dict(net_arch=[64, 64])),
+        4,
+        10_000,
+    ),
+    "ppo_mask": Learner(
+        MaskablePPO,
+        MultiInputPolicy,
+        MlpPolicy,
+        dict(n_steps=8, batch_size=8, n_epochs=1),
+        ("train/policy_gradient_loss", "train/value_loss", "train/entropy_loss", "train/approx_kl"),
+        "MaskablePPO",
+        dict(n_steps=64, batch_size=64, n_epochs=4, ent_coef=0.01, policy_kwargs=dict(net_arch=[64, 64])),
+        4,
+        10_000,
+    ),
 }
 ALL = pytest.mark.parametrize("name", sorted(LEARNERS))
 
@@ -80,8 +109,10 @@ def test_trains_on_every_registered_env(name, env_ids):
 
 def corridor_batch(env: Corridor) -> dict[str, np.ndarray]:
     """Every corridor state with the jump valid and invalid: 12 observations."""
-    return {"observation": np.stack([env.grid_for(p) for p in range(env.length) for _ in (0, 1)]),
-            "action_mask": np.stack([env.mask_for(p, jv) for p in range(env.length) for jv in (False, True)])}
+    return {
+        "observation": np.stack([env.grid_for(p) for p in range(env.length) for _ in (0, 1)]),
+        "action_mask": np.stack([env.mask_for(p, jv) for p in range(env.length) for jv in (False, True)]),
+    }
 
 
 @ALL
@@ -141,8 +172,12 @@ def _replay_update(model) -> tuple[th.nn.Module, th.nn.Linear, th.Tensor, Callab
     probs = log_probs.exp()
     assert th.all(probs[~valid] == 0.0) and th.allclose(probs.sum(dim=1), th.ones(len(valid)))
     model.replay_buffer.sample = lambda batch_size, env=None: data  # one real update on this batch
-    return (model.actor.logits_net, model.actor.logits_net[-1], valid,
-            lambda: model.train(gradient_steps=1, batch_size=len(valid)))
+    return (
+        model.actor.logits_net,
+        model.actor.logits_net[-1],
+        valid,
+        lambda: model.train(gradient_steps=1, batch_size=len(valid)),
+    )
 
 
 def _rollout_update(model) -> tuple[th.nn.Module, th.nn.Linear, th.Tensor, Callable[[], None]]:
@@ -159,8 +194,11 @@ def test_masked_logits_get_zero_probability_and_zero_gradient(name):
     # sb3-contrib masks after normalising the logits, which leaves ~1e-9 gradients on masked logits (Adam turns
     # them into real steps); with this package's policies every algorithm must give exact zeros, through its own
     # loss and optimiser step
-    model = LEARNERS[name].make(MaskedBanditEnv(n_actions=6), ent_coef=0.01 if name != "sacd" else "auto",
-                                **({"batch_size": 40} if name == "ppo_mask" else {}))
+    model = LEARNERS[name].make(
+        MaskedBanditEnv(n_actions=6),
+        ent_coef=0.01 if name != "sacd" else "auto",
+        **({"batch_size": 40} if name == "ppo_mask" else {}),
+    )
     model.set_logger(configure(None, []))
     hooked, head, valid, update = (_replay_update if name == "sacd" else _rollout_update)(model)
     assert_masked_logits_frozen(hooked, head, valid, update)
@@ -200,8 +238,11 @@ def test_learns_the_masked_corridor(name):
     always_step = 1.0 + (eval_env.length - 1) * eval_env.step_reward  # best return without the mask: -0.25
     assert mean_reward > always_step + 0.3
     assert mean_reward == pytest.approx(eval_env.optimal_return(), abs=0.06)  # optimum 0.195
-    greedy = [int(model.predict(eval_env.observation_for(p, jv), deterministic=True)[0])
-              in eval_env.optimal_actions(p, jv) for p in range(eval_env.length) for jv in (False, True)]
+    greedy = [
+        int(model.predict(eval_env.observation_for(p, jv), deterministic=True)[0]) in eval_env.optimal_actions(p, jv)
+        for p in range(eval_env.length)
+        for jv in (False, True)
+    ]
     assert all(greedy)
 
 

@@ -73,8 +73,9 @@ def test_frontier_stops_at_the_end_of_the_gap_range():
     assert venv.env_method("get_wrapper_attr", "task")[0].training_gaps == tuple(range(1, 20))
 
 
-@pytest.mark.parametrize("kwargs, match", [({"start": 0}, "start=0"), ({"threshold": 0}, "threshold=0"),
-                                           ({"window": 0}, "window=0")])
+@pytest.mark.parametrize(
+    "kwargs, match", [({"start": 0}, "start=0"), ({"threshold": 0}, "threshold=0"), ({"window": 0}, "window=0")]
+)
 def test_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         GapCurriculumCallback(**kwargs)

@@ -25,8 +25,9 @@ EXP1 = {"gap_range": (1, 5), "categories": {"easy": (1, 2), "hard": (3, 5)}}
 
 def run(module, *args, cwd, timeout=600):
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    return subprocess.run([sys.executable, "-m", module, *map(str, args)], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", module, *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
+    )
 
 
 @pytest.fixture(scope="module")
@@ -89,18 +90,25 @@ def test_a_teacher_of_another_task_is_refused():
         CentralisedTeacher(SACD.load(EXP2_AGENT, device="cpu"), env.task.n_sub)
 
 
-@pytest.mark.parametrize("kwargs,message", [
-    ({"steps_per_iteration": 0}, "steps_per_iteration=0 must be an integer >= 1"),
-    ({"batch_size": 2.5}, "batch_size=2.5 must be an integer >= 1"),
-    ({"beta_decay": 1.5}, r"beta_decay=1.5 must lie in \[0, 1\]"),
-    ({"random_placement": -0.1}, r"random_placement=-0.1 must lie in \[0, 1\]"),
-    ({"learning_rate": 0}, "learning_rate=0 must be > 0"),
-    ({"teacher_sampling": "no"}, "teacher_sampling='no' must be True or False"),
-])
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"steps_per_iteration": 0}, "steps_per_iteration=0 must be an integer >= 1"),
+        ({"batch_size": 2.5}, "batch_size=2.5 must be an integer >= 1"),
+        ({"beta_decay": 1.5}, r"beta_decay=1.5 must lie in \[0, 1\]"),
+        ({"random_placement": -0.1}, r"random_placement=-0.1 must lie in \[0, 1\]"),
+        ({"learning_rate": 0}, "learning_rate=0 must be > 0"),
+        ({"teacher_sampling": "no"}, "teacher_sampling='no' must be True or False"),
+    ],
+)
 def test_bad_distillation_settings_are_refused(teacher, kwargs, message):
     env = span_parallel_v0.parallel_env(**EXP1)
-    student = SACD("MultiInputPolicy", AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0")),
-                   buffer_size=1, device="cpu")
+    student = SACD(
+        "MultiInputPolicy",
+        AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0")),
+        buffer_size=1,
+        device="cpu",
+    )
     with pytest.raises(ValueError, match=message):
         TeacherDistillation(env, student, CentralisedTeacher(teacher, env.task.n_sub), **kwargs)
 
@@ -108,9 +116,27 @@ def test_bad_distillation_settings_are_refused(teacher, kwargs, message):
 def test_distil_cli_learns_the_teachers_hand_overs_and_enjoy_replays_them(tmp_path):
     """A student from scratch, 1,500 joint steps: each arm alone, from its own observation, bridges every gap
     the teacher bridges (1-3), and the greedy evaluation of every iteration is saved."""
-    out = run("sb3_span.zoo.train", "--marl", "distil", "--teacher", TEACHER, "-n", 1500, "-f", "logs", "-tb", "",
-              "--env-kwargs", "gap_range:(1,3)", "-params", "steps_per_iteration:500", "gradient_steps:150",
-              "--verbose", 0, cwd=tmp_path)
+    out = run(
+        "sb3_span.zoo.train",
+        "--marl",
+        "distil",
+        "--teacher",
+        TEACHER,
+        "-n",
+        1500,
+        "-f",
+        "logs",
+        "-tb",
+        "",
+        "--env-kwargs",
+        "gap_range:(1,3)",
+        "-params",
+        "steps_per_iteration:500",
+        "gradient_steps:150",
+        "--verbose",
+        0,
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     run_dir = tmp_path / "logs" / "sacd" / "span_parallel_v0_1"
     manifest = json.loads((run_dir / "marl.json").read_text())
@@ -125,22 +151,33 @@ def test_distil_cli_learns_the_teachers_hand_overs_and_enjoy_replays_them(tmp_pa
     assert "success per gap: 1: 1/1, 2: 1/1, 3: 1/1" in out.stdout
     replay = tmp_path / "out" / "enjoy" / "sacd" / run_dir.name
     assert (replay / "gap03_ep0.gif").exists() and (replay / "gap03_ep0.png").exists()
-    out = run("sb3_span.zoo.plot", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "-o", "curves.png",
-              cwd=tmp_path)
+    out = run(
+        "sb3_span.zoo.plot", "--algo", "sacd", "--env", "span_parallel_v0", "-f", "logs", "-o", "curves.png", cwd=tmp_path
+    )
     assert out.returncode == 0 and (tmp_path / "curves.png").stat().st_size > 10_000, out.stderr[-2000:]
 
 
-@pytest.mark.parametrize("args,message", [
-    (["--marl", "distil"], "--marl distil needs --teacher MODEL.zip"),
-    (["--marl", "distil", "--teacher", "nowhere.zip"], "--teacher 'nowhere.zip': no such file"),
-    (["--marl", "distil", "--teacher", EXP2_AGENT], "its observations Box(0, 1, (22, 20, 30), uint8) are not this task's"),
-    (["--marl", "distil", "--teacher", TEACHER, "-params", "beta:0.5"],
-     "unknown hyperparameter(s) ['beta'] for --marl distil"),
-    (["--marl", "distil", "--teacher", TEACHER, "-params", "init_from_teacher:1"],
-     "init_from_teacher=1 must be True or False"),
-    (["--marl", "distil", "--teacher", TEACHER, "--algo", "ppo_mask"], "--algo 'ppo_mask' with --marl distil; allowed: sacd"),
-    (["--marl", "independent", "--teacher", TEACHER], "--teacher is for --marl distil only, not --marl independent"),
-])
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--marl", "distil"], "--marl distil needs --teacher MODEL.zip"),
+        (["--marl", "distil", "--teacher", "nowhere.zip"], "--teacher 'nowhere.zip': no such file"),
+        (["--marl", "distil", "--teacher", EXP2_AGENT], "its observations Box(0, 1, (22, 20, 30), uint8) are not this task's"),
+        (
+            ["--marl", "distil", "--teacher", TEACHER, "-params", "beta:0.5"],
+            "unknown hyperparameter(s) ['beta'] for --marl distil",
+        ),
+        (
+            ["--marl", "distil", "--teacher", TEACHER, "-params", "init_from_teacher:1"],
+            "init_from_teacher=1 must be True or False",
+        ),
+        (
+            ["--marl", "distil", "--teacher", TEACHER, "--algo", "ppo_mask"],
+            "--algo 'ppo_mask' with --marl distil; allowed: sacd",
+        ),
+        (["--marl", "independent", "--teacher", TEACHER], "--teacher is for --marl distil only, not --marl independent"),
+    ],
+)
 def test_distil_cli_errors_name_the_bad_value(tmp_path, args, message):
     out = run("sb3_span.zoo.train", *args, "-f", "logs", cwd=tmp_path, timeout=180)
     assert out.returncode == 2 and message in out.stderr, out.stderr[-2000:]

@@ -36,7 +36,8 @@ def test_result_figures_are_the_reports_statistics(setup):
     assert span_results.result(f"exp2 {setup} hard min") == f"{min(hard):.2f}"
     assert span_results.result(f"exp2 {setup} hard median") == f"{statistics.median(hard):.2f}"
     assert span_results.result(f"exp2 {setup} hard") == " / ".join(
-        f"{v:.2f}" for v in (min(hard), statistics.median(hard), max(hard)))
+        f"{v:.2f}" for v in (min(hard), statistics.median(hard), max(hard))
+    )
     assert span_results.result(f"exp2 {setup} seeds") == str(len(rows))
     bridged = [sum(v > 0 for v in r["per_gap"].values()) for r in rows]
     assert span_results.result(f"exp2 {setup} bridged min") == str(min(bridged))
@@ -53,45 +54,64 @@ def test_json_values_follow_a_dotted_path():
     assert span_results.json_value(f"{file} plans.5.margin .3f") == f"{plans[5]['margin']:.3f}"
 
 
-@pytest.mark.parametrize("text, match", [
-    ("exp9 sacd hard", r"no report 'exp9'"),
-    ("exp2 nope hard", r"report 'exp2' has no setup 'nope'; it has sacd, "),
-    ("exp2 sacd roof", r"unknown field 'roof'; allowed: a category \(easy, intermediate, hard, extreme\)"),
-    ("exp2 sacd gap44", r"gap 44 is not in the report"),
-    ("exp2 sacd hard mode", r"unknown statistic 'mode'"),
-    ("exp2 sacd hard seed77", r"has no seed 77"),
-    ("exp2 sacd", r"expected REPORT SETUP FIELD \[STAT\]"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("exp9 sacd hard", r"no report 'exp9'"),
+        ("exp2 nope hard", r"report 'exp2' has no setup 'nope'; it has sacd, "),
+        ("exp2 sacd roof", r"unknown field 'roof'; allowed: a category \(easy, intermediate, hard, extreme\)"),
+        ("exp2 sacd gap44", r"gap 44 is not in the report"),
+        ("exp2 sacd hard mode", r"unknown statistic 'mode'"),
+        ("exp2 sacd hard seed77", r"has no seed 77"),
+        ("exp2 sacd", r"expected REPORT SETUP FIELD \[STAT\]"),
+    ],
+)
 def test_a_figure_the_reports_lack_is_an_error(text, match):
     with pytest.raises(span_results.ResultError, match=match):
         span_results.result(text)
 
 
-@pytest.mark.parametrize("text, match", [
-    ("nofile.json a", r"nofile.json does not exist under docs/"),
-    ("planner_results/SpanHourglass-v0/plans.json plans.99.n_blocks", r"has no 'plans.99.n_blocks' \(no '99'"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("nofile.json a", r"nofile.json does not exist under docs/"),
+        ("planner_results/SpanHourglass-v0/plans.json plans.99.n_blocks", r"has no 'plans.99.n_blocks' \(no '99'"),
+    ],
+)
 def test_a_json_value_that_is_not_there_is_an_error(text, match):
     with pytest.raises(span_results.ResultError, match=match):
         span_results.json_value(text)
 
 
-@pytest.mark.parametrize("role, ok", [("{result}`exp2 sacd_explore extreme min`", True),
-                                      ("{result}`exp2 sacd_explore roof min`", False),
-                                      ("{json}`planner_results/SpanHourglass-v0/plans.json plans.len`", True),
-                                      ("{json}`planner_results/SpanHourglass-v0/plans.json nothing`", False)])
+@pytest.mark.parametrize(
+    "role, ok",
+    [
+        ("{result}`exp2 sacd_explore extreme min`", True),
+        ("{result}`exp2 sacd_explore roof min`", False),
+        ("{json}`planner_results/SpanHourglass-v0/plans.json plans.len`", True),
+        ("{json}`planner_results/SpanHourglass-v0/plans.json nothing`", False),
+    ],
+)
 def test_a_page_with_a_figure_the_files_lack_fails_the_warnings_as_errors_build(tmp_path, role, ok):
     import subprocess
 
-    (tmp_path / "conf.py").write_text(f"import sys\nsys.path.insert(0, {str(ROOT / 'docs' / '_ext')!r})\n"
-                                      "extensions = ['myst_parser', 'span_results']\n")
+    (tmp_path / "conf.py").write_text(
+        f"import sys\nsys.path.insert(0, {str(ROOT / 'docs' / '_ext')!r})\nextensions = ['myst_parser', 'span_results']\n"
+    )
     (tmp_path / "index.md").write_text(f"# Page\n\nThe minimum is {role}.\n")
-    run = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", str(tmp_path), str(tmp_path / "_b")],
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", str(tmp_path), str(tmp_path / "_b")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert (run.returncode == 0) == ok, run.stderr
     if ok:
-        shown = span_results.result(role.split("`")[1]) if role.startswith("{result}") else span_results.json_value(
-            role.split("`")[1])
+        shown = (
+            span_results.result(role.split("`")[1])
+            if role.startswith("{result}")
+            else span_results.json_value(role.split("`")[1])
+        )
         assert f"The minimum is {shown}." in (tmp_path / "_b" / "index.html").read_text()
     else:
         assert "not" in run.stderr or "unknown" in run.stderr

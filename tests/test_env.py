@@ -42,8 +42,11 @@ def test_env_checkers_accept_every_id(env_id):
     # SB3's checker takes every 3-D Box for an image: the (C, rows, cols) uint8 0/1 grid gets its three image
     # warnings (bounds not [0, 255], smaller than 36x36, a channel axis it guesses to be last). The grid is not
     # an image: TriangleGridCNN reads it unnormalised. Exactly those are expected; anything else fails.
-    pinned = ("upper and lower bounds are not in [0, 255]", "minimal resolution for an image is 36x36",
-              "Treating image space as channels-last")
+    pinned = (
+        "upper and lower bounds are not in [0, 255]",
+        "minimal resolution for an image is 36x36",
+        "Treating image space as channels-last",
+    )
     messages = [str(w.message) for w in caught]
     unexpected = [m for m in messages if not any(p in m for p in pinned)]
     assert not unexpected, unexpected
@@ -114,11 +117,21 @@ def check_mask(env):
         assert bool(mask[a]) == legal_by_brute_force(env, a), env.unwrapped.describe_action(a)
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(n_cols=6, n_rows=4, gap_range=(1, 2), max_steps=4),
-    dict(n_cols=7, n_rows=5, block_types=("hexagon", "hourglass-0", "hourglass-60", "hourglass-120"), support="last",
-         layout="long_left", gap_range=(1, 3), max_steps=5),
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(n_cols=6, n_rows=4, gap_range=(1, 2), max_steps=4),
+        dict(
+            n_cols=7,
+            n_rows=5,
+            block_types=("hexagon", "hourglass-0", "hourglass-60", "hourglass-120"),
+            support="last",
+            layout="long_left",
+            gap_range=(1, 3),
+            max_steps=5,
+        ),
+    ],
+)
 def test_mask_is_complete_exhaustively_on_small_grids(kwargs):
     from sb3_span.envs.span_env import SpanningEnv
 
@@ -231,21 +244,24 @@ def test_invalid_actions():
     assert term and r == -2.0 and info["termination"] == "invalid"
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(colour="red"), "unknown keyword arguments.*colour"),
-    (dict(gap_range=(1, 14)), r"gap_range=\(1, 14\) does not fit.*<= 13"),
-    (dict(gap_range=(3, 2)), "gap_range"),
-    (dict(rewards={"success": float("inf")}), "success=inf must be a finite number"),
-    (dict(rewards={"bonus": 1.0}), "unknown reward weights"),
-    (dict(invalid_action="ignore"), "invalid_action='ignore'"),
-    (dict(render_mode="ansi"), "render_mode='ansi'"),
-    (dict(compute_margin=True), "compute_margin=True"),
-    (dict(support="nearest"), "support='nearest'"),
-    (dict(block_types=("hexagon", "cube")), "'cube' is not a block type"),
-    (dict(max_steps=0), "max_steps=0"),
-    (dict(mu=-0.2), "mu=-0.2"),
-    (dict(categories={"easy": (3, 1)}), "lo <= hi"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(colour="red"), "unknown keyword arguments.*colour"),
+        (dict(gap_range=(1, 14)), r"gap_range=\(1, 14\) does not fit.*<= 13"),
+        (dict(gap_range=(3, 2)), "gap_range"),
+        (dict(rewards={"success": float("inf")}), "success=inf must be a finite number"),
+        (dict(rewards={"bonus": 1.0}), "unknown reward weights"),
+        (dict(invalid_action="ignore"), "invalid_action='ignore'"),
+        (dict(render_mode="ansi"), "render_mode='ansi'"),
+        (dict(compute_margin=True), "compute_margin=True"),
+        (dict(support="nearest"), "support='nearest'"),
+        (dict(block_types=("hexagon", "cube")), "'cube' is not a block type"),
+        (dict(max_steps=0), "max_steps=0"),
+        (dict(mu=-0.2), "mu=-0.2"),
+        (dict(categories={"easy": (3, 1)}), "lo <= hi"),
+    ],
+)
 def test_bad_kwargs(kwargs, match):
     with pytest.raises(ValueError, match=match):
         gym.make("Span-v0", **kwargs)
@@ -313,8 +329,8 @@ def test_truncated_step_keeps_the_real_mask():
     n_sub = env.unwrapped.task.n_sub
     arm = env.unwrapped.task.acting_arm
     assert expected.any()
-    np.testing.assert_array_equal(obs["action_mask"][arm * n_sub:(arm + 1) * n_sub], expected.astype(np.int8))
-    assert not obs["action_mask"][(1 - arm) * n_sub:(2 - arm) * n_sub].any()
+    np.testing.assert_array_equal(obs["action_mask"][arm * n_sub : (arm + 1) * n_sub], expected.astype(np.int8))
+    assert not obs["action_mask"][(1 - arm) * n_sub : (2 - arm) * n_sub].any()
     np.testing.assert_array_equal(env.unwrapped.action_masks(), obs["action_mask"].astype(bool))
 
 

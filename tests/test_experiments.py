@@ -39,11 +39,15 @@ def test_status_of_a_run_killed_after_a_checkpoint_and_its_continuation(tmp_path
     second = seed_dir / "sacd" / "SpanHourglass-v0_2"
     _monitor(second, [(5, 1.5, True, 5), (5, 3.0, True, 6), (10, 5.0, False, 7)])
     (second / "SpanHourglass-v0").mkdir()
-    (second / "SpanHourglass-v0" / "args.yml").write_text(f"!!python/object/apply:collections.OrderedDict\n"
-                                                         f"- - - trained_agent\n    - {first}/rl_model_10_steps.zip\n")
+    (second / "SpanHourglass-v0" / "args.yml").write_text(
+        f"!!python/object/apply:collections.OrderedDict\n- - - trained_agent\n    - {first}/rl_model_10_steps.zip\n"
+    )
     _model_zip(second / "SpanHourglass-v0.zip", 30)
-    assert ex.run_status(seed_dir, "sacd", "SpanHourglass-v0", False) == (30, second / "SpanHourglass-v0.zip",
-                                                                          first / "rl_model_10_steps.zip")
+    assert ex.run_status(seed_dir, "sacd", "SpanHourglass-v0", False) == (
+        30,
+        second / "SpanHourglass-v0.zip",
+        first / "rl_model_10_steps.zip",
+    )
     episodes, wall = ex.joined_episodes(seed_dir, "sacd", "SpanHourglass-v0", False)
     # episodes after the checkpoint in the first folder (steps 15, 20) were trained over again: dropped
     np.testing.assert_array_equal(episodes[:, 0], [5, 10, 15, 20, 30])
@@ -84,8 +88,25 @@ def test_no_runs_yet(tmp_path):
 
 def test_a_report_of_nothing_trained_is_refused_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "report"
-    assert ex.main(["exp1", "--setups", "ppo_mask", "sacd", "--seeds", "0", "1", "--report-only",
-                    "-f", str(tmp_path / "logs"), "--out", str(out)]) == 2
+    assert (
+        ex.main(
+            [
+                "exp1",
+                "--setups",
+                "ppo_mask",
+                "sacd",
+                "--seeds",
+                "0",
+                "1",
+                "--report-only",
+                "-f",
+                str(tmp_path / "logs"),
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
     last = capsys.readouterr().err.strip().splitlines()[-1]  # after one "left out" line per (setup, seed)
     assert last.startswith("sb3-span-experiment: error: nothing to report: no model of ppo_mask, sacd (seeds 0 1) in ")
     assert not out.exists()
@@ -99,8 +120,21 @@ def test_decentralised_command_uses_the_parallel_env():
 
 
 def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path, capsys):
-    args = ["exp1", "--setups", "ppo_mask", "--seeds", "0", "-n", "64", "-f", str(tmp_path / "logs"),
-            "--out", str(tmp_path / "out"), "--episodes-per-gap", "1"]
+    args = [
+        "exp1",
+        "--setups",
+        "ppo_mask",
+        "--seeds",
+        "0",
+        "-n",
+        "64",
+        "-f",
+        str(tmp_path / "logs"),
+        "--out",
+        str(tmp_path / "out"),
+        "--episodes-per-gap",
+        "1",
+    ]
     assert ex.main(args) == 0
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert len(results) == 1 and results[0]["setup"] == "ppo_mask" and results[0]["finished"]
@@ -118,8 +152,12 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     from sb3_span.zoo import plot
 
     png = tmp_path / "curves.png"
-    assert plot.main(["--experiment", "exp1", "-f", str(tmp_path / "logs"), "--setups", "ppo_mask", "--seeds", "0",
-                      "-o", str(png)]) == 0
+    assert (
+        plot.main(
+            ["--experiment", "exp1", "-f", str(tmp_path / "logs"), "--setups", "ppo_mask", "--seeds", "0", "-o", str(png)]
+        )
+        == 0
+    )
     assert png.stat().st_size > 0
     # ship the agent, then the report from the shipped files alone gives the same table
     agents = tmp_path / "agents"
@@ -129,13 +167,30 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
     assert ex.main([*more, "--export-agents", str(agents)]) == 0
     assert [d.name for d in (tmp_path / "logs" / "ppo_mask" / "seed0" / "ppo_mask").iterdir()] == ["Span-v0_1"]
     capsys.readouterr()
-    assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "1", "-f", str(tmp_path / "logs"),
-                    "--export-agents", str(agents)]) == 2
+    assert (
+        ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "1", "-f", str(tmp_path / "logs"), "--export-agents", str(agents)])
+        == 2
+    )
     assert "ppo_mask seed 1 has no finished run" in capsys.readouterr().err
     # every run is checked before anything is written: seed 0 is finished, but the refused export writes nothing
     refused = tmp_path / "refused"
-    assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "0", "1", "-f", str(tmp_path / "logs"),
-                    "--export-agents", str(refused)]) == 2
+    assert (
+        ex.main(
+            [
+                "exp1",
+                "--setups",
+                "ppo_mask",
+                "--seeds",
+                "0",
+                "1",
+                "-f",
+                str(tmp_path / "logs"),
+                "--export-agents",
+                str(refused),
+            ]
+        )
+        == 2
+    )
     assert "ppo_mask seed 1 has no finished run" in capsys.readouterr().err
     assert not refused.exists() or not any(refused.iterdir())
     target = agents / "ppo_mask" / "Span-v0_1"
@@ -150,8 +205,25 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
 
     shutil.rmtree(tmp_path / "logs")
     again = tmp_path / "again"
-    assert ex.main(["exp1", "--setups", "ppo_mask", "--seeds", "0", "--report-only", "--agents", str(agents),
-                    "--out", str(again), "--episodes-per-gap", "1"]) == 0
+    assert (
+        ex.main(
+            [
+                "exp1",
+                "--setups",
+                "ppo_mask",
+                "--seeds",
+                "0",
+                "--report-only",
+                "--agents",
+                str(agents),
+                "--out",
+                str(again),
+                "--episodes-per-gap",
+                "1",
+            ]
+        )
+        == 0
+    )
     shipped = json.loads((again / "results.json").read_text())[0]
     assert shipped["per_gap"] == results[0]["per_gap"] and shipped["steps"] == results[0]["steps"]
     assert (again / "success_rate.png").stat().st_size > 0
@@ -160,8 +232,9 @@ def test_experiment_end_to_end_then_finished_runs_are_not_trained_again(tmp_path
 def test_unknown_setup_is_named(capsys):
     with pytest.raises(SystemExit):
         ex.main(["exp1", "--setups", "sacd_demos"])
-    assert ("unknown setups ['sacd_demos'] for exp1; allowed: sacd, a2c_mask, ppo_mask, decentralised"
-            in capsys.readouterr().err)
+    assert (
+        "unknown setups ['sacd_demos'] for exp1; allowed: sacd, a2c_mask, ppo_mask, decentralised" in capsys.readouterr().err
+    )
 
 
 @pytest.mark.parametrize("flag", ["-n", "--save-freq", "--episodes-per-gap"])
@@ -184,8 +257,7 @@ def test_plot_experiment_names_bad_setups_and_empty_folders(tmp_path, capsys):
 
 def test_jobs_train_seeds_at_once_in_separate_processes(tmp_path, capsys):
     logs = tmp_path / "logs"
-    args = ["exp1", "--setups", "ppo_mask", "--seeds", "0", "1", "-n", "256", "-f", str(logs), "--jobs", "2",
-            "--train-only"]
+    args = ["exp1", "--setups", "ppo_mask", "--seeds", "0", "1", "-n", "256", "-f", str(logs), "--jobs", "2", "--train-only"]
     assert ex.main(args) == 0
     assert not (tmp_path / "out").exists()  # --train-only writes no report
     spans = []
@@ -207,12 +279,16 @@ def test_jobs_train_seeds_at_once_in_separate_processes(tmp_path, capsys):
     assert "seed 1: finished (" in (logs / "ppo_mask" / "seed1" / "train.log").read_text()  # not trained again
 
 
-@pytest.mark.parametrize("flags, message", [(["--jobs", "0"], "--jobs 0 is not allowed"),
-                                            (["--report-only", "--train-only"], "exclude each other"),
-                                            (["--export-agents", "x", "--train-only"], "exclude each other"),
-                                            (["--agents", "x"], "it needs --report-only"),
-                                            (["--report-only", "--agents", "nowhere"],
-                                             "--agents: nowhere is not a trained-agents folder")])
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (["--jobs", "0"], "--jobs 0 is not allowed"),
+        (["--report-only", "--train-only"], "exclude each other"),
+        (["--export-agents", "x", "--train-only"], "exclude each other"),
+        (["--agents", "x"], "it needs --report-only"),
+        (["--report-only", "--agents", "nowhere"], "--agents: nowhere is not a trained-agents folder"),
+    ],
+)
 def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
     with pytest.raises(SystemExit) as exc:
         ex.main(["exp1", *flags])
@@ -223,8 +299,9 @@ def test_bad_jobs_and_exclusive_modes_are_named(flags, message, capsys):
 def _args_yml(run: Path, trained_agent: str):
     folder = run / run.name.rsplit("_", 1)[0]
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "args.yml").write_text("!!python/object/apply:collections.OrderedDict\n- - - algo\n    - sacd\n"
-                                     f"  - - trained_agent\n    - {trained_agent}\n")
+    (folder / "args.yml").write_text(
+        f"!!python/object/apply:collections.OrderedDict\n- - - algo\n    - sacd\n  - - trained_agent\n    - {trained_agent}\n"
+    )
 
 
 def test_plot_joins_continued_runs_into_one_history_and_keeps_the_longer_seed(tmp_path, capsys):
@@ -241,7 +318,9 @@ def test_plot_joins_continued_runs_into_one_history_and_keeps_the_longer_seed(tm
     _args_yml(other, "''")
     chains = run_chains([first, second, other])
     assert [[(run.name, start) for run, start in chain] for chain in chains] == [
-        [("Span-Easy-v0_1", 0), ("Span-Easy-v0_2", 200)], [("Span-Easy-v0_3", 0)]]
+        [("Span-Easy-v0_1", 0), ("Span-Easy-v0_2", 200)],
+        [("Span-Easy-v0_3", 0)],
+    ]
     episodes, walls = chain_episodes(chains[0])
     assert walls == [3.0, 5.0]  # each folder's Monitor time, the first's past step 200 included
     np.testing.assert_array_equal(episodes[:, 0], [100, 200, 250, 300])  # step 300 of the first folder: redone
@@ -250,8 +329,9 @@ def test_plot_joins_continued_runs_into_one_history_and_keeps_the_longer_seed(tm
     assert plot.main(["--algo", "sacd", "--env", "Span-Easy-v0", "-f", str(tmp_path / "logs"), "-o", str(png)]) == 0
     assert png.stat().st_size > 0
     # two histories, and the band runs to the longer one's end, where only that one counts
-    grid, mean, low, high = plot.band_values([(np.array([0.0, 300.0]), np.array([1.0, 1.0])),
-                                              (np.array([0.0, 900.0]), np.array([0.0, 0.0]))])
+    grid, mean, low, high = plot.band_values(
+        [(np.array([0.0, 300.0]), np.array([1.0, 1.0])), (np.array([0.0, 900.0]), np.array([0.0, 0.0]))]
+    )
     assert grid[-1] == 900
     assert mean[0] == 0.5 and (low[0], high[0]) == (0.0, 1.0)
     assert mean[-1] == 0.0 and low[-1] == high[-1] == 0.0
@@ -269,8 +349,10 @@ def test_a_seed_folder_with_two_unrelated_histories_is_refused(tmp_path):
 
 def test_summary_gives_min_median_max_over_seeds():
     exp = ex.EXPERIMENTS["exp1"]
-    rows = [{"setup": "sacd", "seed": k, "steps": 100, "wall_s": 60.0 * (k + 1),
-             "per_category": {"easy": e, "hard": h}} for k, (e, h) in enumerate([(1.0, 0.0), (0.5, 1 / 3), (1.0, 1.0)])]
+    rows = [
+        {"setup": "sacd", "seed": k, "steps": 100, "wall_s": 60.0 * (k + 1), "per_category": {"easy": e, "hard": h}}
+        for k, (e, h) in enumerate([(1.0, 0.0), (0.5, 1 / 3), (1.0, 1.0)])
+    ]
     table = ex.summary_table(exp, rows)
     assert "| sacd | none | 3 | 100 | 2 | 0.50 / 1.00 / 1.00 | 0.00 / 0.33 / 1.00 |" in table
     assert "| sacd | none | 1 | 100 | 1 | 1.00 | 0.00 |" in ex.summary_table(exp, rows[:1])

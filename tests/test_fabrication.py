@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sb3_span.envs.fabrication.geometry import clean_polygon, convex_parts, second_moments, signed_area
 from sb3_span.envs.fabrication.design import down_triangle, hexagon, load_design, parse_design
+from sb3_span.envs.fabrication.geometry import clean_polygon, convex_parts, second_moments, signed_area
 
 H = math.sqrt(3) / 2
 DATA = Path(__file__).resolve().parents[1] / "envs" / "fabrication" / "data"
@@ -29,24 +29,34 @@ def _rotated(poly: list[list[float]], degrees: float) -> list[list[float]]:
 
 def cantilever() -> dict:
     """A hexagon whose centre sits half an edge beyond the end of the only base: falls once released."""
-    return {"mu": 0.7, "blocks": [
-        {"vertices": down_triangle(-2.5), "support": "ground"},
-        {"vertices": down_triangle(-1.5), "support": "ground"},
-        {"vertices": hexagon(0.0, H), "support": "free", "type": "hexagon", "order": 0, "arm": 1}]}
+    return {
+        "mu": 0.7,
+        "blocks": [
+            {"vertices": down_triangle(-2.5), "support": "ground"},
+            {"vertices": down_triangle(-1.5), "support": "ground"},
+            {"vertices": hexagon(0.0, H), "support": "free", "type": "hexagon", "order": 0, "arm": 1},
+        ],
+    }
 
 
 def hourglass_on_ground() -> dict:
     """An upright hourglass standing on its long edge."""
-    return {"mu": 0.7, "blocks": [{"vertices": down_triangle(x), "support": "ground"} for x in (-1.0, 0.0, 1.0)]
-            + [{"vertices": HOURGLASS_0, "support": "free", "type": "hourglass-0", "order": 0, "arm": 0}]}
+    return {
+        "mu": 0.7,
+        "blocks": [{"vertices": down_triangle(x), "support": "ground"} for x in (-1.0, 0.0, 1.0)]
+        + [{"vertices": HOURGLASS_0, "support": "free", "type": "hourglass-0", "order": 0, "arm": 0}],
+    }
 
 
 def hourglass_in_notch() -> dict:
     """An hourglass turned by 60° with its pointed end in a V-notch between two upward ground triangles."""
     hg60 = [[0.5, 0.0], [1.0, H], [1.5, 2 * H], [0.5, 2 * H], [0.0, 3 * H], [-0.5, 2 * H], [-1.0, H], [0.0, H]]
     ground = [down_triangle(-0.5), down_triangle(0.5), [[-0.5, 0], [0.5, 0], [0.0, H]], [[0.5, 0], [1.5, 0], [1.0, H]]]
-    return {"mu": 0.7, "blocks": [{"vertices": g, "support": "ground"} for g in ground]
-            + [{"vertices": hg60, "support": "free", "type": "hourglass-60", "order": 0, "arm": 0}]}
+    return {
+        "mu": 0.7,
+        "blocks": [{"vertices": g, "support": "ground"} for g in ground]
+        + [{"vertices": hg60, "support": "free", "type": "hourglass-60", "order": 0, "arm": 0}],
+    }
 
 
 FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.0)
@@ -54,8 +64,7 @@ FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.
 
 # -- pure geometry and input validation (no pybullet) ------------------------------------------------
 def test_import_does_not_load_pybullet() -> None:
-    code = ("import sys, sb3_span.envs.fabrication as f; f.Fabricator; f.load_design; "
-            "print('pybullet' in sys.modules)")
+    code = "import sys, sb3_span.envs.fabrication as f; f.Fabricator; f.load_design; print('pybullet' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -107,22 +116,27 @@ def test_lp_hold_force_of_the_arch_pushes_block_2_into_block_1() -> None:
         lp_hold_force(partial_structure(raw, (0, 1), [1]), 2)
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda s: s["blocks"][2].update(type="pentagon"), "block type 'pentagon' is not allowed"),
-    (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 0]]), "needs at least 3"),
-    # the simulator's polygon checks (sb3_span.envs.polygons.parse_polygon) hold for a build spec too
-    (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 1], [1, 0], [0, 1]]), "polygon is self-intersecting"),
-    (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1e9, 0], [0, 1]]), "a vertex coordinate is 1e"),
-    (lambda s: s["blocks"][2].update(arm=2), "arm 2 is not allowed"),
-    (lambda s: s["blocks"][2].update(order=3), "must be 0, 1, ..., n-1"),
-    (lambda s: s["blocks"][0].update(support="floating"), "support 'floating' is not allowed"),
-    (lambda s: s.update(mu=-1), "mu = -1.0 is not allowed"),
-    # overlapping blocks, and a type that its vertices do not have, are refused before the cell is built
-    (lambda s: s["blocks"].append({**s["blocks"][2], "order": 1, "arm": 0}), "blocks 2 and 3 overlap"),
-    (lambda s: s["blocks"][2].update(type="hourglass-0"), "its vertices are not a hourglass-0 of the lattice"),
-    (lambda s: s["blocks"][2].update(vertices=[[-0.5, 0.0], [0.5, 0.0], [0.0, 0.866]]),
-     "the type does not match the vertices"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda s: s["blocks"][2].update(type="pentagon"), "block type 'pentagon' is not allowed"),
+        (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 0]]), "needs at least 3"),
+        # the simulator's polygon checks (sb3_span.envs.polygons.parse_polygon) hold for a build spec too
+        (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1, 1], [1, 0], [0, 1]]), "polygon is self-intersecting"),
+        (lambda s: s["blocks"][2].update(vertices=[[0, 0], [1e9, 0], [0, 1]]), "a vertex coordinate is 1e"),
+        (lambda s: s["blocks"][2].update(arm=2), "arm 2 is not allowed"),
+        (lambda s: s["blocks"][2].update(order=3), "must be 0, 1, ..., n-1"),
+        (lambda s: s["blocks"][0].update(support="floating"), "support 'floating' is not allowed"),
+        (lambda s: s.update(mu=-1), "mu = -1.0 is not allowed"),
+        # overlapping blocks, and a type that its vertices do not have, are refused before the cell is built
+        (lambda s: s["blocks"].append({**s["blocks"][2], "order": 1, "arm": 0}), "blocks 2 and 3 overlap"),
+        (lambda s: s["blocks"][2].update(type="hourglass-0"), "its vertices are not a hourglass-0 of the lattice"),
+        (
+            lambda s: s["blocks"][2].update(vertices=[[-0.5, 0.0], [0.5, 0.0], [0.0, 0.866]]),
+            "the type does not match the vertices",
+        ),
+    ],
+)
 def test_parse_rejects_bad_structures(mutate, message: str) -> None:
     s = cantilever()
     mutate(s)
@@ -134,13 +148,22 @@ def test_parse_rejects_bad_structures(mutate, message: str) -> None:
 pybullet = pytest.importorskip("pybullet")
 
 from sb3_span.envs.fabrication import path_planner  # noqa: E402
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator, fabricate  # noqa: E402
-from sb3_span.envs.fabrication.prisms import PlaneMap, block_friction, create_prism, prism_spec  # noqa: E402
 from sb3_span.envs.fabrication.cell import CellConfig, connect  # noqa: E402
 from sb3_span.envs.fabrication.collision import CollisionChecker, densify  # noqa: E402
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator, fabricate  # noqa: E402
 from sb3_span.envs.fabrication.ik import IKSolver, set_joints, tcp_pose  # noqa: E402
+from sb3_span.envs.fabrication.prisms import PlaneMap, block_friction, create_prism, prism_spec  # noqa: E402
 from sb3_span.envs.fabrication.robot import (  # noqa: E402
-    LINKS, SUCTION_LINK, TCP_LINK, TOOL_LENGTH, gofa_urdf, joint_limits, load_gofa, shipped_urdf_path, write_urdf)
+    LINKS,
+    SUCTION_LINK,
+    TCP_LINK,
+    TOOL_LENGTH,
+    gofa_urdf,
+    joint_limits,
+    load_gofa,
+    shipped_urdf_path,
+    write_urdf,
+)
 from sb3_span.envs.fabrication.suction import Suction  # noqa: E402
 
 
@@ -164,10 +187,13 @@ def test_zero_pose_tcp_matches_published_offsets(arm) -> None:
     np.testing.assert_allclose(tool_z, (1, 0, 0), atol=1e-5)  # tool0 z out of the flange along +x
 
 
-@pytest.mark.parametrize("q, expected", [
-    ((math.pi / 2, 0, 0, 0, 0, 0), (0.0, 0.721, 0.899)),  # axis 1 turns the arm about z
-    ((0, math.pi / 2, 0, 0, 0, 0), (0.634, 0.0, 0.265 - 0.721)),  # axis 2 tips everything above 0.265 m
-])
+@pytest.mark.parametrize(
+    "q, expected",
+    [
+        ((math.pi / 2, 0, 0, 0, 0, 0), (0.0, 0.721, 0.899)),  # axis 1 turns the arm about z
+        ((0, math.pi / 2, 0, 0, 0, 0), (0.634, 0.0, 0.265 - 0.721)),  # axis 2 tips everything above 0.265 m
+    ],
+)
 def test_forward_kinematics_known_poses(arm, q, expected) -> None:
     client, robot = arm
     set_joints(client, robot, q)
@@ -260,10 +286,18 @@ def _ramp_slides(angle_deg: float, tmp: Path, mu: float = 0.7) -> float:
     phi = math.radians(angle_deg)
     orn = (0.0, math.sin(phi / 2), 0.0, math.cos(phi / 2))
     normal = np.array([math.sin(phi), 0.0, math.cos(phi)])
-    create_prism(c, slab, friction=block_friction(mu), rgba=(1, 1, 1, 1), mesh_dir=tmp,
-                 position=tuple(-0.025 * normal), orientation=orn)
-    body = create_prism(c, block, friction=block_friction(mu), rgba=(1, 0, 0, 1), mesh_dir=tmp,
-                        position=tuple((0.0125 + 2e-4) * normal), orientation=orn)
+    create_prism(
+        c, slab, friction=block_friction(mu), rgba=(1, 1, 1, 1), mesh_dir=tmp, position=tuple(-0.025 * normal), orientation=orn
+    )
+    body = create_prism(
+        c,
+        block,
+        friction=block_friction(mu),
+        rgba=(1, 0, 0, 1),
+        mesh_dir=tmp,
+        position=tuple((0.0125 + 2e-4) * normal),
+        orientation=orn,
+    )
     p0 = np.array(c.getBasePositionAndOrientation(body)[0])
     for _ in range(600):
         c.stepSimulation()
@@ -286,8 +320,11 @@ def test_block_inertia_and_hourglass_waist(tmp_path: Path) -> None:
     hexa = prism_spec(clean_polygon(np.array(hexagon(0, H))), plane, 600)
     m, r, d = hexa.mass, 0.05, 0.05
     assert m == pytest.approx(600 * 3 * math.sqrt(3) / 2 * r * r * d)
-    np.testing.assert_allclose(hexa.inertia_diag, [m * (5 * r * r / 24 + d * d / 12), 5 / 12 * m * r * r,
-                                                   m * (5 * r * r / 24 + d * d / 12)], rtol=1e-9)
+    np.testing.assert_allclose(
+        hexa.inertia_diag,
+        [m * (5 * r * r / 24 + d * d / 12), 5 / 12 * m * r * r, m * (5 * r * r / 24 + d * d / 12)],
+        rtol=1e-9,
+    )
     body = create_prism(c, hexa, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp)
     np.testing.assert_allclose(c.getDynamicsInfo(body, -1)[2], hexa.inertia_diag, rtol=1e-6)
     assert c.getDynamicsInfo(body, -1)[1] == pytest.approx(0.8)
@@ -297,8 +334,15 @@ def test_block_inertia_and_hourglass_waist(tmp_path: Path) -> None:
     body = create_prism(c, hg60, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp)
     pos, _orn = c.getBasePositionAndOrientation(body)
     np.testing.assert_allclose(pos, hg60.position, atol=1e-9)
-    hg = create_prism(c, prism_spec(clean_polygon(np.array(HOURGLASS_0)), plane, 600), friction=0.8,
-                      rgba=(1, 0, 0, 1), mesh_dir=tmp, position=(0.0, 0.0, 1.0), orientation=(0, 0, 0, 1))
+    hg = create_prism(
+        c,
+        prism_spec(clean_polygon(np.array(HOURGLASS_0)), plane, 600),
+        friction=0.8,
+        rgba=(1, 0, 0, 1),
+        mesh_dir=tmp,
+        position=(0.0, 0.0, 1.0),
+        orientation=(0, 0, 0, 1),
+    )
     waist_side = c.rayTest((0.035, -1, 1.0), (0.035, 1, 1.0))[0][0]
     centre = c.rayTest((0.0, -1, 1.0), (0.0, 1, 1.0))[0][0]
     assert centre == hg and waist_side == -1  # a convex hull would fill the waist
@@ -351,12 +395,12 @@ def test_suction_holds_with_weight_and_drops_when_overloaded(tmp_path: Path) -> 
     robot = load_gofa(client, write_urdf(tmp_path), (0, 0, 0), 0.0)
     q = np.zeros(6)
     set_joints(client, robot, q)
-    client.setJointMotorControlArray(robot, list(range(6)), client.POSITION_CONTROL, targetPositions=q,
-                                     forces=[2000] * 6)
+    client.setJointMotorControlArray(robot, list(range(6)), client.POSITION_CONTROL, targetPositions=q, forces=[2000] * 6)
     spec = prism_spec(clean_polygon(np.array(hexagon(0, 0))), PlaneMap(0.05, 0.05, 0.0, 0.0), 600)
     turn = (0.0, 0.0, -math.sin(math.pi / 4), math.cos(math.pi / 4))  # prism axis along the tool axis (+x)
-    block = create_prism(client, spec, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp_path,
-                         position=(0.721 + 0.025, 0, 0.899), orientation=turn)
+    block = create_prism(
+        client, spec, friction=0.8, rgba=(1, 0, 0, 1), mesh_dir=tmp_path, position=(0.721 + 0.025, 0, 0.899), orientation=turn
+    )
     cup = Suction(client, robot)
     assert cup.max_force == pytest.approx(5 * 9.81)
     cup.grasp(block)
@@ -381,8 +425,14 @@ def test_arch_stands_and_report_fields(tmp_path: Path) -> None:
         calls.append(structure)
         return {"stable": True}
 
-    rep = fabricate(DATA / "example_arch.json", settings=FabricationSettings(planner="rrt", **FAST), lp_check=lp,
-                    report=tmp_path / "r.json", gif=tmp_path / "r.gif", frames_dir=tmp_path / "png")
+    rep = fabricate(
+        DATA / "example_arch.json",
+        settings=FabricationSettings(planner="rrt", **FAST),
+        lp_check=lp,
+        report=tmp_path / "r.json",
+        gif=tmp_path / "r.gif",
+        frames_dir=tmp_path / "png",
+    )
     assert rep["completed"] and rep["final_stood"] and rep["final"]["max_displacement_m"] < 2e-3
     assert rep["final_stood_in_plane"] and rep["final_out_of_plane_ok"]
     final = rep["final"]  # the in-plane and out-of-plane parts never exceed the whole
@@ -394,16 +444,30 @@ def test_arch_stands_and_report_fields(tmp_path: Path) -> None:
     held = step["hold_wrench"]["0"]
     assert np.linalg.norm(held["force_N"]) == pytest.approx(held["block_weight_N"], rel=0.05)
     saved = json.loads((tmp_path / "r.json").read_text())
-    for key in ("steps", "final", "final_stood", "lp_stable", "thresholds", "scale_m", "depth_m", "mu",
-                "body_friction", "planner", "seconds_per_block"):
+    for key in (
+        "steps",
+        "final",
+        "final_stood",
+        "lp_stable",
+        "thresholds",
+        "scale_m",
+        "depth_m",
+        "mu",
+        "body_friction",
+        "planner",
+        "seconds_per_block",
+    ):
         assert key in saved
     assert saved["body_friction"] == pytest.approx(math.sqrt(0.7), abs=1e-6)
     assert (tmp_path / "r.gif").stat().st_size > 0 and len(list((tmp_path / "png").glob("*.png"))) == rep["frames"]
 
 
 def test_cantilever_falls_after_release() -> None:
-    rep = Fabricator(cantilever(), settings=FabricationSettings(planner="ompl" if path_planner.ompl_available()
-                                                                else "rrt", **FAST), lp_check=None).run()
+    rep = Fabricator(
+        cantilever(),
+        settings=FabricationSettings(planner="ompl" if path_planner.ompl_available() else "rrt", **FAST),
+        lp_check=None,
+    ).run()
     assert rep["steps"][0]["after_hold"]["stood"]  # held by arm 1 it stays put
     assert rep["completed"] and not rep["final_stood"]
     assert rep["final"]["max_displacement_m"] > 0.02
@@ -413,8 +477,7 @@ def test_cantilever_falls_after_release() -> None:
 
 
 def test_alternating_arms_release_then_place() -> None:
-    rep = Fabricator(DATA / "example_column.json", settings=FabricationSettings(planner="rrt", **FAST),
-                     lp_check=None).run()
+    rep = Fabricator(DATA / "example_column.json", settings=FabricationSettings(planner="rrt", **FAST), lp_check=None).run()
     assert rep["completed"] and rep["final_stood"]
     s0, s1, s2 = rep["steps"]
     assert (s0["arm"], s1["arm"], s2["arm"]) == (0, 1, 0)
@@ -470,26 +533,43 @@ def test_bad_cell_and_settings_values() -> None:
 
 # -- command line --------------------------------------------------------------------------------------------
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sb3_span.envs.fabrication", *args], capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "sb3_span.envs.fabrication", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_cli_builds_example(tmp_path: Path) -> None:
-    out = _cli(str(DATA / "example_arch.json"), "--report", str(tmp_path / "r.json"), "--gif",
-               str(tmp_path / "r.gif"), "--settle", "0.2", "--final", "0.5", "--speed", "4", "--planner", "rrt")
+    out = _cli(
+        str(DATA / "example_arch.json"),
+        "--report",
+        str(tmp_path / "r.json"),
+        "--gif",
+        str(tmp_path / "r.gif"),
+        "--settle",
+        "0.2",
+        "--final",
+        "0.5",
+        "--speed",
+        "4",
+        "--planner",
+        "rrt",
+    )
     assert out.returncode == 0, out.stderr
     assert "final structure stood" in out.stdout and out.stderr == ""
     assert json.loads((tmp_path / "r.json").read_text())["final_stood"] is True
 
 
-@pytest.mark.parametrize("content, extra, message", [
-    (None, [], "does not exist"),
-    ("{not json", [], "is not valid JSON"),
-    ("type", [], "block type 'pentagon' is not allowed; use one of ['hexagon'"),
-    ("two", [], "blocks[2]: a polygon needs at least 3 vertices, got 2"),
-    ("ok", ["--scale", "-0.05"], "scale = -0.05 is not allowed: it must be a positive length"),
-    ("folder", [], "is a folder; give a structure JSON file"),
-])
+@pytest.mark.parametrize(
+    "content, extra, message",
+    [
+        (None, [], "does not exist"),
+        ("{not json", [], "is not valid JSON"),
+        ("type", [], "block type 'pentagon' is not allowed; use one of ['hexagon'"),
+        ("two", [], "blocks[2]: a polygon needs at least 3 vertices, got 2"),
+        ("ok", ["--scale", "-0.05"], "scale = -0.05 is not allowed: it must be a positive length"),
+        ("folder", [], "is a folder; give a structure JSON file"),
+    ],
+)
 def test_cli_bad_input(tmp_path: Path, content: str | None, extra: list[str], message: str) -> None:
     path = tmp_path / "s.json"
     if content == "folder":
@@ -625,8 +705,11 @@ def test_two_arm_gap3_arch_has_no_arm_arm_or_arm_structure_collision() -> None:
 def _without_clocks(report: dict) -> dict:
     """A report without its wall-clock figures (the only part a seed does not fix)."""
     if isinstance(report, dict):
-        return {k: _without_clocks(v) for k, v in report.items()
-                if k not in ("wall_s", "planning_s", "seconds_per_block", "report")}
+        return {
+            k: _without_clocks(v)
+            for k, v in report.items()
+            if k not in ("wall_s", "planning_s", "seconds_per_block", "report")
+        }
     if isinstance(report, list):
         return [_without_clocks(v) for v in report]
     return report
@@ -649,8 +732,11 @@ def test_the_same_seed_gives_the_same_build_and_repeats_give_a_standing_rate() -
 
 def test_progress_is_reported_block_by_block() -> None:
     calls: list[tuple[int, int]] = []
-    fabricate(DATA / "example_column.json", settings=FabricationSettings(planner="rrt", **FAST),
-              progress=lambda i, n: calls.append((i, n)))
+    fabricate(
+        DATA / "example_column.json",
+        settings=FabricationSettings(planner="rrt", **FAST),
+        progress=lambda i, n: calls.append((i, n)),
+    )
     n = len([b for b in json.loads((DATA / "example_column.json").read_text())["blocks"] if b["support"] != "ground"])
     assert calls == [(i, n) for i in range(1, n + 1)] and n >= 2
 
@@ -658,8 +744,23 @@ def test_progress_is_reported_block_by_block() -> None:
 def test_cli_repeats_prints_each_seed_and_the_rate(tmp_path: Path) -> None:
     path = tmp_path / "cantilever.json"
     path.write_text(json.dumps(cantilever()))
-    out = _cli(str(path), "--repeats", "2", "--seed", "3", "--planner", "rrt", "--settle", "0.2", "--final", "0.5",
-               "--speed", "4", "--report", str(tmp_path / "r.json"))
+    out = _cli(
+        str(path),
+        "--repeats",
+        "2",
+        "--seed",
+        "3",
+        "--planner",
+        "rrt",
+        "--settle",
+        "0.2",
+        "--final",
+        "0.5",
+        "--speed",
+        "4",
+        "--report",
+        str(tmp_path / "r.json"),
+    )
     assert out.returncode == 0, out.stderr
     assert "seed 3: 1/1 blocks placed; final structure did not stand" in out.stdout
     assert "stood in 0 of 2 builds (seeds 3-4): standing rate 0.00" in out.stdout

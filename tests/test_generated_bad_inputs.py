@@ -20,14 +20,27 @@ from sb3_span.envs.task_args import task_kwarg_names
 
 #: Anything a user might pass: numbers of every kind, text, None, containers of them.
 ANY_VALUE = st.recursive(
-    st.one_of(st.none(), st.booleans(), st.integers(-10**12, 10**12), st.floats(allow_nan=True, allow_infinity=True),
-              st.complex_numbers(allow_nan=True), st.text(max_size=8)),
-    lambda inner: st.one_of(st.lists(inner, max_size=3), st.tuples(inner, inner),
-                            st.dictionaries(st.text(max_size=6), inner, max_size=3)),
-    max_leaves=6)
+    st.one_of(
+        st.none(),
+        st.booleans(),
+        st.integers(-(10**12), 10**12),
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.complex_numbers(allow_nan=True),
+        st.text(max_size=8),
+    ),
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=3), st.tuples(inner, inner), st.dictionaries(st.text(max_size=6), inner, max_size=3)
+    ),
+    max_leaves=6,
+)
 #: Words an error about a kwarg may name it by (a reward weight's or a category's own name, say).
-NAMED_AS = {"rewards": ("reward",), "categories": ("categor",), "live_load": ("live_load",),
-            "block_types": ("block_types", "block type"), "gap_range": ("gap_range",)}
+NAMED_AS = {
+    "rewards": ("reward",),
+    "categories": ("categor",),
+    "live_load": ("live_load",),
+    "block_types": ("block_types", "block type"),
+    "gap_range": ("gap_range",),
+}
 FAST = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -81,8 +94,9 @@ FLAGS = [
 @pytest.mark.parametrize("module, before, flag, bad", FLAGS, ids=[f"{m.rsplit('.', 1)[1]}{f}" for m, _, f, _ in FLAGS])
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(value=TEXT)
-def test_console_script_flags_refuse_generated_values_in_one_line(module, before, flag, bad, value, tmp_path,
-                                                                    monkeypatch, capsys):
+def test_console_script_flags_refuse_generated_values_in_one_line(
+    module, before, flag, bad, value, tmp_path, monkeypatch, capsys
+):
     if not bad(value) or value.startswith("-"):  # a valid value would start work; "-x" reads as another flag
         return
     monkeypatch.chdir(tmp_path)

@@ -66,8 +66,15 @@ def test_neighbours_array_matches_scalar_rule():
 HEX_AREA = 6 * math.sqrt(3) / 4
 
 
-@pytest.mark.parametrize("name,counts", [("hexagon", (1, 1, 1, 1, 1, 1)), ("hourglass-0", (2, 1, 1, 2, 1, 1)),
-                                         ("hourglass-60", (1, 1, 2, 1, 1, 2)), ("hourglass-120", (1, 2, 1, 1, 2, 1))])
+@pytest.mark.parametrize(
+    "name,counts",
+    [
+        ("hexagon", (1, 1, 1, 1, 1, 1)),
+        ("hourglass-0", (2, 1, 1, 2, 1, 1)),
+        ("hourglass-60", (1, 1, 2, 1, 1, 2)),
+        ("hourglass-120", (1, 2, 1, 1, 2, 1)),
+    ],
+)
 def test_block_shapes(name, counts):
     shape = block_shape(name)
     assert len(shape.cells) == 6 and shape.weight == 6.0

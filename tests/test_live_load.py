@@ -54,8 +54,9 @@ def test_a_span_that_stands_empty_but_not_under_a_person_ends_overloaded():
     assert check_structure(info["final_structure"])["stable"] is True
 
 
-@pytest.mark.parametrize("force, falling", [(4, [2, 6, 13, 15, 16, 19]),
-                                            (8, [2, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 18, 19])])
+@pytest.mark.parametrize(
+    "force, falling", [(4, [2, 6, 13, 15, 16, 19]), (8, [2, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 18, 19])]
+)
 def test_a_person_rules_out_part_of_the_unloaded_minimum_designs(force, falling):
     # exp2_load8 (zoo/experiments.py) takes F=8: it rules out more than a third of the planner's 19 unloaded minima
     env = gym.make("SpanHourglass-v0", live_load={"force": force})
@@ -113,14 +114,17 @@ def test_the_decentralised_env_takes_the_requirement_too():
     assert task.over and infos["arm_0"]["termination"] == OVERLOADED and "overloaded_at" in infos["arm_1"]
 
 
-@pytest.mark.parametrize("value, match", [
-    (5, r"live_load=5 is not allowed; allowed: None or a dict\(force=F, positions='top'\)"),
-    ({"force": 1, "weight": 2}, r"live_load=\{'force': 1, 'weight': 2\} is not allowed"),
-    ({"force": -1}, r"live_load force=-1 is not allowed; allowed: a number in \(0, 10000\]"),
-    ({"force": float("inf")}, r"live_load force=inf is not allowed"),
-    ({"force": True}, r"live_load force=True is not allowed"),
-    ({"force": 1, "positions": "bottom"}, r"live_load positions='bottom' is not allowed; allowed: top"),
-])
+@pytest.mark.parametrize(
+    "value, match",
+    [
+        (5, r"live_load=5 is not allowed; allowed: None or a dict\(force=F, positions='top'\)"),
+        ({"force": 1, "weight": 2}, r"live_load=\{'force': 1, 'weight': 2\} is not allowed"),
+        ({"force": -1}, r"live_load force=-1 is not allowed; allowed: a number in \(0, 10000\]"),
+        ({"force": float("inf")}, r"live_load force=inf is not allowed"),
+        ({"force": True}, r"live_load force=True is not allowed"),
+        ({"force": 1, "positions": "bottom"}, r"live_load positions='bottom' is not allowed; allowed: top"),
+    ],
+)
 def test_bad_live_loads_name_the_value(value, match):
     with pytest.raises(ValueError, match=match):
         gym.make("SpanHourglass-v0", live_load=value)

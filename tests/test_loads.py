@@ -18,10 +18,15 @@ def box(x0: float, y0: float, x1: float, y1: float) -> list[list[float]]:
 
 def block_on_ground(mu: float, push_height: float, scale: float = 1.0) -> dict:
     """A 2 x 1 block of weight 10 on the ground, pushed horizontally on its left side at ``push_height``."""
-    return {"mu": mu, "kernel": KERNEL,
-            "blocks": [{"vertices": box(-2, -1, 2, 0), "support": "ground"},
-                       {"vertices": box(-1, 0, 1, 1), "support": "free", "mass": 10}],
-            "loads": [{"block": 1, "point": [-1, push_height], "force": [scale, 0]}]}
+    return {
+        "mu": mu,
+        "kernel": KERNEL,
+        "blocks": [
+            {"vertices": box(-2, -1, 2, 0), "support": "ground"},
+            {"vertices": box(-1, 0, 1, 1), "support": "free", "mass": 10},
+        ],
+        "loads": [{"block": 1, "point": [-1, push_height], "force": [scale, 0]}],
+    }
 
 
 def verdicts(structure: dict) -> tuple[bool | None, bool | None]:
@@ -42,9 +47,14 @@ def test_a_pushed_block_slides_or_tips_at_the_closed_form_load(mu, height):
 
 def cantilever(at: float, force: float = 1.0) -> dict:
     """A 3 x 0.5 beam of weight 6 (centroid x = 0.5) on a support spanning x = 0..1, loaded down at ``at``."""
-    return {"kernel": KERNEL, "blocks": [{"vertices": box(0, -1, 1, 0), "support": "ground"},
-                                         {"vertices": box(-1, 0, 2, 0.5), "support": "free", "mass": 6}],
-            "loads": [{"block": 1, "point": [at, 0.5], "force": [0, -force]}]}
+    return {
+        "kernel": KERNEL,
+        "blocks": [
+            {"vertices": box(0, -1, 1, 0), "support": "ground"},
+            {"vertices": box(-1, 0, 2, 0.5), "support": "free", "mass": 6},
+        ],
+        "loads": [{"block": 1, "point": [at, 0.5], "force": [0, -force]}],
+    }
 
 
 def test_a_cantilever_tips_once_the_load_passes_the_support_edge():
@@ -61,11 +71,16 @@ def test_a_cantilever_tips_once_the_load_passes_the_support_edge():
 
 def tower(scale: float = 1.0) -> dict:
     """Two 2 x 1 blocks stacked on the ground (bottom weight 2, top weight 20), the top one pushed at y = 1.9."""
-    return {"mu": 1.0, "kernel": KERNEL,
-            "blocks": [{"vertices": box(-2, -1, 2, 0), "support": "ground"},
-                       {"vertices": box(-1, 0, 1, 1), "support": "free", "mass": 2},
-                       {"vertices": box(-1, 1, 1, 2), "support": "free", "mass": 20}],
-            "loads": [{"block": 2, "point": [-1, 1.9], "force": [scale, 0]}]}
+    return {
+        "mu": 1.0,
+        "kernel": KERNEL,
+        "blocks": [
+            {"vertices": box(-2, -1, 2, 0), "support": "ground"},
+            {"vertices": box(-1, 0, 1, 1), "support": "free", "mass": 2},
+            {"vertices": box(-1, 1, 1, 2), "support": "free", "mass": 20},
+        ],
+        "loads": [{"block": 2, "point": [-1, 1.9], "force": [scale, 0]}],
+    }
 
 
 def test_a_two_block_tower_fails_by_its_weakest_joint():
@@ -83,12 +98,17 @@ def test_a_two_block_tower_fails_by_its_weakest_joint():
 def two_block_arch(mu: float, scale: float = 1.0) -> dict:
     """Two 2 x 1 blocks of weight 6 on piers x = -3..-1 and 1..3, leaning on each other at x = 0; a downward
     load on each at the crown (0, 1)."""
-    return {"mu": mu, "kernel": KERNEL,
-            "blocks": [{"vertices": box(-3, -1, -1, 0), "support": "ground"},
-                       {"vertices": box(1, -1, 3, 0), "support": "ground"},
-                       {"vertices": box(-2, 0, 0, 1), "support": "free", "mass": 6},
-                       {"vertices": box(0, 0, 2, 1), "support": "free", "mass": 6}],
-            "loads": [{"block": b, "point": [0, 1], "force": [0, -scale]} for b in (2, 3)]}
+    return {
+        "mu": mu,
+        "kernel": KERNEL,
+        "blocks": [
+            {"vertices": box(-3, -1, -1, 0), "support": "ground"},
+            {"vertices": box(1, -1, 3, 0), "support": "ground"},
+            {"vertices": box(-2, 0, 0, 1), "support": "free", "mass": 6},
+            {"vertices": box(0, 0, 2, 1), "support": "free", "mass": 6},
+        ],
+        "loads": [{"block": b, "point": [0, 1], "force": [0, -scale]} for b in (2, 3)],
+    }
 
 
 @pytest.mark.parametrize("mu", [0.3, 0.7, 1.0])
@@ -132,21 +152,28 @@ def test_a_load_can_hold_up_what_would_fall_alone():
     overhanging["blocks"][1]["vertices"] = box(-1, 0, 3, 0.5)  # centroid x = 1 beyond the support edge 0.9
     assert check_structure({**overhanging, "loads": []})["stable"] is False
     assert check_structure(overhanging)["stable"] is True
-    assert check_structure({**overhanging, "loads": [{**overhanging["loads"][0], "point": [2.5, 0.5]}]},
-                           margin=True) == {"stable": False, "status": "unstable", "load_margin": None,
-                                            "stable_without_loads": False, "moving_blocks": [1]}
+    assert check_structure({**overhanging, "loads": [{**overhanging["loads"][0], "point": [2.5, 0.5]}]}, margin=True) == {
+        "stable": False,
+        "status": "unstable",
+        "load_margin": None,
+        "stable_without_loads": False,
+        "moving_blocks": [1],
+    }
 
 
-@pytest.mark.parametrize("loads, match", [
-    ({"block": 1, "point": [0, 0.5]}, r"load 0: must be an object with exactly the keys \['block', 'point', 'force'\]"),
-    ({"block": 2, "point": [0, 0.5], "force": [0, -1]}, r"load 0: block 2 is not allowed; allowed: a block index 0..1"),
-    ({"block": True, "point": [0, 0.5], "force": [0, -1]}, r"block True is not allowed"),
-    ({"block": 0, "point": [0, -0.5], "force": [0, -1]}, r"block 0 is a ground; loads go on free or held blocks"),
-    ({"block": 1, "point": [5, 0.5], "force": [0, -1]}, r"point \[5.0, 0.5\] is not inside or on block 1"),
-    ({"block": 1, "point": [0, 0.5], "force": [0, "heavy"]}, r"load 0: force must be a pair of finite numbers"),
-    ({"block": 1, "point": [0, 0.5, 1], "force": [0, -1]}, r"load 0: point must be a pair of finite numbers"),
-    ({"block": 1, "point": [0, 0.5], "force": [0, 1e300]}, r"force must be a pair of finite numbers \[a, b\] with"),
-])
+@pytest.mark.parametrize(
+    "loads, match",
+    [
+        ({"block": 1, "point": [0, 0.5]}, r"load 0: must be an object with exactly the keys \['block', 'point', 'force'\]"),
+        ({"block": 2, "point": [0, 0.5], "force": [0, -1]}, r"load 0: block 2 is not allowed; allowed: a block index 0..1"),
+        ({"block": True, "point": [0, 0.5], "force": [0, -1]}, r"block True is not allowed"),
+        ({"block": 0, "point": [0, -0.5], "force": [0, -1]}, r"block 0 is a ground; loads go on free or held blocks"),
+        ({"block": 1, "point": [5, 0.5], "force": [0, -1]}, r"point \[5.0, 0.5\] is not inside or on block 1"),
+        ({"block": 1, "point": [0, 0.5], "force": [0, "heavy"]}, r"load 0: force must be a pair of finite numbers"),
+        ({"block": 1, "point": [0, 0.5, 1], "force": [0, -1]}, r"load 0: point must be a pair of finite numbers"),
+        ({"block": 1, "point": [0, 0.5], "force": [0, 1e300]}, r"force must be a pair of finite numbers \[a, b\] with"),
+    ],
+)
 def test_bad_loads_name_the_value(loads, match):
     with pytest.raises(ValueError, match=match):
         check_structure({**cantilever(0.5), "loads": [loads]})

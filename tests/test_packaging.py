@@ -11,9 +11,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_simulator_imports_without_torch_or_sb3():
-    code = ("import sys, gymnasium, sb3_span, sb3_span.envs, sb3_span.envs.span_env, sb3_span.envs.planner; "
-            "bad = [m for m in ('torch', 'stable_baselines3', 'sb3_contrib') if m in sys.modules]; "
-            "assert not bad, bad; print(sorted(i for i in gymnasium.registry if i.startswith('Span')))")
+    code = (
+        "import sys, gymnasium, sb3_span, sb3_span.envs, sb3_span.envs.span_env, sb3_span.envs.planner; "
+        "bad = [m for m in ('torch', 'stable_baselines3', 'sb3_contrib') if m in sys.modules]; "
+        "assert not bad, bad; print(sorted(i for i in gymnasium.registry if i.startswith('Span')))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "SpanHourglass-Extreme-v0" in out.stdout and "Span-v0" in out.stdout
@@ -48,12 +50,20 @@ def test_a_built_wheel_ships_the_agents_and_replays_one_by_setup_and_seed(tmp_pa
     import os
 
     wheels, target = tmp_path / "wheels", tmp_path / "site"
-    out = subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation", "-q",
-                          "-w", str(wheels)], capture_output=True, text=True, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     (wheel,) = wheels.glob("sb3_span-*.whl")
-    out = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
-                         capture_output=True, text=True, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     shipped = target / "sb3_span" / "zoo" / "trained_agents"
     index = json.loads((shipped / "index.json").read_text())
@@ -61,9 +71,11 @@ def test_a_built_wheel_ships_the_agents_and_replays_one_by_setup_and_seed(tmp_pa
     for entry in index.values():
         assert (shipped / entry["path"]).is_dir() and any((shipped / entry["path"]).glob("*.zip")), entry["path"]
     env = {**os.environ, "PYTHONPATH": str(target), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    code = ("import sys, sb3_span.zoo.enjoy as e; print('from', e.__file__); "
-            "sys.exit(e.main(['--setup', 'exp2/sacd_explore', '--seed', '0', '--gaps', '19', '--no-render', "
-            f"'--out', {str(tmp_path / 'replay')!r}]))")
+    code = (
+        "import sys, sb3_span.zoo.enjoy as e; print('from', e.__file__); "
+        "sys.exit(e.main(['--setup', 'exp2/sacd_explore', '--seed', '0', '--gaps', '19', '--no-render', "
+        f"'--out', {str(tmp_path / 'replay')!r}]))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert f"from {target}" in out.stdout  # the wheel's code, not the checkout's

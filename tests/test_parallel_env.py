@@ -42,8 +42,9 @@ def test_both_arms_place_at_once_and_share_the_reward():
     env = span_parallel_v0.parallel_env(invalid_action="raise")
     env.reset(seed=0, options={"gap": 2})
     # both arms put a hexagon on the inner end of each base at the same time
-    _obs, rew, term, _trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(6.5, 1)),
-                                              "arm_1": placement_action(env, hexagon_offset(9.5, 1))})
+    _obs, rew, term, _trunc, info = env.step(
+        {"arm_0": placement_action(env, hexagon_offset(6.5, 1)), "arm_1": placement_action(env, hexagon_offset(9.5, 1))}
+    )
     assert rew["arm_0"] == rew["arm_1"] and not any(term.values())
     assert set(env.task.asm.held) == {0, 1}
     # arm 0 keeps holding; arm 1 releases its block and puts the keystone between the two
@@ -72,8 +73,9 @@ def test_joint_release_is_checked_once():
     env.step({"arm_0": placement_action(env, hexagon_offset(4.5, 1)), "arm_1": env.keep_holding})
     env.step({"arm_0": env.keep_holding, "arm_1": placement_action(env, hexagon_offset(6, 2))})  # on a slant
     # both arms let go at once (both place elsewhere): the slanted block tips
-    _obs, rew, _term, _trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
-                                               "arm_1": placement_action(env, hexagon_offset(12.5, 1))})
+    _obs, rew, _term, _trunc, info = env.step(
+        {"arm_0": placement_action(env, hexagon_offset(1.5, 1)), "arm_1": placement_action(env, hexagon_offset(12.5, 1))}
+    )
     assert info["arm_0"]["termination"] == "collapse" and rew["arm_1"] == -2.0
 
 
@@ -111,8 +113,11 @@ def test_a_structure_built_jointly_equals_the_same_built_turn_by_turn():
     task = cen.unwrapped.task
     for cx, row in ((6.5, 1), (9.5, 1), (8, 2)):
         t = task.block_types.index("hexagon")
-        action = next(int(a) for a in np.flatnonzero(cen.unwrapped.action_masks())
-                      if task.placement(int(a) % task.n_sub) == (t, hexagon_offset(cx, row)))
+        action = next(
+            int(a)
+            for a in np.flatnonzero(cen.unwrapped.action_masks())
+            if task.placement(int(a) % task.n_sub) == (t, hexagon_offset(cx, row))
+        )
         *_, info = cen.step(action)
     assert info["is_success"]
     turn_by_turn = cen.unwrapped.export_structure()
@@ -124,8 +129,9 @@ def test_a_structure_built_jointly_equals_the_same_built_turn_by_turn():
 def test_truncated_step_keeps_the_real_mask():
     env = span_parallel_v0.parallel_env(max_steps=1)
     env.reset(seed=0, options={"gap": 7})
-    obs, _rew, term, trunc, info = env.step({"arm_0": placement_action(env, hexagon_offset(1.5, 1)),
-                                             "arm_1": env.keep_holding})
+    obs, _rew, term, trunc, info = env.step(
+        {"arm_0": placement_action(env, hexagon_offset(1.5, 1)), "arm_1": env.keep_holding}
+    )
     assert trunc["arm_0"] and not term["arm_0"] and info["arm_0"]["termination"] == "truncated"
     legal = env.task.placement_mask()
     assert legal.any()

@@ -37,7 +37,12 @@ def assert_same_transitions(got: list[dict], want: list[dict]) -> None:
     assert len(got) == len(want)
     for g, w in zip(got, want, strict=True):
         assert (g["action"], g["reward"], g["terminated"], g["truncated"], g["gap"]) == (
-            w["action"], w["reward"], w["terminated"], w["truncated"], w["gap"])
+            w["action"],
+            w["reward"],
+            w["terminated"],
+            w["truncated"],
+            w["gap"],
+        )
         for key in ("obs", "next_obs"):
             assert set(g[key]) == set(w[key])
             for k in w[key]:
@@ -68,8 +73,16 @@ def test_the_callback_fills_the_buffer_from_the_dataset_as_from_the_plans():
     write_plan_dataset(DATASET, "SpanHourglass-v0", committed_actions([1, 2, 5]))
 
     def buffer_after(callback):
-        model = SACD("MultiInputPolicy", gym.make("SpanHourglass-v0"), buffer_size=200, learning_starts=1000,
-                     batch_size=8, policy_kwargs=dict(net_arch=[8]), seed=0, verbose=0)
+        model = SACD(
+            "MultiInputPolicy",
+            gym.make("SpanHourglass-v0"),
+            buffer_size=200,
+            learning_starts=1000,
+            batch_size=8,
+            policy_kwargs=dict(net_arch=[8]),
+            seed=0,
+            verbose=0,
+        )
         model.learn(1, callback=callback)
         return callback.n_added, model.replay_buffer
 
@@ -81,8 +94,7 @@ def test_the_callback_fills_the_buffer_from_the_dataset_as_from_the_plans():
         np.testing.assert_array_equal(getattr(from_data, name)[:n_data], getattr(from_plans, name)[:n_plan])
     for k in from_data.observations:
         np.testing.assert_array_equal(from_data.observations[k][:n_data], from_plans.observations[k][:n_plan])
-        np.testing.assert_array_equal(from_data.next_observations[k][:n_data],
-                                      from_plans.next_observations[k][:n_plan])
+        np.testing.assert_array_equal(from_data.next_observations[k][:n_data], from_plans.next_observations[k][:n_plan])
 
 
 def test_sb3_span_plan_writes_the_dataset_and_refuses_to_overwrite_it(capsys, minari_root):
@@ -103,11 +115,14 @@ def test_a_live_load_is_kept_in_the_datasets_env_spec():
     assert env_kwargs["live_load"] == {"force": 8} and transitions[-1]["terminated"]
 
 
-@pytest.mark.parametrize("dataset_id, match", [
-    ("plans", r"dataset id 'plans' is not allowed; allowed: \(namespace/\)name-v<version>"),
-    ("sb3span/plans-vX", r"dataset id 'sb3span/plans-vX' is not allowed"),
-    ("sb3span/none-v0", r"no Minari dataset sb3span/none-v0 here; write one with sb3-span-plan --minari"),
-])
+@pytest.mark.parametrize(
+    "dataset_id, match",
+    [
+        ("plans", r"dataset id 'plans' is not allowed; allowed: \(namespace/\)name-v<version>"),
+        ("sb3span/plans-vX", r"dataset id 'sb3span/plans-vX' is not allowed"),
+        ("sb3span/none-v0", r"no Minari dataset sb3span/none-v0 here; write one with sb3-span-plan --minari"),
+    ],
+)
 def test_bad_dataset_ids_name_the_value(dataset_id, match):
     with pytest.raises(ValueError, match=match):
         dataset_transitions(dataset_id)

@@ -10,7 +10,8 @@ import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span.envs.assembly import Assembly
 from sb3_span.envs.constants import SUCCESS
 from sb3_span.envs.planner import Planner, PlanResult, make_task, plan
-from sb3_span.envs.planner_cli import crop, main as plan_main
+from sb3_span.envs.planner_cli import crop
+from sb3_span.envs.planner_cli import main as plan_main
 from sb3_span.envs.task import SpanTask
 
 HOURGLASS_TYPES = ("hexagon", "hourglass-0", "hourglass-60", "hourglass-120")
@@ -118,19 +119,31 @@ def brute_force_minimum(task: SpanTask, gap: int, max_blocks: int) -> int | None
 
 TINY = {
     # hexagons, any support: gaps 1-2 need 3 blocks, a 6x4 grid holds no design for gaps 3-4 (4 blocks at most)
-    "hex-any": dict(n_cols=6, n_rows=4, block_types=("hexagon",), support="any", layout="centred", gap_range=(1, 4),
-                    max_steps=4),
+    "hex-any": dict(
+        n_cols=6, n_rows=4, block_types=("hexagon",), support="any", layout="centred", gap_range=(1, 4), max_steps=4
+    ),
     # low friction: no design within 4 blocks for gap 1, although the lattice bound is 3
-    "hex-any-mu0.3": dict(n_cols=7, n_rows=4, block_types=("hexagon",), support="any", layout="centred",
-                          gap_range=(1, 5), max_steps=4, mu=0.3),
+    "hex-any-mu0.3": dict(
+        n_cols=7, n_rows=4, block_types=("hexagon",), support="any", layout="centred", gap_range=(1, 5), max_steps=4, mu=0.3
+    ),
     # experiment-2 rules on 7 columns: gap 4 needs 4 blocks where the lattice bound says 3 (stability costs one)
-    "hourglass-last": dict(n_cols=7, n_rows=4, block_types=HOURGLASS_TYPES, support="last", layout="long_left",
-                           start="right", gap_range=(1, 5), max_steps=4),
+    "hourglass-last": dict(
+        n_cols=7,
+        n_rows=4,
+        block_types=HOURGLASS_TYPES,
+        support="last",
+        layout="long_left",
+        start="right",
+        gap_range=(1, 5),
+        max_steps=4,
+    ),
 }
 
 
-@pytest.mark.parametrize("name,gap", [("hex-any", g) for g in (1, 2, 3, 4)] + [("hex-any-mu0.3", 1)]
-                         + [("hourglass-last", g) for g in (1, 2, 3, 4, 5)])
+@pytest.mark.parametrize(
+    "name,gap",
+    [("hex-any", g) for g in (1, 2, 3, 4)] + [("hex-any-mu0.3", 1)] + [("hourglass-last", g) for g in (1, 2, 3, 4, 5)],
+)
 def test_planner_matches_brute_force_on_tiny_grids(name, gap):
     cfg = TINY[name]
     expected = brute_force_minimum(SpanTask(**cfg), gap, cfg["max_steps"])
@@ -174,17 +187,20 @@ def test_a_limit_after_a_design_at_the_current_bound_returns_it_unproven():
 
 
 # ---------------------------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize("args,kwargs,match", [
-    (("Nope-v0", 1), {}, "unknown env id 'Nope-v0'"),
-    (("Span-v0", 14), {}, r"gap=14 does not fit Span-v0's grid; allowed: integers 1\.\.13"),
-    (("Span-v0", 0), {}, "gap=0"),
-    (("SpanHourglass-v0", 3.0), {}, "gap=3.0"),
-    (("Span-v0", 3), dict(max_blocks=0), "max_blocks=0 must be an integer >= 1"),
-    (("Span-v0", 3), dict(time_limit=0), "time_limit=0"),
-    (("Span-v0", 3), dict(node_limit=0), "node_limit=0"),
-    (("Span-v0", 3), dict(max_solutions=0), "max_solutions=0"),
-    (("Span-v0", 3), dict(colour="red"), r"unknown keyword arguments \['colour'\]"),
-])
+@pytest.mark.parametrize(
+    "args,kwargs,match",
+    [
+        (("Nope-v0", 1), {}, "unknown env id 'Nope-v0'"),
+        (("Span-v0", 14), {}, r"gap=14 does not fit Span-v0's grid; allowed: integers 1\.\.13"),
+        (("Span-v0", 0), {}, "gap=0"),
+        (("SpanHourglass-v0", 3.0), {}, "gap=3.0"),
+        (("Span-v0", 3), dict(max_blocks=0), "max_blocks=0 must be an integer >= 1"),
+        (("Span-v0", 3), dict(time_limit=0), "time_limit=0"),
+        (("Span-v0", 3), dict(node_limit=0), "node_limit=0"),
+        (("Span-v0", 3), dict(max_solutions=0), "max_solutions=0"),
+        (("Span-v0", 3), dict(colour="red"), r"unknown keyword arguments \['colour'\]"),
+    ],
+)
 def test_bad_input(args, kwargs, match):
     with pytest.raises(ValueError, match=match):
         plan(*args, **kwargs)
@@ -196,13 +212,16 @@ def test_env_kwargs_change_the_rules():
     assert (r.found, r.proven, r.lower_bound) == (False, True, 5)
 
 
-@pytest.mark.parametrize("argv,match", [
-    (["--env", "Nope-v0", "--gaps", "1"], "unknown env id 'Nope-v0'"),
-    (["--env", "SpanHourglass-v0", "--gaps", "3", "29"], "gap 29 does not fit SpanHourglass-v0's grid of 30 columns"),
-    (["--gaps", "3", "--max-blocks", "0"], "--max-blocks 0 must be >= 1"),
-    (["--gaps", "3", "--time-limit", "-1"], "time_limit=-1.0"),
-    (["--gaps", "3-x"], "'3-x' is not a gap or a range"),
-])
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["--env", "Nope-v0", "--gaps", "1"], "unknown env id 'Nope-v0'"),
+        (["--env", "SpanHourglass-v0", "--gaps", "3", "29"], "gap 29 does not fit SpanHourglass-v0's grid of 30 columns"),
+        (["--gaps", "3", "--max-blocks", "0"], "--max-blocks 0 must be >= 1"),
+        (["--gaps", "3", "--time-limit", "-1"], "time_limit=-1.0"),
+        (["--gaps", "3-x"], "'3-x' is not a gap or a range"),
+    ],
+)
 def test_cli_bad_input_exits_2_with_one_message(argv, match, capsys):
     try:
         code = plan_main(argv)
@@ -218,8 +237,14 @@ def test_cli_writes_table_structures_and_pictures(tmp_path, capsys):
     assert plan_main(["--env", "SpanHourglass-v0", "--gaps", "1-2", "12", "--node-limit", "5", "--out", str(out)]) == 0
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [d["gap"] for d in lines] == [1, 2, 12] and lines[2]["stop_reason"] == "node_limit"
-    assert sorted(p.name for p in out.iterdir()) == ["gap01.json", "gap01.png", "gap02.json", "gap02.png",
-                                                     "plans.json", "table.md"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "gap01.json",
+        "gap01.png",
+        "gap02.json",
+        "gap02.png",
+        "plans.json",
+        "table.md",
+    ]
     assert all(p.stat().st_size < 60_000 for p in out.glob("*.png"))
     table = (out / "table.md").read_text()
     assert "sb3-span-plan --env SpanHourglass-v0 --gaps 1-2 12 --node-limit 5" in table
@@ -241,8 +266,16 @@ def test_crop_keeps_the_ink():
 def small_sacd(env_id: str = "Span-Easy-v0"):
     from sb3_span import SACD
 
-    return SACD("MultiInputPolicy", gym.make(env_id), buffer_size=200, learning_starts=1000, batch_size=8,
-                policy_kwargs=dict(net_arch=[8]), seed=0, verbose=0)
+    return SACD(
+        "MultiInputPolicy",
+        gym.make(env_id),
+        buffer_size=200,
+        learning_starts=1000,
+        batch_size=8,
+        policy_kwargs=dict(net_arch=[8]),
+        seed=0,
+        verbose=0,
+    )
 
 
 def test_demonstrations_fill_the_replay_buffer_with_successful_transitions(plans):
@@ -262,7 +295,7 @@ def test_demonstrations_fill_the_replay_buffer_with_successful_transitions(plans
         if i not in ends:  # and the episodes chain: s' of one step is s of the next
             assert (buf.next_observations["observation"][i] == buf.observations["observation"][i + 1]).all()
     first = plan("Span-Easy-v0", 1).actions
-    assert actions[:len(first)].tolist() == first
+    assert actions[: len(first)].tolist() == first
 
 
 def test_demonstrations_callback_in_training(tmp_path):

@@ -52,14 +52,17 @@ def test_a_start_design_is_the_state_its_actions_reach():
     assert info["start_steps"] == 0 and info["n_blocks"] == 0
 
 
-@pytest.mark.parametrize("options, match", [
-    ({"gap": 5, "actions": [10**6]}, r"step 0: action 1000000 is outside the action space"),
-    ({"gap": 3, "actions": "abc"}, r"step 0: action 'a' is outside"),
-    ({"gap": 3, "actions": 7}, r"actions=7 must be a list of action numbers"),
-    ({"actions": [25]}, r"'actions' needs the gap"),
-    ({"gap": 3, "start": [25]}, r"unknown reset options \['start'\]; allowed: \['gap', 'actions'\]"),
-    ([("gap", 3)], r"options=\[\('gap', 3\)\] must be a dict"),
-])
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"gap": 5, "actions": [10**6]}, r"step 0: action 1000000 is outside the action space"),
+        ({"gap": 3, "actions": "abc"}, r"step 0: action 'a' is outside"),
+        ({"gap": 3, "actions": 7}, r"actions=7 must be a list of action numbers"),
+        ({"actions": [25]}, r"'actions' needs the gap"),
+        ({"gap": 3, "start": [25]}, r"unknown reset options \['start'\]; allowed: \['gap', 'actions'\]"),
+        ([("gap", 3)], r"options=\[\('gap', 3\)\] must be a dict"),
+    ],
+)
 def test_bad_start_designs_name_the_value(options, match):
     env = gym.make("SpanHourglass-v0")
     with pytest.raises(ValueError, match=match):
@@ -133,8 +136,14 @@ def test_gaps_bridged_from_the_bare_grounds_are_not_revisited():
     assert np.mean(np.array(gaps) == 4) > 0.95
 
 
-@pytest.mark.parametrize("kwargs, match", [({"restart_prob": 1.5}, r"restart_prob=1.5 must be a number in \[0, 1\]"),
-                                           ({"ema": 0}, r"ema=0 must be"), ({"restart_prob": True}, "restart_prob=True")])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"restart_prob": 1.5}, r"restart_prob=1.5 must be a number in \[0, 1\]"),
+        ({"ema": 0}, r"ema=0 must be"),
+        ({"restart_prob": True}, "restart_prob=True"),
+    ],
+)
 def test_bad_restart_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SelfRestartWrapper(gym.make("SpanHourglass-v0"), **kwargs)
@@ -143,9 +152,17 @@ def test_bad_restart_arguments(kwargs, match):
 
 
 def sacd_on_hourglass():
-    model = sb3_span.SACD("MultiInputPolicy", gym.make("SpanHourglass-v0"), buffer_size=500, learning_starts=10,
-                          policy_kwargs={"net_arch": [8], "features_extractor_class": TriangleGridCNN,
-                                         "features_extractor_kwargs": {"n_channels": 4, "features_dim": 8}})
+    model = sb3_span.SACD(
+        "MultiInputPolicy",
+        gym.make("SpanHourglass-v0"),
+        buffer_size=500,
+        learning_starts=10,
+        policy_kwargs={
+            "net_arch": [8],
+            "features_extractor_class": TriangleGridCNN,
+            "features_extractor_kwargs": {"n_channels": 4, "features_dim": 8},
+        },
+    )
     model.set_logger(Logger(folder=None, output_formats=[]))  # what learn() sets up
     return model
 
@@ -165,7 +182,7 @@ def test_self_imitation_adds_a_new_success_from_the_bare_grounds_once():
     feed(callback, [success])
     buffer = model.replay_buffer
     assert buffer.pos == 3 * len(design) and callback.n_designs == 1
-    np.testing.assert_array_equal(buffer.actions[:len(design), 0, 0], design)  # from the bare grounds, start included
+    np.testing.assert_array_equal(buffer.actions[: len(design), 0, 0], design)  # from the bare grounds, start included
     assert buffer.dones[len(design) - 1, 0] == 1 and buffer.rewards[len(design) - 1, 0] > 4
     feed(callback, [success])  # its copies are still in the buffer
     assert buffer.pos == 3 * len(design)
@@ -179,8 +196,10 @@ def test_self_imitation_adds_a_new_success_from_the_bare_grounds_once():
     assert callback.n_designs == 1
 
 
-@pytest.mark.parametrize("kwargs, match", [({"repeats": 0}, "repeats=0 must be an integer >= 1"),
-                                           ({"below": 0}, r"below=0 must be a number in \(0, 1\]")])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"repeats": 0}, "repeats=0 must be an integer >= 1"), ({"below": 0}, r"below=0 must be a number in \(0, 1\]")],
+)
 def test_bad_self_imitation_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SelfImitationCallback(**kwargs)
@@ -197,8 +216,10 @@ def test_success_rates_count_only_episodes_from_the_bare_grounds(tmp_path):
     feed(callback, [{"gap": 7, "category": "intermediate", "is_success": True, "start_steps": 0, "termination": SUCCESS}])
     assert callback.success_gap[7] == 0.5 and callback.counts["episodes"] == 1
     # monitor files: restarted episodes count for the steps, not for the success curve
-    env = SelfRestartWrapper(Monitor(gym.make("SpanHourglass-v0"), str(tmp_path / "run"),
-                                     info_keywords=("is_success", "gap", "start_steps")), restart_prob=0.5)  # rl-zoo's order
+    env = SelfRestartWrapper(
+        Monitor(gym.make("SpanHourglass-v0"), str(tmp_path / "run"), info_keywords=("is_success", "gap", "start_steps")),
+        restart_prob=0.5,
+    )  # rl-zoo's order
     ends = random_episodes(env, 100)
     env.close()
     rows = load_episodes(tmp_path)

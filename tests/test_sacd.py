@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from masked_update import assert_masked_logits_frozen, replay_batch
 from sb3_contrib.common.maskable.evaluation import evaluate_policy as maskable_evaluate_policy
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
-from masked_update import assert_masked_logits_frozen, replay_batch
 from toy_envs import (
     Corridor,
     DropMaskKey,
@@ -132,8 +132,9 @@ def test_observation_without_declared_mask_key_raises():
     model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), policy_kwargs=dict(net_arch=[16]), seed=0)
     grid = np.zeros((2, 2, 2), dtype=np.uint8)
     for action_masks in (None, np.ones(6, dtype=bool)):
-        with pytest.raises(ValueError,
-                           match=r"observation space has an 'action_mask' key.*has none \(keys \['observation'\]\)"):
+        with pytest.raises(
+            ValueError, match=r"observation space has an 'action_mask' key.*has none \(keys \['observation'\]\)"
+        ):
             model.predict({"observation": grid}, action_masks=action_masks)
     # Nothing promises masking for a Box observation without action_masks: SACD is then plain discrete SAC
     box_model = SACD("MlpPolicy", Corridor(dict_obs=False), policy_kwargs=dict(net_arch=[16]), seed=0)
@@ -175,8 +176,7 @@ def batch(next_masks: list[list[int]], dones: list[float], rewards: list[float])
 
 def test_masked_logits_get_zero_gradient_with_a_fixed_entropy_coefficient():
     # (the learned coefficient: tests/test_contracts.py, for every learner)
-    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=0.2, policy_kwargs=dict(net_arch=[16]),
-                 seed=0)
+    model = SACD("MultiInputPolicy", MaskedBanditEnv(n_actions=6), ent_coef=0.2, policy_kwargs=dict(net_arch=[16]), seed=0)
     model.set_logger(configure(None, []))
     data, valid = replay_batch()
     with th.no_grad():
@@ -184,8 +184,9 @@ def test_masked_logits_get_zero_gradient_with_a_fixed_entropy_coefficient():
     assert th.all(log_probs.exp()[~valid] == 0.0) and th.allclose(log_probs.exp().sum(dim=1), th.ones(len(valid)))
     # One real update on this batch, the gradient of the actor's raw logits at s kept by a hook
     model.replay_buffer.sample = lambda batch_size, env=None: data  # type: ignore[method-assign]
-    assert_masked_logits_frozen(model.actor.logits_net, model.actor.logits_net[-1], valid,
-                                lambda: model.train(gradient_steps=1, batch_size=len(valid)))
+    assert_masked_logits_frozen(
+        model.actor.logits_net, model.actor.logits_net[-1], valid, lambda: model.train(gradient_steps=1, batch_size=len(valid))
+    )
 
 
 def test_critic_target_matches_hand_computation():
@@ -276,8 +277,10 @@ def test_masked_action_is_a_legal_int_for_one_observation():
     from sb3_span.common.masking import masked_action
 
     env = MaskedBanditEnv()
-    for model in (SACD("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[16]), seed=0),
-                  MaskablePPO("MultiInputPolicy", env, n_steps=16, batch_size=16, seed=0)):
+    for model in (
+        SACD("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[16]), seed=0),
+        MaskablePPO("MultiInputPolicy", env, n_steps=16, batch_size=16, seed=0),
+    ):
         for seed in range(20):
             obs, _ = env.reset(seed=seed)
             mask = obs["action_mask"].astype(bool)
@@ -372,8 +375,9 @@ def test_checkpointed_buffers_keep_only_their_filled_rows_and_load_back_identica
     from sb3_span.common.buffers import CompactDictReplayBuffer, CompactReplayBuffer
 
     env = MaskedCorridorEnv(**CORRIDOR)
-    model = SACD("MultiInputPolicy", env, buffer_size=5000, learning_starts=1000, policy_kwargs=dict(net_arch=[16]),
-                 seed=0).learn(100)
+    model = SACD(
+        "MultiInputPolicy", env, buffer_size=5000, learning_starts=1000, policy_kwargs=dict(net_arch=[16]), seed=0
+    ).learn(100)
     buffer = model.replay_buffer
     assert type(buffer) is CompactDictReplayBuffer and buffer.pos == 100 and not buffer.full
     sb3_copy = DictReplayBuffer.__new__(DictReplayBuffer)
@@ -401,8 +405,14 @@ def test_checkpointed_buffers_keep_only_their_filled_rows_and_load_back_identica
         small.add(np.full((1, 2), k / 10), np.zeros((1, 2)), np.array([[k % 3]]), np.ones(1), np.zeros(1), [{}])
     again = pickle.loads(pickle.dumps(small))
     assert again.full and np.array_equal(again.observations, small.observations) and again.pos == small.pos == 1
-    masked = SACD("MlpPolicy", MaskedCorridorEnv(dict_obs=False, max_steps=2, **CORRIDOR), buffer_size=500,
-                  learning_starts=1000, policy_kwargs=dict(net_arch=[16]), seed=0).learn(40)
+    masked = SACD(
+        "MlpPolicy",
+        MaskedCorridorEnv(dict_obs=False, max_steps=2, **CORRIDOR),
+        buffer_size=500,
+        learning_starts=1000,
+        policy_kwargs=dict(net_arch=[16]),
+        seed=0,
+    ).learn(40)
     restored = pickle.loads(pickle.dumps(masked.replay_buffer))
     assert isinstance(restored, MaskableReplayBuffer) and restored.action_masks.shape == (500, 1, 3)
     np.testing.assert_array_equal(restored.action_masks, masked.replay_buffer.action_masks)  # unfilled rows: all valid

@@ -23,9 +23,14 @@ def rot(pts, th):
 
 
 def incline(w, h, mu, theta, kernel=0.0):
-    return {"mu": mu, "kernel": kernel, "blocks": [
-        {"vertices": rot(rect(-5, -1, 5, 0), theta), "support": "ground"},
-        {"vertices": rot(rect(-w / 2, 0, w / 2, h), theta), "support": "free"}]}
+    return {
+        "mu": mu,
+        "kernel": kernel,
+        "blocks": [
+            {"vertices": rot(rect(-5, -1, 5, 0), theta), "support": "ground"},
+            {"vertices": rot(rect(-w / 2, 0, w / 2, h), theta), "support": "free"},
+        ],
+    }
 
 
 def stable(data) -> bool:
@@ -33,10 +38,16 @@ def stable(data) -> bool:
 
 
 # ---------------------------------------------------------------- T1: block on an incline
-@pytest.mark.parametrize("w,h,mu,kernel,deg", [
-    (1, 1, 0.5, 0.0, 26.57), (1, 2, 0.8, 0.0, 26.57), (1, 0.5, 0.3, 0.0, 16.70),  # sliding, tipping, sliding
-    (1, 2, 0.8, 0.2, 21.80), (1, 1, 0.9, 0.2, 38.66),  # kernel variant: tipping at tan = (1 - k) w / h
-])
+@pytest.mark.parametrize(
+    "w,h,mu,kernel,deg",
+    [
+        (1, 1, 0.5, 0.0, 26.57),
+        (1, 2, 0.8, 0.0, 26.57),
+        (1, 0.5, 0.3, 0.0, 16.70),  # sliding, tipping, sliding
+        (1, 2, 0.8, 0.2, 21.80),
+        (1, 1, 0.9, 0.2, 38.66),  # kernel variant: tipping at tan = (1 - k) w / h
+    ],
+)
 def test_t1_incline(w, h, mu, kernel, deg):
     crit = math.atan(min(mu, (1 - kernel) * w / h))
     assert math.degrees(crit) == pytest.approx(deg, abs=0.01)
@@ -86,8 +97,10 @@ def test_t2_collapse_mechanism_is_the_top_block_falling():
 
 # ---------------------------------------------------------------- T3: counterweight
 def counterweight(a_centre, b_centre=None, kernel=0.0):
-    blocks = [{"vertices": rect(-5, -1, 0, 0), "support": "ground"},
-              {"vertices": rect(a_centre - 0.5, 0, a_centre + 0.5, 0.2), "support": "free"}]
+    blocks = [
+        {"vertices": rect(-5, -1, 0, 0), "support": "ground"},
+        {"vertices": rect(a_centre - 0.5, 0, a_centre + 0.5, 0.2), "support": "free"},
+    ]
     if b_centre is not None:
         blocks.append({"vertices": rect(b_centre - 0.5, 0.2, b_centre + 0.5, 0.4), "support": "free"})
     return {"mu": 0.7, "kernel": kernel, "blocks": blocks}
@@ -110,8 +123,9 @@ def hexagons(centres_axial, grounds, mu):
     ref = np.array(block_shape("hexagon").boundary(), dtype=float)
     blocks = []
     for i, c in enumerate(centres_axial):
-        blocks.append({"vertices": lt.to_real(ref + np.array(c, dtype=float)).tolist(),
-                       "support": "ground" if i in grounds else "free"})
+        blocks.append(
+            {"vertices": lt.to_real(ref + np.array(c, dtype=float)).tolist(), "support": "ground" if i in grounds else "free"}
+        )
     return {"mu": mu, "kernel": 0.2, "blocks": blocks}
 
 
@@ -151,9 +165,11 @@ def test_held_block_needs_its_weight_in_robot_force():
 def test_robot_torque_bound_matters():
     # a plank bridges a ground pillar and the top of a held square, resting only on the square's corner
     # region: with mu = 0.5 the square can only be balanced by a robot torque
-    blocks = [{"vertices": rect(-0.5, -0.5, 0.5, 0.5), "support": "held"},
-              {"vertices": rect(2.5, -1, 3.0, 0.5), "support": "ground"},
-              {"vertices": rect(0.4, 0.5, 3.0, 0.7), "support": "free"}]
+    blocks = [
+        {"vertices": rect(-0.5, -0.5, 0.5, 0.5), "support": "held"},
+        {"vertices": rect(2.5, -1, 3.0, 0.5), "support": "ground"},
+        {"vertices": rect(0.4, 0.5, 3.0, 0.7), "support": "free"},
+    ]
     base = {"mu": 0.5, "kernel": 0.0, "blocks": blocks}
     assert not stable(base)
     assert stable({**base, "robot_torque": 100})
@@ -209,11 +225,17 @@ def test_forces_balance_the_weights():
     assert np.allclose(ground_push, [0, 12], atol=1e-6)  # the ground carries both hexagons' weight
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"mu": -0.1}, "mu=-0.1"), ({"kernel": 1.0}, r"kernel=1.0.*\[0, 1\)"), ({"kernel": -0.5}, "kernel=-0.5"),
-    ({"robot_force": -1}, "robot_force=-1"), ({"robot_torque": float("nan")}, "robot_torque=nan"),
-    ({"mu": "high"}, "mu='high'"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"mu": -0.1}, "mu=-0.1"),
+        ({"kernel": 1.0}, r"kernel=1.0.*\[0, 1\)"),
+        ({"kernel": -0.5}, "kernel=-0.5"),
+        ({"robot_force": -1}, "robot_force=-1"),
+        ({"robot_torque": float("nan")}, "robot_torque=nan"),
+        ({"mu": "high"}, "mu='high'"),
+    ],
+)
 def test_bad_lp_parameters(kwargs, match):
     with pytest.raises(ValueError, match=match):
         StabilityModel(**kwargs)

@@ -31,10 +31,15 @@ def build(asm, seq, arms):
         asm.place("hexagon", hexagon_axial(cx, row), arm)
 
 
-@pytest.mark.parametrize("layout,gap,expected", [
-    ("centred", 3, ((0, 6), (9, 6))), ("centred", 4, ((0, 6), (10, 5))),
-    ("long_left", 3, ((0, 11), (14, 1))), ("long_left", 13, ((0, 1), (14, 1))),
-])
+@pytest.mark.parametrize(
+    "layout,gap,expected",
+    [
+        ("centred", 3, ((0, 6), (9, 6))),
+        ("centred", 4, ((0, 6), (10, 5))),
+        ("long_left", 3, ((0, 11), (14, 1))),
+        ("long_left", 13, ((0, 1), (14, 1))),
+    ],
+)
 def test_ground_layouts(layout, gap, expected):
     assert base_widths(layout, 15, gap) == expected
     asm = Assembly(15, 8, gap, layout)
@@ -48,14 +53,17 @@ def test_experiment_2_grid_fits_gap_19():
     Assembly(30, 20, 19, "long_left")
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(n_cols=15, n_rows=8, gap=14), r"gap=14 does not fit.*1\.\.13"),
-    (dict(n_cols=15, n_rows=8, gap=0), "gap=0"),
-    (dict(n_cols=15, n_rows=8, gap=3, layout="diagonal"), "unknown layout 'diagonal'"),
-    (dict(n_cols=1, n_rows=8, gap=3), "n_cols must be an integer >= 2"),
-    (dict(n_cols=15, n_rows=8, gap=3, mu=-1), "mu=-1"),
-    (dict(n_cols=15, n_rows=8, gap=3, kernel=1.5), "kernel=1.5"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(n_cols=15, n_rows=8, gap=14), r"gap=14 does not fit.*1\.\.13"),
+        (dict(n_cols=15, n_rows=8, gap=0), "gap=0"),
+        (dict(n_cols=15, n_rows=8, gap=3, layout="diagonal"), "unknown layout 'diagonal'"),
+        (dict(n_cols=1, n_rows=8, gap=3), "n_cols must be an integer >= 2"),
+        (dict(n_cols=15, n_rows=8, gap=3, mu=-1), "mu=-1"),
+        (dict(n_cols=15, n_rows=8, gap=3, kernel=1.5), "kernel=1.5"),
+    ],
+)
 def test_bad_assembly_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Assembly(**kwargs)
@@ -153,7 +161,7 @@ def test_import_rejects_non_lattice_polygons():
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2 ** 31 - 1), hourglass=st.booleans())
+@given(seed=st.integers(0, 2**31 - 1), hourglass=st.booleans())
 def test_incremental_lp_agrees_with_fresh_solves(seed, hourglass):
     """Random legal build sequences with holds, releases and undos: the live incremental model, a fresh
     scipy linprog of its matrix and a fresh polygon build of its export give the same verdicts."""

@@ -120,8 +120,11 @@ def test_one_source_of_defaults_for_the_task_and_both_faces():
     """SpanTask's defaults are experiment 1's task: the bare env, Span-v0 and the PettingZoo env agree."""
     from sb3_span.envs.planner import make_task
 
-    shapes = {SpanningEnv().observation_space["observation"].shape, gym.make("Span-v0").observation_space["observation"].shape,
-              span_parallel_v0.parallel_env().observation_space("arm_0")["observation"].shape}
+    shapes = {
+        SpanningEnv().observation_space["observation"].shape,
+        gym.make("Span-v0").observation_space["observation"].shape,
+        span_parallel_v0.parallel_env().observation_space("arm_0")["observation"].shape,
+    }
     assert shapes == {(22, 10, 15)}
     with pytest.raises(ValueError, match=r"unknown keyword arguments \['colour'\]"):
         make_task("Span-v0", colour="red")  # the planner's kwargs go through the envs' one check

@@ -12,9 +12,9 @@ import pytest
 import torch as th
 
 import sb3_span  # noqa: F401  (registers the env ids)
+from sb3_span.common.evaluation import greedy_episode
 from sb3_span.zoo.algos import algorithm_classes
 from sb3_span.zoo.enjoy import saved_env_kwargs
-from sb3_span.common.evaluation import greedy_episode
 from sb3_span.zoo.experiments import EXPERIMENTS, setup_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +46,7 @@ def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
     exp, entry = EXPERIMENTS[exp_name], INDEX[key]
     algo, env_name = entry["path"].split("/")[0], entry["path"].split("/")[1].rsplit("_", 1)[0]
     folder = AGENTS / entry["path"]
-    reported = _reported(exp_name, setup_name, int(seed[len("seed"):]))
+    reported = _reported(exp_name, setup_name, int(seed[len("seed") :]))
     if exp.setups[setup_name].get("marl"):
         _check_decentralised(exp, setup_name, entry, folder, reported)
         return
@@ -84,9 +84,31 @@ def test_enjoy_replays_a_shipped_agent_without_training(tmp_path):
     key = "exp2/sacd_demos/seed0"
     exp_id = INDEX[key]["path"].rsplit("_", 1)[1]
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    out = subprocess.run([sys.executable, "-m", "sb3_span.zoo.enjoy", "--algo", "sacd", "--env", "SpanHourglass-v0",
-                          "-f", str(AGENTS), "--exp-id", exp_id, "--gaps", "1", "11", "--out", str(tmp_path)],
-                         capture_output=True, text=True, timeout=300, env=env, cwd=ROOT)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sb3_span.zoo.enjoy",
+            "--algo",
+            "sacd",
+            "--env",
+            "SpanHourglass-v0",
+            "-f",
+            str(AGENTS),
+            "--exp-id",
+            exp_id,
+            "--gaps",
+            "1",
+            "11",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     reported = _reported("exp2", "sacd_demos", 0)["per_gap"]
     wins = {gap: int(reported[gap]) for gap in ("1", "11")}
@@ -105,7 +127,7 @@ def test_shipped_model_names_an_unknown_agent():
 def test_no_shipped_record_holds_an_absolute_path():
     import re
 
-    from sb3_span.zoo.trained_agents import relative_to_project, PROJECT_ROOT
+    from sb3_span.zoo.trained_agents import PROJECT_ROOT, relative_to_project
 
     absolute = re.compile(r"(?<![\w.~-])/(?:work|home|root|tmp|Users|mnt|opt|srv|var)/")
     records = [p for p in AGENTS.rglob("*") if p.suffix in (".yml", ".json") and p.is_file()]
@@ -123,10 +145,21 @@ def full_sacd_zip(path: Path, steps: int = 300) -> Path:
     from sb3_span.common.extractors import TriangleGridCNN
     from sb3_span.sacd import SACD
 
-    kwargs = dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs=dict(
-        n_channels=16, n_conv_layers=2, padding=1, first_stride=2, stride=1, features_dim=128))
-    model = SACD("MultiInputPolicy", gym.make("SpanHourglass-v0"), policy_kwargs=kwargs, learning_starts=100,
-                 batch_size=16, buffer_size=1000, seed=0, device="cpu")
+    kwargs = dict(
+        net_arch=[128, 128],
+        features_extractor_class=TriangleGridCNN,
+        features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1, first_stride=2, stride=1, features_dim=128),
+    )
+    model = SACD(
+        "MultiInputPolicy",
+        gym.make("SpanHourglass-v0"),
+        policy_kwargs=kwargs,
+        learning_starts=100,
+        batch_size=16,
+        buffer_size=1000,
+        seed=0,
+        device="cpu",
+    )
     model.learn(steps)
     model.save(path)
     return path
@@ -168,8 +201,9 @@ def test_enjoy_picks_a_shipped_agent_by_setup_and_seed(tmp_path, capsys):
     from sb3_span.zoo import enjoy
 
     key = "exp2/sacd_explore/seed1"
-    assert enjoy.main(["--setup", "exp2/sacd_explore", "--seed", "1", "--gaps", "19", "--no-render",
-                       "--out", str(tmp_path)]) == 0
+    assert (
+        enjoy.main(["--setup", "exp2/sacd_explore", "--seed", "1", "--gaps", "19", "--no-render", "--out", str(tmp_path)]) == 0
+    )
     out = capsys.readouterr().out
     assert f"{key}: {AGENTS / INDEX[key]['path']}" in out  # -f defaults to the shipped agents
     reported = int(_reported("exp2", "sacd_explore", 1)["per_gap"]["19"])
@@ -177,12 +211,17 @@ def test_enjoy_picks_a_shipped_agent_by_setup_and_seed(tmp_path, capsys):
     assert json.loads((tmp_path / "results.json").read_text())[0]["gap"] == 19
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--setup", "sacd", "--seed", "0"], "names 2 shipped agents (exp1/sacd/seed0, exp2/sacd/seed0); name the "
-                                         "experiment, e.g. exp1/sacd"),
-    (["--setup", "exp2/sacd_explore", "--seed", "9"], "no shipped agent --setup 'exp2/sacd_explore' --seed 9 in "),
-    (["--setup", "nope", "--seed", "0"], "shipped: exp1/"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["--setup", "sacd", "--seed", "0"],
+            "names 2 shipped agents (exp1/sacd/seed0, exp2/sacd/seed0); name the experiment, e.g. exp1/sacd",
+        ),
+        (["--setup", "exp2/sacd_explore", "--seed", "9"], "no shipped agent --setup 'exp2/sacd_explore' --seed 9 in "),
+        (["--setup", "nope", "--seed", "0"], "shipped: exp1/"),
+    ],
+)
 def test_enjoy_setup_names_a_bad_choice(argv, message, tmp_path, capsys):
     from sb3_span.zoo import enjoy
 
@@ -206,8 +245,12 @@ def test_plot_draws_the_shipped_histories(tmp_path, capsys):
     from sb3_span.zoo import plot
 
     png = tmp_path / "curves.png"
-    assert plot.main(["--experiment", "exp2", "--agents", str(AGENTS), "--setups", "sacd_explore", "--seeds", "0", "1",
-                      "-o", str(png)]) == 0
+    assert (
+        plot.main(
+            ["--experiment", "exp2", "--agents", str(AGENTS), "--setups", "sacd_explore", "--seeds", "0", "1", "-o", str(png)]
+        )
+        == 0
+    )
     assert png.stat().st_size > 10_000
     assert plot.main(["--experiment", "exp2", "--agents", str(tmp_path), "-o", str(png)]) == 2
     assert "is not a trained-agents folder (no index.json in it" in capsys.readouterr().err
@@ -260,8 +303,24 @@ def test_an_agent_staged_for_the_hub_loads_back_the_way_rl_zoo_lays_it_out(tmp_p
     with zipfile.ZipFile(hub / "train_eval_metrics.zip") as z:
         z.extractall(run)
     capsys.readouterr()
-    assert enjoy.main(["--algo", "sacd", "--env", "SpanHourglass-v0", "-f", str(tmp_path / "logs"), "--gaps", "19",
-                       "--no-render", "--out", str(tmp_path / "replay")]) == 0
+    assert (
+        enjoy.main(
+            [
+                "--algo",
+                "sacd",
+                "--env",
+                "SpanHourglass-v0",
+                "-f",
+                str(tmp_path / "logs"),
+                "--gaps",
+                "19",
+                "--no-render",
+                "--out",
+                str(tmp_path / "replay"),
+            ]
+        )
+        == 0
+    )
     reported = int(_reported("exp2", "sacd_explore", 2)["per_gap"]["19"])
     assert f"success per gap: 19: {reported}/1" in capsys.readouterr().out
     assert cards_main(["stage", "exp1/distilled/seed0", str(tmp_path / "marl")]) == 2
@@ -279,8 +338,9 @@ def test_shrink_rewrites_a_shipped_sacd_agent_acting_only_in_place(tmp_path, cap
     run.mkdir(parents=True)
     full = full_sacd_zip(run / "SpanHourglass-v0.zip")
     shutil.copy(full, tmp_path / "full.zip")
-    (folder / "index.json").write_text(json.dumps({"exp2/sacd/seed0": {"path": "sacd/SpanHourglass-v0_1",
-                                                                        "steps": 300, "wall_s": 1.0}}))
+    (folder / "index.json").write_text(
+        json.dumps({"exp2/sacd/seed0": {"path": "sacd/SpanHourglass-v0_1", "steps": 300, "wall_s": 1.0}})
+    )
     before = full.stat().st_size
     assert agents_main(["shrink", "exp2/sacd/seed0", "-f", str(folder)]) == 0
     assert f"exp2/sacd/seed0: {before / 1e6:.2f} MB -> " in capsys.readouterr().out

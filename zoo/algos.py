@@ -29,7 +29,8 @@ def algorithm_classes() -> dict[str, type[BaseAlgorithm]]:
 
 def _net_arch(trial) -> list[int]:
     return {"small": [64, 64], "medium": [128, 128], "large": [256, 256]}[
-        trial.suggest_categorical("net_arch", ["small", "medium", "large"])]
+        trial.suggest_categorical("net_arch", ["small", "medium", "large"])
+    ]
 
 
 def _extractor(trial) -> dict[str, Any]:
@@ -37,8 +38,10 @@ def _extractor(trial) -> dict[str, Any]:
 
     channels = trial.suggest_categorical("cnn_channels", [16, 32, 64])
     layers = trial.suggest_int("cnn_layers", 1, 4)
-    return dict(features_extractor_class=TriangleGridCNN,
-                features_extractor_kwargs=dict(n_channels=channels, n_conv_layers=layers, padding=1))
+    return dict(
+        features_extractor_class=TriangleGridCNN,
+        features_extractor_kwargs=dict(n_channels=channels, n_conv_layers=layers, padding=1),
+    )
 
 
 def sample_sacd_params(trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
@@ -111,10 +114,12 @@ def register() -> None:
     from sb3_span.common import extractors
 
     rl_zoo3.ALGOS.update(algorithm_classes())  # one dict object shared by train, enjoy and exp_manager
-    opt.HYPERPARAMS_SAMPLER.update(sacd=sample_sacd_params, a2c_mask=sample_a2c_mask_params,
-                                   ppo_mask=sample_ppo_mask_params)
-    opt.HYPERPARAMS_CONVERTER.update(sacd=_converter(sample_sacd_params), a2c_mask=_converter(sample_a2c_mask_params),
-                                     ppo_mask=_converter(sample_ppo_mask_params))
+    opt.HYPERPARAMS_SAMPLER.update(sacd=sample_sacd_params, a2c_mask=sample_a2c_mask_params, ppo_mask=sample_ppo_mask_params)
+    opt.HYPERPARAMS_CONVERTER.update(
+        sacd=_converter(sample_sacd_params),
+        a2c_mask=_converter(sample_a2c_mask_params),
+        ppo_mask=_converter(sample_ppo_mask_params),
+    )
     # The zoo evaluates YAML strings in exp_manager's namespace and -params values in rl_zoo3.utils': give our
     # extractors names in both.
     import rl_zoo3.utils

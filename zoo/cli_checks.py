@@ -20,9 +20,23 @@ if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
 #: hyperparameter keys rl-zoo's ExperimentManager consumes itself (the rest go to the algorithm's constructor)
-ZOO_KEYS = frozenset({"n_timesteps", "policy", "n_envs", "normalize", "normalize_kwargs", "env_wrapper",
-                      "vec_env_wrapper", "callback", "frame_stack", "monitor_kwargs", "env_kwargs", "noise_type",
-                      "noise_std"})
+ZOO_KEYS = frozenset(
+    {
+        "n_timesteps",
+        "policy",
+        "n_envs",
+        "normalize",
+        "normalize_kwargs",
+        "env_wrapper",
+        "vec_env_wrapper",
+        "callback",
+        "frame_stack",
+        "monitor_kwargs",
+        "env_kwargs",
+        "noise_type",
+        "noise_std",
+    }
+)
 
 
 class UsageError(ValueError):
@@ -129,8 +143,10 @@ def check_conf_module(conf: str) -> None:
     except (ImportError, ValueError):
         found = False
     if not found:
-        raise UsageError(f"-conf {conf!r}: no such file, and no importable Python module of that name; give a YAML "
-                         "hyperparameter file (.yml) or a module name such as hyperparams.python.ppo_config")
+        raise UsageError(
+            f"-conf {conf!r}: no such file, and no importable Python module of that name; give a YAML "
+            "hyperparameter file (.yml) or a module name such as hyperparams.python.ppo_config"
+        )
 
 
 def check_hyperparam_keys(algo_class: type[BaseAlgorithm], keys, where: str) -> None:
@@ -138,8 +154,9 @@ def check_hyperparam_keys(algo_class: type[BaseAlgorithm], keys, where: str) -> 
     allowed = set(inspect.signature(algo_class.__init__).parameters) - {"self", "env", "kwargs", "args"}
     unknown = sorted(set(keys) - allowed - ZOO_KEYS)
     if unknown:
-        raise UsageError(f"{where}: unknown hyperparameter(s) {unknown} for {algo_class.__name__}; allowed: "
-                         f"{sorted(allowed | ZOO_KEYS)}")
+        raise UsageError(
+            f"{where}: unknown hyperparameter(s) {unknown} for {algo_class.__name__}; allowed: {sorted(allowed | ZOO_KEYS)}"
+        )
 
 
 def _is_int(v: Any) -> bool:
@@ -157,7 +174,7 @@ def _prefixed(v: Any, prefix: str) -> Any:
     ``auto_<x>``: learned from x, or our per-state target-entropy scale x); other values as they are."""
     if isinstance(v, str) and v.startswith(prefix):
         try:
-            return float(v[len(prefix):])
+            return float(v[len(prefix) :])
         except ValueError:
             return v
     return v
@@ -182,8 +199,10 @@ VALUE_RULES: dict[str, tuple[Any, str]] = {
     "learning_starts": (lambda v: _is_int(v) and v >= 0, "an integer >= 0"),
     "gradient_steps": (lambda v: _is_int(v) and (v >= 1 or v == -1), "an integer >= 1, or -1 (as many as env steps)"),
     "target_update_interval": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-    "learning_rate": (lambda v: _is_real(_schedule_value(v)) and _schedule_value(v) > 0,
-                      "a number > 0 or 'lin_<x>' with x > 0"),
+    "learning_rate": (
+        lambda v: _is_real(_schedule_value(v)) and _schedule_value(v) > 0,
+        "a number > 0 or 'lin_<x>' with x > 0",
+    ),
     "clip_range": (lambda v: _is_real(_schedule_value(v)) and _schedule_value(v) > 0, "a number > 0 or 'lin_<x>' with x > 0"),
     "gamma": (lambda v: _is_real(v) and 0 < v <= 1, "a number in (0, 1]"),
     "gae_lambda": (lambda v: _is_real(v) and 0 < v <= 1, "a number in (0, 1]"),
@@ -191,11 +210,17 @@ VALUE_RULES: dict[str, tuple[Any, str]] = {
     "max_grad_norm": (lambda v: _is_real(v) and v > 0, "a number > 0"),
     "vf_coef": (lambda v: _is_real(v) and v >= 0, "a number >= 0"),
     "ent_coef": (lambda v: _is_real(_auto_value(v)) and _auto_value(v) >= 0, "a number >= 0, 'auto' or 'auto_<x>' with x > 0"),
-    "target_entropy": (lambda v: v == "auto" or (_is_real(_auto_value(v)) and (not isinstance(v, str) or _auto_value(v) > 0)),
-                       "a number, 'auto' or 'auto_<x>' with x > 0"),
-    "train_freq": (lambda v: (_is_int(v) and v >= 1) or (isinstance(v, (list, tuple)) and len(v) == 2 and _is_int(v[0])
-                                                        and v[0] >= 1 and v[1] in ("step", "episode")),
-                   "an integer >= 1 or [n, 'step' | 'episode'] with n >= 1"),
+    "target_entropy": (
+        lambda v: v == "auto" or (_is_real(_auto_value(v)) and (not isinstance(v, str) or _auto_value(v) > 0)),
+        "a number, 'auto' or 'auto_<x>' with x > 0",
+    ),
+    "train_freq": (
+        lambda v: (
+            (_is_int(v) and v >= 1)
+            or (isinstance(v, (list, tuple)) and len(v) == 2 and _is_int(v[0]) and v[0] >= 1 and v[1] in ("step", "episode"))
+        ),
+        "an integer >= 1 or [n, 'step' | 'episode'] with n >= 1",
+    ),
 }
 
 
@@ -209,8 +234,10 @@ def check_hyperparam_values(algo_class: type[BaseAlgorithm], hyperparams: dict[s
     policy = hyperparams.get("policy")
     aliases = sorted(getattr(algo_class, "policy_aliases", {}))
     if policy is not None and not (isinstance(policy, type) or policy in aliases):
-        raise UsageError(f"{where}: policy={policy!r} is not a policy of {algo_class.__name__}; allowed: "
-                         f"{', '.join(aliases)} (or a policy class)")
+        raise UsageError(
+            f"{where}: policy={policy!r} is not a policy of {algo_class.__name__}; allowed: "
+            f"{', '.join(aliases)} (or a policy class)"
+        )
 
 
 def check_model_file(path: str | Path, what: str = "-i") -> None:
@@ -249,8 +276,10 @@ def check_model_algorithm(path: str | Path, algo_class: type[BaseAlgorithm], wha
     base = next(c for c in aliases[0].__mro__ if all(issubclass(a, c) for a in aliases))  # the nearest common base
     if not issubclass(saved, base):
         module = json.loads(raw).get("policy_class", {}).get("__module__", "?")
-        raise UsageError(f"{what} {str(path)!r} was saved with policy {saved.__name__} ({module}), not a "
-                         f"{algo_class.__name__} policy ({base.__name__}): give the --algo it was trained with")
+        raise UsageError(
+            f"{what} {str(path)!r} was saved with policy {saved.__name__} ({module}), not a "
+            f"{algo_class.__name__} policy ({base.__name__}): give the --algo it was trained with"
+        )
 
 
 def make_env(env_id: str, kwargs: dict[str, Any], flag: str, **extra: Any):
@@ -293,8 +322,9 @@ def check_train_argv(argv: list[str]) -> None:
     params = parse_store_dict("-params", args.hyperparams)
     check_hyperparam_keys(algo_class, params, "-params")
     # the values as the run will use them: -params replace the file's
-    check_hyperparam_values(algo_class, {k: v for k, v in entry.items() if k not in params},
-                            f"-conf {args.conf_file} ({args.env})")
+    check_hyperparam_values(
+        algo_class, {k: v for k, v in entry.items() if k not in params}, f"-conf {args.conf_file} ({args.env})"
+    )
     check_hyperparam_values(algo_class, params, "-params")
     cli_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
     file_kwargs = params.get("env_kwargs", entry.get("env_kwargs")) or {}

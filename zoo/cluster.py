@@ -56,12 +56,22 @@ def check_listening(address: str, timeout: float = 3.0) -> None:
     try:
         socket.create_connection((host, int(port)), timeout=timeout).close()
     except OSError as exc:
-        raise ValueError(f"--ray {address}: nothing accepts connections at {host}:{port} ({exc.strerror or exc}); "
-                         f"start a Ray head there (ray start --head --port {port}) or use --ray local") from None
+        raise ValueError(
+            f"--ray {address}: nothing accepts connections at {host}:{port} ({exc.strerror or exc}); "
+            f"start a Ray head there (ray start --head --port {port}) or use --ray local"
+        ) from None
 
 
-def train_on_ray(exp_name: str, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int,
-                 address: str, max_retries: int = MAX_RETRIES) -> int:
+def train_on_ray(
+    exp_name: str,
+    setups: list[str],
+    seeds: list[int],
+    steps: int,
+    log_folder: Path,
+    save_freq: int,
+    address: str,
+    max_retries: int = MAX_RETRIES,
+) -> int:
     """Train every (setup, seed) as a Ray task; :return: 0, or 1 when a task failed (its train.log says why)."""
     import ray
 
@@ -108,9 +118,28 @@ def local_head(num_cpus: int, token: bool = True):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     ray = str(Path(sys.executable).parent / "ray")
-    out = subprocess.run([ray, "start", "--head", "--num-cpus", str(num_cpus), "--node-ip-address", "127.0.0.1",
-                          "--port", str(port), "--include-dashboard", "false", "--disable-usage-stats",
-                          "--temp-dir", str(tmp / "t")], env=env, capture_output=True, text=True, timeout=180)
+    out = subprocess.run(
+        [
+            ray,
+            "start",
+            "--head",
+            "--num-cpus",
+            str(num_cpus),
+            "--node-ip-address",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--include-dashboard",
+            "false",
+            "--disable-usage-stats",
+            "--temp-dir",
+            str(tmp / "t"),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     if out.returncode:
         raise RuntimeError(f"ray start failed: {out.stdout[-2000:]}{out.stderr[-2000:]}")
     try:

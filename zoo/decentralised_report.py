@@ -51,9 +51,12 @@ def ends_table(rows: list[dict[str, Any]], episodes_per_gap: int) -> str:
         for label, ends in (("training", r["training_ends"]), ("sampled evaluation", r["sampled_ends"])):
             if ends is not None:
                 lines.append(f"| {r['setup']} | {r['seed']} | {label} | " + " | ".join(f"{ends[e]:.1f}" for e in ENDS) + " |")
-    lines += ["", "Episode ends per 1,000 episodes: training (all of the run's episodes, exploration, the teacher's "
-              f"share and random placements included) and an evaluation in which each arm samples its action from its "
-              f"policy ({episodes_per_gap} episodes per gap). truncated: the arms kept holding until the step limit."]
+    lines += [
+        "",
+        "Episode ends per 1,000 episodes: training (all of the run's episodes, exploration, the teacher's "
+        f"share and random placements included) and an evaluation in which each arm samples its action from its "
+        f"policy ({episodes_per_gap} episodes per gap). truncated: the arms kept holding until the step limit.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -65,8 +68,14 @@ def draw_dagger(runs: dict[str, list[tuple[int, Path]]], gaps: list[int], path: 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    curves = {name: [(seed, json.loads((r / "evaluations.json").read_text())) for seed, r in folders
-                     if (r / "evaluations.json").exists()] for name, folders in runs.items()}
+    curves = {
+        name: [
+            (seed, json.loads((r / "evaluations.json").read_text()))
+            for seed, r in folders
+            if (r / "evaluations.json").exists()
+        ]
+        for name, folders in runs.items()
+    }
     curves = {k: v for k, v in curves.items() if v}
     if not curves:
         return False

@@ -28,18 +28,56 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
     from sb3_span.zoo import enjoy, train
 
-    print(f"== training {args.algo} on {args.env} for {args.n_timesteps} steps (logs in {args.log_folder}/, "
-          f"TensorBoard in tensorboard/) ==", flush=True)
-    small = ["-params", "policy_kwargs:dict(net_arch=[64], features_extractor_class=TriangleGridCNN, "
-             "features_extractor_kwargs=dict(n_channels=8, n_conv_layers=1, padding=1, features_dim=64))"]
-    rc = train.main(["--algo", args.algo, "--env", args.env, "-n", str(args.n_timesteps), "--seed", str(args.seed),
-                     "-f", args.log_folder, "--eval-freq", "-1", "--num-threads", "1", "--log-interval", "-1", "-P",
-                     *(small if args.algo == "sacd" else [])])
+    print(
+        f"== training {args.algo} on {args.env} for {args.n_timesteps} steps (logs in {args.log_folder}/, "
+        f"TensorBoard in tensorboard/) ==",
+        flush=True,
+    )
+    small = [
+        "-params",
+        "policy_kwargs:dict(net_arch=[64], features_extractor_class=TriangleGridCNN, "
+        "features_extractor_kwargs=dict(n_channels=8, n_conv_layers=1, padding=1, features_dim=64))",
+    ]
+    rc = train.main(
+        [
+            "--algo",
+            args.algo,
+            "--env",
+            args.env,
+            "-n",
+            str(args.n_timesteps),
+            "--seed",
+            str(args.seed),
+            "-f",
+            args.log_folder,
+            "--eval-freq",
+            "-1",
+            "--num-threads",
+            "1",
+            "--log-interval",
+            "-1",
+            "-P",
+            *(small if args.algo == "sacd" else []),
+        ]
+    )
     if rc:
         return rc
     print("== what it built: greedy episodes on every gap ==", flush=True)
-    return enjoy.main(["--algo", args.algo, "--env", args.env, "-f", args.log_folder, "--out", str(args.out),
-                       "--compare-optimal", "--seed", str(args.seed)])
+    return enjoy.main(
+        [
+            "--algo",
+            args.algo,
+            "--env",
+            args.env,
+            "-f",
+            args.log_folder,
+            "--out",
+            str(args.out),
+            "--compare-optimal",
+            "--seed",
+            str(args.seed),
+        ]
+    )
 
 
 if __name__ == "__main__":

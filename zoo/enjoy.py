@@ -21,10 +21,15 @@ import yaml
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV
-from sb3_span.zoo.cli_checks import (UsageError, check_env_id, check_model_algorithm, check_model_file, make_env,
-                                     parse_store_dict)
+from sb3_span.zoo.cli_checks import (
+    UsageError,
+    check_env_id,
+    check_model_algorithm,
+    check_model_file,
+    make_env,
+    parse_store_dict,
+)
 from sb3_span.zoo.run_folders import MARL_MANIFEST
-
 
 DEFAULT_ENV, DEFAULT_ALGO = "Span-Easy-v0", "sacd"
 
@@ -35,13 +40,19 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="sb3-span-enjoy", description=__doc__.splitlines()[0])
     p.add_argument("--env", help=f"environment id (default {DEFAULT_ENV})")
     p.add_argument("--algo", choices=sorted(set(OUR_ALGOS)), help=f"algorithm (default {DEFAULT_ALGO})")
-    p.add_argument("-f", "--folder", help="log folder (rl-zoo layout: <folder>/<algo>/<env>_<id>/; default logs, "
-                                          "with --setup the shipped agents)")
+    p.add_argument(
+        "-f",
+        "--folder",
+        help="log folder (rl-zoo layout: <folder>/<algo>/<env>_<id>/; default logs, with --setup the shipped agents)",
+    )
     p.add_argument("--exp-id", type=int, help="experiment id (0: latest, the default; -1: no <env>_<id> sub-folder)")
-    p.add_argument("--setup", metavar="[EXP/]SETUP",
-                   help="a trained-agents folder's agent by what it is (index.json): its setup, e.g. "
-                        "exp2/sacd_explore, and its training seed --seed (which also seeds the episodes); "
-                        "instead of --algo/--env/--exp-id")
+    p.add_argument(
+        "--setup",
+        metavar="[EXP/]SETUP",
+        help="a trained-agents folder's agent by what it is (index.json): its setup, e.g. "
+        "exp2/sacd_explore, and its training seed --seed (which also seeds the episodes); "
+        "instead of --algo/--env/--exp-id",
+    )
     p.add_argument("--load-best", action="store_true", help="load best_model.zip (saved by the evaluation callback)")
     p.add_argument("--load-checkpoint", type=int, help="load rl_model_<N>_steps.zip")
     p.add_argument("--load-last-checkpoint", action="store_true", help="load the latest checkpoint")
@@ -59,8 +70,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--device", default="auto")
     args = p.parse_args(argv)
     if args.setup is not None:
-        given = [flag for flag, value in (("--algo", args.algo), ("--env", args.env), ("--exp-id", args.exp_id))
-                 if value is not None]
+        given = [
+            flag
+            for flag, value in (("--algo", args.algo), ("--env", args.env), ("--exp-id", args.exp_id))
+            if value is not None
+        ]
         if given:
             p.error(f"--setup names the agent; {', '.join(given)} would name another (drop it)")
     args.env = args.env or DEFAULT_ENV
@@ -112,8 +126,9 @@ def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any]
         plain = lambda v: json.dumps(v, sort_keys=True, default=repr)  # noqa: E731
         return plain(a) == plain(b)
 
-    parts = [f"{k}={v!r} (trained with {trained_value(k)!r})" for k, v in sorted(asked.items())
-             if not same(v, trained_value(k))]
+    parts = [
+        f"{k}={v!r} (trained with {trained_value(k)!r})" for k, v in sorted(asked.items()) if not same(v, trained_value(k))
+    ]
     lo, hi = trained_value("gap_range")
     outside = [g for g in gaps if not lo <= g <= hi]
     if outside:
@@ -139,9 +154,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"sb3-span-enjoy: error: {exc}", file=sys.stderr)
         return 2
     try:
-        _, model_path, log_path = get_model_path(args.exp_id, args.folder, args.algo, args.env, args.load_best,
-                                                 None if args.load_checkpoint is None else str(args.load_checkpoint),
-                                                 args.load_last_checkpoint)
+        _, model_path, log_path = get_model_path(
+            args.exp_id,
+            args.folder,
+            args.algo,
+            args.env,
+            args.load_best,
+            None if args.load_checkpoint is None else str(args.load_checkpoint),
+            args.load_last_checkpoint,
+        )
     except (AssertionError, ValueError) as exc:
         print(f"sb3-span-enjoy: error: no trained {args.algo} agent for {args.env} in {args.folder!r}: {exc}", file=sys.stderr)
         return 2
@@ -171,8 +192,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _play(args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[int, tuple[int, float | None]],
-          out: Path) -> list[dict[str, Any]]:
+def _play(
+    args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[int, tuple[int, float | None]], out: Path
+) -> list[dict[str, Any]]:
     """``--episodes-per-gap`` episodes per gap (until ``-n`` steps), each saved to ``out``; :return: one row each."""
     from sb3_span.common.evaluation import greedy_episode
     from sb3_span.envs.render import save_episode
@@ -186,20 +208,37 @@ def _play(args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[i
                 return results
             frames: list | None = None if args.no_render else []
             try:
-                info = greedy_episode(model, env, gap, seed=args.seed + k, first_action=args.first_action,
-                                      deterministic=not args.stochastic, frames=frames)
+                info = greedy_episode(
+                    model,
+                    env,
+                    gap,
+                    seed=args.seed + k,
+                    first_action=args.first_action,
+                    deterministic=not args.stochastic,
+                    frames=frames,
+                )
             except ValueError as exc:  # a --first-action that is illegal on this gap
                 raise UsageError(str(exc)) from None
             steps += len(info["actions"])
-            row = {"gap": gap, "episode": k, "success": bool(info["is_success"]), "termination": info["termination"],
-                   "blocks": info["n_blocks"], "return": round(info["return"], 3)}
+            row = {
+                "gap": gap,
+                "episode": k,
+                "success": bool(info["is_success"]),
+                "termination": info["termination"],
+                "blocks": info["n_blocks"],
+                "return": round(info["return"], 3),
+            }
             if info.get("margin") is not None:
                 row["margin"] = round(float(info["margin"]), 4)
             if gap in optimum:
                 row["optimal_blocks"], row["optimal_margin"] = optimum[gap]
             results.append(row)
-            save_episode(out / f"gap{gap:02d}_ep{k}", info["final_structure"], frames,
-                          f"{args.env} gap {gap}: {row['termination']}, {row['blocks']} blocks")
+            save_episode(
+                out / f"gap{gap:02d}_ep{k}",
+                info["final_structure"],
+                frames,
+                f"{args.env} gap {gap}: {row['termination']}, {row['blocks']} blocks",
+            )
             print(json.dumps(row))
     return results
 
@@ -214,8 +253,9 @@ def _load_model(cls, path: str, device: str, env):
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
         raise UsageError(f"model {path!r} cannot be loaded as {cls.__name__}: {type(exc).__name__}: {exc}") from None
     if model.action_space != env.action_space:
-        raise UsageError(f"model {path!r} was trained for {model.action_space}, the env has {env.action_space} "
-                         f"(other env kwargs?)")
+        raise UsageError(
+            f"model {path!r} was trained for {model.action_space}, the env has {env.action_space} (other env kwargs?)"
+        )
     return model
 
 
@@ -255,14 +295,22 @@ def _run_marl(args: argparse.Namespace) -> int:
 
     from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
 
-    unsupported = [flag for flag, used in (("--first-action", args.first_action is not None),
-                                           ("--compare-optimal", args.compare_optimal),
-                                           ("--load-best", args.load_best),
-                                           ("--load-checkpoint", args.load_checkpoint is not None),
-                                           ("--load-last-checkpoint", args.load_last_checkpoint)) if used]
+    unsupported = [
+        flag
+        for flag, used in (
+            ("--first-action", args.first_action is not None),
+            ("--compare-optimal", args.compare_optimal),
+            ("--load-best", args.load_best),
+            ("--load-checkpoint", args.load_checkpoint is not None),
+            ("--load-last-checkpoint", args.load_last_checkpoint),
+        )
+        if used
+    ]
     if unsupported:
-        raise UsageError(f"{', '.join(unsupported)} not supported with --env span_parallel_v0 "
-                         "(decentralised runs are replayed from their final save)")
+        raise UsageError(
+            f"{', '.join(unsupported)} not supported with --env span_parallel_v0 "
+            "(decentralised runs are replayed from their final save)"
+        )
 
     base = Path(args.folder) / args.algo
     exp_id = args.exp_id or get_latest_run_id(str(base), ENV_NAME)
@@ -271,8 +319,7 @@ def _run_marl(args: argparse.Namespace) -> int:
         print(f"sb3-span-enjoy: error: no decentralised run (marl.json) in {folder}", file=sys.stderr)
         return 2
     out = check_output_dir("--out", args.out or default_out(args.algo, folder))
-    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, out, not args.no_render,
-               deterministic=not args.stochastic)
+    enjoy_marl(folder, args.gaps, args.episodes_per_gap, args.seed, out, not args.no_render, deterministic=not args.stochastic)
     return 0
 
 
@@ -302,8 +349,10 @@ def _print_material(results: list[dict[str, Any]]) -> None:
         if "optimal_blocks" not in r:
             continue
         m, om = r.get("margin"), r.get("optimal_margin")
-        print(f"{r['gap']} | {'yes' if r['success'] else 'no'} | {r['blocks']} | {r['optimal_blocks']} | "
-              f"{'-' if m is None else f'{m:.3f}'} | {'-' if om is None else f'{om:.3f}'}")
+        print(
+            f"{r['gap']} | {'yes' if r['success'] else 'no'} | {r['blocks']} | {r['optimal_blocks']} | "
+            f"{'-' if m is None else f'{m:.3f}'} | {'-' if om is None else f'{om:.3f}'}"
+        )
     ratios = [r["blocks"] / r["optimal_blocks"] for r in results if r["success"] and "optimal_blocks" in r]
     if ratios:
         print(f"blocks / minimum over {len(ratios)} successful episodes: mean {sum(ratios) / len(ratios):.3f}")

@@ -51,11 +51,26 @@ class MaskAwareEvalCallback(MaskableEvalCallback):
 class MaskAwareTrialEvalCallback(MaskAwareEvalCallback):
     """rl-zoo's ``TrialEvalCallback`` (Optuna reporting and pruning) on the mask-aware evaluation."""
 
-    def __init__(self, eval_env, trial, n_eval_episodes: int = 5, eval_freq: int = 10000, deterministic: bool = True,
-                 verbose: int = 0, best_model_save_path: str | None = None, log_path: str | None = None) -> None:
-        super().__init__(eval_env=eval_env, n_eval_episodes=n_eval_episodes, eval_freq=eval_freq,
-                         deterministic=deterministic, verbose=verbose, best_model_save_path=best_model_save_path,
-                         log_path=log_path)
+    def __init__(
+        self,
+        eval_env,
+        trial,
+        n_eval_episodes: int = 5,
+        eval_freq: int = 10000,
+        deterministic: bool = True,
+        verbose: int = 0,
+        best_model_save_path: str | None = None,
+        log_path: str | None = None,
+    ) -> None:
+        super().__init__(
+            eval_env=eval_env,
+            n_eval_episodes=n_eval_episodes,
+            eval_freq=eval_freq,
+            deterministic=deterministic,
+            verbose=verbose,
+            best_model_save_path=best_model_save_path,
+            log_path=log_path,
+        )
         self.trial = trial
         self.eval_idx = 0
         self.is_pruned = False
@@ -90,9 +105,12 @@ class SpanExperimentManager(ExperimentManager):
             model.load_replay_buffer(str(buffer))
         elif hasattr(model, "load_replay_buffer") and CHECKPOINT.search(str(self.trained_agent)):
             # only the newest checkpoints keep their buffer: an older one continues with an empty buffer
-            print(f"sb3-span-train: warning: no replay buffer beside {self.trained_agent} (only the newest "
-                  f"checkpoints keep theirs): training continues from step {model.num_timesteps} with an empty "
-                  "replay buffer", file=sys.stderr)
+            print(
+                f"sb3-span-train: warning: no replay buffer beside {self.trained_agent} (only the newest "
+                f"checkpoints keep theirs): training continues from step {model.num_timesteps} with an empty "
+                "replay buffer",
+                file=sys.stderr,
+            )
         remove_stale_partials(Path(self.trained_agent).parent)
         return model
 

@@ -48,10 +48,23 @@ from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2, PARALLEL_ENV
 from sb3_span.envs.progress import progress
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
-from sb3_span.zoo.material import (draw_designs_vs_planner, fabricate_designs, fabrication_table, material_table,
-                                  planner_designs)
-from sb3_span.zoo.run_folders import (CHECKPOINT, CHECKPOINT_GLOB, MARL_MANIFEST, chain_episodes, checkpoint_name,
-                                      load_marl_episodes, run_chains, saved_steps)
+from sb3_span.zoo.material import (
+    draw_designs_vs_planner,
+    fabricate_designs,
+    fabrication_table,
+    material_table,
+    planner_designs,
+)
+from sb3_span.zoo.run_folders import (
+    CHECKPOINT,
+    CHECKPOINT_GLOB,
+    MARL_MANIFEST,
+    chain_episodes,
+    checkpoint_name,
+    load_marl_episodes,
+    run_chains,
+    saved_steps,
+)
 
 if TYPE_CHECKING:
     from sb3_span.envs.span_env import SpanningEnv
@@ -82,73 +95,107 @@ class Experiment:
 
 # exp2's small CNN for the on-policy baselines (exp2_sacd.yml's up to commit 6b33baf): the default 32-64-channel
 # CNNs are too slow here
-SMALL_CNN = ("policy_kwargs:dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs="
-             "dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))")
+SMALL_CNN = (
+    "policy_kwargs:dict(net_arch=[128, 128], features_extractor_class=TriangleGridCNN, features_extractor_kwargs="
+    "dict(n_channels=16, n_conv_layers=2, padding=1, stride=2, features_dim=128))"
+)
 #: the paper's two experiment-1 categories (its runs train on gaps 1-5, so without our "wide" gaps 6-7)
 EXP1_CATEGORIES = {name: CATEGORIES_EXP1[name] for name in ("easy", "hard")}
 EXPERIMENTS = {
     "exp1": Experiment(
-        "Span-v0", {"gap_range": (1, 5), "categories": EXP1_CATEGORIES}, EXP1_CATEGORIES,
-        setups={"sacd": {"algo": "sacd", "conf": "exp1_sacd.yml"}, "a2c_mask": {"algo": "a2c_mask"},
-                "ppo_mask": {"algo": "ppo_mask"},
-                "decentralised": {"algo": "sacd", "marl": "independent"},
-                # the sacd runs' 100k-step checkpoints (trained with sacd, not by themselves): the distilled teachers
-                "sacd_100k": {"algo": "sacd", "conf": "exp1_sacd.yml", "checkpoint_of": ("sacd", 100_000)},
-                # issue #20: one policy for both arms, DAgger from the shipped 100k-step centralised SACD of the seed
-                "distilled": {"algo": "sacd", "marl": "distil", "teacher": "exp1/sacd_100k/seed{seed}"}},
-        default_steps=20_000, robust_gaps=(1, 2, 3, 4, 5),
-        reference={"paper: centralised SAC (~136k steps)": {"easy": "0.96", "hard": "0.57"},
-                   "paper: decentralised SAC": {"easy": "1.0", "hard": "0"},
-                   "ours: decentralised, independent SACD (15k steps, below), mean over 3 seeds": {
-                       "easy": "0.83", "hard": "0.00"},
-                   "target (issue #14), centralised, minimum over 3 seeds": {"easy": ">= 0.96", "hard": ">= 0.57"},
-                   "target (issue #20), decentralised, minimum over 3 seeds": {"easy": ">= 0.95", "hard": ">= 0.5"}}),
+        "Span-v0",
+        {"gap_range": (1, 5), "categories": EXP1_CATEGORIES},
+        EXP1_CATEGORIES,
+        setups={
+            "sacd": {"algo": "sacd", "conf": "exp1_sacd.yml"},
+            "a2c_mask": {"algo": "a2c_mask"},
+            "ppo_mask": {"algo": "ppo_mask"},
+            "decentralised": {"algo": "sacd", "marl": "independent"},
+            # the sacd runs' 100k-step checkpoints (trained with sacd, not by themselves): the distilled teachers
+            "sacd_100k": {"algo": "sacd", "conf": "exp1_sacd.yml", "checkpoint_of": ("sacd", 100_000)},
+            # issue #20: one policy for both arms, DAgger from the shipped 100k-step centralised SACD of the seed
+            "distilled": {"algo": "sacd", "marl": "distil", "teacher": "exp1/sacd_100k/seed{seed}"},
+        },
+        default_steps=20_000,
+        robust_gaps=(1, 2, 3, 4, 5),
+        reference={
+            "paper: centralised SAC (~136k steps)": {"easy": "0.96", "hard": "0.57"},
+            "paper: decentralised SAC": {"easy": "1.0", "hard": "0"},
+            "ours: decentralised, independent SACD (15k steps, below), mean over 3 seeds": {"easy": "0.83", "hard": "0.00"},
+            "target (issue #14), centralised, minimum over 3 seeds": {"easy": ">= 0.96", "hard": ">= 0.57"},
+            "target (issue #20), decentralised, minimum over 3 seeds": {"easy": ">= 0.95", "hard": ">= 0.5"},
+        },
+    ),
     "exp2": Experiment(
-        "SpanHourglass-v0", {}, CATEGORIES_EXP2,
-        setups={"sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
-                "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
-                # issue #26: nothing from the planner; restarts from its own partial designs and self-imitation
-                "sacd_explore": {"algo": "sacd", "conf": "exp2_sacd_explore.yml"},
-                # issue #26's generalisation check: demonstrations of gaps 1-10 only, evaluated on 11-19 too
-                "sacd_demos_1_10": {"algo": "sacd", "conf": "exp2_sacd_demos_1_10.yml"},
-                "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
-                "sacd_material_heavy": {"algo": "sacd", "conf": "exp2_sacd_material_heavy.yml"},
-                # issue #26's ablation of each aid at 100,000 steps: the recipe's own 100k checkpoints (both aids),
-                # restarts only, self-imitation only (``sacd``: neither)
-                "sacd_explore_100k": {"algo": "sacd", "conf": "exp2_sacd_explore.yml",
-                                      "checkpoint_of": ("sacd_explore", 100_000)},
-                "sacd_explore_no_sil": {"algo": "sacd", "conf": "exp2_sacd_explore_no_sil.yml"},
-                "sacd_explore_no_restarts": {"algo": "sacd", "conf": "exp2_sacd_explore_no_restarts.yml"},
-                # issue #15's sample-efficiency check: sacd_demos on the recipe before the speed-up (commit 6b33baf),
-                # 40,000 steps, against the sacd_demos runs' 40,000-step checkpoints
-                "sacd_demos_previous": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",
-                                        "params": ["train_freq:4", "reuse_critic_q:False", SMALL_CNN]},
-                "sacd_demos_40k": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "checkpoint_of": ("sacd_demos", 40_000)},
-                # the current network with the previous update rate (an update every 4 steps)
-                "sacd_demos_tf4": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["train_freq:4"]},
-                # an update every 8 steps with twice the step size (and twice the target-network rate): the
-                # per-env-step learning of an update every 4 steps at half the updates, if step size is what limits
-                "sacd_demos_lr2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["learning_rate:0.001"]},
-                "sacd_demos_lr2x_tau2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml",
-                                          "params": ["learning_rate:0.001", "tau:0.02"]},
-                # an update every 8 steps on twice the batch: as many sampled transitions per env step as every 4
-                "sacd_demos_b128": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["batch_size:128"]},
-                "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]},
-                "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]}},
-        default_steps=100_000, robust_gaps=tuple(range(1, 20)),
-        reference={"paper: SAC (~600k steps, training success)": {"easy": "0.48-0.7", "intermediate": "0.49",
-                                                                   "hard": "0.2", "extreme": "0.02"},
-                   "paper: A2C (~600k steps)": {"easy": "learned after ~400k", "intermediate": "0", "hard": "0",
-                                                "extreme": "0"},
-                   "target (issue #14), greedy, minimum over 5 seeds": {
-                       "easy": ">= 0.95", "intermediate": ">= 0.9", "hard": ">= 0.6", "extreme": ">= 0.3 (median >= 0.6)"}}),
+        "SpanHourglass-v0",
+        {},
+        CATEGORIES_EXP2,
+        setups={
+            "sacd": {"algo": "sacd", "conf": "exp2_sacd.yml"},
+            "sacd_demos": {"algo": "sacd", "conf": "exp2_sacd_demos.yml"},
+            # issue #26: nothing from the planner; restarts from its own partial designs and self-imitation
+            "sacd_explore": {"algo": "sacd", "conf": "exp2_sacd_explore.yml"},
+            # issue #26's generalisation check: demonstrations of gaps 1-10 only, evaluated on 11-19 too
+            "sacd_demos_1_10": {"algo": "sacd", "conf": "exp2_sacd_demos_1_10.yml"},
+            "sacd_material": {"algo": "sacd", "conf": "exp2_sacd_material.yml"},
+            "sacd_material_heavy": {"algo": "sacd", "conf": "exp2_sacd_material_heavy.yml"},
+            # issue #26's ablation of each aid at 100,000 steps: the recipe's own 100k checkpoints (both aids),
+            # restarts only, self-imitation only (``sacd``: neither)
+            "sacd_explore_100k": {"algo": "sacd", "conf": "exp2_sacd_explore.yml", "checkpoint_of": ("sacd_explore", 100_000)},
+            "sacd_explore_no_sil": {"algo": "sacd", "conf": "exp2_sacd_explore_no_sil.yml"},
+            "sacd_explore_no_restarts": {"algo": "sacd", "conf": "exp2_sacd_explore_no_restarts.yml"},
+            # issue #15's sample-efficiency check: sacd_demos on the recipe before the speed-up (commit 6b33baf),
+            # 40,000 steps, against the sacd_demos runs' 40,000-step checkpoints
+            "sacd_demos_previous": {
+                "algo": "sacd",
+                "conf": "exp2_sacd_demos.yml",
+                "params": ["train_freq:4", "reuse_critic_q:False", SMALL_CNN],
+            },
+            "sacd_demos_40k": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "checkpoint_of": ("sacd_demos", 40_000)},
+            # the current network with the previous update rate (an update every 4 steps)
+            "sacd_demos_tf4": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["train_freq:4"]},
+            # an update every 8 steps with twice the step size (and twice the target-network rate): the
+            # per-env-step learning of an update every 4 steps at half the updates, if step size is what limits
+            "sacd_demos_lr2x": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["learning_rate:0.001"]},
+            "sacd_demos_lr2x_tau2x": {
+                "algo": "sacd",
+                "conf": "exp2_sacd_demos.yml",
+                "params": ["learning_rate:0.001", "tau:0.02"],
+            },
+            # an update every 8 steps on twice the batch: as many sampled transitions per env step as every 4
+            "sacd_demos_b128": {"algo": "sacd", "conf": "exp2_sacd_demos.yml", "params": ["batch_size:128"]},
+            "a2c_mask": {"algo": "a2c_mask", "params": [SMALL_CNN]},
+            "ppo_mask": {"algo": "ppo_mask", "params": [SMALL_CNN]},
+        },
+        default_steps=100_000,
+        robust_gaps=tuple(range(1, 20)),
+        reference={
+            "paper: SAC (~600k steps, training success)": {
+                "easy": "0.48-0.7",
+                "intermediate": "0.49",
+                "hard": "0.2",
+                "extreme": "0.02",
+            },
+            "paper: A2C (~600k steps)": {"easy": "learned after ~400k", "intermediate": "0", "hard": "0", "extreme": "0"},
+            "target (issue #14), greedy, minimum over 5 seeds": {
+                "easy": ">= 0.95",
+                "intermediate": ">= 0.9",
+                "hard": ">= 0.6",
+                "extreme": ">= 0.3 (median >= 0.6)",
+            },
+        },
+    ),
     # issue #29: experiment 2 whose finished span must also carry a person, a vertical load of 8 triangle weights at
     # each top-surface point between the bases (one load case at a time); it rules out 13 of the planner's 19
     # unloaded minimum designs (tests/test_live_load.py). The loaded planner's minima: docs/planner_results/live_load/F8
     "exp2_load8": Experiment(
-        "SpanHourglass-v0", {"live_load": {"force": 8}}, CATEGORIES_EXP2,
+        "SpanHourglass-v0",
+        {"live_load": {"force": 8}},
+        CATEGORIES_EXP2,
         setups={"sacd_explore": {"algo": "sacd", "conf": "exp2_sacd_explore.yml"}},
-        default_steps=300_000, robust_gaps=tuple(range(1, 20))),
+        default_steps=300_000,
+        robust_gaps=tuple(range(1, 20)),
+    ),
 }
 
 
@@ -160,8 +207,11 @@ def _env_name(exp: Experiment, setup: dict[str, Any]) -> str:
 def run_folders(seed_dir: Path, algo: str, env_name: str) -> list[Path]:
     """The chained rl-zoo run folders of one (setup, seed), oldest first."""
     base = seed_dir / algo
-    found = [(int(d.name.rsplit("_", 1)[1]), d) for d in base.glob(f"{env_name}_*")
-             if d.is_dir() and d.name.rsplit("_", 1)[1].isdigit()]
+    found = [
+        (int(d.name.rsplit("_", 1)[1]), d)
+        for d in base.glob(f"{env_name}_*")
+        if d.is_dir() and d.name.rsplit("_", 1)[1].isdigit()
+    ]
     return [d for _, d in sorted(found)]
 
 
@@ -190,8 +240,7 @@ def run_status(seed_dir: Path, algo: str, env_name: str, marl: bool) -> tuple[in
     runs = run_folders(seed_dir, algo, env_name)
     if not runs:
         return 0, None, None
-    checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob(CHECKPOINT_GLOB)
-                   if (m := CHECKPOINT.search(p.name))]
+    checkpoints = [(int(m.group(1)), p) for r in runs for p in r.glob(CHECKPOINT_GLOB) if (m := CHECKPOINT.search(p.name))]
     newest = max(checkpoints)[1] if checkpoints else None
     final = _final_model(runs[-1], env_name, marl)
     if final is not None:
@@ -255,8 +304,9 @@ def _set_aside_stale_run(seed_dir: Path, algo: str, env_name: str, marl: bool) -
         print(f"== {seed_dir}: {newest.name} has no model and no checkpoint; set aside as {target.name} ==", flush=True)
 
 
-def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int,
-                  resume_from: Path | None = None) -> list[str]:
+def train_command(
+    exp: Experiment, setup_name: str, seed: int, steps: int, log_folder: Path, save_freq: int, resume_from: Path | None = None
+) -> list[str]:
     """The ``sb3-span-train`` arguments of one (setup, seed); ``steps`` are the steps still to train."""
     setup = exp.setups[setup_name]
     argv = ["--algo", setup["algo"], "-n", str(steps), "--seed", str(seed), "-f", str(log_folder / setup_name / f"seed{seed}")]
@@ -267,8 +317,18 @@ def train_command(exp: Experiment, setup_name: str, seed: int, steps: int, log_f
 
             argv += ["--teacher", os.path.relpath(shipped_model(setup["teacher"].format(seed=seed)))]
     else:
-        argv += ["--env", exp.env_id, "--eval-freq", "-1", "--save-freq", str(save_freq), "--num-threads", "1",
-                 "--log-interval", "-1"]
+        argv += [
+            "--env",
+            exp.env_id,
+            "--eval-freq",
+            "-1",
+            "--save-freq",
+            str(save_freq),
+            "--num-threads",
+            "1",
+            "--log-interval",
+            "-1",
+        ]
     if "conf" in setup:
         argv += ["-conf", str(HYPERPARAMS_DIR / setup["conf"])]
     if exp.env_kwargs:
@@ -286,8 +346,11 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
     for name in setups:
         setup = exp.setups[name]
         if "checkpoint_of" in setup:
-            print(f"== {name}: the {setup['checkpoint_of'][1]}-step checkpoints of {setup['checkpoint_of'][0]}, "
-                  "trained with it ==", flush=True)
+            print(
+                f"== {name}: the {setup['checkpoint_of'][1]}-step checkpoints of {setup['checkpoint_of'][0]}, "
+                "trained with it ==",
+                flush=True,
+            )
             continue
         for seed in seeds:
             seed_dir = log_folder / name / f"seed{seed}"
@@ -297,8 +360,10 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
                 print(f"== {name} seed {seed}: finished ({done} steps) ==", flush=True)
                 continue
             if final is not None and checkpoint is None:
-                raise SystemExit(f"{seed_dir}: the saved model has {done} < {steps} steps and no checkpoint to continue "
-                                 "from; continue it by hand with sb3-span-train -i, or delete the folder")
+                raise SystemExit(
+                    f"{seed_dir}: the saved model has {done} < {steps} steps and no checkpoint to continue "
+                    "from; continue it by hand with sb3-span-train -i, or delete the folder"
+                )
             if checkpoint is not None:
                 # a stopped run (final model saved on Ctrl-C, or none) continues from its newest checkpoint: only
                 # a checkpoint has the replay buffer of its step
@@ -319,8 +384,25 @@ def train_all(exp: Experiment, setups: list[str], seeds: list[int], steps: int, 
 
 def seed_command(exp_name: str, setup: str, seed: int, steps: int, save_freq: int, log_folder: Path) -> list[str]:
     """The ``sb3-span-experiment --train-only`` command of one (setup, seed): resumable, one torch thread."""
-    return [sys.executable, "-m", "sb3_span.zoo.experiments", exp_name, "--setups", setup, "--seeds", str(seed),
-            "-n", str(steps), "--save-freq", str(save_freq), "-f", str(log_folder), "--jobs", "1", "--train-only"]
+    return [
+        sys.executable,
+        "-m",
+        "sb3_span.zoo.experiments",
+        exp_name,
+        "--setups",
+        setup,
+        "--seeds",
+        str(seed),
+        "-n",
+        str(steps),
+        "--save-freq",
+        str(save_freq),
+        "-f",
+        str(log_folder),
+        "--jobs",
+        "1",
+        "--train-only",
+    ]
 
 
 def _die_with_parent() -> None:
@@ -342,8 +424,9 @@ def run_logged(cmd: list[str], seed_dir: Path, cwd: str | None = None, die_with_
         return subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=cwd, preexec_fn=preexec).returncode
 
 
-def train_parallel(exp_name: str, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int,
-                   jobs: int) -> int:
+def train_parallel(
+    exp_name: str, setups: list[str], seeds: list[int], steps: int, log_folder: Path, save_freq: int, jobs: int
+) -> int:
     """Train every (setup, seed) as its own ``sb3-span-experiment --train-only`` process, ``jobs`` at a time.
 
     Each process is resumable as a sequential run is (it continues from its newest checkpoint) and writes its
@@ -366,8 +449,7 @@ def train_parallel(exp_name: str, setups: list[str], seeds: list[int], steps: in
 
 
 # ---------------------------------------------------------------------------------------------- report
-def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
-                    upto: int | None = None) -> tuple[np.ndarray, float]:
+def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool, upto: int | None = None) -> tuple[np.ndarray, float]:
     """Episodes (steps, gap, success) of the chained runs of one (setup, seed) and their training wall time (s).
 
     A continued run starts at its checkpoint's step count: episodes the earlier folder logged after that
@@ -382,8 +464,10 @@ def joined_episodes(seed_dir: Path, algo: str, env_name: str, marl: bool,
     chains = run_chains(runs)
     if len(chains) != 1:
         starts = [chain[0][0].name for chain in chains]
-        raise ValueError(f"{seed_dir} holds {len(chains)} separate training histories (starting at {starts}); "
-                         "one (setup, seed) folder holds one run and its continuations (sb3-span-train -i)")
+        raise ValueError(
+            f"{seed_dir} holds {len(chains)} separate training histories (starting at {starts}); "
+            "one (setup, seed) folder holds one run and its continuations (sb3-span-train -i)"
+        )
     episodes, walls = chain_episodes(chains[0], upto)
     recorded = _recorded_wall(seed_dir, len(runs))
     return episodes[:, :3], (recorded if np.isfinite(recorded) and upto is None else float(sum(walls)))
@@ -426,8 +510,16 @@ def logged_history(exp: Experiment, setup_name: str, seed: int, log_folder: Path
         return None
     episodes, wall = joined_episodes(seed_dir, setup["algo"], env_name, marl, None if final else steps)
     commands = seed_dir / "commands.txt"
-    return History(setup_name, seed, model, steps, final is not None, episodes, wall,
-                   commands.read_text().splitlines() if commands.exists() else [])
+    return History(
+        setup_name,
+        seed,
+        model,
+        steps,
+        final is not None,
+        episodes,
+        wall,
+        commands.read_text().splitlines() if commands.exists() else [],
+    )
 
 
 def _checkpoint_history(exp: Experiment, setup_name: str, seed: int, log_folder: Path) -> History | None:
@@ -441,8 +533,16 @@ def _checkpoint_history(exp: Experiment, setup_name: str, seed: int, log_folder:
     episodes, wall = joined_episodes(seed_dir, algo, exp.env_id, False, steps)
     commands = seed_dir / "commands.txt"
     note = f"# {setup_name}: the checkpoint {found[-1].name} of {source} seed {seed}"
-    return History(setup_name, seed, found[-1], steps, True, episodes, wall,
-                   (commands.read_text().splitlines() if commands.exists() else []) + [note])
+    return History(
+        setup_name,
+        seed,
+        found[-1],
+        steps,
+        True,
+        episodes,
+        wall,
+        (commands.read_text().splitlines() if commands.exists() else []) + [note],
+    )
 
 
 def category_means(exp: Experiment, per_gap: dict[int, float]) -> dict[str, float]:
@@ -455,8 +555,8 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool,
     (a progress bar named ``desc`` in a terminal)."""
     import gymnasium as gym
 
-    from sb3_span.common.masking import masked_action
     from sb3_span.common.evaluation import greedy_episode
+    from sb3_span.common.masking import masked_action
 
     env = gym.make(exp.env_id, **exp.env_kwargs)
     per_gap, designs = {}, {}
@@ -464,9 +564,13 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool,
         results = [greedy_episode(model, env, gap, seed=k) for k in range(episodes_per_gap)]
         per_gap[gap] = float(np.mean([r["is_success"] for r in results]))
         margin = results[0].get("margin")  # lambda* of the freestanding design (successful episodes)
-        designs[gap] = {"actions": results[0]["actions"], "success": bool(results[0]["is_success"]),
-                        "blocks": int(results[0].get("n_blocks", 0)), "termination": results[0].get("termination"),
-                        "margin": None if margin is None or not np.isfinite(margin) else float(margin)}
+        designs[gap] = {
+            "actions": results[0]["actions"],
+            "success": bool(results[0]["is_success"]),
+            "blocks": int(results[0].get("n_blocks", 0)),
+            "termination": results[0].get("termination"),
+            "margin": None if margin is None or not np.isfinite(margin) else float(margin),
+        }
     out: dict[str, Any] = {"per_gap": per_gap, "designs": designs}
     out["per_category"] = category_means(exp, per_gap)
     if first_actions:
@@ -490,8 +594,12 @@ def evaluate_marl(exp: Experiment, run: Path, episodes_per_gap: int, first_actio
 
     rows = enjoy_marl(run, list(exp.gaps), episodes_per_gap, 0, None, False)
     per_gap = {g: float(np.mean([r["success"] for r in rows if r["gap"] == g])) for g in exp.gaps}
-    out: dict[str, Any] = {"per_gap": per_gap, "designs": {}, "per_category": category_means(exp, per_gap),
-                           "terminations": {g: [r["termination"] for r in rows if r["gap"] == g] for g in exp.gaps}}
+    out: dict[str, Any] = {
+        "per_gap": per_gap,
+        "designs": {},
+        "per_category": category_means(exp, per_gap),
+        "terminations": {g: [r["termination"] for r in rows if r["gap"] == g] for g in exp.gaps},
+    }
     if first_actions:
         forced = forced_first_action(run, list(exp.robust_gaps))
         by_category = {c: [s for g, v in forced.items() if exp_category(exp, g) == c for s in v] for c in exp.categories}
@@ -539,16 +647,20 @@ def draw_curves(exp: Experiment, histories: list[History], path: Path) -> None:
     plt.close(fig)
 
 
-def collect_histories(exp: Experiment, setups: list[str], seeds: list[int], log_folder: Path,
-                      agents: Path | None = None, exp_name: str = "") -> list[History]:
+def collect_histories(
+    exp: Experiment, setups: list[str], seeds: list[int], log_folder: Path, agents: Path | None = None, exp_name: str = ""
+) -> list[History]:
     """The histories of every (setup, seed) that has a model: from the log folder, or from shipped agents."""
     from sb3_span.zoo.trained_agents import shipped_history
 
     histories = []
     for name in setups:
         for seed in seeds:
-            history = (shipped_history(agents, exp_name, name, seed) if agents is not None
-                       else logged_history(exp, name, seed, log_folder))
+            history = (
+                shipped_history(agents, exp_name, name, seed)
+                if agents is not None
+                else logged_history(exp, name, seed, log_folder)
+            )
             if history is None:
                 print(f"{name} seed {seed}: no model in {agents or log_folder}, left out", file=sys.stderr)
                 continue
@@ -556,8 +668,17 @@ def collect_histories(exp: Experiment, setups: list[str], seeds: list[int], log_
     return histories
 
 
-def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path, out: Path, episodes_per_gap: int,
-           first_actions: bool, agents: Path | None = None, fabricate: tuple[str, ...] = ()) -> str:
+def report(
+    exp_name: str,
+    setups: list[str],
+    seeds: list[int],
+    log_folder: Path,
+    out: Path,
+    episodes_per_gap: int,
+    first_actions: bool,
+    agents: Path | None = None,
+    fabricate: tuple[str, ...] = (),
+) -> str:
     """Evaluate every (setup, seed) with a model, draw the curves and structures, write results.md/json,
     summary.md and material.md; ``agents``: read the shipped agents of a trained-agents folder instead of
     ``log_folder``; ``fabricate``: setups whose first seed's bridged designs are built in the pybullet cell
@@ -568,9 +689,11 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
     exp = EXPERIMENTS[exp_name]
     histories = collect_histories(exp, setups, seeds, log_folder, agents, exp_name)
     if not histories:  # an empty report would pass for one: refuse it before anything is written
-        raise ValueError(f"nothing to report: no model of {', '.join(setups)} (seeds "
-                         f"{' '.join(map(str, seeds))}) in {agents or log_folder}; train them first, or give "
-                         "--agents with a trained-agents folder")
+        raise ValueError(
+            f"nothing to report: no model of {', '.join(setups)} (seeds "
+            f"{' '.join(map(str, seeds))}) in {agents or log_folder}; train them first, or give "
+            "--agents with a trained-agents folder"
+        )
     out.mkdir(parents=True, exist_ok=True)
     classes = algorithm_classes()
     results: list[dict[str, Any]] = []
@@ -580,18 +703,37 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
         if setup.get("marl"):
             row = evaluate_marl(exp, h.model, episodes_per_gap, first_actions)
         else:
-            row = evaluate(exp, classes[setup["algo"]].load(h.model, device="cpu"), episodes_per_gap, first_actions,
-                           f"{h.setup} seed {h.seed}")
-        row.update(setup=h.setup, seed=h.seed, steps=h.steps, finished=h.finished, wall_s=h.wall_s, model=str(h.model),
-                   eval_s=time.time() - t0, commands=h.commands)
+            row = evaluate(
+                exp,
+                classes[setup["algo"]].load(h.model, device="cpu"),
+                episodes_per_gap,
+                first_actions,
+                f"{h.setup} seed {h.seed}",
+            )
+        row.update(
+            setup=h.setup,
+            seed=h.seed,
+            steps=h.steps,
+            finished=h.finished,
+            wall_s=h.wall_s,
+            model=str(h.model),
+            eval_s=time.time() - t0,
+            commands=h.commands,
+        )
         results.append(row)
         print(f"{h.setup} seed {h.seed}: {h.steps} steps, greedy {row['per_category']}", flush=True)
         if h.seed == seeds[0] and row["designs"]:
-            _draw_structures(exp, row["designs"], out / f"structures_{h.setup}.png",
-                             f"{h.setup}, seed {h.seed}, {h.steps} steps")
+            _draw_structures(
+                exp, row["designs"], out / f"structures_{h.setup}.png", f"{h.setup}, seed {h.seed}, {h.steps} steps"
+            )
             if planner_designs(exp.env_id, exp.env_kwargs):
-                draw_designs_vs_planner(exp.env_id, exp.env_kwargs, row["designs"], out / f"designs_vs_planner_{h.setup}.png",
-                                        f"{h.setup}, seed {h.seed}: greedy designs (left) and the exact planner's (right)")
+                draw_designs_vs_planner(
+                    exp.env_id,
+                    exp.env_kwargs,
+                    row["designs"],
+                    out / f"designs_vs_planner_{h.setup}.png",
+                    f"{h.setup}, seed {h.seed}: greedy designs (left) and the exact planner's (right)",
+                )
     if results:
         draw_curves(exp, histories, out / "success_rate.png")
     decentralised_extras(exp, results, out)
@@ -610,29 +752,44 @@ def report(exp_name: str, setups: list[str], seeds: list[int], log_folder: Path,
             rows = fabricate_designs(exp.env_id, exp.env_kwargs, first["designs"], out / f"fabrication_{setup}")
             (out / f"fabrication_{setup}.md").write_text(
                 f"Every bridged greedy design of `{setup}` seed {first['seed']} built in the pybullet cell (two GoFa "
-                "arms, suction grippers, `sb3-span-fabricate` defaults):\n\n" + fabrication_table(rows))
+                "arms, suction grippers, `sb3-span-fabricate` defaults):\n\n" + fabrication_table(rows)
+            )
     return table
 
 
 def summary_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
     """Markdown: one row per setup (mean and min-max of the greedy success over its seeds), then the references."""
     cats = list(exp.categories)
-    head = ["setup", "planner output in training", "seeds", "steps", "wall (min)",
-            *(f"{c} ({lo}-{hi})" for c, (lo, hi) in exp.categories.items())]
+    head = [
+        "setup",
+        "planner output in training",
+        "seeds",
+        "steps",
+        "wall (min)",
+        *(f"{c} ({lo}-{hi})" for c, (lo, hi) in exp.categories.items()),
+    ]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for setup in dict.fromkeys(r["setup"] for r in results):
         rows = [r for r in results if r["setup"] == setup]
         walls = [r["wall_s"] for r in rows if np.isfinite(r["wall_s"])]
-        cells = [setup, planner_input(exp, setup), str(len(rows)), f"{int(np.mean([r['steps'] for r in rows])):,}",
-                 f"{np.mean(walls) / 60:.0f}" if walls else "n/a"]
+        cells = [
+            setup,
+            planner_input(exp, setup),
+            str(len(rows)),
+            f"{int(np.mean([r['steps'] for r in rows])):,}",
+            f"{np.mean(walls) / 60:.0f}" if walls else "n/a",
+        ]
         for c in cats:
             v = [r["per_category"][c] for r in rows]
             cells.append(f"{min(v):.2f} / {np.median(v):.2f} / {max(v):.2f}" if len(v) > 1 else f"{v[0]:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
     for label, values in exp.reference.items():
         lines.append("| " + " | ".join([label, "", "", "", "", *(values.get(c, "") for c in cats)]) + " |")
-    lines += ["", "Ours: greedy success of the final models, min / median / max over the seeds (one value for a single "
-              "seed); steps and wall time per run (mean)."]
+    lines += [
+        "",
+        "Ours: greedy success of the final models, min / median / max over the seeds (one value for a single "
+        "seed); steps and wall time per run (mean).",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -652,15 +809,24 @@ def results_table(exp: Experiment, results: list[dict[str, Any]], episodes_per_g
             ff = r.get("forced_first_action", {})
             cells += [f"{ff[c][0]:.2f} ({ff[c][1]})" if c in ff and ff[c][1] else "-" for c in cats]
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", f"Greedy success: mean over the gaps of a category of the success over {episodes_per_gap} greedy "
-              "masked episodes per gap. Forced first action (Figure 14): success when the first action is forced "
-              "to each legal non-greedy choice (number of such episodes in brackets)."]
-    per_gap = ["", "Greedy success per gap, and the blocks of the greedy structure (the first episode) next to the "
-               "exact planner's minimum:", "",
-               "| setup | seed | | " + " | ".join(str(g) for g in exp.gaps) + " |", "|---|---|---|" + "---|" * len(exp.gaps)]
+    lines += [
+        "",
+        f"Greedy success: mean over the gaps of a category of the success over {episodes_per_gap} greedy "
+        "masked episodes per gap. Forced first action (Figure 14): success when the first action is forced "
+        "to each legal non-greedy choice (number of such episodes in brackets).",
+    ]
+    per_gap = [
+        "",
+        "Greedy success per gap, and the blocks of the greedy structure (the first episode) next to the "
+        "exact planner's minimum:",
+        "",
+        "| setup | seed | | " + " | ".join(str(g) for g in exp.gaps) + " |",
+        "|---|---|---|" + "---|" * len(exp.gaps),
+    ]
     for r in results:
-        per_gap.append(f"| {r['setup']} | {r['seed']} | success | "
-                       + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |")
+        per_gap.append(
+            f"| {r['setup']} | {r['seed']} | success | " + " | ".join(f"{r['per_gap'][g]:.2f}" for g in exp.gaps) + " |"
+        )
         if r["designs"]:
             per_gap.append("| | | blocks | " + " | ".join(str(r["designs"][g]["blocks"]) for g in exp.gaps) + " |")
     minimum = planner_minimum(exp.env_id, exp.env_kwargs)
@@ -692,8 +858,10 @@ def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: 
         replay_actions(env, gap, designs[gap]["actions"])
         ax.imshow(env.render())
         d = designs[gap]
-        ax.set_title(f"gap {gap} ({exp_category(exp, gap)}): {'success' if d['success'] else d['termination']}, "
-                     f"{d['blocks']} blocks", fontsize=7)
+        ax.set_title(
+            f"gap {gap} ({exp_category(exp, gap)}): {'success' if d['success'] else d['termination']}, {d['blocks']} blocks",
+            fontsize=7,
+        )
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
@@ -722,20 +890,39 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-forced-first-action", action="store_true", help="skip the Figure-14 test")
     p.add_argument("--report-only", action="store_true", help="evaluate what is on disk, train nothing")
     p.add_argument("--train-only", action="store_true", help="train what is not finished, write no report")
-    p.add_argument("--agents", type=Path, metavar="DIR",
-                   help="with --report-only: evaluate the shipped agents of DIR (its index.json, e.g. zoo/trained_agents) "
-                        "instead of the log folder")
-    p.add_argument("--export-agents", type=Path, metavar="DIR",
-                   help="ship the final policy of every finished (setup, seed) into DIR in rl-zoo's trained-agents "
-                        "layout (e.g. zoo/trained_agents), then stop: trains nothing, writes no report")
-    p.add_argument("--fabricate", nargs="+", default=[], metavar="SETUP",
-                   help="with the report: build every bridged design of these setups' first seed in the pybullet cell")
-    p.add_argument("--ray", metavar="ADDRESS",
-                   help="train every (setup, seed) as a Ray task (one CPU each): local, auto or a cluster address; "
-                        "needs the distributed extra, and a log folder every node sees")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                   help="(setup, seed) runs trained at once, each its own process with one torch thread "
-                        "(default: the number of cores)")
+    p.add_argument(
+        "--agents",
+        type=Path,
+        metavar="DIR",
+        help="with --report-only: evaluate the shipped agents of DIR (its index.json, e.g. zoo/trained_agents) "
+        "instead of the log folder",
+    )
+    p.add_argument(
+        "--export-agents",
+        type=Path,
+        metavar="DIR",
+        help="ship the final policy of every finished (setup, seed) into DIR in rl-zoo's trained-agents "
+        "layout (e.g. zoo/trained_agents), then stop: trains nothing, writes no report",
+    )
+    p.add_argument(
+        "--fabricate",
+        nargs="+",
+        default=[],
+        metavar="SETUP",
+        help="with the report: build every bridged design of these setups' first seed in the pybullet cell",
+    )
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="train every (setup, seed) as a Ray task (one CPU each): local, auto or a cluster address; "
+        "needs the distributed extra, and a log folder every node sees",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="(setup, seed) runs trained at once, each its own process with one torch thread (default: the number of cores)",
+    )
     return p
 
 
@@ -758,8 +945,12 @@ def _check_args(p: argparse.ArgumentParser, args: argparse.Namespace, setups: li
             check_trained_agents_folder(args.agents)
         except ValueError as exc:
             p.error(f"--agents: {exc}")
-    for flag, value in (("-n", steps), ("--save-freq", args.save_freq), ("--episodes-per-gap", args.episodes_per_gap),
-                        ("--jobs", args.jobs)):
+    for flag, value in (
+        ("-n", steps),
+        ("--save-freq", args.save_freq),
+        ("--episodes-per-gap", args.episodes_per_gap),
+        ("--jobs", args.jobs),
+    ):
         if value < 1:
             p.error(f"{flag} {value} is not allowed; allowed: an integer >= 1")
     if any(seed < 0 for seed in args.seeds) or len(set(args.seeds)) != len(args.seeds):
@@ -796,13 +987,25 @@ def main(argv: list[str] | None = None) -> int:
             return rc
     if args.train_only:
         return 0
-    print(report(args.experiment, setups, args.seeds, log_folder, out, args.episodes_per_gap, not args.no_forced_first_action,
-                 args.agents, tuple(args.fabricate)))
+    print(
+        report(
+            args.experiment,
+            setups,
+            args.seeds,
+            log_folder,
+            out,
+            args.episodes_per_gap,
+            not args.no_forced_first_action,
+            args.agents,
+            tuple(args.fabricate),
+        )
+    )
     return 0
 
 
-def _train(p: argparse.ArgumentParser, args: argparse.Namespace, exp: Experiment, setups: list[str], steps: int,
-           log_folder: Path) -> int:
+def _train(
+    p: argparse.ArgumentParser, args: argparse.Namespace, exp: Experiment, setups: list[str], steps: int, log_folder: Path
+) -> int:
     """Train every unfinished (setup, seed): on Ray, as ``--jobs`` processes, or one after the other here."""
     if args.ray is not None:
         from sb3_span.zoo.cluster import train_on_ray

@@ -34,13 +34,22 @@ ENV_NAME = PARALLEL_ENV
 MODES = ("independent", "shared", "distil")
 DISTIL_CONF = HYPERPARAMS_DIR / "distil.yml"
 #: Hyperparameters of ``--marl distil`` (the rest of its YAML entry: n_timesteps, env_kwargs).
-DISTIL_KEYS = ("steps_per_iteration", "gradient_steps", "batch_size", "learning_rate", "beta_decay", "teacher_sampling",
-               "random_placement", "init_from_teacher")
+DISTIL_KEYS = (
+    "steps_per_iteration",
+    "gradient_steps",
+    "batch_size",
+    "learning_rate",
+    "beta_decay",
+    "teacher_sampling",
+    "random_placement",
+    "init_from_teacher",
+)
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sb3-span-train",
-                                description="sb3-span-train --marl: decentralised training on span_parallel_v0")
+    p = argparse.ArgumentParser(
+        prog="sb3-span-train", description="sb3-span-train --marl: decentralised training on span_parallel_v0"
+    )
     p.add_argument("--algo", default="sacd")
     p.add_argument("--env", default=ENV_NAME, choices=[ENV_NAME])
     p.add_argument("--env-kwargs", type=str, nargs="+", default=[])
@@ -51,8 +60,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-conf", "--conf-file", help="hyperparameter YAML (default: ours for the algo)")
     p.add_argument("-params", "--hyperparams", type=str, nargs="+", default=[])
     p.add_argument("--device", default="auto")
-    p.add_argument("--num-threads", type=int, default=int(DEFAULT_THREADS),
-                   help="torch threads (default 1, as sb3-span-train without --marl; -1: torch's default)")
+    p.add_argument(
+        "--num-threads",
+        type=int,
+        default=int(DEFAULT_THREADS),
+        help="torch threads (default 1, as sb3-span-train without --marl; -1: torch's default)",
+    )
     p.add_argument("--teacher", help="with --marl distil: the centralised model (.zip) of the same task to distil")
     p.add_argument("--verbose", type=int, default=1)
     return p
@@ -71,8 +84,12 @@ def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]
     if ENV_NAME not in data:
         raise ValueError(f"{path} has no {ENV_NAME!r} entry; entries: {sorted(data)}")
     hp = {**data[ENV_NAME], **overrides}
-    namespace = {"nn": nn, "th": th, "TriangleGridCNN": extractors.TriangleGridCNN,
-                 "TriangleGraphExtractor": extractors.TriangleGraphExtractor}
+    namespace = {
+        "nn": nn,
+        "th": th,
+        "TriangleGridCNN": extractors.TriangleGridCNN,
+        "TriangleGraphExtractor": extractors.TriangleGraphExtractor,
+    }
     for key in ("policy_kwargs", "env_kwargs"):
         if isinstance(hp.get(key), str):
             hp[key] = eval(hp[key], namespace)
@@ -99,8 +116,10 @@ def _pop_callbacks(mode: str, hp: dict[str, Any]) -> list[Any]:
     """Take the YAML callbacks out of ``hp``; only ``shared`` runs an SB3 ``learn()`` that can call them."""
     callbacks = _yaml_callbacks(hp.pop("callback", None))
     if callbacks and mode != "shared":
-        raise UsageError(f"callback {callbacks!r} in the hyperparameters: --marl {mode} runs its own loop, "
-                         "not SB3's learn(), so it cannot call SB3 callbacks; remove it (or use --marl shared)")
+        raise UsageError(
+            f"callback {callbacks!r} in the hyperparameters: --marl {mode} runs its own loop, "
+            "not SB3's learn(), so it cannot call SB3 callbacks; remove it (or use --marl shared)"
+        )
     return callbacks
 
 
@@ -128,8 +147,7 @@ def train_marl(mode: str, argv: list[str]) -> int:
         check_steps("-n", args.n_timesteps)
         args.hyperparams = parse_store_dict("-params", args.hyperparams)
         args.env_kwargs = parse_store_dict("--env-kwargs", args.env_kwargs)
-        hp = load_hyperparams(args.algo, args.conf_file or (str(DISTIL_CONF) if mode == "distil" else None),
-                              args.hyperparams)
+        hp = load_hyperparams(args.algo, args.conf_file or (str(DISTIL_CONF) if mode == "distil" else None), args.hyperparams)
         args.yaml_callbacks = _pop_callbacks(mode, hp)
         if mode == "distil":
             _check_distil_args(args, hp)
@@ -150,8 +168,14 @@ def train_marl(mode: str, argv: list[str]) -> int:
     if args.num_threads > 0:  # rl-zoo's rule for --num-threads
         torch.set_num_threads(args.num_threads)
     save = _run_folder(args.log_folder, args.algo)
-    manifest = {"env": ENV_NAME, "env_kwargs": env_kwargs, "algo": args.algo, "seed": args.seed, "hyperparams": str(hp),
-                "num_threads": torch.get_num_threads()}
+    manifest = {
+        "env": ENV_NAME,
+        "env_kwargs": env_kwargs,
+        "algo": args.algo,
+        "seed": args.seed,
+        "hyperparams": str(hp),
+        "num_threads": torch.get_num_threads(),
+    }
     train = {"independent": _train_independent, "shared": _train_shared, "distil": _train_distil}[mode]
     try:
         train(args, classes[args.algo], hp, make_env, n_timesteps, save, manifest)
@@ -172,8 +196,11 @@ def _train_independent(args, algo_class, hp, make_env, n_timesteps, save: Path, 
     policy = hp.pop("policy", "MultiInputPolicy")
     hp.pop("n_envs", None)
     metrics = _EpisodeMetrics(_tensorboard(args), args.verbose)
-    runner = IndependentLearners(make_env(), lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device,
-                                                                           verbose=0, **hp), callback=metrics)
+    runner = IndependentLearners(
+        make_env(),
+        lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device, verbose=0, **hp),
+        callback=metrics,
+    )
     runner.learn(n_timesteps, seed=args.seed, tensorboard_log=_tensorboard(args))
     save.mkdir(parents=True, exist_ok=True)
     (save / "episodes.json").write_text(json.dumps(metrics.episodes))
@@ -190,8 +217,9 @@ def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
     n_envs = int(hp.pop("n_envs", 1))
     venv = VecMonitor(PettingZooVecEnv(make_env, n_copies=n_envs), str(save / "monitor"), info_keywords=("is_success", "gap"))
     save.mkdir(parents=True, exist_ok=True)
-    model = algo_class(policy, venv, seed=args.seed, device=args.device, verbose=args.verbose,
-                       tensorboard_log=_tensorboard(args), **hp)
+    model = algo_class(
+        policy, venv, seed=args.seed, device=args.device, verbose=args.verbose, tensorboard_log=_tensorboard(args), **hp
+    )
     from rl_zoo3.utils import get_callback_list
 
     callbacks = [SpanMetricsCallback(image_freq=0), *get_callback_list({"callback": args.yaml_callbacks})]
@@ -202,13 +230,17 @@ def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
 
 def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
     if args.teacher is None:
-        raise UsageError("--marl distil needs --teacher MODEL.zip: a centralised model of the same task "
-                         "(e.g. zoo/trained_agents/sacd/Span-v0_4/Span-v0.zip)")
+        raise UsageError(
+            "--marl distil needs --teacher MODEL.zip: a centralised model of the same task "
+            "(e.g. zoo/trained_agents/sacd/Span-v0_4/Span-v0.zip)"
+        )
     check_model_file(args.teacher, "--teacher")
     unknown = sorted(set(hp) - set(DISTIL_KEYS) - {"n_timesteps", "env_kwargs"})
     if unknown:
-        raise UsageError(f"-params / -conf: unknown hyperparameter(s) {unknown} for --marl distil; allowed: "
-                         f"{sorted({*DISTIL_KEYS, 'n_timesteps', 'env_kwargs'})}")
+        raise UsageError(
+            f"-params / -conf: unknown hyperparameter(s) {unknown} for --marl distil; allowed: "
+            f"{sorted({*DISTIL_KEYS, 'n_timesteps', 'env_kwargs'})}"
+        )
 
 
 def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
@@ -221,12 +253,21 @@ def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
     env = make_env()
     teacher = algo_class.load(args.teacher, device=args.device)
     if teacher.observation_space[OBS_KEY] != env.observation_space("arm_0")[OBS_KEY]:
-        raise ValueError(f"--teacher {args.teacher}: its observations {teacher.observation_space[OBS_KEY]} are not this "
-                         f"task's {env.observation_space('arm_0')[OBS_KEY]}; train it on the Gymnasium env of the same task")
+        raise ValueError(
+            f"--teacher {args.teacher}: its observations {teacher.observation_space[OBS_KEY]} are not this "
+            f"task's {env.observation_space('arm_0')[OBS_KEY]}; train it on the Gymnasium env of the same task"
+        )
     # The student has the teacher's architecture, for one arm's actions (its placements + keep holding)
-    student = algo_class("MultiInputPolicy", AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0")),
-                         policy_kwargs=teacher.policy_kwargs, seed=args.seed, device=args.device, buffer_size=1,
-                         learning_starts=0, verbose=0)
+    student = algo_class(
+        "MultiInputPolicy",
+        AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0")),
+        policy_kwargs=teacher.policy_kwargs,
+        seed=args.seed,
+        device=args.device,
+        buffer_size=1,
+        learning_starts=0,
+        verbose=0,
+    )
     hp = dict(hp)
     init = hp.pop("init_from_teacher", False)  # the documented default (docs/decentralised.md, distil.yml)
     if not isinstance(init, bool):
@@ -256,8 +297,15 @@ class _EpisodeMetrics:
 
     def __call__(self, runner, infos: dict[str, dict]) -> None:
         info = infos["arm_0"]
-        self.episodes.append({"steps": runner.num_timesteps, "gap": info["gap"], "success": bool(info["is_success"]),
-                              "termination": info["termination"], "blocks": info["n_blocks"]})
+        self.episodes.append(
+            {
+                "steps": runner.num_timesteps,
+                "gap": info["gap"],
+                "success": bool(info["is_success"]),
+                "termination": info["termination"],
+                "blocks": info["n_blocks"],
+            }
+        )
         for key in (f"gap_{info['gap']}", info["category"]):
             self.success[key] = updated_rate(self.success.get(key, 0.0), info["is_success"])
             self.logger.record(f"span/success_rate_{key}", self.success[key])
@@ -283,11 +331,19 @@ def load_marl_policy(folder: Path, env):
     class _Shared:  # shared and distil runs: one model that every arm queries with its own observation
         def predict(self, observations, deterministic=True):
             return {a: masked_action(model, o, deterministic=deterministic) for a, o in observations.items()}
+
     return _Shared()
 
 
-def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed: int, out: Path | None,
-               render: bool, deterministic: bool = True) -> list[dict[str, Any]]:
+def enjoy_marl(
+    folder: Path,
+    gaps: list[int] | None,
+    episodes_per_gap: int,
+    seed: int,
+    out: Path | None,
+    render: bool,
+    deterministic: bool = True,
+) -> list[dict[str, Any]]:
     """Episodes of a saved decentralised run (greedy unless ``deterministic=False``); prints success per gap.
 
     With ``out``: each episode's final structure as JSON and, with ``render``, a PNG of it and a GIF of every step."""
@@ -305,14 +361,27 @@ def enjoy_marl(folder: Path, gaps: list[int] | None, episodes_per_gap: int, seed
     for gap in gaps or range(lo, hi + 1):
         for k in range(episodes_per_gap):
             frames: list = []
-            last = parallel_episode(env, lambda o: policy.predict(o, deterministic=deterministic), gap, seed=seed + k,
-                                    frames=frames if env.render_mode else None)
-            rows.append({"gap": gap, "episode": k, "success": bool(last["is_success"]),
-                         "termination": last["termination"], "blocks": last["n_blocks"]})
+            last = parallel_episode(
+                env,
+                lambda o: policy.predict(o, deterministic=deterministic),
+                gap,
+                seed=seed + k,
+                frames=frames if env.render_mode else None,
+            )
+            rows.append(
+                {
+                    "gap": gap,
+                    "episode": k,
+                    "success": bool(last["is_success"]),
+                    "termination": last["termination"],
+                    "blocks": last["n_blocks"],
+                }
+            )
             print(json.dumps(rows[-1]))
             if out is not None:
-                save_episode(out / f"gap{gap:02d}_ep{k}", env.export_structure(), frames,
-                             f"{ENV_NAME} gap {gap}: {last['termination']}")
+                save_episode(
+                    out / f"gap{gap:02d}_ep{k}", env.export_structure(), frames, f"{ENV_NAME} gap {gap}: {last['termination']}"
+                )
     _print_summary(rows)
     return rows
 

@@ -17,8 +17,7 @@ import numpy as np
 PLANNER_RESULTS = Path(__file__).resolve().parents[1] / "docs" / "planner_results"
 #: env kwargs that do not change the rules the planner solved (rewards only change what an agent prefers)
 #: (gap_range only picks which gaps are drawn: a gap's fewest-block design is the same)
-RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories",
-                                 "gap_range"})
+RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories", "gap_range"})
 
 
 def planner_results_folder(env_id: str, env_kwargs: dict[str, Any] | None = None) -> Path | None:
@@ -43,9 +42,16 @@ def planner_designs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> di
     path = folder / "plans.json" if folder is not None else None
     if path is None or not path.exists():
         return {}
-    return {int(p["gap"]): {"n_blocks": int(p["n_blocks"]), "margin": p.get("margin"), "actions": p["actions"],
-                            "proven": bool(p.get("proven"))}
-            for p in json.loads(path.read_text())["plans"] if p.get("found")}
+    return {
+        int(p["gap"]): {
+            "n_blocks": int(p["n_blocks"]),
+            "margin": p.get("margin"),
+            "actions": p["actions"],
+            "proven": bool(p.get("proven")),
+        }
+        for p in json.loads(path.read_text())["plans"]
+        if p.get("found")
+    }
 
 
 def same_rules(env_kwargs: dict[str, Any]) -> bool:
@@ -53,13 +59,17 @@ def same_rules(env_kwargs: dict[str, Any]) -> bool:
     return set(env_kwargs) <= RULE_NEUTRAL_KWARGS
 
 
-def excess_by_category(designs: dict[int, dict[str, Any]], minimum: dict[int, int],
-                       categories: dict[str, tuple[int, int]]) -> dict[str, tuple[float, int]]:
+def excess_by_category(
+    designs: dict[int, dict[str, Any]], minimum: dict[int, int], categories: dict[str, tuple[int, int]]
+) -> dict[str, tuple[float, int]]:
     """category -> (mean of blocks / minimum over the gaps the design bridges, number of such gaps)."""
     out = {}
     for name, (lo, hi) in categories.items():
-        ratios = [designs[g]["blocks"] / minimum[g] for g in range(lo, hi + 1)
-                  if g in designs and g in minimum and designs[g]["success"]]
+        ratios = [
+            designs[g]["blocks"] / minimum[g]
+            for g in range(lo, hi + 1)
+            if g in designs and g in minimum and designs[g]["success"]
+        ]
         out[name] = (float(np.mean(ratios)) if ratios else float("nan"), len(ratios))
     return out
 
@@ -70,8 +80,13 @@ def _fmt_margin(m: Any) -> str:
     return f"{m:.3f}"
 
 
-def material_table(results: list[dict[str, Any]], env_id: str, categories: dict[str, tuple[int, int]],
-                   target: float = 1.10, env_kwargs: dict[str, Any] | None = None) -> str:
+def material_table(
+    results: list[dict[str, Any]],
+    env_id: str,
+    categories: dict[str, tuple[int, int]],
+    target: float = 1.10,
+    env_kwargs: dict[str, Any] | None = None,
+) -> str:
     """Markdown: per setup the category means of blocks / minimum (min / median / max over seeds), then per gap
     the minimum, the planner design's margin and every seed's blocks and margin (the committed plans that hold
     under ``env_kwargs``)."""
@@ -80,11 +95,14 @@ def material_table(results: list[dict[str, Any]], env_id: str, categories: dict[
         return ""
     minimum = {g: p["n_blocks"] for g, p in plans.items()}
     cats = list(categories)
-    lines = ["Blocks of the greedy designs against the exact planner's minimum: mean over the gaps a model bridges of "
-             f"blocks / minimum, per category (target: <= {target:.2f}, i.e. mean excess <= {100 * (target - 1):.0f} %), "
-             "min / median / max over the seeds, and in brackets the fewest bridged gaps of a seed.", "",
-             "| setup | seeds | " + " | ".join(f"{c} ({lo}-{hi})" for c, (lo, hi) in categories.items()) + " |",
-             "|---|---|" + "---|" * len(cats)]
+    lines = [
+        "Blocks of the greedy designs against the exact planner's minimum: mean over the gaps a model bridges of "
+        f"blocks / minimum, per category (target: <= {target:.2f}, i.e. mean excess <= {100 * (target - 1):.0f} %), "
+        "min / median / max over the seeds, and in brackets the fewest bridged gaps of a seed.",
+        "",
+        "| setup | seeds | " + " | ".join(f"{c} ({lo}-{hi})" for c, (lo, hi) in categories.items()) + " |",
+        "|---|---|" + "---|" * len(cats),
+    ]
     setups = list(dict.fromkeys(r["setup"] for r in results if r.get("designs")))
     for setup in setups:
         rows = [r for r in results if r["setup"] == setup and r.get("designs")]
@@ -97,11 +115,15 @@ def material_table(results: list[dict[str, Any]], env_id: str, categories: dict[
         lines.append(f"| {setup} | {len(rows)} | " + " | ".join(cells) + " |")
     for setup in setups:
         rows = [r for r in results if r["setup"] == setup and r.get("designs")]
-        lines += ["", f"Per gap, `{setup}`: blocks of each seed's greedy design (its margin lambda* in brackets; "
-                  "x: not bridged) next to the planner's minimum and the margin of its max-margin fewest-block "
-                  "design.", "",
-                  "| gap | min blocks | planner lambda* | " + " | ".join(f"seed {r['seed']}" for r in rows) + " |",
-                  "|---|---|---|" + "---|" * len(rows)]
+        lines += [
+            "",
+            f"Per gap, `{setup}`: blocks of each seed's greedy design (its margin lambda* in brackets; "
+            "x: not bridged) next to the planner's minimum and the margin of its max-margin fewest-block "
+            "design.",
+            "",
+            "| gap | min blocks | planner lambda* | " + " | ".join(f"seed {r['seed']}" for r in rows) + " |",
+            "|---|---|---|" + "---|" * len(rows),
+        ]
         for g in sorted(plans):
             cells = []
             for r in rows:
@@ -121,7 +143,6 @@ def design_structure(env_id: str, env_kwargs: dict[str, Any], gap: int, actions:
     import gymnasium as gym
 
     import sb3_span  # noqa: F401
-
     from sb3_span.common.evaluation import replay_actions
 
     env = gym.make(env_id, **env_kwargs)
@@ -130,8 +151,9 @@ def design_structure(env_id: str, env_kwargs: dict[str, Any], gap: int, actions:
     return info["final_structure"]
 
 
-def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], out: Path,
-                      gif_gaps: int = 2, seed: int = 0) -> list[dict[str, Any]]:
+def fabricate_designs(
+    env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], out: Path, gif_gaps: int = 2, seed: int = 0
+) -> list[dict[str, Any]]:
     """Build every bridged design in the pybullet cell (both GoFa arms, defaults of ``sb3-span-fabricate``).
 
     Writes ``gapNN.json`` (structure) and ``gapNN_report.json`` per gap, and GIFs of the ``gif_gaps`` widest.
@@ -139,8 +161,8 @@ def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int
     """
     import time
 
-    from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
     from sb3_span.envs.fabrication.design import load_design
+    from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
 
     out.mkdir(parents=True, exist_ok=True)
     bridged = sorted(g for g, d in designs.items() if d["success"])
@@ -151,13 +173,26 @@ def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int
         path.write_text(json.dumps(design_structure(env_id, env_kwargs, gap, designs[gap]["actions"]), indent=1))
         settings = FabricationSettings(seed=seed, frame_every=25 if gap in with_gif else 0)
         t0 = time.time()
-        rep = fabricate(load_design(str(path)), settings=settings, report=str(out / f"gap{gap:02d}_report.json"),
-                        gif=str(out / f"gap{gap:02d}.gif") if gap in with_gif else None)
+        rep = fabricate(
+            load_design(str(path)),
+            settings=settings,
+            report=str(out / f"gap{gap:02d}_report.json"),
+            gif=str(out / f"gap{gap:02d}.gif") if gap in with_gif else None,
+        )
         disp = (rep.get("final") or {}).get("max_displacement_m")
-        rows.append({"gap": gap, "blocks": designs[gap]["blocks"], "completed": bool(rep["completed"]),
-                     "placed": rep["n_placed"], "stood": bool(rep["final_stood"]),
-                     "max_displacement_mm": None if disp is None else round(1000 * disp, 3), "lp_stable": rep["lp_stable"],
-                     "wall_s": round(time.time() - t0, 1), "gif": gap in with_gif})
+        rows.append(
+            {
+                "gap": gap,
+                "blocks": designs[gap]["blocks"],
+                "completed": bool(rep["completed"]),
+                "placed": rep["n_placed"],
+                "stood": bool(rep["final_stood"]),
+                "max_displacement_mm": None if disp is None else round(1000 * disp, 3),
+                "lp_stable": rep["lp_stable"],
+                "wall_s": round(time.time() - t0, 1),
+                "gif": gap in with_gif,
+            }
+        )
         print(json.dumps(rows[-1]), flush=True)
     (out / "fabrication.json").write_text(json.dumps(rows, indent=1))
     return rows
@@ -165,18 +200,23 @@ def fabricate_designs(env_id: str, env_kwargs: dict[str, Any], designs: dict[int
 
 def fabrication_table(rows: list[dict[str, Any]]) -> str:
     """Markdown of :func:`fabricate_designs` rows."""
-    lines = ["| gap | blocks | completed | stood | max displacement (mm) | LP verdict | wall (s) |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| gap | blocks | completed | stood | max displacement (mm) | LP verdict | wall (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         lp = {True: "stable", False: "unstable", None: "n/a"}[r["lp_stable"]]
         disp = "-" if r["max_displacement_mm"] is None else f"{r['max_displacement_mm']:.2f}"
-        lines.append(f"| {r['gap']} | {r['blocks']} | {'yes' if r['completed'] else 'no (' + str(r['placed']) + ')'} | "
-                     f"{'yes' if r['stood'] else 'no'} | {disp} | {lp} | {r['wall_s']:.0f} |")
+        lines.append(
+            f"| {r['gap']} | {r['blocks']} | {'yes' if r['completed'] else 'no (' + str(r['placed']) + ')'} | "
+            f"{'yes' if r['stood'] else 'no'} | {disp} | {lp} | {r['wall_s']:.0f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
-def draw_designs_vs_planner(env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], path: Path,
-                            title: str, pairs_per_row: int = 3) -> None:
+def draw_designs_vs_planner(
+    env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], path: Path, title: str, pairs_per_row: int = 3
+) -> None:
     """Every gap's greedy design next to the planner's fewest-block design, in one picture."""
     import gymnasium as gym
     import matplotlib

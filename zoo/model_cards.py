@@ -47,8 +47,10 @@ def reported_row(exp_name: str, setup: str, seed: int, reports: Path = REPORTS) 
             row = next((r for r in json.loads(path.read_text()) if r["setup"] == setup and r["seed"] == seed), None)
             if row is not None:
                 return row
-    raise ValueError(f"{exp_name}/{setup}/seed{seed} is shipped but in no report under {folder}: report it first "
-                     f"(sb3-span-experiment {exp_name} --setups {setup} --report-only --agents ...)")
+    raise ValueError(
+        f"{exp_name}/{setup}/seed{seed} is shipped but in no report under {folder}: report it first "
+        f"(sb3-span-experiment {exp_name} --setups {setup} --report-only --agents ...)"
+    )
 
 
 def env_kwargs_of(folder: Path, env_name: str) -> dict[str, Any]:
@@ -61,15 +63,30 @@ def env_kwargs_of(folder: Path, env_name: str) -> dict[str, Any]:
 
 
 def _metadata(algo: str, env_id: str, row: dict[str, Any], categories: dict[str, tuple[int, int]]) -> dict[str, Any]:
-    metrics = [{"type": f"greedy_success_{cat}", "value": round(float(value), 4),
-                "name": f"greedy success, {cat} (gaps {categories[cat][0]}-{categories[cat][1]})"}
-               for cat, value in row["per_category"].items()]
-    return {"library_name": "stable-baselines3",
-            "tags": [env_id, "reinforcement-learning", "stable-baselines3", "sb3-span", "action-masking"],
-            "model-index": [{"name": algo.upper(), "results": [{
-                "task": {"type": "reinforcement-learning", "name": "reinforcement-learning"},
-                "dataset": {"name": env_id, "type": env_id},
-                "metrics": metrics}]}]}
+    metrics = [
+        {
+            "type": f"greedy_success_{cat}",
+            "value": round(float(value), 4),
+            "name": f"greedy success, {cat} (gaps {categories[cat][0]}-{categories[cat][1]})",
+        }
+        for cat, value in row["per_category"].items()
+    ]
+    return {
+        "library_name": "stable-baselines3",
+        "tags": [env_id, "reinforcement-learning", "stable-baselines3", "sb3-span", "action-masking"],
+        "model-index": [
+            {
+                "name": algo.upper(),
+                "results": [
+                    {
+                        "task": {"type": "reinforcement-learning", "name": "reinforcement-learning"},
+                        "dataset": {"name": env_id, "type": env_id},
+                        "metrics": metrics,
+                    }
+                ],
+            }
+        ],
+    }
 
 
 def model_card(key: str, entry: dict[str, Any], row: dict[str, Any], acting_only: bool = False) -> str:
@@ -81,35 +98,55 @@ def model_card(key: str, entry: dict[str, Any], row: dict[str, Any], acting_only
     front = yaml.safe_dump(_metadata(algo, env_id, row, exp.categories), sort_keys=False)
     per_cat = " | ".join(f"{cat} {value:.2f}" for cat, value in row["per_category"].items())
     bridged = sorted(int(g) for g, v in row["per_gap"].items() if v)
-    seed = int(seed_text[len("seed"):])
-    faces = ("one policy per arm, each acting from its own observation (PettingZoo env span_parallel_v0)"
-             if env_name == MARL_ENV else "one agent driving both arms turn by turn")
+    seed = int(seed_text[len("seed") :])
+    faces = (
+        "one policy per arm, each acting from its own observation (PettingZoo env span_parallel_v0)"
+        if env_name == MARL_ENV
+        else "one agent driving both arms turn by turn"
+    )
     lines = [
-        "---", front.rstrip(), "---", "",
-        f"# {algo.upper()} designing spans on {env_id} ({key})", "",
+        "---",
+        front.rstrip(),
+        "---",
+        "",
+        f"# {algo.upper()} designing spans on {env_id} ({key})",
+        "",
         f"An agent of sb3-span (experiment `{exp_name}`, setup `{setup}`, training seed "
         f"{seed}): {faces}. It places hexagon{' and hourglass' if 'Hourglass' in env_id else ''} blocks until a "
-        "span links the two bases and stands, judged by a rigid-block equilibrium LP.", "",
+        "span links the two bases and stands, judged by a rigid-block equilibrium LP.",
+        "",
         f"* training: {entry['steps']:,} environment steps, {entry['wall_s'] / 60:.0f} min wall on one CPU core",
         f"* planner output in training: {planner_input(exp, setup)}",
         f"* greedy success (one episode per gap): {per_cat}",
-        f"* gaps bridged: {', '.join(map(str, bridged)) or 'none'} of {min(exp.gaps)}-{max(exp.gaps)}", "",
-        "## Replay", "",
+        f"* gaps bridged: {', '.join(map(str, bridged)) or 'none'} of {min(exp.gaps)}-{max(exp.gaps)}",
+        "",
+        "## Replay",
+        "",
         "```bash",
         f"sb3-span-enjoy --setup {exp_name}/{setup} --seed {seed}   # the shipped copy (pip install sb3-span)",
-        "```", "",
+        "```",
+        "",
         "From the Hub (rl-zoo's layout; replay with `sb3-span-enjoy`, which applies the action masks that "
-        "`rl_zoo3.enjoy` does not):", "",
+        "`rl_zoo3.enjoy` does not):",
+        "",
         "```bash",
         f"python -m rl_zoo3.load_from_hub --algo {algo} --env {env_name} -orga ORG -f logs/",
         f"sb3-span-enjoy --algo {algo} --env {env_name} -f logs/",
-        "```", "",
-        "## Training command", "",
-        "```bash", *entry.get("commands", []), "```", "",
+        "```",
+        "",
+        "## Training command",
+        "",
+        "```bash",
+        *entry.get("commands", []),
+        "```",
+        "",
     ]
     if acting_only:
-        lines += ["The model is saved for acting (the actor without its critics): it predicts, and refuses to "
-                  "learn; continue training from a full checkpoint instead.", ""]
+        lines += [
+            "The model is saved for acting (the actor without its critics): it predicts, and refuses to "
+            "learn; continue training from a full checkpoint instead.",
+            "",
+        ]
     return "\n".join(lines)
 
 
@@ -120,11 +157,17 @@ def records(folder: Path = TRAINED_AGENTS, reports: Path = REPORTS) -> dict[Path
     files: dict[Path, str] = {}
     for key, entry in sorted(index.items()):
         exp_name, setup, seed_text = key.split("/")
-        row = reported_row(exp_name, setup, int(seed_text[len("seed"):]), reports)
+        row = reported_row(exp_name, setup, int(seed_text[len("seed") :]), reports)
         target = folder / entry["path"]
         env_name = run_path_parts(entry["path"])[1]
-        results = {"key": key, "per_category": row["per_category"], "per_gap": row["per_gap"],
-                   "is_deterministic": True, "n_eval_episodes": len(row["per_gap"]), "steps": row["steps"]}
+        results = {
+            "key": key,
+            "per_category": row["per_category"],
+            "per_gap": row["per_gap"],
+            "is_deterministic": True,
+            "n_eval_episodes": len(row["per_gap"]),
+            "steps": row["steps"],
+        }
         kwargs_dir = target if env_name == MARL_ENV else target / env_name
         acting_only = env_name != MARL_ENV and _acting_only(target / f"{env_name}.zip")
         files[target / "README.md"] = model_card(key, entry, row, acting_only)

@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from sb3_span.common.success_rate import PAPER_EMA, rate_curve
 from sb3_span.envs.cli_errors import FIGURE_SUFFIXES, check_output_file, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
-from sb3_span.common.success_rate import PAPER_EMA, rate_curve
 from sb3_span.zoo.run_folders import MARL_MANIFEST, chain_episodes, load_episodes, load_marl_episodes, run_chains
 
 if TYPE_CHECKING:
@@ -49,14 +49,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-f", "--folder", default="logs")
     p.add_argument("--exp-ids", type=int, nargs="+", help="runs to use (default: every <env>_<id> run of each algo)")
     p.add_argument("--ema", type=float, default=PAPER_EMA)
-    p.add_argument("-o", "--output", type=Path, default=Path("out") / "success_rate.png",
-                   help="the figure (default out/success_rate.png)")
-    p.add_argument("--experiment", choices=sorted(EXPERIMENTS),
-                   help="plot the runs of sb3-span-experiment instead: -f is its log folder (default logs/<experiment>), "
-                        "--setups and --seeds select the curves (--algo and --env are ignored)")
-    p.add_argument("--agents", type=Path, metavar="DIR",
-                   help="with --experiment: the training histories of the agents shipped in DIR (its index.json, "
-                        "e.g. zoo/trained_agents) instead of a log folder")
+    p.add_argument(
+        "-o", "--output", type=Path, default=Path("out") / "success_rate.png", help="the figure (default out/success_rate.png)"
+    )
+    p.add_argument(
+        "--experiment",
+        choices=sorted(EXPERIMENTS),
+        help="plot the runs of sb3-span-experiment instead: -f is its log folder (default logs/<experiment>), "
+        "--setups and --seeds select the curves (--algo and --env are ignored)",
+    )
+    p.add_argument(
+        "--agents",
+        type=Path,
+        metavar="DIR",
+        help="with --experiment: the training histories of the agents shipped in DIR (its index.json, "
+        "e.g. zoo/trained_agents) instead of a log folder",
+    )
     p.add_argument("--setups", nargs="+", help="with --experiment: setups (default: all)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="with --experiment: seeds (default 0 1 2)")
     args = p.parse_args(list(sys.argv[1:] if argv is None else argv))
@@ -79,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     import sb3_span  # noqa: F401
 
     try:
@@ -137,15 +146,16 @@ def band_values(curves: list[tuple[np.ndarray, np.ndarray]], n_points: int = 300
     """:return: (steps, mean, min, max) of the curves on a common grid up to the longest curve; at each step only
     the curves that reach it count (a shorter run is not stretched, nor does it cut the others)."""
     grid = np.linspace(0, max(x[-1] for x, _ in curves), n_points)
-    ys = np.ma.masked_array(np.stack([np.interp(grid, x, y) for x, y in curves]),
-                            mask=np.stack([grid > x[-1] for x, _ in curves]))
+    ys = np.ma.masked_array(
+        np.stack([np.interp(grid, x, y) for x, y in curves]), mask=np.stack([grid > x[-1] for x, _ in curves])
+    )
     return grid, ys.mean(0).filled(np.nan), ys.min(0).filled(np.nan), ys.max(0).filled(np.nan)
 
 
 def band(ax, curves: list[tuple[np.ndarray, np.ndarray]], label: str) -> None:
     """Mean of the curves on a common step grid, with their min-max band (the paper's Figure 10 style)."""
     grid, mean, low, high = band_values(curves)
-    line, = ax.plot(grid, mean, label=label)
+    (line,) = ax.plot(grid, mean, label=label)
     ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.25)
 
 

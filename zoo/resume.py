@@ -40,8 +40,16 @@ class ResumableCheckpointCallback(CheckpointCallback):
     transitions is 2.7 GB, and five of them per run filled the disk.
     """
 
-    def __init__(self, save_freq: int, save_path: str, name_prefix: str = "rl_model", save_replay_buffer: bool = True,
-                 save_vecnormalize: bool = False, verbose: int = 0, keep_replay_buffers: int = 1) -> None:
+    def __init__(
+        self,
+        save_freq: int,
+        save_path: str,
+        name_prefix: str = "rl_model",
+        save_replay_buffer: bool = True,
+        save_vecnormalize: bool = False,
+        verbose: int = 0,
+        keep_replay_buffers: int = 1,
+    ) -> None:
         if isinstance(keep_replay_buffers, bool) or not isinstance(keep_replay_buffers, int) or keep_replay_buffers < 1:
             raise ValueError(f"keep_replay_buffers must be an integer >= 1, got {keep_replay_buffers!r}")
         super().__init__(save_freq, save_path, name_prefix, save_replay_buffer, save_vecnormalize, verbose)
@@ -62,8 +70,10 @@ class ResumableCheckpointCallback(CheckpointCallback):
         # replay buffer first: a model file on disk implies its buffer is complete
         if self.save_replay_buffer and getattr(self.model, "replay_buffer", None) is not None:
             # duck-typed on replay_buffer, as SB3's CheckpointCallback does: only off-policy models have it
-            _atomic(self.model.save_replay_buffer,  # type: ignore[attr-defined]
-                    self._checkpoint_path("replay_buffer_", extension="pkl"))
+            _atomic(
+                self.model.save_replay_buffer,  # type: ignore[attr-defined]
+                self._checkpoint_path("replay_buffer_", extension="pkl"),
+            )
         model_path = self._checkpoint_path(extension="zip")
         _atomic(self.model.save, model_path)
         if self.verbose >= 2:
@@ -75,9 +85,12 @@ class ResumableCheckpointCallback(CheckpointCallback):
 
     def _prune_replay_buffers(self) -> None:
         pattern = re.compile(rf"{re.escape(self.name_prefix)}_replay_buffer_(\d+)_steps\.pkl$")
-        found = sorted((int(m.group(1)), path) for path in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*")
-                       if (m := pattern.search(path.name)))
-        for _, path in found[:-self.keep_replay_buffers]:
+        found = sorted(
+            (int(m.group(1)), path)
+            for path in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*")
+            if (m := pattern.search(path.name))
+        )
+        for _, path in found[: -self.keep_replay_buffers]:
             path.unlink()
 
 

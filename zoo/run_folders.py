@@ -26,6 +26,8 @@ MARL_MANIFEST = "marl.json"
 def checkpoint_name(steps: int) -> str:
     """:return: the file name of the checkpoint model at ``steps``."""
     return f"rl_model_{steps}_steps.zip"
+
+
 _TRAINED_AGENT = re.compile(r"- - trained_agent\n\s*- (.*)\n")
 
 
@@ -41,8 +43,10 @@ def load_episodes(run_dir: Path, offset: int = 0) -> np.ndarray:
         raise ValueError(f"no *.monitor.csv in {run_dir}") from None
     missing = {"is_success", "gap"} - set(df.columns)
     if missing:
-        raise ValueError(f"the monitor files of {run_dir} lack the columns {sorted(missing)}; train with "
-                         "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)")
+        raise ValueError(
+            f"the monitor files of {run_dir} lack the columns {sorted(missing)}; train with "
+            "monitor_kwargs: dict(info_keywords=('is_success', 'gap')) (our hyperparameter files do)"
+        )
     steps = df["l"].cumsum().to_numpy() + offset
     rows = np.stack([steps, df["gap"].to_numpy(), df["is_success"].astype(float).to_numpy(), df["t"].to_numpy()], axis=1)
     if "start_steps" in df.columns:  # episodes that began from a partial design (restarts) are no success from scratch

@@ -19,7 +19,6 @@ import sys
 
 from sb3_span.envs.cli_errors import error_boundary
 
-
 DEFAULT_ALGO = "sacd"
 DEFAULT_ENV = "Span-Easy-v0"
 DEFAULT_TB = "tensorboard/"
@@ -45,8 +44,18 @@ def build_argv(argv: list[str]) -> list[str]:
 
     ours, rest = _defaults_parser().parse_known_args(argv)
     conf = ours.conf_file or (str(default_conf_file(ours.algo)) if ours.algo in OUR_ALGOS else None)
-    return [*rest, "--algo", ours.algo, "--env", ours.env, "--num-threads", ours.num_threads,
-            "--tensorboard-log", ours.tensorboard_log, *(["--conf-file", conf] if conf else [])]
+    return [
+        *rest,
+        "--algo",
+        ours.algo,
+        "--env",
+        ours.env,
+        "--num-threads",
+        ours.num_threads,
+        "--tensorboard-log",
+        ours.tensorboard_log,
+        *(["--conf-file", conf] if conf else []),
+    ]
 
 
 @error_boundary("sb3-span-train")

@@ -58,8 +58,7 @@ def policy_only(model_zip: Path, target: Path, acting_only: bool = False) -> Non
                 state = th.load(io.BytesIO(data), map_location="cpu", weights_only=True)
                 data = _torch_bytes({"state": {}, "param_groups": state["param_groups"]})
             elif acting_only and item.filename == _POLICY_ENTRY:
-                data = _torch_bytes(acting_only_policy_state(th.load(io.BytesIO(data), map_location="cpu",
-                                                                     weights_only=True)))
+                data = _torch_bytes(acting_only_policy_state(th.load(io.BytesIO(data), map_location="cpu", weights_only=True)))
             dst.writestr(item.filename, data)
     partial.replace(target)  # never a half-written agent under its final name
 
@@ -112,18 +111,20 @@ def export_agents(exp_name: str, setups: list[str], seeds: list[int], log_folder
         setup = exp.setups[name]
         key = f"{exp_name}/{name}/seed{seed}"
         env_name = MARL_ENV if setup.get("marl") else exp.env_id
-        path = index.get(key, {}).get("path") or _free_id(folder, setup["algo"], env_name,
-                                                             {v["path"] for v in index.values()})
+        path = index.get(key, {}).get("path") or _free_id(folder, setup["algo"], env_name, {v["path"] for v in index.values()})
         target = folder / path
         acting_only = setup["algo"] == "sacd"
         if setup.get("marl"):
-            _copy_marl_run(run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1], target,
-                           acting_only)
+            _copy_marl_run(run_folders(log_folder / name / f"seed{seed}", setup["algo"], env_name)[-1], target, acting_only)
         else:  # the final model, or the checkpoint of a checkpoint setup (rl-zoo's records lie beside both)
             _copy_run(history.model, history.model.parent, env_name, target, acting_only)
         _write_history(target, history.episodes)
-        index[key] = {"path": path, "steps": history.steps, "wall_s": history.wall_s,
-                      "commands": [relative_to_project(command) for command in history.commands]}
+        index[key] = {
+            "path": path,
+            "steps": history.steps,
+            "wall_s": history.wall_s,
+            "commands": [relative_to_project(command) for command in history.commands],
+        }
         written.append(path)
     _write_index(folder, index)
     return written
@@ -177,8 +178,10 @@ def check_trained_agents_folder(folder: Path) -> dict[str, Any]:
     """The index of a trained-agents folder; a folder without one is named (ValueError)."""
     index = _read_index(folder)
     if not index:
-        raise ValueError(f"{folder} is not a trained-agents folder (no {INDEX} in it; such a folder is written by "
-                         "sb3-span-experiment --export-agents)")
+        raise ValueError(
+            f"{folder} is not a trained-agents folder (no {INDEX} in it; such a folder is written by "
+            "sb3-span-experiment --export-agents)"
+        )
     return index
 
 
@@ -190,12 +193,14 @@ def find_shipped(setup: str, seed: int, folder: Path = TRAINED_AGENTS) -> tuple[
     runs = [key.split("/") for key in index]
     matches = [f"{e}/{n}/{s}" for e, n, s in runs if n == name and s == f"seed{seed}" and exp_name in ("", e)]
     if len(matches) > 1:
-        raise ValueError(f"--setup {setup!r} --seed {seed} names {len(matches)} shipped agents ({', '.join(matches)}); "
-                         f"name the experiment, e.g. {matches[0].rsplit('/', 1)[0]}")
+        raise ValueError(
+            f"--setup {setup!r} --seed {seed} names {len(matches)} shipped agents ({', '.join(matches)}); "
+            f"name the experiment, e.g. {matches[0].rsplit('/', 1)[0]}"
+        )
     if not matches:
         shipped: dict[str, list[str]] = {}
         for e, n, s in runs:
-            shipped.setdefault(f"{e}/{n}", []).append(s[len("seed"):])
+            shipped.setdefault(f"{e}/{n}", []).append(s[len("seed") :])
         allowed = "; ".join(f"{k} (seeds {', '.join(sorted(v, key=int))})" for k, v in sorted(shipped.items()))
         raise ValueError(f"no shipped agent --setup {setup!r} --seed {seed} in {folder}; shipped: {allowed}")
     return matches[0], index[matches[0]]["path"]
@@ -210,8 +215,9 @@ def shipped_history(folder: Path, exp_name: str, setup_name: str, seed: int) -> 
     env_name = run_path_parts(entry["path"])[1]
     episodes = np.loadtxt(target / "history.csv", delimiter=",", skiprows=1, ndmin=2)
     model = target if env_name == MARL_ENV else target / f"{env_name}.zip"  # a decentralised run is its folder
-    return History(setup_name, seed, model, int(entry["steps"]), True, episodes,
-                   float(entry["wall_s"]), list(entry.get("commands", [])))
+    return History(
+        setup_name, seed, model, int(entry["steps"]), True, episodes, float(entry["wall_s"]), list(entry.get("commands", []))
+    )
 
 
 def shrink_to_acting_only(key: str, folder: Path = TRAINED_AGENTS) -> tuple[int, int]:
@@ -250,8 +256,10 @@ def shrink_to_acting_only(key: str, folder: Path = TRAINED_AGENTS) -> tuple[int,
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    p = argparse.ArgumentParser(prog="python -m sb3_span.zoo.trained_agents",
-                                description="maintain the shipped agents: shrink KEY... rewrites SACD agents acting-only")
+    p = argparse.ArgumentParser(
+        prog="python -m sb3_span.zoo.trained_agents",
+        description="maintain the shipped agents: shrink KEY... rewrites SACD agents acting-only",
+    )
     p.add_argument("command", choices=["shrink"])
     p.add_argument("keys", nargs="+", metavar="KEY", help="index keys, e.g. exp2/sacd/seed0")
     p.add_argument("-f", "--folder", type=Path, default=TRAINED_AGENTS)

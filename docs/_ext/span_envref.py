@@ -25,29 +25,29 @@ TASK_KWARGS = {
     "n_cols": "grid width in lattice columns (cells with 0 <= x < n_cols); an integer in [3, 100]",
     "n_rows": "grid height in lattice rows (0 <= y < n_rows); row 0 holds the bases; an integer in [2, 100]",
     "block_types": "block types the agent may place, a subset of "
-                   "`hexagon`, `hourglass-0`, `hourglass-60`, `hourglass-120` (in action-encoding order)",
+    "`hexagon`, `hourglass-0`, `hourglass-60`, `hourglass-120` (in action-encoding order)",
     "support": '`"any"`: a new block goes against any base or placed block (experiment 1); '
-               '`"last"`: only against the last placed block (experiment 2)',
+    '`"last"`: only against the last placed block (experiment 2)',
     "layout": '`"centred"`: two bases of about equal width around the gap; '
-              '`"long_left"`: a long left base and a single right triangle (the paper code\'s experiment-2 grid)',
+    '`"long_left"`: a long left base and a single right triangle (the paper code\'s experiment-2 grid)',
     "start": 'with `support="last"`: the base the first block goes against (`"left"` or `"right"`)',
     "gap_range": "(lo, hi), inclusive: each reset draws the gap uniformly from it (unless `options={'gap': g}`)",
     "max_steps": "placements per episode before truncation; an integer in [1, 500] (and at most 200,000 actions in all)",
     "mu": "Coulomb friction coefficient of every contact, a number in [0, 1e6] (HiGHS gives every verdict up to "
-          "1e7 on the planner's designs, none for some from 1e8)",
+    "1e7 on the planner's designs, none for some from 1e8)",
     "kernel": "safety kernel κ: fraction of each contact side removed (κ/2 at each end)",
     "robot_force": "bound on each force component of a hold, in block-triangle weights; a number in [0, 1e9]",
     "robot_torque": "bound on the torque of a hold (0: arms apply no torque); a number in [0, 1e9]",
     "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below), each a "
-               "finite number with |weight| <= 1e6",
+    "finite number with |weight| <= 1e6",
     "categories": "name -> (lo, hi) gap ranges reported as `info['category']`: string names, integer ranges inside "
-                  "the gaps the grid holds, no two overlapping (default: one category `all`)",
+    "the gaps the grid holds, no two overlapping (default: one category `all`)",
     "mask_unstable": "also mask placements after which the other arm could not release (one LP per candidate), and "
-                     "every placement of an arm whose own release would collapse the structure now (with simultaneous "
-                     "arms, where an arm may place twice in a row)",
+    "every placement of an arm whose own release would collapse the structure now (with simultaneous "
+    "arms, where an arm may place twice in a row)",
     "live_load": "None (default) or `dict(force=F, positions='top')`: a finished span must also carry a vertical "
-                 "point load F (triangle weights) at each top-surface point between the bases, one load case at a "
-                 "time, else the episode ends `overloaded` ({mod}`sb3_span.envs.live_load`); masks are unchanged",
+    "point load F (triangle weights) at each top-surface point between the bases, one load case at a "
+    "time, else the episode ends `overloaded` ({mod}`sb3_span.envs.live_load`); masks are unchanged",
 }
 
 #: Meaning of every Rewards field (checked against the dataclass).
@@ -58,9 +58,8 @@ REWARDS = {
     "contact_side": "per side of the new block that touches a base or a block",
     "success": "added on success",
     "closer_per_width": "per triangle width the free distance shrank in the step (0 = off, the paper's rules; "
-                        "material-aware: the same total for every design of a gap)",
-    "success_per_block": "added to the success bonus per block of the finished design (0 = off; negative: a "
-                         "material cost)",
+    "material-aware: the same total for every design of a gap)",
+    "success_per_block": "added to the success bonus per block of the finished design (0 = off; negative: a material cost)",
     "dead_end": "added when no arm may place anything next (the acting arm, when arms alternate)",
     "collision": "decentralised env: the step's whole reward when both arms place overlapping blocks",
     "keep_holding": "decentralised env: per arm that keeps holding a block instead of placing",
@@ -102,7 +101,7 @@ INFO = {
     "termination": "None while the episode runs, else one of the termination reasons below",
     "acting_arm": "the arm whose turn it is next",
     "start_steps": "actions of the start design the episode began from (`reset(options={'gap': g, 'actions': [...]})`); "
-                   "0 from the bare grounds",
+    "0 from the bare grounds",
     "margin": "stability margin λ* (see `compute_margin`; `inf` when it exceeds 1000)",
 }
 
@@ -115,8 +114,10 @@ def _check(name: str, documented: dict, actual) -> None:
     missing = [a for a in actual if a not in documented]
     stale = [d for d in documented if d not in actual]
     if missing or stale:
-        raise ExtensionError(f"docs/_ext/span_envref.py: {name} is out of date with the code: "
-                             f"undocumented {missing}, no longer in the code {stale}")
+        raise ExtensionError(
+            f"docs/_ext/span_envref.py: {name} is out of date with the code: "
+            f"undocumented {missing}, no longer in the code {stale}"
+        )
 
 
 def _cell(v) -> str:
@@ -135,7 +136,7 @@ def _params(doc: str) -> dict[str, str]:
     for line in inspect.cleandoc(doc or "").splitlines():
         s = line.strip()
         if s.startswith(":param "):
-            name, _, text = s[len(":param "):].partition(":")
+            name, _, text = s[len(":param ") :].partition(":")
             current = name.strip()
             out[current] = text.strip()
         elif current and s and not s.startswith(":"):
@@ -160,19 +161,41 @@ def env_ids() -> str:
     for env_id, kw in ENV_IDS.items():
         env = SpanningEnv(**kw)
         lo, hi = kw["gap_range"]
-        rows.append([f"`{env_id}`", f"{lo}-{hi}", ", ".join(kw["block_types"]), kw["support"],
-                     kw["layout"] + (f" (start {kw.get('start', 'right')})" if kw["support"] == "last" else ""),
-                     f"{kw['n_cols']} x {kw['n_rows']}", kw["max_steps"], f"Discrete({env.action_space.n})",
-                     f"`{env.action_shape}`", f"`{env.observation_space['observation'].shape}`"])
-    return _table(["id", "gaps", "blocks", "support", "layout", "grid (cols x rows)", "max_steps", "action space",
-                   "`action_shape`", "observation"], rows)
+        rows.append(
+            [
+                f"`{env_id}`",
+                f"{lo}-{hi}",
+                ", ".join(kw["block_types"]),
+                kw["support"],
+                kw["layout"] + (f" (start {kw.get('start', 'right')})" if kw["support"] == "last" else ""),
+                f"{kw['n_cols']} x {kw['n_rows']}",
+                kw["max_steps"],
+                f"Discrete({env.action_space.n})",
+                f"`{env.action_shape}`",
+                f"`{env.observation_space['observation'].shape}`",
+            ]
+        )
+    return _table(
+        [
+            "id",
+            "gaps",
+            "blocks",
+            "support",
+            "layout",
+            "grid (cols x rows)",
+            "max_steps",
+            "action space",
+            "`action_shape`",
+            "observation",
+        ],
+        rows,
+    )
 
 
 def kwargs_table() -> str:
     from sb3_span.envs.registration import EXPERIMENT_1, EXPERIMENT_2
     from sb3_span.envs.span_env import SpanningEnv
     from sb3_span.envs.task import SpanTask
-
     from sb3_span.envs.task_args import task_kwarg_names
 
     task_sig = inspect.signature(SpanTask.__init__).parameters
@@ -208,8 +231,10 @@ def channels_table() -> str:
     from sb3_span.envs import task
 
     _check("FEATURES", FEATURES, task.FEATURES)
-    rows = [[f"{2 * i}, {2 * i + 1}", f"`{task.CHANNELS[2 * i]}`, `{task.CHANNELS[2 * i + 1]}`", FEATURES[f]]
-            for i, f in enumerate(task.FEATURES)]
+    rows = [
+        [f"{2 * i}, {2 * i + 1}", f"`{task.CHANNELS[2 * i]}`, `{task.CHANNELS[2 * i + 1]}`", FEATURES[f]]
+        for i, f in enumerate(task.FEATURES)
+    ]
     return _table(["channels", "names", "1 where"], rows)
 
 

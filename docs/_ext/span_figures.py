@@ -136,7 +136,7 @@ def _crop(rgb: np.ndarray, pad: int = 4) -> np.ndarray:
     rows, cols = np.flatnonzero(ink.any(1)), np.flatnonzero(ink.any(0))
     if not len(rows):
         return rgb
-    return rgb[max(rows[0] - pad, 0):rows[-1] + pad + 1, max(cols[0] - pad, 0):cols[-1] + pad + 1]
+    return rgb[max(rows[0] - pad, 0) : rows[-1] + pad + 1, max(cols[0] - pad, 0) : cols[-1] + pad + 1]
 
 
 def _show(ax, rgb: np.ndarray, title: str) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+
 def _plans(path: Path) -> dict[int, dict]:
     return {int(p["gap"]): p for p in json.loads(path.read_text())["plans"]}
 
@@ -33,11 +34,18 @@ def live_load_table(srcdir: Path) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for gap in gaps:
         lines.append("| " + " | ".join([str(gap), *(_cell(plans.get(gap)) for plans in loads.values())]) + " |")
-    counts = {f: sum(1 for g in gaps if g in plans and plans[g]["found"]
-                     and plans[g]["n_blocks"] > loads[0.0][g]["n_blocks"]) for f, plans in loads.items() if f}
-    lines += ["", "Each cell: fewest blocks / margin λ* of the chosen design (self-weight) / planner wall seconds. "
-              "Gaps whose minimum grows under the load: "
-              + ", ".join(f"F = {f:g}: {n} of {len(gaps)}" for f, n in counts.items()) + "."]
+    counts = {
+        f: sum(1 for g in gaps if g in plans and plans[g]["found"] and plans[g]["n_blocks"] > loads[0.0][g]["n_blocks"])
+        for f, plans in loads.items()
+        if f
+    }
+    lines += [
+        "",
+        "Each cell: fewest blocks / margin λ* of the chosen design (self-weight) / planner wall seconds. "
+        "Gaps whose minimum grows under the load: "
+        + ", ".join(f"F = {f:g}: {n} of {len(gaps)}" for f, n in counts.items())
+        + ".",
+    ]
     return "\n".join(lines) + "\n"
 
 

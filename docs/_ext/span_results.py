@@ -60,17 +60,23 @@ def _field(row: dict[str, Any], field: str) -> tuple[float, str]:
         return float(row["per_gap"][field[3:]]), ".2f"
     if field.startswith("forced_"):  # the Figure-14 test: success with the first action forced elsewhere
         forced = row.get("forced_first_action") or {}
-        if field[len("forced_"):] not in forced:
-            raise ResultError(f"{field}: the report has no forced-first-action figure of {field[len('forced_'):]!r}")
-        return float(forced[field[len("forced_"):]][0]), ".2f"
+        if field[len("forced_") :] not in forced:
+            raise ResultError(f"{field}: the report has no forced-first-action figure of {field[len('forced_') :]!r}")
+        return float(forced[field[len("forced_") :]][0]), ".2f"
     if field.startswith("blocks_ratio_"):  # the material table's figure: mean blocks / planner minimum, bridged gaps
-        return _blocks_ratio(row, field[len("blocks_ratio_"):]), ".2f"
+        return _blocks_ratio(row, field[len("blocks_ratio_") :]), ".2f"
     bridged = [int(g) for g, v in row["per_gap"].items() if float(v) > 0]
-    values = {"bridged": (len(bridged), "d"), "widest": (max(bridged, default=0), "d"), "steps": (row["steps"], ","),
-              "wall_min": (row["wall_s"] / 60, ".0f")}
+    values = {
+        "bridged": (len(bridged), "d"),
+        "widest": (max(bridged, default=0), "d"),
+        "steps": (row["steps"], ","),
+        "wall_min": (row["wall_s"] / 60, ".0f"),
+    }
     if field not in values:
-        raise ResultError(f"unknown field {field!r}; allowed: a category ({', '.join(row['per_category'])}), gapN, "
-                          f"{', '.join(values)}, seeds")
+        raise ResultError(
+            f"unknown field {field!r}; allowed: a category ({', '.join(row['per_category'])}), gapN, "
+            f"{', '.join(values)}, seeds"
+        )
     return values[field]
 
 
@@ -131,7 +137,7 @@ def json_value(text: str) -> str:
         if part == "len":
             value = len(value)
         elif part.startswith("count:") and isinstance(value, list):  # items whose field is true
-            value = sum(1 for item in value if isinstance(item, dict) and item.get(part[len("count:"):]))
+            value = sum(1 for item in value if isinstance(item, dict) and item.get(part[len("count:") :]))
         elif isinstance(value, list) and part.lstrip("-").isdigit() and -len(value) <= int(part) < len(value):
             value = value[int(part)]
         elif isinstance(value, dict) and part in value:
@@ -155,7 +161,9 @@ def readme_results() -> str:
         f"seeds. On experiment 1 (gaps 1-5), centralised SACD at the paper's budget has greedy easy / hard "
         f"{r('exp1 sacd easy min')} / {r('exp1 sacd hard min')} at the minimum over its "
         f"{r('exp1 sacd seeds')} seeds, and one distilled decentralised policy for both arms "
-        f"{r('exp1 distilled easy min')} / {r('exp1 distilled hard min')}.", width=115)
+        f"{r('exp1 distilled easy min')} / {r('exp1 distilled hard min')}.",
+        width=115,
+    )
 
 
 def check_readme(readme: Path = README) -> str | None:
@@ -165,8 +173,10 @@ def check_readme(readme: Path = README) -> str | None:
         return f"{readme.name} has no {BEGIN} ... {END} block"
     block = text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
     if block != readme_results():
-        return (f"{readme.name}'s results block differs from the reports; rewrite it with "
-                "python docs/_ext/span_results.py --readme")
+        return (
+            f"{readme.name}'s results block differs from the reports; rewrite it with "
+            "python docs/_ext/span_results.py --readme"
+        )
     return None
 
 
@@ -186,6 +196,7 @@ def _role(render):
         except (ResultError, KeyError, TypeError, ValueError) as exc:
             msg = inliner.reporter.warning(f"{{{name}}}`{text}`: {exc}", line=lineno)
             return [inliner.problematic(rawtext, rawtext, msg)], [msg]
+
     return role
 
 

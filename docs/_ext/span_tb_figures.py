@@ -62,10 +62,23 @@ def _accumulator():
     logging.getLogger("tensorboard").setLevel(logging.WARNING)  # its INFO lines would clutter the build output
     folder = Path(tempfile.mkdtemp(prefix="sb3_span_tb_"))
     env = make_vec_env("Span-Easy-v0", n_envs=4, seed=0, monitor_kwargs=dict(info_keywords=("is_success", "gap")))
-    model = MaskablePPO("MultiInputPolicy", env, n_steps=16, batch_size=64, n_epochs=4, gamma=0.95, learning_rate=5e-4,
-                        ent_coef=0.01, seed=0, tensorboard_log=str(folder),
-                        policy_kwargs=dict(net_arch=[64, 64], features_extractor_class=TriangleGridCNN,
-                                           features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1)))
+    model = MaskablePPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=16,
+        batch_size=64,
+        n_epochs=4,
+        gamma=0.95,
+        learning_rate=5e-4,
+        ent_coef=0.01,
+        seed=0,
+        tensorboard_log=str(folder),
+        policy_kwargs=dict(
+            net_arch=[64, 64],
+            features_extractor_class=TriangleGridCNN,
+            features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1),
+        ),
+    )
     # image_freq and eval_freq count callback calls, i.e. steps of the 4-env VecEnv
     callback = SpanMetricsCallback(ema=EMA, image_freq=N_STEPS // 16, eval_freq=N_STEPS // 32)
     model.learn(N_STEPS, callback=callback)
@@ -84,8 +97,10 @@ def check_documented_keys() -> None:
     undocumented = [t for t in ours if not any(re.fullmatch(p, t) for p in DOCUMENTED)]
     unseen = [p for p in DOCUMENTED if not any(re.fullmatch(p, t) for t in ours)]
     if undocumented or unseen:
-        raise RuntimeError(f"docs/tensorboard.md is out of date with SpanMetricsCallback: undocumented keys "
-                           f"{undocumented}, documented patterns the run did not log {unseen}")
+        raise RuntimeError(
+            f"docs/tensorboard.md is out of date with SpanMetricsCallback: undocumented keys "
+            f"{undocumented}, documented patterns the run did not log {unseen}"
+        )
 
 
 def success_curves() -> None:
@@ -93,8 +108,12 @@ def success_curves() -> None:
     check_documented_keys()
     acc = _accumulator()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.4))
-    for tag, style in (("span/success_rate_gap_1", "-"), ("span/success_rate_gap_2", "-"),
-                       ("span/success_rate_easy", "--"), ("rollout/success_rate", ":")):
+    for tag, style in (
+        ("span/success_rate_gap_1", "-"),
+        ("span/success_rate_gap_2", "-"),
+        ("span/success_rate_easy", "--"),
+        ("rollout/success_rate", ":"),
+    ):
         events = acc.Scalars(tag)
         ax.plot([e.step for e in events], [e.value for e in events], style, marker=".", label=tag)
     ax.set_xlabel("environment steps")
@@ -103,8 +122,7 @@ def success_curves() -> None:
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title("success EMAs (span/) and SB3's rollout/success_rate", fontsize=10)
     events = acc.Scalars("eval/greedy_success_easy")
-    ax2.step([e.step for e in events], [e.value for e in events], where="post", marker="o",
-             label="eval/greedy_success_easy")
+    ax2.step([e.step for e in events], [e.value for e in events], where="post", marker="o", label="eval/greedy_success_easy")
     ax2.set_ylim(-0.05, 1.05)
     ax2.set_xlabel("environment steps")
     ax2.set_title("greedy masked evaluation", fontsize=10)

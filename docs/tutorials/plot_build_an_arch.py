@@ -68,8 +68,10 @@ for step, (offset, arm) in enumerate(ARCH):
     released = asm.release(arm)
     verdict = asm.check()
     piece = asm.place("hexagon", offset, arm)
-    print(f"step {step}: arm {arm} released {released}: {verdict.status}; placed piece {piece} at {offset}, "
-          f"centre {np.round(asm.structure.pieces[piece].centroid(), 3)}")
+    print(
+        f"step {step}: arm {arm} released {released}: {verdict.status}; placed piece {piece} at {offset}, "
+        f"centre {np.round(asm.structure.pieces[piece].centroid(), 3)}"
+    )
     assert verdict.stable
     frames.append(render_assembly(asm, dpi=60))
     titles.append(f"step {step}: arm {arm} places block {step}")
@@ -133,8 +135,11 @@ print("arm 0 lets go:", wrong.check().status)
 for piece, (vx, vy, omega) in wrong.model.mechanism().items():
     print(f"block {piece - 2}: v = ({vx:+.2f}, {vy:+.2f}), omega = {omega:+.2f}")
 
-show([render_assembly(right, forces=True, dpi=70), render_assembly(wrong, mechanism=True, dpi=70)],
-     ["arm 1 releases: stable (forces)", "arm 0 releases: unstable (collapse mechanism)"], ncols=2)
+show(
+    [render_assembly(right, forces=True, dpi=70), render_assembly(wrong, mechanism=True, dpi=70)],
+    ["arm 1 releases: stable (forces)", "arm 0 releases: unstable (collapse mechanism)"],
+    ncols=2,
+)
 
 # %%
 # The stand-alone checker agrees

@@ -28,8 +28,8 @@ from stable_baselines3.common.env_util import make_vec_env
 
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD, MaskableA2C
-from sb3_span.common.extractors import TriangleGridCNN
 from sb3_span.common.evaluation import greedy_success_by_gap
+from sb3_span.common.extractors import TriangleGridCNN
 from sb3_span.zoo.plot import success_ema
 from sb3_span.zoo.run_folders import load_episodes
 
@@ -39,15 +39,33 @@ EMA = 0.05  # the paper uses 0.01; runs this short need a faster average to show
 torch.set_num_threads(1)
 
 # the same features extractor and heads for all three (smaller than in zoo/hyperparams/, for the build)
-POLICY_KWARGS = dict(net_arch=[64, 64], features_extractor_class=TriangleGridCNN,
-                     features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1))
+POLICY_KWARGS = dict(
+    net_arch=[64, 64],
+    features_extractor_class=TriangleGridCNN,
+    features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1),
+)
 ENV_KWARGS = dict(n_rows=5)  # gaps 1 and 2 need only a few rows; a smaller grid makes the CNN cheaper
 
 ALGORITHMS = {
-    "SACD": (SACD, 1, dict(buffer_size=STEPS, learning_starts=200, batch_size=32, train_freq=4, gamma=0.95,
-                           tau=0.01, learning_rate=5e-4, target_entropy="auto_0.3")),
-    "MaskablePPO": (MaskablePPO, 4, dict(n_steps=64, batch_size=64, n_epochs=4, gamma=0.95, learning_rate=5e-4,
-                                         ent_coef=0.01)),
+    "SACD": (
+        SACD,
+        1,
+        dict(
+            buffer_size=STEPS,
+            learning_starts=200,
+            batch_size=32,
+            train_freq=4,
+            gamma=0.95,
+            tau=0.01,
+            learning_rate=5e-4,
+            target_entropy="auto_0.3",
+        ),
+    ),
+    "MaskablePPO": (
+        MaskablePPO,
+        4,
+        dict(n_steps=64, batch_size=64, n_epochs=4, gamma=0.95, learning_rate=5e-4, ent_coef=0.01),
+    ),
     "MaskableA2C": (MaskableA2C, 4, dict(n_steps=16, gamma=0.95, learning_rate=7e-4, ent_coef=0.01)),
 }
 
@@ -60,8 +78,14 @@ ALGORITHMS = {
 folders, models, wall = {}, {}, {}
 for name, (algo, n_envs, kwargs) in ALGORITHMS.items():
     folders[name] = Path(tempfile.mkdtemp(prefix=f"{name}_"))
-    venv = make_vec_env("Span-Easy-v0", n_envs=n_envs, seed=0, env_kwargs=ENV_KWARGS, monitor_dir=str(folders[name]),
-                        monitor_kwargs=dict(info_keywords=("is_success", "gap")))
+    venv = make_vec_env(
+        "Span-Easy-v0",
+        n_envs=n_envs,
+        seed=0,
+        env_kwargs=ENV_KWARGS,
+        monitor_dir=str(folders[name]),
+        monitor_kwargs=dict(info_keywords=("is_success", "gap")),
+    )
     start = time.perf_counter()
     models[name] = algo("MultiInputPolicy", venv, policy_kwargs=POLICY_KWARGS, seed=0, **kwargs).learn(STEPS)
     wall[name] = time.perf_counter() - start
@@ -99,9 +123,17 @@ rows = []
 for name, model in models.items():
     greedy = greedy_success_by_gap(model, eval_env, gaps=(1, 2), episodes_per_gap=5)
     done = episodes[name]
-    rows.append({"algorithm": name, "steps": model.num_timesteps, "training (s)": round(wall[name]),
-                 "episodes": len(done), "success while training": round(float(done[:, 2].mean()), 2),
-                 "greedy success, gap 1": greedy[1], "greedy success, gap 2": greedy[2]})
+    rows.append(
+        {
+            "algorithm": name,
+            "steps": model.num_timesteps,
+            "training (s)": round(wall[name]),
+            "episodes": len(done),
+            "success while training": round(float(done[:, 2].mean()), 2),
+            "greedy success, gap 1": greedy[1],
+            "greedy success, gap 2": greedy[2],
+        }
+    )
 table = pd.DataFrame(rows).set_index("algorithm")
 table  # noqa: B018
 

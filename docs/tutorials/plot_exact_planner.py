@@ -24,7 +24,9 @@ FAST = os.environ.get("SB3_SPAN_DOCS_FAST") == "1"
 def trim(rgb):
     """Cut the empty rows above the structure (the grid has 10 rows; these designs use 4)."""
     ink = (rgb < 200).any(axis=(1, 2))  # the grid lines are light; blocks, bases and text are dark
-    return rgb[max(int(ink.argmax()) - 10, 0):]
+    return rgb[max(int(ink.argmax()) - 10, 0) :]
+
+
 GAPS = (1, 2) if FAST else (1, 2, 5)
 
 results = {}

@@ -45,8 +45,9 @@ def draw_design(ax, structure, title):
             ax.add_patch(Polygon(vertices, fc=GROUND_COLOUR, ec="k", lw=0.6))
             continue
         held = block["support"] == "held"
-        ax.add_patch(Polygon(vertices, fc=ARM_COLOURS[block["arm"]], ec="k", lw=2 if held else 0.8,
-                             hatch="//" if held else None))
+        ax.add_patch(
+            Polygon(vertices, fc=ARM_COLOURS[block["arm"]], ec="k", lw=2 if held else 0.8, hatch="//" if held else None)
+        )
         centre = vertices.mean(axis=0)
         ax.text(*centre, str(block["order"]), ha="center", va="center", fontsize=9)
     ax.autoscale_view()
@@ -73,13 +74,17 @@ pauses = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0) if FAST el
 settings = FabricationSettings(planner="rrt", seed=0, frame_every=30, image_size=(320, 240), **pauses)
 fab = Fabricator(design, settings=settings, record=True)
 report = fab.run()
-print(f"{report['n_placed']}/{report['n_blocks']} blocks placed, completed: {report['completed']}, "
-      f"final structure stood: {report['final_stood']}, LP: {report['lp_stable']}, "
-      f"agrees with the LP: {report['agrees_with_lp']}")
+print(
+    f"{report['n_placed']}/{report['n_blocks']} blocks placed, completed: {report['completed']}, "
+    f"final structure stood: {report['final_stood']}, LP: {report['lp_stable']}, "
+    f"agrees with the LP: {report['agrees_with_lp']}"
+)
 print("stopped early:", report["error"])
 print("physics:", report["physics"])
-print(f"{report['simulated_s']} s simulated in {report['wall_s']} s of wall time "
-      f"({report['seconds_per_block']} s per block); {report['frames']} frames")
+print(
+    f"{report['simulated_s']} s simulated in {report['wall_s']} s of wall time "
+    f"({report['seconds_per_block']} s per block); {report['frames']} frames"
+)
 
 
 def show_frames(frames, n=6, title=""):
@@ -118,15 +123,21 @@ def step_table(report):
         after_release = st.get("after_release")
         after_hold = st.get("after_hold")
         forces = {arm: float(np.linalg.norm(w["force_N"])) for arm, w in (st.get("hold_wrench") or {}).items()}
-        rows.append({
-            "step": st["step"], "type": st["type"], "arm": st["arm"],
-            "released": "-" if st["released"] is None else st["released"],
-            "after release: max disp. (mm)": "-" if after_release is None else
-            round(1000 * after_release["max_displacement_m"], 3),
-            "after hold: max disp. (mm)": "-" if after_hold is None else round(1000 * after_hold["max_displacement_m"], 3),
-            "hold |F| (N)": ", ".join(f"arm {a}: {f:.2f}" for a, f in sorted(forces.items())),
-            "stood": st["stood"], "wall (s)": st["wall_s"],
-        })
+        rows.append(
+            {
+                "step": st["step"],
+                "type": st["type"],
+                "arm": st["arm"],
+                "released": "-" if st["released"] is None else st["released"],
+                "after release: max disp. (mm)": "-"
+                if after_release is None
+                else round(1000 * after_release["max_displacement_m"], 3),
+                "after hold: max disp. (mm)": "-" if after_hold is None else round(1000 * after_hold["max_displacement_m"], 3),
+                "hold |F| (N)": ", ".join(f"arm {a}: {f:.2f}" for a, f in sorted(forces.items())),
+                "stood": st["stood"],
+                "wall (s)": st["wall_s"],
+            }
+        )
     return pd.DataFrame(rows).set_index("step")
 
 
@@ -139,8 +150,14 @@ step_table(report)
 # needs for the state after the release (see :doc:`/fabrication`). The verdicts depend on the physics settings:
 # the ones printed above are those of this build (``report["physics"]``), shortened in the fast build.
 
-print("final: max displacement", round(1000 * report["final"]["max_displacement_m"], 3), "mm, max rotation",
-      report["final"]["max_rotation_rad"], "rad, stood:", report["final_stood"])
+print(
+    "final: max displacement",
+    round(1000 * report["final"]["max_displacement_m"], 3),
+    "mm, max rotation",
+    report["final"]["max_rotation_rad"],
+    "rad, stood:",
+    report["final_stood"],
+)
 for note in report["notes"]:
     print("note:", note)
 
@@ -160,8 +177,10 @@ print(result.summary())
 planned = result.structure
 fab = Fabricator(planned, settings=settings, record=True)
 report = fab.run()
-print(f"{report['n_placed']}/{report['n_blocks']} blocks placed, final structure stood: {report['final_stood']}, "
-      f"LP: {report['lp_stable']}, agrees: {report['agrees_with_lp']}, {report['seconds_per_block']} s per block")
+print(
+    f"{report['n_placed']}/{report['n_blocks']} blocks placed, final structure stood: {report['final_stood']}, "
+    f"LP: {report['lp_stable']}, agrees: {report['agrees_with_lp']}, {report['seconds_per_block']} s per block"
+)
 
 fig, ax = plt.subplots(figsize=(6, 1.8))
 draw_design(ax, planned, "the planner's design for gap 2 (numbers: placement order; colours: arms)")
@@ -178,16 +197,22 @@ step_table(report)
 from sb3_span.envs.fabrication.design import down_triangle, hexagon  # noqa: E402  (lattice helpers)
 
 # the base: two ground triangles with their tops from x = -2.5 to -0.5; the hexagon: centred at x = 0
-cantilever = {"mu": 0.7, "blocks": [
-    {"vertices": down_triangle(-2.5), "support": "ground"},
-    {"vertices": down_triangle(-1.5), "support": "ground"},
-    {"vertices": hexagon(0.0, np.sqrt(3) / 2), "support": "free", "type": "hexagon", "order": 0, "arm": 1}]}
+cantilever = {
+    "mu": 0.7,
+    "blocks": [
+        {"vertices": down_triangle(-2.5), "support": "ground"},
+        {"vertices": down_triangle(-1.5), "support": "ground"},
+        {"vertices": hexagon(0.0, np.sqrt(3) / 2), "support": "free", "type": "hexagon", "order": 0, "arm": 1},
+    ],
+}
 
 fab = Fabricator(cantilever, settings=settings, record=True)
 report = fab.run()
-print(f"step stood while held: {report['steps'][0]['stood']}; after the release: max displacement "
-      f"{report['final']['max_displacement_m']:.3f} m, stood: {report['final_stood']}; LP: {report['lp_stable']}; "
-      f"agrees: {report['agrees_with_lp']}")
+print(
+    f"step stood while held: {report['steps'][0]['stood']}; after the release: max displacement "
+    f"{report['final']['max_displacement_m']:.3f} m, stood: {report['final_stood']}; LP: {report['lp_stable']}; "
+    f"agrees: {report['agrees_with_lp']}"
+)
 
 fig, ax = plt.subplots(figsize=(3, 1.8))
 draw_design(ax, cantilever, "a cantilever")

@@ -48,8 +48,7 @@ for piece, point in top_positions(asm):
     index = next(i for i, b in enumerate(design["blocks"]) if b.get("order") == piece - 2)
     loaded = {**design, "loads": [{"block": index, "point": list(point), "force": [0.0, -PERSON]}]}
     verdict = check_structure(loaded, margin=True)
-    print(f"block {piece - 2} at x = {point[0]:5.2f}: stable {verdict['stable']!s:5}  load margin "
-          f"{verdict['load_margin']}")
+    print(f"block {piece - 2} at x = {point[0]:5.2f}: stable {verdict['stable']!s:5}  load margin {verdict['load_margin']}")
 
 # %%
 # The env with the requirement
@@ -73,9 +72,14 @@ carrying = plan("SpanHourglass-v0", 6, time_limit=60, live_load={"force": PERSON
 print(f"{carrying.n_blocks} blocks (proven: {carrying.optimal}) instead of {n_empty}")
 
 fig, axes = plt.subplots(1, 2, figsize=(10, 3))
-for ax, (title, structure) in zip(axes, [(f"empty span: {n_empty} blocks, falls under the person", design),
-                                         (f"carries the person: {carrying.n_blocks} blocks", carrying.structure)],
-                                  strict=True):
+for ax, (title, structure) in zip(
+    axes,
+    [
+        (f"empty span: {n_empty} blocks, falls under the person", design),
+        (f"carries the person: {carrying.n_blocks} blocks", carrying.structure),
+    ],
+    strict=True,
+):
     ax.imshow(render_assembly(Assembly.from_export(structure), title=title, dpi=60))
     ax.axis("off")
 fig.tight_layout()

@@ -29,8 +29,8 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD
 from sb3_span.common.callbacks import SpanMetricsCallback
-from sb3_span.common.extractors import TriangleGridCNN
 from sb3_span.common.evaluation import greedy_episode
+from sb3_span.common.extractors import TriangleGridCNN
 
 FAST = os.environ.get("SB3_SPAN_DOCS_FAST") == "1"
 STEPS = 1500 if FAST else 4000
@@ -58,16 +58,29 @@ print("actions:", env.action_space, " grid:", env.observation_space["observation
 # last finished structure every 500 steps and runs a greedy evaluation on both gaps every 250 steps.
 
 tensorboard_dir = Path(tempfile.mkdtemp(prefix="sacd_tb_"))
-model = SACD("MultiInputPolicy", env, buffer_size=STEPS, learning_starts=300, batch_size=32, train_freq=4,
-             gamma=0.95, tau=0.01, learning_rate=5e-4, target_entropy="auto_0.3", seed=0,
-             tensorboard_log=str(tensorboard_dir),
-             policy_kwargs=dict(net_arch=[64, 64], features_extractor_class=TriangleGridCNN,
-                                features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1)))
+model = SACD(
+    "MultiInputPolicy",
+    env,
+    buffer_size=STEPS,
+    learning_starts=300,
+    batch_size=32,
+    train_freq=4,
+    gamma=0.95,
+    tau=0.01,
+    learning_rate=5e-4,
+    target_entropy="auto_0.3",
+    seed=0,
+    tensorboard_log=str(tensorboard_dir),
+    policy_kwargs=dict(
+        net_arch=[64, 64],
+        features_extractor_class=TriangleGridCNN,
+        features_extractor_kwargs=dict(n_channels=16, n_conv_layers=2, padding=1),
+    ),
+)
 callback = SpanMetricsCallback(ema=0.05, image_freq=500, eval_freq=250)
 start = time.perf_counter()
 model.learn(STEPS, callback=callback)
-print(f"{STEPS} steps in {time.perf_counter() - start:.0f} s; TensorBoard run:",
-      [p.name for p in tensorboard_dir.iterdir()])
+print(f"{STEPS} steps in {time.perf_counter() - start:.0f} s; TensorBoard run:", [p.name for p in tensorboard_dir.iterdir()])
 
 # %%
 # Reading TensorBoard's event file
@@ -148,8 +161,9 @@ for gap in (1, 2):
     frames = []
     info = greedy_episode(model, play_env, gap, seed=0, frames=frames)
     results[gap] = (info, frames)
-    print(f"gap {gap}: {info['termination']}, {info['n_blocks']} blocks, return {info['return']:+.2f}, "
-          f"actions {info['actions']}")
+    print(
+        f"gap {gap}: {info['termination']}, {info['n_blocks']} blocks, return {info['return']:+.2f}, actions {info['actions']}"
+    )
 
 fig, axes = plt.subplots(1, 2, figsize=(10, 2.6))
 for ax, (gap, (info, frames)) in zip(axes, results.items(), strict=True):
@@ -165,7 +179,7 @@ fig.tight_layout()
 info, frames = results[2]
 fig, axes = plt.subplots(1, len(frames), figsize=(2.6 * len(frames), 1.8), squeeze=False)
 for i, (ax, frame) in enumerate(zip(axes[0], frames, strict=True)):
-    ax.imshow(frame[frame.shape[0] // 3:])  # the lower part of the grid: where the blocks are
+    ax.imshow(frame[frame.shape[0] // 3 :])  # the lower part of the grid: where the blocks are
     ax.set_title("reset" if i == 0 else f"placement {i}", fontsize=9)
     ax.axis("off")
 fig.tight_layout()
@@ -177,8 +191,11 @@ fig.tight_layout()
 from sb3_span.envs.polygons import check_structure  # noqa: E402
 
 for gap, (info, _) in results.items():
-    print(f"gap {gap}: {sum(b['support'] != 'ground' for b in info['final_structure']['blocks'])} blocks,",
-          "checker:", check_structure(info["final_structure"]))
+    print(
+        f"gap {gap}: {sum(b['support'] != 'ground' for b in info['final_structure']['blocks'])} blocks,",
+        "checker:",
+        check_structure(info["final_structure"]),
+    )
 
 # %%
 # Saving and loading work as in SB3: ``model.save("sacd_easy")`` and ``SACD.load("sacd_easy")``. With the

@@ -92,8 +92,7 @@ collision = None
 for episode in range(n_episodes):
     observations, infos = env.reset(seed=episode)
     while env.agents:
-        actions = {agent: int(rng.choice(np.flatnonzero(observations[agent]["action_mask"])))
-                   for agent in env.agents}
+        actions = {agent: int(rng.choice(np.flatnonzero(observations[agent]["action_mask"]))) for agent in env.agents}
         observations, rewards, terminations, truncations, infos = env.step(actions)
     termination = infos["arm_0"]["termination"]
     outcomes[termination] += 1
@@ -134,8 +133,16 @@ for piece in pieces:
 for arm, agent in enumerate(("arm_0", "arm_1")):
     block_type, offset = wanted[agent]
     outline = np.array(task.shapes[block_type].boundary(), dtype=float) + np.array(offset, dtype=float)
-    ax.add_patch(Polygon(lattice.to_real(outline), fill=False, ec=ARM_COLOURS[arm], lw=3 - arm, ls="--",
-                         label=f"{agent} wants offset {offset}"))
+    ax.add_patch(
+        Polygon(
+            lattice.to_real(outline),
+            fill=False,
+            ec=ARM_COLOURS[arm],
+            lw=3 - arm,
+            ls="--",
+            label=f"{agent} wants offset {offset}",
+        )
+    )
 ax.autoscale_view()
 ax.set_aspect("equal")
 ax.axis("off")

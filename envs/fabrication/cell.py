@@ -17,17 +17,17 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from sb3_span.envs.fabrication.prisms import SPINNING_PER_EDGE, PlaneMap, block_friction, create_prism, prism_spec
-from sb3_span.envs.fabrication.ik import set_joints
-from sb3_span.envs.fabrication.robot import ARM_JOINTS, load_gofa, write_urdf
 from sb3_span.envs.fabrication.design import Design, check_scale
+from sb3_span.envs.fabrication.ik import set_joints
+from sb3_span.envs.fabrication.prisms import SPINNING_PER_EDGE, PlaneMap, block_friction, create_prism, prism_spec
+from sb3_span.envs.fabrication.robot import ARM_JOINTS, load_gofa, write_urdf
 
 #: colours of blocks by the arm that places them, ground grey
 _ARM_RGBA = ((0.95, 0.55, 0.15, 1.0), (0.2, 0.5, 0.9, 1.0))
@@ -149,13 +149,17 @@ class Cell:
         col = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
         vis = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=(0.75, 0.68, 0.55, 1))
         table = client.createMultiBody(0, col, vis, basePosition=(0, 0, -half[2]))
-        client.changeDynamics(table, -1, lateralFriction=self.friction, restitution=0.0, frictionAnchor=1,
-                              spinningFriction=self.spinning)
+        client.changeDynamics(
+            table, -1, lateralFriction=self.friction, restitution=0.0, frictionAnchor=1, spinningFriction=self.spinning
+        )
         bodies = [table]
         for g in self.structure.ground:
             spec = prism_spec(g.vertices, self.plane, self.cfg.density, static=True)
-            bodies.append(create_prism(client, spec, friction=self.friction, rgba=_GROUND_RGBA, mesh_dir=self.tmp,
-                                       spinning_friction=self.spinning))
+            bodies.append(
+                create_prism(
+                    client, spec, friction=self.friction, rgba=_GROUND_RGBA, mesh_dir=self.tmp, spinning_friction=self.spinning
+                )
+            )
             bodies.append(self._pedestal(client, np.array([self.plane.point(v) for v in g.vertices])))
         return bodies
 
@@ -175,15 +179,23 @@ class Cell:
         arm = self.structure.blocks[order].arm or 0
         for name, client in (("sim", self.sim), ("plan", self.plan)):
             s = spec if name == "sim" else dataclasses.replace(spec, mass=0.0)
-            self.blocks[name][order] = create_prism(client, s, friction=self.friction, rgba=_ARM_RGBA[arm],
-                                                    mesh_dir=self.tmp, position=position, orientation=orientation,
-                                                    spinning_friction=self.spinning)
+            self.blocks[name][order] = create_prism(
+                client,
+                s,
+                friction=self.friction,
+                rgba=_ARM_RGBA[arm],
+                mesh_dir=self.tmp,
+                position=position,
+                orientation=orientation,
+                spinning_friction=self.spinning,
+            )
         return self.blocks["sim"][order]
 
     def hold_joints(self, robot: int, q: tuple | np.ndarray) -> None:
         """Position-control the sim arm at ``q`` (strong motors keep it from sagging between resets)."""
-        self.sim.setJointMotorControlArray(robot, list(ARM_JOINTS), self.sim.POSITION_CONTROL,
-                                           targetPositions=list(map(float, q)), forces=[2000.0] * 6)
+        self.sim.setJointMotorControlArray(
+            robot, list(ARM_JOINTS), self.sim.POSITION_CONTROL, targetPositions=list(map(float, q)), forces=[2000.0] * 6
+        )
 
     def sync_plan(self) -> None:
         """Copy arm joints and block poses from the stepped client into the planning client."""
@@ -207,8 +219,9 @@ class Cell:
     def render(self, width: int = 160, height: int = 120) -> np.ndarray:
         """An RGB frame from the headless tiny renderer, looking at the build plane from the front."""
         c = self.sim
-        view = c.computeViewMatrix(cameraEyePosition=(1.45, -1.0, 0.85), cameraTargetPosition=(0, 0, 0.3),
-                                   cameraUpVector=(0, 0, 1))
+        view = c.computeViewMatrix(
+            cameraEyePosition=(1.45, -1.0, 0.85), cameraTargetPosition=(0, 0, 0.3), cameraUpVector=(0, 0, 1)
+        )
         proj = c.computeProjectionMatrixFOV(fov=40, aspect=width / height, nearVal=0.05, farVal=5.0)
         img = c.getCameraImage(width, height, view, proj, renderer=c.ER_TINY_RENDERER)
         return np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))[:, :, :3]

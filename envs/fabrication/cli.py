@@ -24,8 +24,10 @@ PROG = "sb3-span-fabricate"
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
-    p = argparse.ArgumentParser(prog=PROG, description="Build a designed structure with two simulated GoFa arms "
-                                "in pybullet and report whether it stands.")
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Build a designed structure with two simulated GoFa arms in pybullet and report whether it stands.",
+    )
     p.add_argument("structure", help="structure JSON written by the simulator")
     p.add_argument("--report", help="write the JSON report here")
     p.add_argument("--gif", help="write an animated GIF of the run here (tiny renderer)")
@@ -41,10 +43,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", default="160x120", help="frame size WIDTHxHEIGHT (default 160x120)")
     p.add_argument("--frame-every", type=int, default=25, help="frame every n path states (default 25)")
     p.add_argument("--seed", type=int, default=0, help="seed of IK restarts and planners, OMPL included (default 0)")
-    p.add_argument("--repeats", type=int, default=1,
-                   help="build seeds SEED..SEED+K-1, each in a fresh process, and report the standing rate (default 1)")
-    p.add_argument("--holds", default="press", help="press (before one arm lets go, the other applies the "
-                   "LP's hold force) or rigid (stiff position holds throughout) (default press)")
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=1,
+        help="build seeds SEED..SEED+K-1, each in a fresh process, and report the standing rate (default 1)",
+    )
+    p.add_argument(
+        "--holds",
+        default="press",
+        help="press (before one arm lets go, the other applies the "
+        "LP's hold force) or rigid (stiff position holds throughout) (default press)",
+    )
     return p
 
 
@@ -82,15 +92,30 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(f"--frame-every {args.frame_every} is not allowed: 0 (frames at checkpoints only) or more")
     from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
 
-    settings = FabricationSettings(settle_s=args.settle, hold_s=args.hold, final_s=args.final,
-                                   joint_speed=args.speed, planner=args.planner, seed=args.seed,
-                                   frame_every=args.frame_every, image_size=size, hold=args.holds)
+    settings = FabricationSettings(
+        settle_s=args.settle,
+        hold_s=args.hold,
+        final_s=args.final,
+        joint_speed=args.speed,
+        planner=args.planner,
+        seed=args.seed,
+        frame_every=args.frame_every,
+        image_size=size,
+        hold=args.holds,
+    )
     if importlib.util.find_spec("pybullet") is None:
         raise ValueError("pybullet is not installed: pip install 'sb3-span[fabrication]'")
     if args.repeats > 1:
         return _repeat(args, cfg, settings)
-    rep = fabricate(structure, cell_config=cfg, settings=settings, report=args.report, gif=args.gif,
-                    frames_dir=args.frames, progress=counter(f"{PROG}: block", "block"))
+    rep = fabricate(
+        structure,
+        cell_config=cfg,
+        settings=settings,
+        report=args.report,
+        gif=args.gif,
+        frames_dir=args.frames,
+        progress=counter(f"{PROG}: block", "block"),
+    )
     print(_summary_line(rep))
     if rep["error"]:
         print(f"{PROG}: {rep['error']}", file=sys.stderr)
@@ -99,23 +124,32 @@ def _run(args: argparse.Namespace) -> int:
 
 def _summary_line(rep: dict[str, Any]) -> str:
     lp = {True: "stable", False: "unstable", None: "n/a"}[rep["lp_stable"]]
-    return (f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
-            f"{'stood' if rep['final_stood'] else 'did not stand'} "
-            f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm; in the build plane "
-            f"{'stood' if rep['final_stood_in_plane'] else 'fell'}, out of it "
-            f"{rep['final']['max_out_of_plane_rotation_rad']:.3f} rad); LP: {lp}; "
-            f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}")
+    return (
+        f"{rep['n_placed']}/{rep['n_blocks']} blocks placed; final structure "
+        f"{'stood' if rep['final_stood'] else 'did not stand'} "
+        f"(max displacement {rep['final']['max_displacement_m'] * 1000:.2f} mm; in the build plane "
+        f"{'stood' if rep['final_stood_in_plane'] else 'fell'}, out of it "
+        f"{rep['final']['max_out_of_plane_rotation_rad']:.3f} rad); LP: {lp}; "
+        f"{rep['seconds_per_block']:.2f} s per block; holds: {rep['holds']['mode']}"
+    )
 
 
 def _repeat(args: argparse.Namespace, cfg: Any, settings: Any) -> int:
-    from sb3_span.envs.fabrication.report import write_json
     from sb3_span.envs.fabrication.repeats import repeat_builds
+    from sb3_span.envs.fabrication.report import write_json
 
     seeds = list(range(args.seed, args.seed + args.repeats))
-    out = repeat_builds(args.structure, seeds, cfg, settings,
-                        on_build=lambda seed, rep: print(f"seed {seed}: {_summary_line(rep)}", flush=True))
-    print(f"stood in {sum(out['stood'])} of {len(seeds)} builds (seeds {seeds[0]}-{seeds[-1]}): standing rate "
-          f"{out['standing_rate']:.2f}")
+    out = repeat_builds(
+        args.structure,
+        seeds,
+        cfg,
+        settings,
+        on_build=lambda seed, rep: print(f"seed {seed}: {_summary_line(rep)}", flush=True),
+    )
+    print(
+        f"stood in {sum(out['stood'])} of {len(seeds)} builds (seeds {seeds[0]}-{seeds[-1]}): standing rate "
+        f"{out['standing_rate']:.2f}"
+    )
     if args.report is not None:
         write_json(out, args.report)
     return 1 if not all(out["completed"]) else 0

@@ -32,8 +32,14 @@ Box = tuple[tuple[float, float, float], tuple[float, float, float]]
 def _overlap(a: Box, b: Box, pad: float) -> bool:
     """Whether two AABBs (lo, hi) come within ``pad`` of each other (plain floats: numpy is slower here)."""
     (a0, a1), (b0, b1) = a, b
-    return (a0[0] - pad <= b1[0] and b0[0] - pad <= a1[0] and a0[1] - pad <= b1[1] and b0[1] - pad <= a1[1]
-            and a0[2] - pad <= b1[2] and b0[2] - pad <= a1[2])
+    return (
+        a0[0] - pad <= b1[0]
+        and b0[0] - pad <= a1[0]
+        and a0[1] - pad <= b1[1]
+        and b0[1] - pad <= a1[1]
+        and a0[2] - pad <= b1[2]
+        and b0[2] - pad <= a1[2]
+    )
 
 
 def _union(boxes: Iterable[Box]) -> Box:
@@ -54,8 +60,15 @@ class CollisionChecker:
     :param self_pairs: link pairs checked for self collision (default: :func:`self_collision_pairs`)
     """
 
-    def __init__(self, client: Any, robot: int, obstacles: Iterable[int], safety: float = 0.005,
-                 block_tolerance: float = 5e-4, self_pairs: list[tuple[int, int]] | None = None) -> None:
+    def __init__(
+        self,
+        client: Any,
+        robot: int,
+        obstacles: Iterable[int],
+        safety: float = 0.005,
+        block_tolerance: float = 5e-4,
+        self_pairs: list[tuple[int, int]] | None = None,
+    ) -> None:
         self.client, self.robot = client, robot
         self.obstacles = list(obstacles)
         self.safety, self.block_tolerance = safety, block_tolerance
@@ -154,9 +167,8 @@ def self_collision_pairs(client: Any, robot: int) -> list[tuple[int, int]]:
     set_joints(client, robot, np.zeros(6))
     pairs = []
     for i, a in enumerate(_LINKS):
-        for b in _LINKS[i + 1:]:
-            if abs(_GROUP[a] - _GROUP[b]) >= 2 and not client.getClosestPoints(robot, robot, 0.0, linkIndexA=a,
-                                                                                   linkIndexB=b):
+        for b in _LINKS[i + 1 :]:
+            if abs(_GROUP[a] - _GROUP[b]) >= 2 and not client.getClosestPoints(robot, robot, 0.0, linkIndexA=a, linkIndexB=b):
                 pairs.append((a, b))
     set_joints(client, robot, saved)
     return pairs

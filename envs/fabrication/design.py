@@ -11,16 +11,16 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from collections.abc import Mapping
 
 import numpy as np
 
+from sb3_span.envs import lattice as lt
 from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
 from sb3_span.envs.fabrication.geometry import clean_polygon
-from sb3_span.envs import lattice as lt
 from sb3_span.envs.polygons import check_no_overlap, parse_polygon
 
 SUPPORTS = ("ground", "free", "held")
@@ -126,8 +126,10 @@ def _parse_block(block: Any, index: int) -> BlockSpec:
     if kind not in BLOCK_TYPES:
         raise ValueError(f"{where}: block type {kind!r} is not allowed; use one of {list(BLOCK_TYPES)}")
     if not _has_shape_of(poly, kind):
-        raise ValueError(f"{where}: its vertices are not a {kind} of the lattice (in that orientation, edge 1): the "
-                         "type does not match the vertices")
+        raise ValueError(
+            f"{where}: its vertices are not a {kind} of the lattice (in that orientation, edge 1): the "
+            "type does not match the vertices"
+        )
     order, arm = block.get("order"), block.get("arm")
     if isinstance(order, bool) or not isinstance(order, int) or order < 0:
         raise ValueError(f"{where}: order {order!r} is not allowed; expected an integer >= 0")
@@ -148,8 +150,6 @@ def _has_shape_of(poly: np.ndarray, kind: str) -> bool:
 def _placement_order(spec: BlockSpec) -> int:
     assert spec.order is not None  # _parse_block gives every non-ground block an integer order
     return spec.order
-
-
 
 
 def check_scale(scale: float, name: str = "scale", unit: str = "length in metres") -> float:

@@ -24,20 +24,20 @@ does not push (``hold="rigid"``, the earlier behaviour; see
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from sb3_span.envs.fabrication.cell import Cell, CellConfig, pick_station
+from sb3_span.envs.fabrication.design import Design, load_design, parse_design
 from sb3_span.envs.fabrication.holds import FRICTION_RESERVE, lp_hold_force, partial_structure, released
 from sb3_span.envs.fabrication.ik import tcp_pose
 from sb3_span.envs.fabrication.motion import ArmMotion, Pose, pick_orientations, place_orientations
 from sb3_span.envs.fabrication.path_planner import PlanningError, resolve_backend, seed_ompl
 from sb3_span.envs.fabrication.report import LPCheck, default_lp_check, lp_verdict, measure
-from sb3_span.envs.fabrication.design import Design, load_design, parse_design
 from sb3_span.envs.fabrication.suction import GRAVITY
 
 _USE_DEFAULT: Any = object()
@@ -115,9 +115,15 @@ class Fabricator:
     :param record: capture RGB frames from the tiny renderer
     """
 
-    def __init__(self, structure: Design | Mapping[str, Any] | str | Path, cell_config: CellConfig | None = None,
-                 settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
-                 record: bool = False, progress: Callable[[int, int], None] | None = None) -> None:
+    def __init__(
+        self,
+        structure: Design | Mapping[str, Any] | str | Path,
+        cell_config: CellConfig | None = None,
+        settings: FabricationSettings | None = None,
+        lp_check: LPCheck | None = _USE_DEFAULT,
+        record: bool = False,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> None:
         if isinstance(structure, (str, Path)):
             structure = load_design(structure)
         elif not isinstance(structure, Design):
@@ -141,8 +147,9 @@ class Fabricator:
         with Cell(self.structure, self.cfg, dt=s.dt, solver_iterations=s.solver_iterations) as cell:
             self.cell = cell
             self.targets = {k: (spec.position, spec.orientation) for k, spec in enumerate(cell.specs)}
-            self.arms = [ArmMotion(cell, a, s.planner, s.plan_time, s.seed, s.joint_speed,
-                                   on_state=self._on_state) for a in (0, 1)]
+            self.arms = [
+                ArmMotion(cell, a, s.planner, s.plan_time, s.seed, s.joint_speed, on_state=self._on_state) for a in (0, 1)
+            ]
             self.holding: dict[int, int | None] = {0: None, 1: None}
             self._states = 0
             self._press_time = 0.0
@@ -158,8 +165,14 @@ class Fabricator:
             if self.progress is not None:
                 self.progress(order + 1, len(self.structure.blocks))
             t = time.perf_counter()
-            rec: dict[str, Any] = {"step": order, "order": order, "block_index": block.index,
-                                   "type": block.kind, "arm": block.arm, "support": block.support}
+            rec: dict[str, Any] = {
+                "step": order,
+                "order": order,
+                "block_index": block.index,
+                "type": block.kind,
+                "arm": block.arm,
+                "support": block.support,
+            }
             arm = block.arm
             assert arm is not None  # _parse_block gives every non-ground block an arm
             try:
@@ -172,7 +185,8 @@ class Fabricator:
             except PlanningError as exc:
                 rec["error"] = str(exc)
             rec["stood"] = "error" not in rec and all(
-                rec[k]["stood"] for k in ("after_release", "after_hold") if rec.get(k) is not None)
+                rec[k]["stood"] for k in ("after_release", "after_hold") if rec.get(k) is not None
+            )
             rec["wall_s"] = round(time.perf_counter() - t, 3)
             steps.append(rec)
             self._capture()
@@ -238,8 +252,7 @@ class Fabricator:
         try:
             hf = lp_hold_force(state, order, s.friction_reserve)
         except Exception as exc:  # the press is optional physics; the run goes on with a rigid hold
-            rec.update(lp_stable=None, error=f"LP hold force unavailable ({type(exc).__name__}: {exc}); "
-                                             "the hold stayed rigid")
+            rec.update(lp_stable=None, error=f"LP hold force unavailable ({type(exc).__name__}: {exc}); the hold stayed rigid")
             return rec
         rec["lp_stable"] = hf.stable
         if not hf.stable:
@@ -247,9 +260,13 @@ class Fabricator:
             return rec
         force, torque = hf.world(self.cell.specs[order].mass * GRAVITY, self.cfg.scale)
         assert hf.force_lp is not None and hf.mu is not None  # a stable HoldForce carries both (see lp_hold_force)
-        rec.update(lp_hold=[round(v, 5) for v in hf.force_lp], lp_mu=round(hf.mu, 4),
-                   force_N=[round(float(v), 4) for v in force], torque_Nm=[round(float(v), 5) for v in torque],
-                   block_weight_N=round(self.cell.specs[order].mass * GRAVITY, 4))
+        rec.update(
+            lp_hold=[round(v, 5) for v in hf.force_lp],
+            lp_mu=round(hf.mu, 4),
+            force_N=[round(float(v), 4) for v in force],
+            torque_Nm=[round(float(v), 5) for v in torque],
+            block_weight_N=round(self.cell.specs[order].mass * GRAVITY, 4),
+        )
         if s.hold == "press":
             self.arms[arm].suction.press(force, torque, s.press_stiffness, ramp_steps=self._ramp_steps())
             rec["applied"] = True
@@ -326,8 +343,9 @@ class Fabricator:
             self.holding[arm] = None
             pos, orn = tcp_pose(self.cell.plan, motion.plan_robot)
             try:
-                retreat = motion.line(motion.q, self._offset(pos, orn, -self.settings.approach),
-                                      motion.checker(0.001, ignore=[order]))
+                retreat = motion.line(
+                    motion.q, self._offset(pos, orn, -self.settings.approach), motion.checker(0.001, ignore=[order])
+                )
                 motion.execute(retreat)
             except PlanningError:
                 pass  # the tool stays where it is; its contacts remain filtered
@@ -349,11 +367,14 @@ class Fabricator:
             if w is not None:
                 order = self.holding[arm]
                 assert order is not None  # an arm whose suction holds a block holds that block's order
-                out[str(arm)] = {"order": order, "mode": self.arms[arm].suction.mode,
-                                 "force_N": [round(f, 4) for f in w.force],
-                                 "torque_Nm": [round(m, 5) for m in w.torque],
-                                 "block_weight_N": round(self.cell.specs[order].mass * 9.81, 4),
-                                 "limit_N": round(self.arms[arm].suction.max_force, 3)}
+                out[str(arm)] = {
+                    "order": order,
+                    "mode": self.arms[arm].suction.mode,
+                    "force_N": [round(f, 4) for f in w.force],
+                    "torque_Nm": [round(m, 5) for m in w.torque],
+                    "block_weight_N": round(self.cell.specs[order].mass * 9.81, 4),
+                    "limit_N": round(self.arms[arm].suction.max_force, 3),
+                }
         return out
 
     def _on_state(self) -> None:
@@ -365,8 +386,7 @@ class Fabricator:
         if self.record:
             self.frames.append(self.cell.render(*self.settings.image_size))
 
-    def _report(self, steps: list[dict[str, Any]], final: dict[str, Any], error: str | None,
-                wall: float) -> dict[str, Any]:
+    def _report(self, steps: list[dict[str, Any]], final: dict[str, Any], error: str | None, wall: float) -> dict[str, Any]:
         s, cfg = self.settings, self.cfg
         completed = error is None and len(steps) == len(self.structure.blocks)
         final_stood = bool(completed and final["stood"])
@@ -389,8 +409,12 @@ class Fabricator:
             "lp_error": lp_error,
             "agrees_with_lp": None if lp is None or not completed else lp == final_stood,
             "final_press": self.final_press,
-            "holds": {"mode": s.hold, "press_stiffness_N_m": s.press_stiffness, "press_s": s.press_s,
-                      "friction_reserve": s.friction_reserve},
+            "holds": {
+                "mode": s.hold,
+                "press_stiffness_N_m": s.press_stiffness,
+                "press_s": s.press_s,
+                "friction_reserve": s.friction_reserve,
+            },
             "notes": self._notes(steps, error),
             "thresholds": {"displacement_m": s.displacement_tol, "rotation_rad": s.rotation_tol},
             "scale_m": cfg.scale,
@@ -398,17 +422,27 @@ class Fabricator:
             "density_kg_m3": cfg.density,
             "block_mass_kg": [round(sp.mass, 5) for sp in self.cell.specs],
             "mu": self.structure.mu,
-            "lp_parameters": {k: self.structure.raw[k] for k in ("mu", "kernel", "robot_force", "robot_torque")
-                              if k in self.structure.raw},
+            "lp_parameters": {
+                k: self.structure.raw[k] for k in ("mu", "kernel", "robot_force", "robot_torque") if k in self.structure.raw
+            },
             "body_friction": round(self.cell.friction, 6),
             "suction_limit_N": round(self.arms[0].suction.max_force, 3),
-            "physics": {"dt_s": s.dt, "solver_iterations": s.solver_iterations, "settle_s": s.settle_s,
-                        "hold_s": s.hold_s, "final_s": s.final_s, "joint_speed_rad_s": s.joint_speed},
+            "physics": {
+                "dt_s": s.dt,
+                "solver_iterations": s.solver_iterations,
+                "settle_s": s.settle_s,
+                "hold_s": s.hold_s,
+                "final_s": s.final_s,
+                "joint_speed_rad_s": s.joint_speed,
+            },
             "seed": s.seed,
             "reproducible": self.reproducible,
-            "planner": {"backend": resolve_backend(s.planner), "plans": sum(st.plans for st in stats),
-                        "planning_s": round(sum(st.planner_s for st in stats), 4),
-                        "waypoints": sum(st.waypoints for st in stats)},
+            "planner": {
+                "backend": resolve_backend(s.planner),
+                "plans": sum(st.plans for st in stats),
+                "planning_s": round(sum(st.planner_s for st in stats), 4),
+                "waypoints": sum(st.waypoints for st in stats),
+            },
             "simulated_s": round(sum(st.sim_s for st in stats) + self._idle_s(steps), 3),
             "wall_s": round(wall, 3),
             "seconds_per_block": round(wall / max(placed, 1), 3),
@@ -425,46 +459,67 @@ class Fabricator:
         """Plain-language remarks on how the physics relates to the LP (holds, held marks)."""
         notes = []
         if not self.reproducible:
-            notes.append("OMPL seeds its generator once per process, and an earlier build of this process used it: "
-                         "this build's paths do not follow its seed alone (build each seed in its own process, as "
-                         "sb3-span-fabricate and repeat_builds do, or use planner='rrt')")
+            notes.append(
+                "OMPL seeds its generator once per process, and an earlier build of this process used it: "
+                "this build's paths do not follow its seed alone (build each seed in its own process, as "
+                "sb3-span-fabricate and repeat_builds do, or use planner='rrt')"
+            )
         held = [b.order for b in self.structure.blocks if b.support == "held"]
         if held:
-            notes.append(f"the JSON marks blocks {held} as held; both arms let go at the end, so lp_stable is the "
-                         "LP verdict of the released structure")
+            notes.append(
+                f"the JSON marks blocks {held} as held; both arms let go at the end, so lp_stable is the "
+                "LP verdict of the released structure"
+            )
         if any((st.get("press") or {}).get("applied") for st in steps):
-            notes.append("hold='press': before each release the other arm took up the LP's hold, a force at its "
-                         "block's centroid, as the LP models holds. A stiff position hold (hold='rigid') pushes "
-                         "only on a block that moves into it, so a state that relies on the holding arm's push "
-                         "falls with it (docs/fabrication.md, 'Why the holding arm presses')")
+            notes.append(
+                "hold='press': before each release the other arm took up the LP's hold, a force at its "
+                "block's centroid, as the LP models holds. A stiff position hold (hold='rigid') pushes "
+                "only on a block that moves into it, so a state that relies on the holding arm's push "
+                "falls with it (docs/fabrication.md, 'Why the holding arm presses')"
+            )
         for st in steps:
             p = st.get("press")
             if not p or "force_N" not in p:
                 continue
             f = p["force_N"]
-            hold = (f"F = ({f[0]:+.2f}, {f[2]:+.2f}) N (x, z; block weight {p['block_weight_N']:.2f} N), the "
-                    f"smallest hold the LP needs for the state after the release (at mu = {p['lp_mu']})")
+            hold = (
+                f"F = ({f[0]:+.2f}, {f[2]:+.2f}) N (x, z; block weight {p['block_weight_N']:.2f} N), the "
+                f"smallest hold the LP needs for the state after the release (at mu = {p['lp_mu']})"
+            )
             head = f"step {st['step']}: before arm {st['arm']} let go of block {st['released']}, "
             if p["applied"]:
                 what = head + f"arm {p['arm']} took up the LP's hold on block {p['order']}: {hold}"
                 if not st.get("stood"):
-                    what += ("; the step did not stand although the arm applied the LP's hold: a disagreement "
-                             "between the physics and the LP")
+                    what += (
+                        "; the step did not stand although the arm applied the LP's hold: a disagreement "
+                        "between the physics and the LP"
+                    )
             else:
-                what = (head + f"the LP needs a hold on block {p['order']} from arm {p['arm']} of {hold}; with "
-                        "hold='rigid' the arm holds a position instead")
+                what = (
+                    head + f"the LP needs a hold on block {p['order']} from arm {p['arm']} of {hold}; with "
+                    "hold='rigid' the arm holds a position instead"
+                )
                 if not st.get("stood"):
-                    what += ("; the step did not stand although the LP says this state stands. A position hold "
-                             "pushes only on a block that moves into it, and this state needs the push: the "
-                             "difference is the hold model, not the LP (use hold='press')")
+                    what += (
+                        "; the step did not stand although the LP says this state stands. A position hold "
+                        "pushes only on a block that moves into it, and this state needs the push: the "
+                        "difference is the hold model, not the LP (use hold='press')"
+                    )
             notes.append(what)
         return notes
 
 
-def fabricate(structure: Design | Mapping[str, Any] | str | Path, *, cell_config: CellConfig | None = None,
-              settings: FabricationSettings | None = None, lp_check: LPCheck | None = _USE_DEFAULT,
-              report: str | Path | None = None, gif: str | Path | None = None,
-              frames_dir: str | Path | None = None, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+def fabricate(
+    structure: Design | Mapping[str, Any] | str | Path,
+    *,
+    cell_config: CellConfig | None = None,
+    settings: FabricationSettings | None = None,
+    lp_check: LPCheck | None = _USE_DEFAULT,
+    report: str | Path | None = None,
+    gif: str | Path | None = None,
+    frames_dir: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
     """Build ``structure`` in the cell; optionally write the JSON report, a GIF and PNG frames.
 
     :return: the report dict
@@ -472,8 +527,9 @@ def fabricate(structure: Design | Mapping[str, Any] | str | Path, *, cell_config
     """
     from sb3_span.envs.fabrication.report import write_gif, write_json, write_pngs
 
-    fab = Fabricator(structure, cell_config, settings, lp_check, record=gif is not None or frames_dir is not None,
-                     progress=progress)
+    fab = Fabricator(
+        structure, cell_config, settings, lp_check, record=gif is not None or frames_dir is not None, progress=progress
+    )
     out = fab.run()
     if gif is not None and fab.frames:
         out["gif"] = str(write_gif(fab.frames, gif))

@@ -23,9 +23,9 @@ infeasible at the reduced μ, the smallest feasible μ between the two is used
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
-from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -77,12 +77,12 @@ def partial_structure(raw: Mapping[str, Any], placed: Iterable[int], held: Itera
 
 def released(raw: Mapping[str, Any]) -> dict[str, Any]:
     """The structure dict with every block free: the state the final measurement compares with."""
-    return {**dict(raw), "blocks": [b if b.get("support") == "ground" else {**b, "support": "free"}
-                                    for b in raw["blocks"]]}
+    return {**dict(raw), "blocks": [b if b.get("support") == "ground" else {**b, "support": "free"} for b in raw["blocks"]]}
 
 
-def lp_hold_force(structure: Mapping[str, Any], held_order: int, friction_reserve: float = FRICTION_RESERVE,
-                  rel_tol: float = 1e-3) -> HoldForce:
+def lp_hold_force(
+    structure: Mapping[str, Any], held_order: int, friction_reserve: float = FRICTION_RESERVE, rel_tol: float = 1e-3
+) -> HoldForce:
     """Smallest LP hold on the block with placement order ``held_order``.
 
     ``structure`` must mark exactly the blocks that are held as ``"held"`` (see :func:`partial_structure`).
@@ -91,8 +91,7 @@ def lp_hold_force(structure: Mapping[str, Any], held_order: int, friction_reserv
     """
     from sb3_span.envs.polygons import build_model, parse_structure
 
-    found = [i for i, b in enumerate(structure["blocks"])
-             if b.get("support") != "ground" and b.get("order") == held_order]
+    found = [i for i, b in enumerate(structure["blocks"]) if b.get("support") != "ground" and b.get("order") == held_order]
     if len(found) != 1 or structure["blocks"][found[0]].get("support") != "held":
         raise ValueError(f"block order {held_order!r} is not exactly one block marked 'held'")
     held_index = found[0]

@@ -11,8 +11,8 @@ is verified by forward kinematics.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -85,8 +85,17 @@ class IKSolver:
     :param limit_margin: answers closer than this (rad) to a limit are used only if nothing better is found
     """
 
-    def __init__(self, client: Any, robot: int, pos_tol: float = 1e-4, orn_tol: float = 1e-3,
-                 restarts: int = 20, inner: int = 20, seed: int = 0, limit_margin: float = 0.15) -> None:
+    def __init__(
+        self,
+        client: Any,
+        robot: int,
+        pos_tol: float = 1e-4,
+        orn_tol: float = 1e-3,
+        restarts: int = 20,
+        inner: int = 20,
+        seed: int = 0,
+        limit_margin: float = 0.15,
+    ) -> None:
         self.client, self.robot = client, robot
         self.pos_tol, self.orn_tol = pos_tol, orn_tol
         self.restarts, self.inner, self.limit_margin = restarts, inner, limit_margin
@@ -94,8 +103,14 @@ class IKSolver:
         self.lower, self.upper = np.array(lo), np.array(hi)
         self.rng = np.random.default_rng(seed)
 
-    def solve(self, pos: Sequence[float], orn: Sequence[float], seed_q: Sequence[float] | np.ndarray | None = None,
-              valid: Callable[[np.ndarray], bool] | None = None, restarts: int | None = None) -> IKResult | None:
+    def solve(
+        self,
+        pos: Sequence[float],
+        orn: Sequence[float],
+        seed_q: Sequence[float] | np.ndarray | None = None,
+        valid: Callable[[np.ndarray], bool] | None = None,
+        restarts: int | None = None,
+    ) -> IKResult | None:
         """Joints that put the TCP at (pos, orn) within tolerance and limits, or None.
 
         :param seed_q: first starting point (defaults to the current state); restarts are random
@@ -115,8 +130,15 @@ class IKSolver:
             fallback = fallback or res
         return fallback
 
-    def _attempt(self, init: np.ndarray, near: np.ndarray, pos: Sequence[float], orn: Sequence[float],
-                 valid: Callable[[np.ndarray], bool] | None, attempts: int) -> IKResult | None:
+    def _attempt(
+        self,
+        init: np.ndarray,
+        near: np.ndarray,
+        pos: Sequence[float],
+        orn: Sequence[float],
+        valid: Callable[[np.ndarray], bool] | None,
+        attempts: int,
+    ) -> IKResult | None:
         q = self._converge(init, pos, orn)
         if q is None:
             return None
@@ -137,8 +159,9 @@ class IKSolver:
         set_joints(self.client, self.robot, init)
         q = init
         for _ in range(self.inner):
-            sol = self.client.calculateInverseKinematics(self.robot, TCP_LINK, list(pos), list(orn),
-                                                         maxNumIterations=200, residualThreshold=1e-7)
+            sol = self.client.calculateInverseKinematics(
+                self.robot, TCP_LINK, list(pos), list(orn), maxNumIterations=200, residualThreshold=1e-7
+            )
             q = np.array(sol[:6])
             set_joints(self.client, self.robot, q)
             perr, oerr = pose_error(self.client, self.robot, pos, orn)

@@ -11,8 +11,8 @@ pose (kinematic attachment) while the suction constraint holds it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -79,8 +79,16 @@ class ArmMotion:
     :param on_state: called after each executed path state (frame capture)
     """
 
-    def __init__(self, cell: Cell, arm: int, backend: str = "auto", plan_time: float = 5.0, seed: int = 0,
-                 joint_speed: float = 1.0, on_state: Callable[[], None] | None = None) -> None:
+    def __init__(
+        self,
+        cell: Cell,
+        arm: int,
+        backend: str = "auto",
+        plan_time: float = 5.0,
+        seed: int = 0,
+        joint_speed: float = 1.0,
+        on_state: Callable[[], None] | None = None,
+    ) -> None:
         self.cell, self.arm = cell, arm
         self.robot, self.plan_robot = cell.robots["sim"][arm], cell.robots["plan"][arm]
         self.ik = IKSolver(cell.plan, self.plan_robot, seed=seed + 17 * arm)
@@ -137,8 +145,16 @@ class ArmMotion:
 
     def transit(self, goal_q: np.ndarray, chk: CollisionChecker) -> list[np.ndarray]:
         """Collision-free joint path from the current configuration (RRT-Connect)."""
-        res = plan_path(self.q, goal_q, chk.is_valid, self.lower, self.upper, backend=self.backend,
-                   time_limit=self.plan_time, seed=self.seed + self.stats.plans)
+        res = plan_path(
+            self.q,
+            goal_q,
+            chk.is_valid,
+            self.lower,
+            self.upper,
+            backend=self.backend,
+            time_limit=self.plan_time,
+            seed=self.seed + self.stats.plans,
+        )
         self.stats.plans += 1
         self.stats.planner_s += res.time_s
         self.stats.backend = res.backend

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import importlib.util
 import time
-from dataclasses import dataclass
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -65,8 +65,14 @@ class RRTConnect:
     :param edge_resolution: collision-check spacing along edges (rad)
     """
 
-    def __init__(self, lower: Sequence[float] | np.ndarray, upper: Sequence[float] | np.ndarray, step: float = 0.3,
-                 edge_resolution: float = 0.02, seed: int = 0) -> None:
+    def __init__(
+        self,
+        lower: Sequence[float] | np.ndarray,
+        upper: Sequence[float] | np.ndarray,
+        step: float = 0.3,
+        edge_resolution: float = 0.02,
+        seed: int = 0,
+    ) -> None:
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
         self.step, self.res = step, edge_resolution
         self.rng = np.random.default_rng(seed)
@@ -145,8 +151,15 @@ def seed_ompl(seed: int) -> bool:
     return True
 
 
-def _ompl_solve(start: np.ndarray, goal: np.ndarray, valid: Valid, lower: np.ndarray, upper: np.ndarray,
-                time_limit: float, resolution: float) -> list[np.ndarray] | None:
+def _ompl_solve(
+    start: np.ndarray,
+    goal: np.ndarray,
+    valid: Valid,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    time_limit: float,
+    resolution: float,
+) -> list[np.ndarray] | None:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -176,8 +189,9 @@ def _ompl_solve(start: np.ndarray, goal: np.ndarray, valid: Valid, lower: np.nda
     return [np.array([sol.getState(k)[i] for i in range(n)]) for k in range(sol.getStateCount())]
 
 
-def shortcut(path: list[np.ndarray], valid: Valid, rng: np.random.Generator, tries: int = 40,
-             step: float = 0.02) -> list[np.ndarray]:
+def shortcut(
+    path: list[np.ndarray], valid: Valid, rng: np.random.Generator, tries: int = 40, step: float = 0.02
+) -> list[np.ndarray]:
     """Random shortcutting: replace a sub-path by a straight segment when that segment is valid."""
     path = list(path)
     for _ in range(tries):
@@ -187,13 +201,22 @@ def shortcut(path: list[np.ndarray], valid: Valid, rng: np.random.Generator, tri
         if j - i < 2:
             continue
         if _edge_valid(path[i], path[j], valid, step):
-            path = path[:i + 1] + path[j:]
+            path = path[: i + 1] + path[j:]
     return path
 
 
-def plan_path(start: Sequence[float] | np.ndarray, goal: Sequence[float] | np.ndarray, valid: Valid,
-         lower: Sequence[float] | np.ndarray, upper: Sequence[float] | np.ndarray, backend: str = "auto",
-         time_limit: float = 5.0, resolution: float = 0.01, seed: int = 0, attempts: int = 3) -> JointPath:
+def plan_path(
+    start: Sequence[float] | np.ndarray,
+    goal: Sequence[float] | np.ndarray,
+    valid: Valid,
+    lower: Sequence[float] | np.ndarray,
+    upper: Sequence[float] | np.ndarray,
+    backend: str = "auto",
+    time_limit: float = 5.0,
+    resolution: float = 0.01,
+    seed: int = 0,
+    attempts: int = 3,
+) -> JointPath:
     """Plan a collision-free joint path; the densified result is checked state by state.
 
     :param backend: ``"ompl"`` (OMPL RRTConnect), ``"rrt"`` (ours) or ``"auto"`` (OMPL when installed)

@@ -20,8 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_span.envs.fabrication.geometry import (centroid, convex_parts, inset_convex, second_moments, signed_area,
-                                                triangulate)
+from sb3_span.envs.fabrication.geometry import centroid, convex_parts, inset_convex, second_moments, signed_area, triangulate
 
 #: Bullet's default collision margin of a convex hull (measured: a hexagon rests 0.98 mm above a plane)
 HULL_MARGIN = 0.001
@@ -159,16 +158,24 @@ def _orient_outward(verts: list[list[float]], idx: list[int]) -> list[int]:
     mid = v.mean(axis=0)
     out: list[int] = []
     for k in range(0, len(idx), 3):
-        a, b, c = idx[k:k + 3]
+        a, b, c = idx[k : k + 3]
         normal = np.cross(v[b] - v[a], v[c] - v[a])
         face = (v[a] + v[b] + v[c]) / 3 - mid
         out += [a, b, c] if np.dot(normal, face) >= 0 else [a, c, b]
     return out
 
 
-def create_prism(client: Any, spec: PrismSpec, *, friction: float, rgba: tuple[float, ...],
-                 mesh_dir: Path, position: tuple[float, float, float] | None = None,
-                 orientation: tuple[float, float, float, float] | None = None, spinning_friction: float = 0.0) -> int:
+def create_prism(
+    client: Any,
+    spec: PrismSpec,
+    *,
+    friction: float,
+    rgba: tuple[float, ...],
+    mesh_dir: Path,
+    position: tuple[float, float, float] | None = None,
+    orientation: tuple[float, float, float, float] | None = None,
+    spinning_friction: float = 0.0,
+) -> int:
     """Create the prism in ``client`` at its designed pose (or ``position``) and return the body id.
 
     :param spinning_friction: Bullet's torsional friction (m: torque limit per newton of normal force); the
@@ -189,12 +196,12 @@ def create_prism(client: Any, spec: PrismSpec, *, friction: float, rgba: tuple[f
     # between two parallel faces (the arch's voussoirs) spins about the face normal by about 1 mrad/s.
     # Bullet's four contact points also give a face contact too little torsional friction when its in-plane
     # friction is nearly used up; spinning friction adds it (docs/fabrication.md, "Friction").
-    kwargs: dict[str, Any] = dict(lateralFriction=friction, spinningFriction=spinning_friction, rollingFriction=0.0,
-                                  restitution=0.0, frictionAnchor=1)
+    kwargs: dict[str, Any] = dict(
+        lateralFriction=friction, spinningFriction=spinning_friction, rollingFriction=0.0, restitution=0.0, frictionAnchor=1
+    )
     if spec.mass > 0:
         # the convex-hull inertia is 30-60 % too high: set the analytic one
-        kwargs.update(localInertiaDiagonal=list(spec.inertia_diag),
-                      activationState=client.ACTIVATION_STATE_DISABLE_SLEEPING)
+        kwargs.update(localInertiaDiagonal=list(spec.inertia_diag), activationState=client.ACTIVATION_STATE_DISABLE_SLEEPING)
     client.changeDynamics(body, -1, **kwargs)
     return body
 

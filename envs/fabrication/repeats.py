@@ -22,9 +22,13 @@ def _build_one(args: tuple[Any, CellConfig, FabricationSettings]) -> dict[str, A
     return fabricate(structure, cell_config=cfg, settings=settings)
 
 
-def repeat_builds(structure: Mapping[str, Any] | str | Path, seeds: Sequence[int], cell_config: CellConfig | None = None,
-                  settings: FabricationSettings | None = None,
-                  on_build: Callable[[int, dict[str, Any]], None] | None = None) -> dict[str, Any]:
+def repeat_builds(
+    structure: Mapping[str, Any] | str | Path,
+    seeds: Sequence[int],
+    cell_config: CellConfig | None = None,
+    settings: FabricationSettings | None = None,
+    on_build: Callable[[int, dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
     """Build ``structure`` once per seed, each in a fresh process; :return: the summary with every report.
 
     ``{"seeds", "stood" (per seed), "completed" (per seed), "standing_rate" (stood / builds), "lp_stable",
@@ -44,5 +48,11 @@ def repeat_builds(structure: Mapping[str, Any] | str | Path, seeds: Sequence[int
         if on_build is not None:
             on_build(int(seed), report)
     stood = [bool(r["final_stood"]) for r in runs]
-    return {"seeds": [int(s) for s in seeds], "stood": stood, "completed": [bool(r["completed"]) for r in runs],
-            "standing_rate": sum(stood) / len(stood), "lp_stable": runs[0]["lp_stable"], "runs": runs}
+    return {
+        "seeds": [int(s) for s in seeds],
+        "stood": stood,
+        "completed": [bool(r["completed"]) for r in runs],
+        "standing_rate": sum(stood) / len(stood),
+        "lp_stable": runs[0]["lp_stable"],
+        "runs": runs,
+    }

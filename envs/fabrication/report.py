@@ -11,9 +11,9 @@ what a falling block travels.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -22,8 +22,9 @@ from sb3_span.envs.fabrication.ik import orientation_error
 LPCheck = Callable[[Mapping[str, Any]], Any]
 
 
-def measure(sim: Any, bodies: Mapping[int, int], targets: Mapping[int, tuple], displacement_tol: float,
-            rotation_tol: float) -> dict[str, Any]:
+def measure(
+    sim: Any, bodies: Mapping[int, int], targets: Mapping[int, tuple], displacement_tol: float, rotation_tol: float
+) -> dict[str, Any]:
     """Per-block displacement (m) and rotation (rad) from the designed poses, and the verdict.
 
     The verdict ``stood`` uses the whole rotation and displacement. Both are also split into their in-plane

@@ -97,8 +97,14 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (x, y, z, w) quaternions."""
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
 
 
 def rotation_error(current: tuple, target: tuple) -> np.ndarray:
@@ -137,8 +143,9 @@ class Suction:
         """
         cup = cls(client, -1, max_force)
         pos, orn = client.getBasePositionAndOrientation(block)
-        cup.constraint = client.createConstraint(block, -1, -1, -1, client.JOINT_FIXED, (0, 0, 0), (0, 0, 0),
-                                                 pos, (0, 0, 0, 1), orn)
+        cup.constraint = client.createConstraint(
+            block, -1, -1, -1, client.JOINT_FIXED, (0, 0, 0), (0, 0, 0), pos, (0, 0, 0, 1), orn
+        )
         client.changeConstraint(cup.constraint, maxForce=max_force)
         cup.block = block
         cup._sign = -1.0  # the block is the parent of this constraint: it reads the hold on the block
@@ -154,8 +161,16 @@ class Suction:
         """``"rigid"``, ``"press"`` or None when nothing is held."""
         return "press" if self.pressing is not None else "rigid" if self.constraint is not None else None
 
-    def press(self, force, torque=(0.0, 0.0, 0.0), stiffness: float = 300.0, out_of_plane: float = 1e4,
-              tilt: float = 5.0, damping_ratio: float = 1.0, ramp_steps: int = 0) -> None:
+    def press(
+        self,
+        force,
+        torque=(0.0, 0.0, 0.0),
+        stiffness: float = 300.0,
+        out_of_plane: float = 1e4,
+        tilt: float = 5.0,
+        damping_ratio: float = 1.0,
+        ramp_steps: int = 0,
+    ) -> None:
         """Replace the rigid hold by a force-controlled one (see the module docstring), or change its force.
 
         The springs are soft within the build plane (translation along world x and z, turning about y)
@@ -176,8 +191,11 @@ class Suction:
         """
         if not self.holding:
             raise RuntimeError(f"arm body {self.robot} holds no block: nothing to press")
-        for name, value in (("press stiffness", stiffness), ("out-of-plane stiffness", out_of_plane),
-                            ("tilt stiffness", tilt)):
+        for name, value in (
+            ("press stiffness", stiffness),
+            ("out-of-plane stiffness", out_of_plane),
+            ("tilt stiffness", tilt),
+        ):
             if not value >= 0:
                 raise ValueError(f"{name} = {value!r} is not allowed: it must be >= 0")
         c, block = self.client, self.block
@@ -197,9 +215,18 @@ class Suction:
             anchor = c.getBasePositionAndOrientation(block)  # the springs start unstretched
             c.removeConstraint(self.constraint)
             self.constraint = None
-        self.pressing = Press(force, torque, start, max(0, int(ramp_steps)), anchor, k,
-                              2 * damping_ratio * rate * mass, kr, 2 * damping_ratio * rot_rate * inertia,
-                              applied=Wrench(tuple(-start[0]), tuple(-start[1])))
+        self.pressing = Press(
+            force,
+            torque,
+            start,
+            max(0, int(ramp_steps)),
+            anchor,
+            k,
+            2 * damping_ratio * rate * mass,
+            kr,
+            2 * damping_ratio * rot_rate * inertia,
+            applied=Wrench(tuple(-start[0]), tuple(-start[1])),
+        )
 
     def apply(self) -> None:
         """Apply the press wrench for the next physics step (called before every step; no-op otherwise)."""
@@ -226,8 +253,9 @@ class Suction:
         tcp = tcp_pose(c, self.robot)
         rel = relative_pose(c, tcp, c.getBasePositionAndOrientation(block))
         # frames are relative to the links' inertial frames: the tcp link's sits at its origin
-        self.constraint = c.createConstraint(self.robot, TCP_LINK, block, -1, c.JOINT_FIXED, (0, 0, 0),
-                                             rel[0], (0, 0, 0), rel[1], (0, 0, 0, 1))
+        self.constraint = c.createConstraint(
+            self.robot, TCP_LINK, block, -1, c.JOINT_FIXED, (0, 0, 0), rel[0], (0, 0, 0), rel[1], (0, 0, 0, 1)
+        )
         c.changeConstraint(self.constraint, maxForce=self.max_force)
         for link in _CONTACT_LINKS:
             c.setCollisionFilterPair(self.robot, block, link, -1, 0)

@@ -74,8 +74,9 @@ class CompactPickle:
         out: dict[str, np.ndarray | dict[str, np.ndarray]] = {}
         for name, value in self.__dict__.items():
             arrays = value if isinstance(value, dict) else {"": value}
-            if arrays and all(isinstance(a, np.ndarray) and a.ndim >= 1 and len(a) == self.buffer_size
-                              for a in arrays.values()):
+            if arrays and all(
+                isinstance(a, np.ndarray) and a.ndim >= 1 and len(a) == self.buffer_size for a in arrays.values()
+            ):
                 out[name] = value
         return out
 
@@ -86,10 +87,10 @@ class CompactPickle:
         fills = {}
         for name, value in self._row_arrays().items():
             if isinstance(value, dict):
-                state[name] = {k: a[:self.pos] for k, a in value.items()}
+                state[name] = {k: a[: self.pos] for k, a in value.items()}
                 fills[name] = {k: a[self.pos].copy() for k, a in value.items()}
             else:
-                state[name], fills[name] = value[:self.pos], value[self.pos].copy()
+                state[name], fills[name] = value[: self.pos], value[self.pos].copy()
         state["_compact_fills"] = fills
         return state
 
@@ -105,8 +106,8 @@ class CompactPickle:
 
     def _grown(self, rows: np.ndarray, fill: np.ndarray) -> np.ndarray:
         out = np.empty((self.buffer_size, *rows.shape[1:]), dtype=rows.dtype)
-        out[:len(rows)] = rows
-        out[len(rows):] = fill
+        out[: len(rows)] = rows
+        out[len(rows) :] = fill
         return out
 
 

@@ -9,8 +9,8 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Image
 
-from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
 from sb3_span.common.success_rate import PAPER_EMA, updated_rate
+from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
 
 #: Model attribute holding :meth:`SpanMetricsCallback.state_dict` (saved with the model by SB3).
 STATE_ATTRIBUTE = "span_metrics_state"
@@ -41,13 +41,22 @@ class SpanMetricsCallback(BaseCallback):
     :param eval_episodes_per_gap: greedy episodes per gap in each evaluation
     """
 
-    def __init__(self, ema: float = PAPER_EMA, image_freq: int = 10_000, eval_freq: int = 0, eval_episodes_per_gap: int = 1,
-                 verbose: int = 0) -> None:
+    def __init__(
+        self,
+        ema: float = PAPER_EMA,
+        image_freq: int = 10_000,
+        eval_freq: int = 0,
+        eval_episodes_per_gap: int = 1,
+        verbose: int = 0,
+    ) -> None:
         super().__init__(verbose)
         if not 0 < ema <= 1:
             raise ValueError(f"ema={ema!r} must be in (0, 1]")
-        for name, v in (("image_freq", image_freq), ("eval_freq", eval_freq),
-                        ("eval_episodes_per_gap", eval_episodes_per_gap)):
+        for name, v in (
+            ("image_freq", image_freq),
+            ("eval_freq", eval_freq),
+            ("eval_episodes_per_gap", eval_episodes_per_gap),
+        ):
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name}={v!r} must be an integer >= 0")
         self.ema, self.image_freq, self.eval_freq = ema, image_freq, eval_freq
@@ -63,9 +72,13 @@ class SpanMetricsCallback(BaseCallback):
 
     def state_dict(self) -> dict[str, Any]:
         """:return: the statistics that continue across a resumed run, as JSON-friendly values."""
-        return {"success_gap": [[g, v] for g, v in sorted(self.success_gap.items())],
-                "success_category": dict(self.success_category), "counts": dict(self.counts),
-                "lengths": list(self._lengths), "blocks": list(self._blocks)}
+        return {
+            "success_gap": [[g, v] for g, v in sorted(self.success_gap.items())],
+            "success_category": dict(self.success_category),
+            "counts": dict(self.counts),
+            "lengths": list(self._lengths),
+            "blocks": list(self._blocks),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Take up the statistics of :meth:`state_dict` (a checkpoint's)."""
@@ -107,8 +120,12 @@ class SpanMetricsCallback(BaseCallback):
         self.logger.record(f"span/success_rate_{category}", self.success_category[category])
         self.counts["episodes"] += 1
         termination = info.get("termination")
-        for key, name in ((COLLAPSE, "collapses"), (TRUNCATED, "truncations"), (DEAD_END, "dead_ends"),
-                          (INVALID, "invalid_actions")):
+        for key, name in (
+            (COLLAPSE, "collapses"),
+            (TRUNCATED, "truncations"),
+            (DEAD_END, "dead_ends"),
+            (INVALID, "invalid_actions"),
+        ):
             self.counts[name] += termination == key
             self.logger.record(f"span/{name}", self.counts[name])
         self._blocks.append(int(info.get("n_blocks", 0)))
@@ -136,8 +153,9 @@ class SpanMetricsCallback(BaseCallback):
 
         env = self._evaluation_env()
         task = env.unwrapped.task
-        by_gap = greedy_success_by_gap(self.model, env, range(task.gap_range[0], task.gap_range[1] + 1),
-                                       self.eval_episodes_per_gap)
+        by_gap = greedy_success_by_gap(
+            self.model, env, range(task.gap_range[0], task.gap_range[1] + 1), self.eval_episodes_per_gap
+        )
         for category in task.categories:
             rates = [r for g, r in by_gap.items() if task.category(g) == category]
             if rates:

@@ -39,12 +39,23 @@ from sb3_span.common.buffers import MASK_INFO_KEY, NEXT_MASK_INFO_KEY
 from sb3_span.envs.constants import MASK_KEY
 from sb3_span.envs.plan_dataset import dataset_transitions, demonstration_transitions
 
-__all__ = ["PlanDemonstrationsCallback", "add_plan_to_replay_buffer", "add_transitions", "dataset_transitions",
-           "demonstration_transitions", "plan_actions"]
+__all__ = [
+    "PlanDemonstrationsCallback",
+    "add_plan_to_replay_buffer",
+    "add_transitions",
+    "dataset_transitions",
+    "demonstration_transitions",
+    "plan_actions",
+]
 
 
-def plan_actions(env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, time_limit: float = 60.0,
-                 plans: str | Path | dict | None = None) -> dict[int, list[int]]:
+def plan_actions(
+    env_id: str,
+    gaps,
+    env_kwargs: dict[str, Any] | None = None,
+    time_limit: float = 60.0,
+    plans: str | Path | dict | None = None,
+) -> dict[int, list[int]]:
     """Action sequence of the planner's design for every gap that has one.
 
     :param plans: where to take the sequences from instead of planning: a ``plans.json`` written by
@@ -75,8 +86,11 @@ def plan_actions(env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, ti
         if r.found:
             out[gap] = r.actions
         else:
-            warnings.warn(f"the planner found no design for gap {gap} of {env_id} within {time_limit} s "
-                          f"({r.stop_reason}); no demonstration for it", stacklevel=2)
+            warnings.warn(
+                f"the planner found no design for gap {gap} of {env_id} within {time_limit} s "
+                f"({r.stop_reason}); no demonstration for it",
+                stacklevel=2,
+            )
     return out
 
 
@@ -87,11 +101,15 @@ def add_transitions(model, transitions: list[dict[str, Any]]) -> int:
     """
     buffer = getattr(model, "replay_buffer", None)
     if buffer is None:
-        raise ValueError(f"{type(model).__name__} has no replay buffer: demonstrations need an off-policy model "
-                         f"(SACD, DQN, ...) whose learn() or _setup_model() has run")
+        raise ValueError(
+            f"{type(model).__name__} has no replay buffer: demonstrations need an off-policy model "
+            f"(SACD, DQN, ...) whose learn() or _setup_model() has run"
+        )
     if getattr(buffer, "optimize_memory_usage", False):
-        raise ValueError("demonstrations cannot go into a replay buffer with optimize_memory_usage=True "
-                         "(it reads next_obs from the following slot)")
+        raise ValueError(
+            "demonstrations cannot go into a replay buffer with optimize_memory_usage=True "
+            "(it reads next_obs from the following slot)"
+        )
     if not transitions:
         return 0
     _check_space(model.observation_space, transitions[0]["obs"])
@@ -117,8 +135,15 @@ def add_transitions(model, transitions: list[dict[str, Any]]) -> int:
     return added
 
 
-def add_plan_to_replay_buffer(model, env_id: str, gaps, env_kwargs: dict[str, Any] | None = None, repeats: int = 1,
-                              time_limit: float = 60.0, plans: str | Path | dict | None = None) -> int:
+def add_plan_to_replay_buffer(
+    model,
+    env_id: str,
+    gaps,
+    env_kwargs: dict[str, Any] | None = None,
+    repeats: int = 1,
+    time_limit: float = 60.0,
+    plans: str | Path | dict | None = None,
+) -> int:
     """Plan ``gaps`` under ``env_id``'s rules and add the designs' transitions to ``model.replay_buffer``.
 
     :param env_kwargs: the training env's keyword arguments (they must give the same spaces as the model's)
@@ -150,9 +175,17 @@ class PlanDemonstrationsCallback(BaseCallback):
     :param env_kwargs: keyword arguments of that env, instead of the training env's
     """
 
-    def __init__(self, gaps=None, repeats: int = 1, time_limit: float = 60.0, plans: str | dict | None = None,
-                 env_id: str | None = None, env_kwargs: dict[str, Any] | None = None, verbose: int = 0,
-                 dataset: str | None = None) -> None:
+    def __init__(
+        self,
+        gaps=None,
+        repeats: int = 1,
+        time_limit: float = 60.0,
+        plans: str | dict | None = None,
+        env_id: str | None = None,
+        env_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        dataset: str | None = None,
+    ) -> None:
         super().__init__(verbose)
         if gaps is not None:
             _check_gaps(gaps)
@@ -174,13 +207,16 @@ class PlanDemonstrationsCallback(BaseCallback):
             self.n_added = add_transitions(self.model, transitions * self.repeats)
         else:
             env_id, gaps, env_kwargs = self._rules()
-            self.n_added = add_plan_to_replay_buffer(self.model, env_id, gaps, env_kwargs, self.repeats,
-                                                     self.time_limit, self.plans)
+            self.n_added = add_plan_to_replay_buffer(
+                self.model, env_id, gaps, env_kwargs, self.repeats, self.time_limit, self.plans
+            )
         self._done_for = id(self.model)
         self.logger.record("demonstrations/transitions", self.n_added)
         if self.verbose:
-            print(f"PlanDemonstrationsCallback: {self.n_added} planner transitions in the replay buffer "
-                  f"({env_id}, gaps {gaps or 'all of ' + str(self.dataset)})")
+            print(
+                f"PlanDemonstrationsCallback: {self.n_added} planner transitions in the replay buffer "
+                f"({env_id}, gaps {gaps or 'all of ' + str(self.dataset)})"
+            )
 
     def _rules(self) -> tuple[str, list[int], dict[str, Any]]:
         """(env id, gaps, env kwargs) to plan under: the given ones, else the training env's."""
@@ -225,11 +261,15 @@ def _check_space(space, obs) -> None:
 
     if isinstance(space, spaces.Dict):
         if not isinstance(obs, dict) or set(obs) != set(space.spaces):
-            raise ValueError(f"demonstration observations have keys {sorted(obs) if isinstance(obs, dict) else type(obs)}, "
-                             f"the model's space {sorted(space.spaces)}")
+            raise ValueError(
+                f"demonstration observations have keys {sorted(obs) if isinstance(obs, dict) else type(obs)}, "
+                f"the model's space {sorted(space.spaces)}"
+            )
         for k, sub in space.spaces.items():
             if np.asarray(obs[k]).shape != sub.shape:
-                raise ValueError(f"demonstration observation {k!r} has shape {np.asarray(obs[k]).shape}, the model's "
-                                 f"space {sub.shape}: plan under the training env's id and kwargs")
+                raise ValueError(
+                    f"demonstration observation {k!r} has shape {np.asarray(obs[k]).shape}, the model's "
+                    f"space {sub.shape}: plan under the training env's id and kwargs"
+                )
     elif np.asarray(obs).shape != space.shape:
         raise ValueError(f"demonstration observations have shape {np.asarray(obs).shape}, the model's space {space.shape}")

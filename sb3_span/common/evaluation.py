@@ -11,8 +11,15 @@ import numpy as np
 from sb3_span.common.masking import masked_action
 
 
-def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: int | None = None,
-                   deterministic: bool = True, frames: list | None = None) -> dict[str, Any]:
+def greedy_episode(
+    model,
+    env,
+    gap: int,
+    seed: int | None = None,
+    first_action: int | None = None,
+    deterministic: bool = True,
+    frames: list | None = None,
+) -> dict[str, Any]:
     """Play one episode with masks; returns the final info (with ``return`` and ``actions`` added).
 
     :param first_action: force this first action (the paper's Figure 14 robustness test); must be legal
@@ -27,8 +34,10 @@ def greedy_episode(model, env, gap: int, seed: int | None = None, first_action: 
         mask = env.unwrapped.action_masks()
         if first_action is not None and not actions:
             if not mask[first_action]:
-                raise ValueError(f"first_action={first_action} is not legal at the start of gap {gap}; "
-                                 f"legal: {np.flatnonzero(mask)[:20].tolist()}...")
+                raise ValueError(
+                    f"first_action={first_action} is not legal at the start of gap {gap}; "
+                    f"legal: {np.flatnonzero(mask)[:20].tolist()}..."
+                )
             action = first_action
         else:
             action = masked_action(model, obs, mask, deterministic=deterministic)
@@ -54,12 +63,20 @@ def replay_actions(env, gap: int, actions: Iterable[int]) -> dict[str, Any]:
 
 def greedy_success_by_gap(model, env, gaps: Iterable[int], episodes_per_gap: int = 1) -> dict[int, float]:
     """Success rate of greedy masked episodes for each gap."""
-    return {int(g): float(np.mean([greedy_episode(model, env, int(g), seed=k)["is_success"]
-                                   for k in range(episodes_per_gap)])) for g in gaps}
+    return {
+        int(g): float(np.mean([greedy_episode(model, env, int(g), seed=k)["is_success"] for k in range(episodes_per_gap)]))
+        for g in gaps
+    }
 
 
-def parallel_episode(env, predict: Callable[[dict[str, Any]], dict[str, int]], gap: int, seed: int | None = None,
-                     first_actions: dict[str, int] | None = None, frames: list | None = None) -> dict[str, Any]:
+def parallel_episode(
+    env,
+    predict: Callable[[dict[str, Any]], dict[str, int]],
+    gap: int,
+    seed: int | None = None,
+    first_actions: dict[str, int] | None = None,
+    frames: list | None = None,
+) -> dict[str, Any]:
     """Play one episode of a PettingZoo parallel env (``span_parallel_v0``) until no agent is left.
 
     :param predict: observations per agent -> action per agent (a decentralised policy)

@@ -40,9 +40,7 @@ class ObservationMaskMixin:
         self.exploration_epsilon = float(epsilon)
         self.exploration_greedy = bool(greedy)
 
-    def _masks(
-        self, obs: PyTorchObs, action_masks: np.ndarray | th.Tensor | None, acting: bool = False
-    ) -> th.Tensor | None:
+    def _masks(self, obs: PyTorchObs, action_masks: np.ndarray | th.Tensor | None, acting: bool = False) -> th.Tensor | None:
         """
         Observation and explicit masks combined by AND; when ``acting``, an all-zero mask is an error.
         A Dict observation without the ``"action_mask"`` key that its space declares is an error.

@@ -110,8 +110,7 @@ class SelfRestartWrapper(gym.Wrapper):
             info = dict(info)
             info[EPISODE_ACTIONS_KEY] = list(self._actions)
             if not self._restarted:
-                self.success[task.gap] = updated_rate(self.success.get(task.gap, 0.0), bool(info.get("is_success")),
-                                                      self.ema)
+                self.success[task.gap] = updated_rate(self.success.get(task.gap, 0.0), bool(info.get("is_success")), self.ema)
         else:
             self._pending = self._cell_of(task)
         return obs, reward, terminated, truncated, info

@@ -22,9 +22,9 @@ from typing import Any
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_span.common.demonstrations import add_transitions
-from sb3_span.envs.plan_dataset import demonstration_transitions
 from sb3_span.common.restarts import EPISODE_ACTIONS_KEY
 from sb3_span.common.success_rate import updated_rate
+from sb3_span.envs.plan_dataset import demonstration_transitions
 
 
 class SelfImitationCallback(BaseCallback):

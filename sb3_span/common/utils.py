@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import overload
 
 from gymnasium import spaces
-from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.base_class import maybe_make_env
-
+from stable_baselines3.common.type_aliases import GymEnv
 
 
 @overload

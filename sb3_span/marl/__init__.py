@@ -2,7 +2,6 @@
 of a centralised teacher."""
 
 from sb3_span.marl.distillation import CentralisedTeacher, TeacherDistillation
-
 from sb3_span.marl.independent import IndependentLearners
 from sb3_span.marl.vec_env import PettingZooVecEnv
 

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import copy
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable
 
 import numpy as np
 import torch as th
@@ -52,8 +52,10 @@ class CentralisedTeacher:
     def __init__(self, model, n_sub: int) -> None:
         n = int(model.action_space.n)
         if n != 2 * n_sub:
-            raise ValueError(f"the teacher has {n} actions; a centralised model of this task has 2 * {n_sub} = {2 * n_sub}: "
-                             "train it on the Gymnasium env with the same task kwargs")
+            raise ValueError(
+                f"the teacher has {n} actions; a centralised model of this task has 2 * {n_sub} = {2 * n_sub}: "
+                "train it on the Gymnasium env with the same task kwargs"
+            )
         self.model, self.n_sub = model, n_sub
 
     def actions(self, env, deterministic: bool = True) -> dict[str, int]:
@@ -66,7 +68,7 @@ class CentralisedTeacher:
         task = env.task
         arm = task.turn_arm
         mask = np.zeros(2 * self.n_sub, dtype=bool)
-        mask[arm * self.n_sub:(arm + 1) * self.n_sub] = task.masks[arm]  # that arm's legal placements
+        mask[arm * self.n_sub : (arm + 1) * self.n_sub] = task.masks[arm]  # that arm's legal placements
         keep = env.keep_holding
         out = {a: keep for a in env.agents}
         if mask.any():  # no placement at all: a dead end, which the env ends on this very step
@@ -95,12 +97,25 @@ class TeacherDistillation:
     :param callback: ``callback(runner, infos)`` when a training episode ends, as for IndependentLearners
     """
 
-    def __init__(self, env, student, teacher: CentralisedTeacher, steps_per_iteration: int = 2000,
-                 gradient_steps: int = 300, batch_size: int = 256, learning_rate: float = 1e-3, beta_decay: float = 0.5,
-                 teacher_sampling: bool = True, random_placement: float = 0.0,
-                 callback: Callable[[TeacherDistillation, dict], None] | None = None) -> None:
-        for name, value in (("steps_per_iteration", steps_per_iteration), ("gradient_steps", gradient_steps),
-                            ("batch_size", batch_size)):
+    def __init__(
+        self,
+        env,
+        student,
+        teacher: CentralisedTeacher,
+        steps_per_iteration: int = 2000,
+        gradient_steps: int = 300,
+        batch_size: int = 256,
+        learning_rate: float = 1e-3,
+        beta_decay: float = 0.5,
+        teacher_sampling: bool = True,
+        random_placement: float = 0.0,
+        callback: Callable[[TeacherDistillation, dict], None] | None = None,
+    ) -> None:
+        for name, value in (
+            ("steps_per_iteration", steps_per_iteration),
+            ("gradient_steps", gradient_steps),
+            ("batch_size", batch_size),
+        ):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}={value!r} must be an integer >= 1")
         for name, share in (("beta_decay", beta_decay), ("random_placement", random_placement)):
@@ -132,11 +147,19 @@ class TeacherDistillation:
         rng = np.random.default_rng(seed)
         obs, _ = self.env.reset(seed=seed)
         while self.num_timesteps < total_timesteps:
-            beta = self.beta_decay ** self.iteration
+            beta = self.beta_decay**self.iteration
             obs = self._collect(obs, min(self.steps_per_iteration, total_timesteps - self.num_timesteps), beta, rng)
             loss = self._fit(rng)
-            self.evaluations.append({"steps": self.num_timesteps, "iteration": self.iteration, "beta": beta, "loss": loss,
-                                     "samples": len(self._labels), "success": self.evaluate()})
+            self.evaluations.append(
+                {
+                    "steps": self.num_timesteps,
+                    "iteration": self.iteration,
+                    "beta": beta,
+                    "loss": loss,
+                    "samples": len(self._labels),
+                    "success": self.evaluate(),
+                }
+            )
             self.iteration += 1
         return self
 
@@ -187,7 +210,7 @@ class TeacherDistillation:
             self.optimizer.step()
             losses.append(loss.item())
         self.actor.set_training_mode(False)
-        return float(np.mean(losses[-max(1, len(losses) // 10):]))
+        return float(np.mean(losses[-max(1, len(losses) // 10) :]))
 
     # ------------------------------------------------------------------ acting
     def predict(self, observations: dict[str, dict[str, np.ndarray]], deterministic: bool = True) -> dict[str, int]:

@@ -10,9 +10,9 @@ it steps the ParallelEnv, stores each arm's transition in that arm's buffer and 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -54,14 +54,20 @@ class IndependentLearners:
     :param callback: called as ``callback(runner, infos)`` when an episode ends (logging, early stops)
     """
 
-    def __init__(self, env, make_model: Callable[[str, gym.Env], Any] | None = None,
-                 models: dict[str, Any] | None = None, callback: Callable[[IndependentLearners, dict], None] | None = None):
+    def __init__(
+        self,
+        env,
+        make_model: Callable[[str, gym.Env], Any] | None = None,
+        models: dict[str, Any] | None = None,
+        callback: Callable[[IndependentLearners, dict], None] | None = None,
+    ):
         self.env = env
         if models is None:
             if make_model is None:
                 raise ValueError("pass make_model(agent, env) or ready models")
-            models = {a: make_model(a, AgentSpaceEnv(env.observation_space(a), env.action_space(a)))
-                      for a in env.possible_agents}
+            models = {
+                a: make_model(a, AgentSpaceEnv(env.observation_space(a), env.action_space(a))) for a in env.possible_agents
+            }
         if set(models) != set(env.possible_agents):
             raise ValueError(f"models for {sorted(models)} but the env's agents are {env.possible_agents}")
         self.models = models
@@ -69,8 +75,13 @@ class IndependentLearners:
         self.num_timesteps = 0
         self.episodes = 0
 
-    def learn(self, total_timesteps: int, seed: int | None = None, tensorboard_log: str | None = None,
-              tb_log_name: str = "IndependentSACD") -> IndependentLearners:
+    def learn(
+        self,
+        total_timesteps: int,
+        seed: int | None = None,
+        tensorboard_log: str | None = None,
+        tb_log_name: str = "IndependentSACD",
+    ) -> IndependentLearners:
         """Run ``total_timesteps`` joint env steps, training every model on its own schedule."""
         if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, int) or total_timesteps < 1:
             raise ValueError(f"total_timesteps={total_timesteps!r} must be an integer >= 1")
@@ -106,8 +117,14 @@ class IndependentLearners:
     def _store(self, agent, obs, next_obs, action, reward, terminated, truncated) -> None:
         model = self.models[agent]
         batch = lambda d: {k: v[None] for k, v in d.items()}  # noqa: E731  (n_envs = 1)
-        model.replay_buffer.add(batch(obs), batch(next_obs), np.array([[action]]), np.array([reward], dtype=np.float32),
-                                np.array([terminated or truncated]), [{"TimeLimit.truncated": truncated and not terminated}])
+        model.replay_buffer.add(
+            batch(obs),
+            batch(next_obs),
+            np.array([[action]]),
+            np.array([reward], dtype=np.float32),
+            np.array([terminated or truncated]),
+            [{"TimeLimit.truncated": truncated and not terminated}],
+        )
         model.num_timesteps += 1
 
     def _maybe_train(self, agent: str) -> None:
@@ -125,8 +142,13 @@ class IndependentLearners:
         folder.mkdir(parents=True, exist_ok=True)
         for agent, model in self.models.items():
             model.save(folder / f"{agent}.zip")
-        info = {"mode": "independent", "agents": list(self.models), "algo": type(next(iter(self.models.values()))).__name__,
-                "num_timesteps": self.num_timesteps, **manifest}
+        info = {
+            "mode": "independent",
+            "agents": list(self.models),
+            "algo": type(next(iter(self.models.values()))).__name__,
+            "num_timesteps": self.num_timesteps,
+            **manifest,
+        }
         write_manifest(folder, info)
         return folder
 
@@ -147,5 +169,6 @@ class IndependentLearners:
 
     def predict(self, observations: dict[str, dict[str, np.ndarray]], deterministic: bool = True) -> dict[str, int]:
         """Masked actions of every live agent."""
-        return {agent: masked_action(self.models[agent], obs, deterministic=deterministic)
-                for agent, obs in observations.items()}
+        return {
+            agent: masked_action(self.models[agent], obs, deterministic=deterministic) for agent, obs in observations.items()
+        }

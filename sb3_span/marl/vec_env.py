@@ -10,8 +10,8 @@ Put :class:`~stable_baselines3.common.vec_env.VecMonitor` outside it for episode
 
 from __future__ import annotations
 
-from typing import Any
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -36,8 +36,7 @@ class PettingZooVecEnv(VecEnv):
             raise ValueError(f"n_copies={n_copies!r} must be an integer >= 1")
         par = make_env()
         self.agents = list(par.possible_agents)
-        self.venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(par), n_copies, num_cpus=0,
-                                          base_class="gymnasium")
+        self.venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(par), n_copies, num_cpus=0, base_class="gymnasium")
         super().__init__(self.venv.num_envs, self.venv.observation_space, self.venv.action_space)
         self._seed: int | None = None
         self._masks = np.ones((self.num_envs, self.action_space.n), dtype=bool)

@@ -25,7 +25,6 @@ from torch import nn
 
 from sb3_span.common.masking import HUGE_NEG, all_valid, check_mask_key, resolve_action_masks
 
-
 MaybeMasks = np.ndarray | th.Tensor | None
 
 
@@ -105,9 +104,7 @@ class Actor(BasePolicy):
         logits = th.where(valid, logits, th.as_tensor(HUGE_NEG, dtype=logits.dtype, device=logits.device))
         return th.log_softmax(logits, dim=-1)
 
-    def forward(
-        self, obs: PyTorchObs, deterministic: bool = False, action_masks: MaybeMasks = None
-    ) -> th.Tensor:
+    def forward(self, obs: PyTorchObs, deterministic: bool = False, action_masks: MaybeMasks = None) -> th.Tensor:
         # Acting: an all-zero mask is an error here (only terminal states, never acted on, may have one)
         log_probs = self.action_log_probs(obs, self.valid_actions(obs, action_masks, on_empty="raise"))
         if deterministic:
@@ -277,7 +274,9 @@ class SACDPolicy(BasePolicy):
     def _build(self, lr_schedule: Schedule) -> None:
         self.actor = self.make_actor()
         self.actor.optimizer = self.optimizer_class(
-            self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs  # type: ignore[call-arg]
+            self.actor.parameters(),
+            lr=lr_schedule(1),
+            **self.optimizer_kwargs,  # type: ignore[call-arg]
         )
         if self.share_features_extractor:
             self.critic = self.make_critic(features_extractor=self.actor.features_extractor)
@@ -290,7 +289,9 @@ class SACDPolicy(BasePolicy):
         self.critic_target = self.make_critic(features_extractor=None)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic.optimizer = self.optimizer_class(
-            critic_parameters, lr=lr_schedule(1), **self.optimizer_kwargs  # type: ignore[call-arg]
+            critic_parameters,
+            lr=lr_schedule(1),
+            **self.optimizer_kwargs,  # type: ignore[call-arg]
         )
         self.critic_target.set_training_mode(False)
 
@@ -320,9 +321,7 @@ class SACDPolicy(BasePolicy):
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
         return DiscreteCritic(**critic_kwargs).to(self.device)
 
-    def forward(
-        self, obs: PyTorchObs, deterministic: bool = False, action_masks: MaybeMasks = None
-    ) -> th.Tensor:
+    def forward(self, obs: PyTorchObs, deterministic: bool = False, action_masks: MaybeMasks = None) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic, action_masks=action_masks)
 
     def _predict(  # type: ignore[override]

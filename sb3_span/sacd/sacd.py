@@ -19,17 +19,17 @@ from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
 from torch.nn import functional as F
 
 from sb3_span.common.buffers import (
-    CompactDictReplayBuffer,
-    CompactReplayBuffer,
     MASK_INFO_KEY,
     NEXT_MASK_INFO_KEY,
+    CompactDictReplayBuffer,
+    CompactReplayBuffer,
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
 from sb3_span.common.masking import MASK_KEY, has_mask_key, masked_probs, sample_valid_action
 from sb3_span.common.utils import check_action_space
-from sb3_span.sacd.target_entropy import parse_target_entropy
 from sb3_span.sacd.policies import Actor, CnnPolicy, DiscreteCritic, MlpPolicy, MultiInputPolicy, SACDPolicy
+from sb3_span.sacd.target_entropy import parse_target_entropy
 
 SelfSACD = TypeVar("SelfSACD", bound="SACD")
 
@@ -443,8 +443,10 @@ class SACD(OffPolicyAlgorithm):
         progress_bar: bool = False,
     ) -> SelfSACD:
         if self.acting_only:
-            raise ValueError("this SACD model was loaded from an acting-only save (actor weights, no critics): it can "
-                             "predict but not learn; continue training from a full checkpoint of the run instead")
+            raise ValueError(
+                "this SACD model was loaded from an acting-only save (actor weights, no critics): it can "
+                "predict but not learn; continue training from a full checkpoint of the run instead"
+            )
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,
@@ -477,8 +479,9 @@ class SACD(OffPolicyAlgorithm):
         expected = set(acting_only_policy_state(self.policy.state_dict()))
         if exact_match and set(policy_state) != expected:
             missing, unexpected = sorted(expected - set(policy_state)), sorted(set(policy_state) - expected)
-            raise ValueError(f"acting-only SACD weights do not fit this policy: missing {missing[:5]}, "
-                             f"unexpected {unexpected[:5]}")
+            raise ValueError(
+                f"acting-only SACD weights do not fit this policy: missing {missing[:5]}, unexpected {unexpected[:5]}"
+            )
         self.policy.load_state_dict(policy_state, strict=False)
         rest = {name: value for name, value in params.items() if name != "policy"}
         if rest:
@@ -493,4 +496,3 @@ class SACD(OffPolicyAlgorithm):
         if self.ent_coef_optimizer is not None:
             return [*state_dicts, "ent_coef_optimizer"], ["log_ent_coef"]
         return state_dicts, ["ent_coef_tensor"]
-
