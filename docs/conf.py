@@ -34,6 +34,7 @@ extensions = [
     "span_envref",
     "span_live_load",
     "span_results",
+    "span_planner_tables",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}

@@ -115,3 +115,16 @@ def test_a_page_with_a_figure_the_files_lack_fails_the_warnings_as_errors_build(
         assert f"The minimum is {shown}." in (tmp_path / "_b" / "index.html").read_text()
     else:
         assert "not" in run.stderr or "unknown" in run.stderr
+
+
+def test_the_planner_page_tables_are_the_committed_plans():
+    import span_planner_tables
+
+    plans = json.loads((ROOT / "docs" / "planner_results" / "SpanHourglass-v0" / "plans.json").read_text())["plans"]
+    text = span_planner_tables.planner_page_fragment(ROOT / "docs", "SpanHourglass-v0")
+    rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [int(r.split("|")[1]) for r in rows] == [p["gap"] for p in plans]
+    gap19 = rows[18].split(" | ")
+    assert gap19[1:4] == [str(plans[18]["n_blocks"]), "minimum; tie-break cut (time_limit)", str(plans[18]["lower_bound"])]
+    assert f"In all: {sum(p['wall_s'] for p in plans):.0f} s wall" in text
+    assert text.count("![SpanHourglass-v0 gap ") == sum(p["found"] for p in plans)
