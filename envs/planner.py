@@ -243,8 +243,13 @@ class Planner:
     """
 
     def __init__(self, task: SpanTask, time_limit: float = 60.0, node_limit: int = 2_000_000, max_solutions: int = 20):
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.number)) or not time_limit > 0:
-            raise ValueError(f"time_limit={time_limit!r} must be a positive number of seconds")
+        if (
+            isinstance(time_limit, bool)
+            or not isinstance(time_limit, (int, float, np.number))
+            or not time_limit > 0
+            or not math.isfinite(time_limit)
+        ):  # an infinite limit would never stop a search that finds nothing
+            raise ValueError(f"time_limit={time_limit!r} is not allowed; allowed: a finite number of seconds > 0")
         for name, v in (("node_limit", node_limit), ("max_solutions", max_solutions)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name}={v!r} must be an integer >= 1")

@@ -154,7 +154,8 @@ CASES = [
     ("plot", ["-o", "{adir}"], "unknown extension '(none)'"),
     # sb3-span-plan
     ("plan", ["--gaps", "50"], "gap 50 does not fit Span-v0's grid of 15 columns; allowed: 1..13"),
-    ("plan", ["--gaps", "1", "--time-limit", "-1"], "time_limit=-1.0 must be a positive number"),
+    ("plan", ["--gaps", "1", "--time-limit", "-1"], "time_limit=-1.0 is not allowed; allowed: a finite number of seconds > 0"),
+    ("plan", ["--gaps", "1", "--time-limit", "inf"], "time_limit=inf is not allowed; allowed: a finite number"),
     ("plan", ["--gaps", "1", "--env", "Spam"], "unknown env id 'Spam'"),
     ("plan", ["--gaps", "1", "--max-blocks", "0"], "--max-blocks 0 must be >= 1"),
     ("plan", ["--gaps", "1", "--dpi", "100000"], "--dpi 100000 is not allowed; allowed: 10..1000"),
