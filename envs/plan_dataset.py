@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 import warnings
+from itertools import groupby
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,11 @@ from sb3_span.envs.constants import SUCCESS
 #: Minari's id form, ``(namespace/)name-v(version)``; ours put the env id in the middle: ``sb3span/SpanHourglass-v0/plans-v0``
 DATASET_ID_FORM = "(namespace/)name-v<version>, e.g. sb3span/SpanHourglass-v0/plans-v0"
 _DATASET_ID = re.compile(r"(?:[\w.-]+/)*[\w.-]+-v\d+")
+
+
+def _rule_kwargs(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The env kwargs without the ones a replay sets itself (rendering, what an illegal action does)."""
+    return {k: v for k, v in (env_kwargs or {}).items() if k not in ("render_mode", "invalid_action")}
 
 
 def demonstration_transitions(
@@ -37,8 +43,7 @@ def demonstration_transitions(
 
     import sb3_span.envs  # noqa: F401  (registers the ids)
 
-    kwargs = {k: v for k, v in (env_kwargs or {}).items() if k not in ("render_mode", "invalid_action")}
-    env = gym.make(env_id, invalid_action="raise", **kwargs)
+    env = gym.make(env_id, invalid_action="raise", **_rule_kwargs(env_kwargs))
     out: list[dict[str, Any]] = []
     try:
         for gap, actions in actions_by_gap.items():
@@ -110,8 +115,8 @@ def write_plan_dataset(
     check_dataset_id(dataset_id, new=True)
     transitions = demonstration_transitions(env_id, actions_by_gap, env_kwargs)
     episodes = []
-    for k, gap in enumerate(dict.fromkeys(t["gap"] for t in transitions)):
-        steps = [t for t in transitions if t["gap"] == gap]
+    for k, (gap, group) in enumerate(groupby(transitions, key=lambda t: t["gap"])):  # each gap's steps in a row
+        steps = list(group)
         observations = {key: [steps[0]["obs"][key], *(s["next_obs"][key] for s in steps)] for key in steps[0]["obs"]}
         episodes.append(
             EpisodeBuffer(
@@ -125,8 +130,7 @@ def write_plan_dataset(
                 infos={},
             )
         )
-    kwargs = {k: v for k, v in (env_kwargs or {}).items() if k not in ("render_mode", "invalid_action")}
-    env = gym.make(env_id, **kwargs)
+    env = gym.make(env_id, **_rule_kwargs(env_kwargs))
     with warnings.catch_warnings():  # no author e-mail to give: Minari's reminder would print on every write
         warnings.filterwarnings("ignore", message="`author_email` is set to None", category=UserWarning)
         return minari.create_dataset_from_buffers(

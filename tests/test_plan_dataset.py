@@ -68,21 +68,12 @@ def test_the_dataset_holds_exactly_todays_demonstrations():
 
 
 def test_the_callback_fills_the_buffer_from_the_dataset_as_from_the_plans():
-    from sb3_span import SACD
+    from test_planner import small_sacd  # the planner tests' small SACD, here on the dataset's env
 
     write_plan_dataset(DATASET, "SpanHourglass-v0", committed_actions([1, 2, 5]))
 
     def buffer_after(callback):
-        model = SACD(
-            "MultiInputPolicy",
-            gym.make("SpanHourglass-v0"),
-            buffer_size=200,
-            learning_starts=1000,
-            batch_size=8,
-            policy_kwargs=dict(net_arch=[8]),
-            seed=0,
-            verbose=0,
-        )
+        model = small_sacd("SpanHourglass-v0")
         model.learn(1, callback=callback)
         return callback.n_added, model.replay_buffer
 

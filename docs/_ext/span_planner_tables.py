@@ -11,6 +11,8 @@ import json
 from pathlib import Path
 from types import SimpleNamespace
 
+from sb3_span.envs.planner_cli import fmt_margin, status
+
 #: the env folders the page shows, in its order
 ENVS = ("Span-v0", "SpanHourglass-v0")
 HEAD = (
@@ -30,16 +32,8 @@ HEAD = (
 )
 
 
-def _margin(v: float | None) -> str:
-    from sb3_span.envs.planner_cli import fmt_margin
-
-    return fmt_margin(v)
-
-
 def planner_page_fragment(srcdir: Path, env_id: str) -> str:
     """Markdown: the table of one env's committed plans, its totals and the pictures of its designs."""
-    from sb3_span.envs.planner_cli import status
-
     plans = json.loads((srcdir / "planner_results" / env_id / "plans.json").read_text())["plans"]
     lines = ["| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD)]
     for p in plans:
@@ -53,9 +47,9 @@ def planner_page_fragment(srcdir: Path, env_id: str) -> str:
                     str(p["n_blocks"]) if found else "-",
                     status(SimpleNamespace(**p)),
                     str(p["lower_bound"]),
-                    _margin(p["margin"]),
-                    _margin(p["min_step_margin"]),
-                    _margin(before),
+                    fmt_margin(p["margin"]),
+                    fmt_margin(p["min_step_margin"]),
+                    fmt_margin(before),
                     str(p["candidates"]),
                     str(p["nodes"]),
                     str(p["lp_calls"]),
@@ -71,7 +65,7 @@ def planner_page_fragment(srcdir: Path, env_id: str) -> str:
     for p in plans:
         if p["found"]:
             lines += [
-                f"**Gap {p['gap']}**: {p['n_blocks']} blocks, λ* = {_margin(p['margin'])}",
+                f"**Gap {p['gap']}**: {p['n_blocks']} blocks, λ* = {fmt_margin(p['margin'])}",
                 "",
                 f"![{env_id} gap {p['gap']}: {p['n_blocks']} blocks](planner_results/{env_id}/gap{p['gap']:02d}.png)",
                 "",

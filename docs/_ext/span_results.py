@@ -43,15 +43,16 @@ def _rows(report: str, setup: str) -> list[dict[str, Any]]:
     path = DOCS / "experiments" / report / "results.json"
     if not path.exists():
         raise ResultError(f"no report {report!r}: {path.relative_to(DOCS)} does not exist")
-    rows = [{**r, "_report": report} for r in json.loads(path.read_text()) if r["setup"] == setup]
+    every = json.loads(path.read_text())
+    rows = [r for r in every if r["setup"] == setup]
     if not rows:
-        setups = sorted({r["setup"] for r in json.loads(path.read_text())})
+        setups = sorted({r["setup"] for r in every})
         raise ResultError(f"report {report!r} has no setup {setup!r}; it has {', '.join(setups)}")
     return rows
 
 
-def _field(row: dict[str, Any], field: str) -> tuple[float, str]:
-    """(value, format spec) of one seed's FIELD."""
+def _field(row: dict[str, Any], field: str, report: str) -> tuple[float, str]:
+    """(value, format spec) of one seed's FIELD (``report`` names the experiment: its first path part)."""
     if field in row["per_category"]:
         return float(row["per_category"][field]), ".2f"
     if field.startswith("gap") and field[3:].isdigit():
@@ -64,7 +65,7 @@ def _field(row: dict[str, Any], field: str) -> tuple[float, str]:
             raise ResultError(f"{field}: the report has no forced-first-action figure of {field[len('forced_') :]!r}")
         return float(forced[field[len("forced_") :]][0]), ".2f"
     if field.startswith("blocks_ratio_"):  # the material table's figure: mean blocks / planner minimum, bridged gaps
-        return _blocks_ratio(row, field[len("blocks_ratio_") :]), ".2f"
+        return _blocks_ratio(row, field[len("blocks_ratio_") :], report.split("/")[0]), ".2f"
     bridged = [int(g) for g, v in row["per_gap"].items() if float(v) > 0]
     values = {
         "bridged": (len(bridged), "d"),
@@ -80,14 +81,14 @@ def _field(row: dict[str, Any], field: str) -> tuple[float, str]:
     return values[field]
 
 
-def _blocks_ratio(row: dict[str, Any], category: str) -> float:
-    from sb3_span.zoo.experiments import EXPERIMENTS
-    from sb3_span.zoo.material import excess_by_category, planner_designs
+def _blocks_ratio(row: dict[str, Any], category: str, exp_name: str) -> float:
+    from sb3_span.zoo.experiments import EXPERIMENTS, planner_minimum
+    from sb3_span.zoo.material import excess_by_category
 
-    exp = EXPERIMENTS[row["_report"].split("/")[0]]
+    exp = EXPERIMENTS[exp_name]
     if category not in exp.categories:
         raise ResultError(f"blocks_ratio_{category}: no category {category!r}; allowed: {', '.join(exp.categories)}")
-    minimum = {g: p["n_blocks"] for g, p in planner_designs(exp.env_id, exp.env_kwargs).items()}
+    minimum = planner_minimum(exp.env_id, exp.env_kwargs)
     designs = {int(g): d for g, d in row["designs"].items()}
     return excess_by_category(designs, minimum, exp.categories)[category][0]
 
@@ -101,7 +102,7 @@ def result(text: str) -> str:
     rows = _rows(report, setup)
     if field == "seeds":
         return str(len(rows))
-    values = [_field(r, field) for r in rows]
+    values = [_field(r, field, report) for r in rows]
     spec = values[0][1]
     numbers = [v for v, _ in values]
     if not stat:
@@ -193,7 +194,7 @@ def _role(render):
 
         try:
             return [nodes.Text(render(text))], []
-        except (ResultError, KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError) as exc:  # ResultError is a ValueError
             msg = inliner.reporter.warning(f"{{{name}}}`{text}`: {exc}", line=lineno)
             return [inliner.problematic(rawtext, rawtext, msg)], [msg]
 
