@@ -44,9 +44,9 @@ from scipy import sparse
 from sb3_span.envs import lattice as lt
 from sb3_span.envs.assembly import Assembly
 from sb3_span.envs.constants import SUCCESS
+from sb3_span.envs.registration import check_kwarg_names
 from sb3_span.envs.stability import Verdict
 from sb3_span.envs.task import SpanTask
-from sb3_span.envs.task_args import check_kwarg_names
 
 _UNREACHABLE = np.iinfo(np.int32).max // 2
 #: Env keyword arguments that do not change the rules (accepted by :func:`plan` and ignored).
@@ -425,7 +425,7 @@ class Planner:
         for pid, sub, child, _ in children:
             self._pids.append(pid)
             out = task.apply({arm: sub})
-            path.append(arm * task.n_sub + sub)
+            path.append(task.encoding.join(arm, sub))
             if out.termination == SUCCESS:
                 if not self._solutions:
                     self._first_s = time.perf_counter() - self._t0
@@ -511,7 +511,7 @@ class Planner:
         slot, t, k, i_sup, i_new = np.unravel_index(subs, task.sub_shape)
         piece = np.full(len(subs), task.last_piece) if task.support == "last" else slot
         targets = np.stack(task._targets)
-        off = targets[piece, k, i_sup, :2] - task._side_cell[t, k, i_new]
+        off = targets[piece, k, i_sup, :2] - task.encoding.side_cell[t, k, i_new]
         pids = self.relax.lookup(t, off)
         assert (pids >= 0).all(), "a legal placement is missing from the lattice relaxation"
         return pids
@@ -562,7 +562,7 @@ class Planner:
         margins = []
         out = None
         for a in actions:
-            arm, sub = divmod(a, task.n_sub)
+            arm, sub = task.encoding.split(a)
             if not task.placement_mask()[sub] or arm != task.acting_arm:
                 return None
             out = task.apply({arm: sub})

@@ -1,11 +1,38 @@
-"""Environment ids and their default keyword arguments (kwargs passed to ``gymnasium.make`` override them)."""
+"""Environment ids and their default keyword arguments (kwargs passed to ``gymnasium.make`` override them),
+and the keyword arguments of :class:`~sb3_span.envs.task.SpanTask` a user may pass."""
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2, CATEGORIES_WIDE
-from sb3_span.envs.task_args import task_defaults
+from sb3_span.envs.task import SpanTask
+
+#: :class:`~sb3_span.envs.task.SpanTask` arguments that the env faces set themselves (the turn structure is
+#: what tells the Gymnasium env from the PettingZoo one), so users do not pass them.
+FACE_SET = ("arms",)
+
+
+def task_kwarg_names() -> tuple[str, ...]:
+    """Keyword arguments of :class:`~sb3_span.envs.task.SpanTask` a user may pass (to an env or the planner)."""
+    return tuple(p for p in inspect.signature(SpanTask.__init__).parameters if p not in ("self", *FACE_SET))
+
+
+def task_defaults() -> dict[str, Any]:
+    """The default of every user keyword of :class:`~sb3_span.envs.task.SpanTask` (experiment 1's task)."""
+    params = inspect.signature(SpanTask.__init__).parameters
+    return {name: params[name].default for name in task_kwarg_names()}
+
+
+def check_kwarg_names(task_kwargs: dict[str, Any], face_kwargs: tuple[str, ...]) -> None:
+    """Refuse keyword arguments neither the task nor the env face (or planner) takes; the one kwarg check of
+    both env faces and :func:`~sb3_span.envs.planner.make_task`."""
+    allowed = set(task_kwarg_names())
+    unknown = set(task_kwargs) - allowed
+    if unknown:
+        raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | set(face_kwargs))}")
+
 
 #: Gymnasium entry point of every id.
 ENTRY_POINT = "sb3_span.envs.span_env:SpanningEnv"

@@ -10,12 +10,12 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import InvalidAction, ResetNeeded
 
-from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import COLLAPSE, INVALID, MASK_KEY, OBS_KEY, SUCCESS
 from sb3_span.envs.live_load import overloaded_load_case
+from sb3_span.envs.observation import CHANNELS
 from sb3_span.envs.pickling import ReplayPickle
-from sb3_span.envs.task import CHANNELS, SpanTask
-from sb3_span.envs.task_args import check_kwarg_names
+from sb3_span.envs.registration import check_kwarg_names
+from sb3_span.envs.task import SpanTask
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -35,7 +35,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
     the bases and the structure stands with both arms released.
 
     The action is one ``Discrete(N)`` number: ``np.ravel_multi_index((arm, slot, block_type, k, i_sup, i_new),
-    env.unwrapped.action_shape)`` (see :mod:`sb3_span.envs.task`). Observations are
+    env.unwrapped.action_shape)`` (see :mod:`sb3_span.envs.actions`). Observations are
     ``Dict(observation=Box(0, 1, (C, n_rows, n_cols), uint8), action_mask=Box(0, 1, (N,), int8))``.
 
     :param render_mode: None, "rgb_array" or "human"
@@ -73,7 +73,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
         if compute_margin not in MARGIN_MODES:
             raise ValueError(f"compute_margin={compute_margin!r} is not allowed; allowed: {MARGIN_MODES}")
         self.compute_margin = compute_margin
-        self.action_shape = (N_ARMS, *self.task.sub_shape)
+        self.action_shape = self.task.encoding.action_shape
         n = self.task.n_actions
         self.action_space = spaces.Discrete(n)
         self.observation_space = spaces.Dict(
@@ -120,7 +120,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
                 self._check_action(action)
             except InvalidAction as exc:
                 raise ValueError(f"reset option actions, step {i}: {exc}") from None
-            arm, sub = divmod(int(action), self.task.n_sub)
+            arm, sub = self.task.encoding.split(action)
             if not self.task.is_legal(arm, sub):
                 raise ValueError(
                     f"reset option actions: action {int(action)} (step {i}) is illegal there: "
@@ -155,7 +155,7 @@ class SpanningEnv(ReplayPickle, gym.Env):
                 "first reset(); call reset() first"
             )
         self._check_action(action)
-        arm, sub = divmod(int(action), self.task.n_sub)
+        arm, sub = self.task.encoding.split(action)
         if self.invalid_action == "raise" and not self.task.is_legal(arm, sub):
             raise InvalidAction(
                 f"action {int(action)} is masked (illegal) now: {self.describe_action(int(action))}; "
@@ -206,11 +206,8 @@ class SpanningEnv(ReplayPickle, gym.Env):
         return self.task.assembly.export()
 
     def describe_action(self, action: int) -> str:
-        arm, slot, t, k, i_sup, i_new = (int(v) for v in np.unravel_index(int(action), self.action_shape))
-        return (
-            f"arm {arm} puts side {i_new} of orientation k{k} of a {self.task.block_types[t]} against side "
-            f"{i_sup} of orientation k{(k + 3) % 6} of support slot {slot}"
-        )
+        """The placement ``action`` asks for, in words (:meth:`~sb3_span.envs.actions.ActionEncoding.describe`)."""
+        return self.task.encoding.describe(action)
 
     def _check_action(self, action) -> None:
         ok = isinstance(action, (int, np.integer)) or (

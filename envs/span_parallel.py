@@ -22,10 +22,11 @@ from pettingzoo.utils import parallel_to_aec
 from sb3_span.envs.assembly import N_ARMS
 from sb3_span.envs.constants import MASK_KEY, OBS_KEY, PARALLEL_ENV, SUCCESS
 from sb3_span.envs.live_load import overloaded_load_case
+from sb3_span.envs.observation import CHANNELS
 from sb3_span.envs.pickling import ReplayPickle
-from sb3_span.envs.registration import EXPERIMENT_1
-from sb3_span.envs.task import CHANNELS, SpanTask, StepOutcome
-from sb3_span.envs.task_args import check_kwarg_names
+from sb3_span.envs.registration import EXPERIMENT_1, check_kwarg_names
+from sb3_span.envs.rewards import StepOutcome
+from sb3_span.envs.task import SpanTask
 
 AGENTS = tuple(f"arm_{i}" for i in range(N_ARMS))
 

@@ -1,127 +1,41 @@
 """The construction game shared by the Gymnasium and PettingZoo environments.
 
-One core holds the rules: ground layouts and gaps, the relative placement encoding, complete action
-masks, releases and holds, the stability checks, success, rewards and the observation grid. The
-environments only translate it into their APIs: :meth:`SpanTask.step` decides every step (illegal action,
-collision, collapse, success, dead end, truncation, the keep-holding cost) and returns its outcome.
+One core holds the rules: ground layouts and gaps, complete action masks, releases and holds, the stability
+checks, success and rewards. The environments only translate it into their APIs: :meth:`SpanTask.step`
+decides every step (illegal action, collision, collapse, success, dead end, truncation, the keep-holding cost)
+and returns its outcome. The placement encoding lives in :mod:`~sb3_span.envs.actions`
+(:attr:`SpanTask.encoding`), the observation grid in :mod:`~sb3_span.envs.observation`.
 
 Turn structure (``arms``, set by the env face, not a user keyword): ``"alternate"`` (the Gymnasium env: arms
 take turns, arm 0 first; only the acting arm may place and it must) or ``"simultaneous"`` (the PettingZoo env:
 each arm places or keeps holding, both at once).
-
-Placement encoding (one arm): ``(slot, block_type, k, i_sup, i_new)`` = put side ``i_new`` of orientation
-``k`` of a new ``block_type`` against side ``i_sup`` of orientation ``(k + 3) % 6`` of the support in
-``slot``. With ``support="any"`` slot 0 is the left base, slot 1 the right base and slot ``2 + j`` the
-block placed j-th; with ``support="last"`` there is one slot: the last placed block (before the first
-placement: the start base).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 from gymnasium.error import ResetNeeded
 
-from sb3_span.envs import lattice as lt
 from sb3_span.envs import task_args as ta
-from sb3_span.envs.assembly import LAYOUTS, N_ARMS, Assembly, base_widths, max_gap
+from sb3_span.envs.actions import ActionEncoding
+from sb3_span.envs.assembly import LAYOUTS, N_ARMS, Assembly
 from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
 from sb3_span.envs.constants import COLLAPSE, COLLISION, DEAD_END, INVALID, OVERLOADED, SUCCESS, TRUNCATED
 from sb3_span.envs.live_load import LiveLoad, first_failure
+from sb3_span.envs.observation import ObservationGrid
+from sb3_span.envs.rewards import Rewards, StepOutcome
 from sb3_span.envs.structure import PAD, blocked_at
 
-#: Observation features; each is two channels (up triangles, down triangles): channel 2f / 2f + 1.
-FEATURES = (
-    "occupied",
-    "side_0",
-    "side_1",
-    "side_2",
-    "last_block",
-    "ground",
-    "held_arm_0",
-    "held_arm_1",
-    "turn",
-    "left_region",
-    "right_region",
-)
-#: Names of the observation channels, in order ("<feature>_up", "<feature>_down").
-CHANNELS = tuple(f"{f}_{o}" for f in FEATURES for o in ("up", "down"))
 #: Turn structures of the game (:attr:`SpanTask.arms`): the env faces choose one.
 ARM_MODES = ("alternate", "simultaneous")
 
 
-#: The largest reward weight in magnitude: a 40-step return of such weights stays far inside float32.
-MAX_REWARD_WEIGHT = 1e6
-
-
-@dataclass(frozen=True)
-class Rewards:
-    """Reward weights (defaults: the paper code's large configuration).
-
-    ``closer_per_width`` and ``success_per_block`` are off (0) by default, so the paper's rules stay the
-    default; together they make the objective material-aware. The paper's ``closer`` pays
-    the same for every step that shrinks the free gap, so a design of many small steps (a high arch) collects
-    more of it than a short one; ``closer_per_width`` pays per triangle width closed instead, the same total
-    for every design of a gap (potential-based shaping), and ``success_per_block`` lowers the success bonus by
-    its size for each block in the finished design. Neither uses the planner's answer.
-    """
-
-    collapse: float = -2.0
-    placement: float = -0.2
-    closer: float = 0.4
-    contact_side: float = 0.05
-    success: float = 5.0
-    closer_per_width: float = 0.0  # per triangle width the free gap shrinks (added to `closer`)
-    success_per_block: float = 0.0  # added to `success` per block of the finished design (negative: a cost)
-    dead_end: float = -2.0
-    collision: float = -2.0  # decentralised env: both arms place overlapping blocks
-    keep_holding: float = -0.1  # decentralised env: per arm that keeps holding instead of placing
-    overloaded: float = -2.0  # live_load: a finished span that falls under a load case (instead of success)
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) or not math.isfinite(v):
-                raise ValueError(f"reward weight {f.name}={v!r} must be a finite number")
-            if abs(float(v)) > MAX_REWARD_WEIGHT:  # returns of such weights overflow the critics' float32 targets
-                raise ValueError(f"reward weight {f.name}={v!r} is not allowed; allowed: |weight| <= {MAX_REWARD_WEIGHT:g}")
-
-    @classmethod
-    def from_kwargs(cls, rewards: Rewards | dict[str, float] | None) -> Rewards:
-        if rewards is None or isinstance(rewards, Rewards):
-            return rewards or cls()
-        if not isinstance(rewards, dict):
-            raise ValueError(f"rewards must be a dict of weights, got {rewards!r}")
-        unknown = set(rewards) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ValueError(f"unknown reward weights {sorted(unknown)}; allowed: {[f.name for f in fields(cls)]}")
-        return cls(**rewards)
-
-
-@dataclass
-class StepOutcome:
-    """What one step did (reward, whether and why the episode ended), with what :meth:`SpanTask.undo` needs
-    to take it back. ``termination`` is one of :data:`~sb3_span.envs.constants.TERMINATIONS` when the episode
-    ended (terminated or truncated), else None."""
-
-    reward: float
-    terminated: bool
-    termination: str | None
-    placed: list[int]
-    truncated: bool = False
-    released: dict[int, int | None] = field(default_factory=dict)  # arm -> piece it let go before placing
-    released_at_success: dict[int, int] = field(default_factory=dict)
-    last_piece: int = 0  # before the step
-    distance: float = 0.0  # before the step
-    overloaded_at: tuple[int, tuple[float, float]] | None = None  # the failing load case (piece, point)
-
-
 class SpanTask:
-    """Rules and state of one construction episode (see module docstring for the action encoding)."""
+    """Rules and state of one construction episode (the action encoding: :mod:`~sb3_span.envs.actions`)."""
 
     def __init__(
         self,
@@ -159,49 +73,19 @@ class SpanTask:
         self.mask_unstable = ta.check_flag("mask_unstable", mask_unstable)
         self.live_load = LiveLoad.from_kwarg(live_load)
         self.arms = ta.check_choice("arms", arms, ARM_MODES)
-        self._build_action_table()
+        #: the placement encoding of the action numbers
+        self.encoding = ActionEncoding(
+            self.shapes, self.support, self.layout, self.start, self.n_cols, self.gap_range, self.max_steps
+        )
+        self.grid = ObservationGrid(self.n_rows, self.n_cols)  #: builds the observations
         #: legal placements per arm now, (N_ARMS, n_sub) bool; kept by :meth:`reset` and :meth:`step`
         self.masks = np.zeros((N_ARMS, self.n_sub), dtype=bool)
         self.over = True  # no episode before the first reset
         self.asm: Assembly | None = None
-        # per gap: its Assembly, the grounds' static channels, their support targets and the reset masks
+        # per gap: its Assembly, the grounds' stamped channels, their support targets and the reset masks
         self._assemblies: dict[int, tuple[Assembly, np.ndarray, list[np.ndarray], np.ndarray]] = {}
         self.last_piece = 0
         self._distance = 0.0  # free gap now; set by reset
-
-    # ------------------------------------------------------------------ encoding
-    def _build_action_table(self) -> None:
-        widths = [
-            w for g in range(self.gap_range[0], self.gap_range[1] + 1) for _, w in base_widths(self.layout, self.n_cols, g)
-        ]
-        max_block_sides = max(max(s.side_counts()) for s in self.shapes)
-        if self.support == "any":
-            self.n_slots = 2 + self.max_steps
-            max_sup = max(max(widths), max_block_sides)
-        else:
-            self.n_slots = 1
-            start_w = [
-                base_widths(self.layout, self.n_cols, g)[self.start == "right"][1]
-                for g in range(self.gap_range[0], self.gap_range[1] + 1)
-            ]
-            max_sup = max(max(start_w), max_block_sides)
-        self.sub_shape = (self.n_slots, len(self.shapes), 6, max_sup, max_block_sides)
-        self.n_sub = int(np.prod(self.sub_shape))
-        ta.check_action_count(N_ARMS * self.n_sub, self.sub_shape)  # before the tables below are allocated
-        # (k, i_new) -> the side's cell (x, y) relative to the block, per type; -1 sentinel where absent
-        self._side_cell = np.full((len(self.shapes), 6, max_block_sides, 2), 0, dtype=np.int64)
-        self._side_ok = np.zeros((len(self.shapes), 6, max_block_sides), dtype=bool)
-        for t, shape in enumerate(self.shapes):
-            for k in range(6):
-                for i, side in enumerate(shape.sides_by_k[k]):
-                    self._side_cell[t, k, i] = side.cell[:2]
-                    self._side_ok[t, k, i] = True
-        self._target_templates: dict[str, np.ndarray] = {}
-        # cell lists of all types in one array; shorter shapes repeat their first cell (same occupancy test)
-        n_max = max(len(s.cells) for s in self.shapes)
-        self._cell_stack = np.stack(
-            [np.concatenate([s.cell_array, np.repeat(s.cell_array[:1], n_max - len(s.cells), 0)]) for s in self.shapes]
-        )
 
     @property
     def assembly(self) -> Assembly:
@@ -213,10 +97,17 @@ class SpanTask:
     @property
     def n_actions(self) -> int:
         """Size of the centralised action space (arm axis included)."""
-        return N_ARMS * self.n_sub
+        return self.encoding.n_actions
 
-    def decode_sub(self, sub: int) -> tuple[int, int, int, int, int]:
-        return tuple(int(v) for v in np.unravel_index(sub, self.sub_shape))  # type: ignore[return-value]
+    @property
+    def n_sub(self) -> int:
+        """Sub-actions of one arm (:attr:`ActionEncoding.n_sub <sb3_span.envs.actions.ActionEncoding.n_sub>`)."""
+        return self.encoding.n_sub
+
+    @property
+    def sub_shape(self) -> tuple[int, ...]:
+        """Axes of one arm's sub-action (:data:`~sb3_span.envs.actions.SUB_AXES`)."""
+        return self.encoding.sub_shape
 
     # ------------------------------------------------------------------ episode
     def reset(self, gap: int) -> None:
@@ -228,18 +119,18 @@ class SpanTask:
         cached = self._assemblies.get(gap)
         if cached is None:
             self.asm = Assembly(self.n_cols, self.n_rows, gap, self.layout, **self.lp_params)
-            self._static = np.zeros((len(FEATURES), 2, self.n_rows, self.n_cols), dtype=np.uint8)
-            self._stamped = 0
+            self.grid.clear()
             self._targets = []
             for p in range(2):
                 self._targets.append(self._piece_targets(p))
-            self.observation(0)  # stamps the grounds into self._static
+            self.observation(0)  # stamps the grounds into the grid
             self._update_masks()
-            self._assemblies[gap] = (self.asm, self._static.copy(), self._targets[:2], self.masks.copy())
+            self._assemblies[gap] = (self.asm, self.grid.static.copy(), self._targets[:2], self.masks.copy())
         else:
             self.asm = cached[0]
             self.asm.rewind()
-            self._static, self._stamped, self._targets = cached[1].copy(), 2, list(cached[2])
+            self.grid.restore(cached[1], 2)
+            self._targets = list(cached[2])
             self.masks[:] = cached[3]
         self._distance = self.asm.free_distance()
         self.over = False
@@ -249,20 +140,7 @@ class SpanTask:
 
         Gaps given explicitly to :meth:`choose_gap` (``reset(options={"gap": g})``) are not affected.
         """
-        if gaps is None:
-            self.training_gaps = None
-            return
-        try:
-            values = [int(g) for g in gaps]
-            ok = len(values) > 0 and all(not isinstance(g, bool) and int(g) == g for g in gaps)
-        except (TypeError, ValueError):
-            ok = False
-        if not ok or not all(self.gap_range[0] <= g <= self.gap_range[1] for g in values):
-            raise ValueError(
-                f"training gaps {gaps!r} are not allowed; allowed: a non-empty list of integers in "
-                f"{self.gap_range[0]}..{self.gap_range[1]} (the env's gap_range), or None"
-            )
-        self.training_gaps = tuple(sorted(set(values)))
+        self.training_gaps = ta.check_training_gaps(gaps, self.gap_range)
 
     def choose_gap(self, gap, rng: np.random.Generator) -> int:
         """The episode's gap: ``gap`` if given (validated against the grid), else drawn uniformly from the
@@ -271,9 +149,7 @@ class SpanTask:
             if self.training_gaps is not None:
                 return int(self.training_gaps[int(rng.integers(len(self.training_gaps)))])
             return int(rng.integers(self.gap_range[0], self.gap_range[1] + 1))
-        if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(self.n_cols):
-            raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(self.n_cols)}")
-        return int(gap)
+        return ta.check_gap(gap, self.n_cols)
 
     @property
     def distance(self) -> float:
@@ -287,55 +163,39 @@ class SpanTask:
         return "other"
 
     def _piece_targets(self, p: int) -> np.ndarray:
-        """(6, max_sup, 3): the cell a new block's side of orientation k must land on, per support side."""
-        piece = self.assembly.structure.pieces[p]
-        template = self._target_templates.get(piece.shape.name)
-        if template is None:
-            # absent sides get the sentinel cell (-PAD, -PAD): candidates built on it stay inside the padded
-            # occupancy array and are rejected by the x == -PAD test as well
-            template = np.full((6, self.sub_shape[3], 3), -PAD, dtype=np.int64)
-            for k_sup in range(6):
-                # only the first max_sup sides are addressable (the long base in "last" mode is never a support)
-                for i, side in enumerate(piece.shape.sides_by_k[k_sup][: self.sub_shape[3]]):
-                    template[(k_sup + 3) % 6, i] = lt.neighbour(*side.cell, side.d)
-            self._target_templates[piece.shape.name] = template
-        out = template.copy()
-        valid = out[..., 0] != -PAD
-        out[valid, 0] += piece.offset[0]
-        out[valid, 1] += piece.offset[1]
-        return out  # indexed by the NEW block's side orientation k
+        """(6, max_sup, 3): the cell a new block's side of orientation k must land on, per side of piece ``p``."""
+        return self.encoding.support_targets(self.assembly.structure.pieces[p])
 
     def slot_piece(self, slot: int) -> int | None:
         """Piece index a support slot refers to now (None if empty)."""
-        if self.support == "last":
-            return self.last_piece if slot == 0 else None
-        # slots and piece indices coincide: 0 and 1 are the bases, 2 + j is the block placed j-th
-        return slot if slot < len(self.assembly.structure.pieces) else None
+        return self.encoding.slot_piece(slot, self.support, self.last_piece, len(self.assembly.structure.pieces))
 
     def placement(self, sub: int) -> tuple[int, tuple[int, int]] | None:
         """``(block_type index, offset)`` of a placement action, or None if it is not legal now."""
-        slot, t, k, i_sup, i_new = self.decode_sub(sub)
+        enc = self.encoding
+        slot, t, k, i_sup, i_new = enc.decode(sub)
         piece = self.slot_piece(slot)
-        if piece is None or not self._side_ok[t, k, i_new]:
+        if piece is None or not enc.side_ok[t, k, i_new]:
             return None
         target = self._targets[piece][k, i_sup]
         if target[0] == -PAD:
             return None
-        off = (int(target[0] - self._side_cell[t, k, i_new, 0]), int(target[1] - self._side_cell[t, k, i_new, 1]))
+        off = enc.offset(t, k, i_new, target)
         return (t, off) if self.assembly.structure.fits(self.shapes[t], off) else None
 
     def placement_mask(self, arm: int | None = None) -> np.ndarray:
         """Boolean mask (n_sub,) of legal placements: on the grid, no overlap, against the support side; with
         ``mask_unstable`` also a lookahead for ``arm`` (default: the acting arm), see :meth:`_stable_next_release`."""
-        pieces = [self.slot_piece(slot) for slot in range(self.n_slots)]
+        enc = self.encoding
+        pieces = [self.slot_piece(slot) for slot in range(enc.n_slots)]
         live = [i for i, p in enumerate(pieces) if p is not None]
-        mask = np.zeros(self.sub_shape, dtype=bool)
+        mask = np.zeros(enc.sub_shape, dtype=bool)
         target = np.stack([self._targets[p] for p in pieces if p is not None])  # (P, 6, S, 3), in the order of live
         # offset of the new block for every (P, T, k, i_sup, i_new)
-        off = target[:, None, :, :, None, :2] - self._side_cell[None, :, :, None, :, :]
-        ok = (target[:, None, :, :, None, 0] != -PAD) & self._side_ok[None, :, :, None, :]
+        off = target[:, None, :, :, None, :2] - enc.side_cell[None, :, :, None, :, :]
+        ok = (target[:, None, :, :, None, 0] != -PAD) & enc.side_ok[None, :, :, None, :]
         cells = (
-            self._cell_stack[None, :, None, None, None, :, :]
+            enc.type_cells[None, :, None, None, None, :, :]
             + np.concatenate([off, np.zeros((*off.shape[:-1], 1), np.int64)], -1)[..., None, :]
         )
         free = ~blocked_at(self.assembly.structure.blocked, cells).any(-1)
@@ -558,44 +418,17 @@ class SpanTask:
                 asm.hold(arm, released)
         self.n_steps -= 1
         self.last_piece, self._distance = out.last_piece, out.distance
-        if self._stamped > len(asm.structure.pieces):  # unstamp removed pieces: rebuild the static channels
-            self._static[:] = 0
-            self._stamped = 0
+        self.grid.forget_removed(len(asm.structure.pieces))
 
     def margin(self) -> float | None:
         return self.assembly.model.margin()
 
     # ------------------------------------------------------------------ observation
     def observation(self, turn_arm: int) -> np.ndarray:
-        """Grid channels (C, n_rows, n_cols) uint8, channel order :data:`CHANNELS`."""
+        """Grid channels (C, n_rows, n_cols) uint8, channel order :data:`~sb3_span.envs.observation.CHANNELS`
+        (see :class:`~sb3_span.envs.observation.ObservationGrid`); ``turn_arm`` fills the turn plane."""
         asm = self.assembly
-        s = asm.structure
-        while self._stamped < len(s.pieces):  # pieces never move: stamp each one once
-            self._stamp(s.pieces[self._stamped])
-            self._stamped += 1
-        obs = self._static.copy()
-        comp = s.components()
-        for idx, piece in enumerate(s.pieces):
-            ix = piece.cell_index()
-            if comp[idx] == comp[0]:
-                obs[9][ix] = 1
-            if comp[idx] == comp[1]:
-                obs[10][ix] = 1
-        if self.last_piece >= 2:
-            obs[4][s.pieces[self.last_piece].cell_index()] = 1
-        for arm, held in asm.held.items():
-            obs[6 + arm][s.pieces[held].cell_index()] = 1
-        obs[8] = turn_arm
-        return obs.reshape(len(CHANNELS), self.n_rows, self.n_cols)
-
-    def _stamp(self, piece) -> None:
-        o, y, x = piece.cell_index()
-        self._static[0, o, y, x] = 1
-        flags = piece.shape.outer_flags
-        for d in range(3):
-            self._static[1 + d, o, y, x] = flags[:, d]
-        if piece.is_ground:
-            self._static[5, o, y, x] = 1
+        return self.grid.observe(asm.structure, asm.held, self.last_piece, turn_arm)
 
     def config(self) -> dict[str, Any]:
         return {

@@ -8,44 +8,16 @@ or an action space that does not fit in memory: the mask and the action table gr
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 import numpy as np
+
+from sb3_span.envs.assembly import max_gap
 
 #: (lowest, highest) allowed value of the integer size arguments
 INT_LIMITS = {"n_cols": (3, 100), "n_rows": (2, 100), "max_steps": (1, 500)}
 #: largest action space (both arms) a task may have: 2e5 int8 mask entries per observation
 MAX_ACTIONS = 200_000
-
-
-#: :class:`~sb3_span.envs.task.SpanTask` arguments that the env faces set themselves (the turn structure is
-#: what tells the Gymnasium env from the PettingZoo one), so users do not pass them.
-FACE_SET = ("arms",)
-
-
-def task_kwarg_names() -> tuple[str, ...]:
-    """Keyword arguments of :class:`~sb3_span.envs.task.SpanTask` a user may pass (to an env or the planner)."""
-    from sb3_span.envs.task import SpanTask
-
-    return tuple(p for p in inspect.signature(SpanTask.__init__).parameters if p not in ("self", *FACE_SET))
-
-
-def task_defaults() -> dict[str, Any]:
-    """The default of every user keyword of :class:`~sb3_span.envs.task.SpanTask` (experiment 1's task)."""
-    from sb3_span.envs.task import SpanTask
-
-    params = inspect.signature(SpanTask.__init__).parameters
-    return {name: params[name].default for name in task_kwarg_names()}
-
-
-def check_kwarg_names(task_kwargs: dict[str, Any], face_kwargs: tuple[str, ...]) -> None:
-    """Refuse keyword arguments neither the task nor the env face (or planner) takes; the one kwarg check of
-    both env faces and :func:`~sb3_span.envs.planner.make_task`."""
-    allowed = set(task_kwarg_names())
-    unknown = set(task_kwargs) - allowed
-    if unknown:
-        raise ValueError(f"unknown keyword arguments {sorted(unknown)}; allowed: {sorted(allowed | set(face_kwargs))}")
 
 
 def check_int(name: str, value: Any) -> int:
@@ -96,8 +68,6 @@ def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -
     ``reset(options={"gap": g})`` takes any of those, and a sub-range id (``Span-Easy-v0``) reports a wider
     gap with the paper's category name.
     """
-    from sb3_span.envs.assembly import max_gap
-
     if categories is None:
         return {"all": gap_range}
     if not isinstance(categories, dict) or not categories:
@@ -133,10 +103,32 @@ def check_action_count(n_actions: int, sub_shape: tuple[int, ...]) -> None:
         )
 
 
+def check_gap(gap: Any, n_cols: int) -> int:
+    """An episode's gap asked for by ``reset(options={"gap": g})``: an integer the grid holds, ``1..max_gap``."""
+    if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(n_cols):
+        raise ValueError(f"options['gap']={gap!r} does not fit the grid; allowed: integers 1..{max_gap(n_cols)}")
+    return int(gap)
+
+
+def check_training_gaps(gaps: Any, gap_range: tuple[int, int]) -> tuple[int, ...] | None:
+    """The gaps of a curriculum, sorted and distinct: a non-empty list of integers in ``gap_range``; None stays None."""
+    if gaps is None:
+        return None
+    try:
+        values = [int(g) for g in gaps]
+        ok = len(values) > 0 and all(not isinstance(g, bool) and int(g) == g for g in gaps)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not all(gap_range[0] <= g <= gap_range[1] for g in values):
+        raise ValueError(
+            f"training gaps {gaps!r} are not allowed; allowed: a non-empty list of integers in "
+            f"{gap_range[0]}..{gap_range[1]} (the env's gap_range), or None"
+        )
+    return tuple(sorted(set(values)))
+
+
 def check_gap_range(gap_range: Any, n_cols: int) -> tuple[int, int]:
     """``(lo, hi)`` integers with ``1 <= lo <= hi <=`` the widest gap ``n_cols`` columns hold."""
-    from sb3_span.envs.assembly import max_gap
-
     if not _is_int_pair(gap_range) or not 1 <= gap_range[0] <= gap_range[1] <= max_gap(n_cols):
         raise ValueError(
             f"gap_range={gap_range!r} does not fit a grid of {n_cols} columns; "

@@ -13,7 +13,8 @@ from gymnasium.error import ResetNeeded
 
 import sb3_span  # noqa: F401
 from sb3_span.envs import ENV_IDS, span_parallel_v0
-from sb3_span.envs.task_args import INT_LIMITS, MAX_ACTIONS, task_kwarg_names
+from sb3_span.envs.registration import task_kwarg_names
+from sb3_span.envs.task_args import INT_LIMITS, MAX_ACTIONS
 
 # (kwarg, bad value, what the message must say): every kwarg of both faces, several classes of mistake each
 BAD_KWARGS = [

@@ -15,8 +15,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sb3_span.envs.registration import task_kwarg_names
 from sb3_span.envs.task import SpanTask
-from sb3_span.envs.task_args import task_kwarg_names
 
 #: Anything a user might pass: numbers of every kind, text, None, containers of them.
 ANY_VALUE = st.recursive(

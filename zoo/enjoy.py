@@ -116,8 +116,7 @@ def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any]
     :param asked: the env kwargs of the evaluation (``--env-kwargs``)
     :param gaps: the gaps the evaluation plays
     """
-    from sb3_span.envs.registration import ENV_IDS
-    from sb3_span.envs.task_args import task_defaults
+    from sb3_span.envs.registration import ENV_IDS, task_defaults
 
     def trained_value(key: str) -> Any:
         return trained.get(key, ENV_IDS.get(env_id, {}).get(key, task_defaults().get(key)))

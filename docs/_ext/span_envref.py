@@ -4,7 +4,7 @@ The fragments go to ``docs/_generated/`` (git-ignored, excluded from the documen
 them in with MyST's ``{include}`` directive. Everything that can be read from the code is read from it:
 the registry (:data:`sb3_span.envs.ENV_IDS`), the keyword arguments and defaults of
 :class:`~sb3_span.envs.task.SpanTask` and the env classes (``inspect.signature``), the
-:class:`~sb3_span.envs.task.Rewards` fields, :data:`~sb3_span.envs.task.CHANNELS`, the termination constants
+:class:`~sb3_span.envs.rewards.Rewards` fields, :data:`~sb3_span.envs.observation.CHANNELS`, the termination constants
 with their ``#:`` comments, the spaces (from instantiated envs) and the ``info`` keys (from a real episode).
 
 The prose for names that have no docstring lives in the dicts below. The build **fails** when such a dict
@@ -38,7 +38,7 @@ TASK_KWARGS = {
     "kernel": "safety kernel κ: fraction of each contact side removed (κ/2 at each end)",
     "robot_force": "bound on each force component of a hold, in block-triangle weights; a number in [0, 1e9]",
     "robot_torque": "bound on the torque of a hold (0: arms apply no torque); a number in [0, 1e9]",
-    "rewards": "reward weights: a {class}`~sb3_span.envs.task.Rewards` or a dict of its fields (see below), each a "
+    "rewards": "reward weights: a {class}`~sb3_span.envs.rewards.Rewards` or a dict of its fields (see below), each a "
     "finite number with |weight| <= 1e6",
     "categories": "name -> (lo, hi) gap ranges reported as `info['category']`: string names, integer ranges inside "
     "the gaps the grid holds, no two overlapping (default: one category `all`)",
@@ -193,10 +193,9 @@ def env_ids() -> str:
 
 
 def kwargs_table() -> str:
-    from sb3_span.envs.registration import EXPERIMENT_1, EXPERIMENT_2
+    from sb3_span.envs.registration import EXPERIMENT_1, EXPERIMENT_2, task_kwarg_names
     from sb3_span.envs.span_env import SpanningEnv
     from sb3_span.envs.task import SpanTask
-    from sb3_span.envs.task_args import task_kwarg_names
 
     task_sig = inspect.signature(SpanTask.__init__).parameters
     names = list(task_kwarg_names())  # what users pass; the turn structure (`arms`) is the face's
@@ -220,7 +219,7 @@ def kwargs_table() -> str:
 
 
 def rewards_table() -> str:
-    from sb3_span.envs.task import Rewards
+    from sb3_span.envs.rewards import Rewards
 
     fields = dataclasses.fields(Rewards)
     _check("REWARDS", REWARDS, [f.name for f in fields])
@@ -228,13 +227,13 @@ def rewards_table() -> str:
 
 
 def channels_table() -> str:
-    from sb3_span.envs import task
+    from sb3_span.envs import observation as ob
 
-    _check("FEATURES", FEATURES, task.FEATURES)
-    rows = [
-        [f"{2 * i}, {2 * i + 1}", f"`{task.CHANNELS[2 * i]}`, `{task.CHANNELS[2 * i + 1]}`", FEATURES[f]]
-        for i, f in enumerate(task.FEATURES)
-    ]
+    _check("FEATURES", FEATURES, ob.FEATURES)
+    rows = []
+    for i, f in enumerate(ob.FEATURES):
+        up, down = ob.channel(i, 0), ob.channel(i, 1)
+        rows.append([f"{up}, {down}", f"`{ob.CHANNELS[up]}`, `{ob.CHANNELS[down]}`", FEATURES[f]])
     return _table(["channels", "names", "1 where"], rows)
 
 
