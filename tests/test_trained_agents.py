@@ -3,6 +3,7 @@ episodes give the per-gap success that the experiment pages report for it."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -293,7 +294,7 @@ def test_an_agent_staged_for_the_hub_loads_back_the_way_rl_zoo_lays_it_out(tmp_p
     hub = tmp_path / "hub"
     assert cards_main(["stage", "exp2/sacd_explore/seed2", str(hub)]) == 0
     name = ModelName("sacd", "SpanHourglass-v0")
-    wanted = {name.filename, "config.yml", "args.yml", "env_kwargs.yml", "train_eval_metrics.zip"}
+    wanted = {name.filename, "config.yml", "args.yml", "env_kwargs.yml", "train_eval_metrics.zip", "replay.gif"}
     assert wanted <= {p.name for p in hub.iterdir()} and (hub / "README.md").exists()
     run = tmp_path / "logs" / "sacd" / "SpanHourglass-v0_1"  # rl_zoo3.load_from_hub's layout
     (run / "SpanHourglass-v0").mkdir(parents=True)
@@ -355,3 +356,113 @@ def test_shrink_rewrites_a_shipped_sacd_agent_acting_only_in_place(tmp_path, cap
     with pytest.raises(SystemExit):  # an unknown key: argparse's error, exit 2
         agents_main(["shrink", "exp2/sacd/seed9", "-f", str(folder)])
     assert "'exp2/sacd/seed9' is not a shipped agent" in capsys.readouterr().err
+
+
+def full_decentralised_run(folder: Path, mode: str = "distil") -> Path:
+    """A decentralised SACD run as a distil (or shared) run saves it: one model for both arms, with its critics,
+    and the manifest (exp 1's task on gaps 1-2)."""
+    from sb3_span.envs import span_parallel_v0
+    from sb3_span.marl.independent import AgentSpaceEnv
+    from sb3_span.sacd import SACD
+
+    env_kwargs = {"gap_range": [1, 2], "categories": {"easy": [1, 2]}}
+    env = span_parallel_v0.parallel_env(**env_kwargs)
+    spaces = AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0"))
+    model = SACD("MultiInputPolicy", spaces, policy_kwargs=dict(net_arch=[32]), buffer_size=1, seed=0, device="cpu")
+    folder.mkdir(parents=True)
+    model.save(folder / "span_parallel_v0.zip")
+    manifest = {"mode": mode, "algo": "sacd", "num_timesteps": 0, "env": "span_parallel_v0", "env_kwargs": env_kwargs}
+    (folder / "marl.json").write_text(json.dumps(manifest))
+    return folder
+
+
+def test_shrink_rewrites_a_decentralised_run_acting_only_and_names_an_agent_without_critics(tmp_path, capsys):
+    from sb3_span.envs import span_parallel_v0
+    from sb3_span.zoo.marl import load_marl_policy
+    from sb3_span.zoo.trained_agents import _parallel_actions, is_acting_only
+    from sb3_span.zoo.trained_agents import main as agents_main
+
+    folder = tmp_path / "agents"
+    run = full_decentralised_run(folder / "sacd" / "span_parallel_v0_1")
+    original = tmp_path / "original"
+    shutil.copytree(run, original)
+    (folder / "index.json").write_text(
+        json.dumps(
+            {
+                "exp1/distilled/seed0": {"path": "sacd/span_parallel_v0_1", "steps": 0, "wall_s": 1.0},
+                "exp1/ppo_mask/seed0": {"path": "ppo_mask/Span-v0_1", "steps": 0, "wall_s": 1.0},
+            }
+        )
+    )
+    model = run / "span_parallel_v0.zip"
+    before = model.stat().st_size
+    assert agents_main(["shrink", "exp1/distilled/seed0", "-f", str(folder)]) == 0
+    assert f"exp1/distilled/seed0: {before / 1e6:.2f} MB -> " in capsys.readouterr().out
+    assert is_acting_only(model) and model.stat().st_size < 0.6 * before
+    assert sorted(p.name for p in run.iterdir()) == ["marl.json", "span_parallel_v0.zip"]  # nothing staged is left
+    env = span_parallel_v0.parallel_env(**json.loads((run / "marl.json").read_text())["env_kwargs"])
+    for gap in (1, 2):  # the same greedy joint actions as the full model's
+        assert _parallel_actions(load_marl_policy(run, env), env, gap) == _parallel_actions(
+            load_marl_policy(original, env), env, gap
+        )
+    size = model.stat().st_size  # shrinking again changes nothing
+    assert agents_main(["shrink", "exp1/distilled/seed0", "-f", str(folder)]) == 0 and model.stat().st_size == size
+    capsys.readouterr()
+    assert agents_main(["shrink", "exp1/ppo_mask/seed0", "-f", str(folder)]) == 2  # one line, no traceback
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "exp1/ppo_mask/seed0 is not a SACD agent: only those have critics" in err
+
+
+def test_every_shipped_agent_is_acting_only_and_small():
+    """Issue #31: the shipped SACD agents are saved for acting (no critics), each at most 2 MB."""
+    from sb3_span.zoo.trained_agents import is_acting_only
+
+    for key, entry in sorted(INDEX.items()):
+        models = sorted((AGENTS / entry["path"]).glob("*.zip"))
+        assert models, key
+        for model in models:
+            assert model.stat().st_size <= 2_000_000 and is_acting_only(model), (key, model.name)
+
+
+def test_every_shipped_agent_has_a_small_replay_gif_of_its_widest_bridged_gap():
+    """``replay.gif`` of every agent folder: one frame before each step of its greedy episode of the gap
+    :func:`replay_gap` picks, plus the finished design; at most 150 kB; the model card shows it."""
+    import imageio.v3 as iio
+
+    from sb3_span.zoo.trained_agents import REPLAY_GIF, replay_gap
+
+    assert replay_gap({"1": 1.0, "2": 0.0, "3": 1.0, "4": 0.0}) == 3 and replay_gap({"2": 0.0, "3": 0.0}) == 2
+    total = 0
+    for key, entry in sorted(INDEX.items()):
+        gif = AGENTS / entry["path"] / REPLAY_GIF
+        assert gif.exists() and gif.stat().st_size <= 150_000, key
+        total += gif.stat().st_size
+        frames = iio.imread(gif, index=None)
+        assert frames.ndim == 4 and len(frames) >= 2, key
+        assert f"]({REPLAY_GIF})" in (AGENTS / entry["path"] / "README.md").read_text(), key
+    assert total < 10_000_000
+
+
+def test_gif_writes_the_replay_of_the_greedy_episode(tmp_path, capsys):
+    import imageio.v3 as iio
+
+    from sb3_span.zoo.trained_agents import REPLAY_GIF, replay_gap
+    from sb3_span.zoo.trained_agents import main as agents_main
+
+    key = "exp1/sacd/seed0"
+    folder = tmp_path / "agents"
+    shutil.copytree(AGENTS / INDEX[key]["path"], folder / INDEX[key]["path"])
+    (folder / INDEX[key]["path"] / REPLAY_GIF).unlink()
+    (folder / "index.json").write_text(json.dumps({key: INDEX[key]}))
+    assert agents_main(["gif", "-f", str(folder)]) == 0  # every agent of the folder
+    gif = folder / INDEX[key]["path"] / REPLAY_GIF
+    assert f"{key}: {gif} (" in capsys.readouterr().out
+    gap = replay_gap(_reported("exp1", "sacd", 0)["per_gap"])
+    env = gym.make("Span-v0", **setup_env_kwargs(EXPERIMENTS["exp1"], "sacd"))
+    model = algorithm_classes()["sacd"].load(folder / INDEX[key]["path"] / "Span-v0.zip", device="cpu")
+    steps = len(greedy_episode(model, env, gap, seed=0)["actions"])
+    frames = iio.imread(gif, index=None)
+    assert len(frames) == steps + 1 and frames.shape == iio.imread(AGENTS / INDEX[key]["path"] / REPLAY_GIF, index=None).shape
+    (folder / INDEX[key]["path"] / "results.json").unlink()
+    assert agents_main(["gif", key, "-f", str(folder)]) == 2
+    assert "results.json is missing: write the records first" in capsys.readouterr().err

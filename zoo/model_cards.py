@@ -5,13 +5,15 @@ For each agent of a trained-agents folder (``index.json``) this writes, generate
 
 * ``README.md``: a model card whose YAML front matter holds the Hub's ``model-index`` metadata (the greedy
   success per difficulty category as metrics) and whose text says what the agent is: setup, seed, training
-  steps and wall time, what of the exact planner it was trained with, how to replay it;
+  steps and wall time, what of the exact planner it was trained with, how to replay it (and, where the agent
+  folder has its ``replay.gif``, that picture: ``python -m sb3_span.zoo.trained_agents gif`` writes it);
 * ``results.json``: the greedy evaluation of the report (per category, per gap, episodes);
 * ``env_kwargs.yml``: the env kwargs it was trained with, beside rl-zoo's ``config.yml`` and ``args.yml``
   (in ``<env>/``, where rl-zoo's ``load_from_hub`` puts them).
 
 :func:`stage_for_hub` lays one agent out as rl-zoo's ``push_to_hub`` does (``<algo>-<env>.zip``, ``config.yml``,
-``args.yml``, ``env_kwargs.yml``, ``train_eval_metrics.zip``, ``results.json``, ``README.md`` at the top), so
+``args.yml``, ``env_kwargs.yml``, ``train_eval_metrics.zip``, ``results.json``, ``README.md`` at the top; the
+replay as ``replay.gif``, where rl-zoo records a ``replay.mp4``), so
 publishing is one ``huggingface-cli upload ORG/<algo>-<env> FOLDER`` for whoever has an account; nothing
 uploads from here. ``python -m sb3_span.zoo.model_cards write|stage`` runs both.
 """
@@ -33,7 +35,14 @@ from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, planner_input
 from sb3_span.zoo.run_folders import MARL_MANIFEST
-from sb3_span.zoo.trained_agents import PROJECT_ROOT, check_trained_agents_folder, run_path_parts
+from sb3_span.zoo.trained_agents import (
+    PROJECT_ROOT,
+    REPLAY_GIF,
+    check_trained_agents_folder,
+    is_acting_only,
+    replay_gap,
+    run_path_parts,
+)
 
 #: Where the reports that the cards quote lie (each experiment's main report first, then its sub-reports).
 REPORTS = PROJECT_ROOT / "docs" / "experiments"
@@ -89,8 +98,9 @@ def _metadata(algo: str, env_id: str, row: dict[str, Any], categories: dict[str,
     }
 
 
-def model_card(key: str, entry: dict[str, Any], row: dict[str, Any], acting_only: bool = False) -> str:
-    """The ``README.md`` of one shipped agent: model-index front matter, then what it is and how to replay it."""
+def model_card(key: str, entry: dict[str, Any], row: dict[str, Any], acting_only: bool = False, replay: bool = False) -> str:
+    """The ``README.md`` of one shipped agent: model-index front matter, then what it is and how to replay it
+    (with ``replay``, the picture of its :data:`~sb3_span.zoo.trained_agents.REPLAY_GIF` beside it)."""
     exp_name, setup, seed_text = key.split("/")
     exp = EXPERIMENTS[exp_name]
     algo, env_name, _ = run_path_parts(entry["path"])
@@ -122,6 +132,18 @@ def model_card(key: str, entry: dict[str, Any], row: dict[str, Any], acting_only
         "",
         "## Replay",
         "",
+        *(
+            [
+                f"![the greedy episode of gap {replay_gap(row['per_gap'])}, step by step]({REPLAY_GIF})",
+                "",
+                f"`{REPLAY_GIF}`: its greedy episode of gap {replay_gap(row['per_gap'])} "
+                f"({'the widest it bridges' if bridged else 'it bridges none'}), step by step "
+                f"(`python -m sb3_span.zoo.trained_agents gif {key}`).",
+                "",
+            ]
+            if replay
+            else []
+        ),
         "```bash",
         f"sb3-span-enjoy --setup {exp_name}/{setup} --seed {seed}   # the shipped copy (pip install sb3-span)",
         "```",
@@ -169,8 +191,9 @@ def records(folder: Path = TRAINED_AGENTS, reports: Path = REPORTS) -> dict[Path
             "steps": row["steps"],
         }
         kwargs_dir = target if env_name == MARL_ENV else target / env_name
-        acting_only = env_name != MARL_ENV and _acting_only(target / f"{env_name}.zip")
-        files[target / "README.md"] = model_card(key, entry, row, acting_only)
+        models = sorted(target.glob("*.zip"))
+        acting_only = bool(models) and all(is_acting_only(m) for m in models)
+        files[target / "README.md"] = model_card(key, entry, row, acting_only, (target / REPLAY_GIF).exists())
         files[target / "results.json"] = json.dumps(results, indent=1) + "\n"
         files[kwargs_dir / "env_kwargs.yml"] = yaml.safe_dump(_plain(env_kwargs_of(target, env_name)))
     return files
@@ -182,19 +205,6 @@ def write_records(folder: Path = TRAINED_AGENTS, reports: Path = REPORTS) -> lis
     for path, text in files.items():
         path.write_text(text)
     return list(files)
-
-
-def _acting_only(model_zip: Path) -> bool:
-    """Whether a SACD zip holds the actor only (an acting-only save: no critic weights)."""
-    import torch as th
-
-    from sb3_span.sacd.sacd import CRITIC_PREFIXES
-
-    with zipfile.ZipFile(model_zip) as z:
-        if "policy.pth" not in z.namelist():
-            return False
-        state = th.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
-    return not any(key.startswith(CRITIC_PREFIXES) for key in state)
 
 
 def _plain(value: Any) -> Any:
@@ -221,8 +231,9 @@ def stage_for_hub(folder: Path, key: str, out: Path) -> Path:
     shutil.copyfile(source / f"{env_name}.zip", out / f"{algo}-{env_name}.zip")
     for name in ("config.yml", "args.yml", "env_kwargs.yml"):
         shutil.copyfile(source / env_name / name, out / name)
-    for name in ("results.json", "README.md"):
-        shutil.copyfile(source / name, out / name)
+    for name in ("results.json", "README.md", REPLAY_GIF):
+        if name != REPLAY_GIF or (source / name).exists():
+            shutil.copyfile(source / name, out / name)
     buffer = io.BytesIO()  # the training episodes, as load_from_hub unpacks them into the run folder
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.write(source / "history.csv", arcname="history.csv")
