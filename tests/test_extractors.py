@@ -11,6 +11,7 @@ from toy_envs import MaskedCorridorEnv
 
 from sb3_span import SACD, MaskableA2C
 from sb3_span.common.extractors import (
+    OBS_KEY,
     TriangleGraphExtractor,
     TriangleGridCNN,
     node_index,
@@ -208,3 +209,143 @@ def test_save_load_with_graph_extractor(tmp_path):
     loaded = SACD.load(tmp_path / "graph.zip", env=env, device="cpu")
     obs = {"observation": np.stack([env.grid_for(p) for p in range(6)]), "action_mask": np.ones((6, 3), dtype=np.int8)}
     assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+
+
+# ---------------------------------------------------------------------------------------------- SupportCropCNN
+def _planner_states(env_id: str, gaps: list[int]) -> th.Tensor:
+    """The observation grids along the planner's designs of ``gaps`` (experiment 2), replayed in ``env_id``."""
+    from pathlib import Path
+
+    from sb3_span.common.demonstrations import demonstration_transitions, plan_actions
+
+    plans = Path(__file__).resolve().parents[1] / "docs" / "planner_results" / "SpanHourglass-v0" / "plans.json"
+    steps = demonstration_transitions(env_id, plan_actions("SpanHourglass-v0", gaps, plans=plans))
+    return th.as_tensor(np.stack([t["obs"]["observation"] for t in steps]))
+
+
+def _crop_pair(seed: int = 0):
+    import gymnasium as gym
+
+    import sb3_span  # noqa: F401  (registers the ids)
+    from sb3_span.common.extractors import SupportCropCNN
+
+    th.manual_seed(seed)
+    small = SupportCropCNN(gym.make("SpanHourglass-v0").observation_space)
+    wide = SupportCropCNN(gym.make("SpanHourglass-Wide-v0").observation_space)
+    wide.load_state_dict(small.state_dict())  # the weights do not depend on the grid's size
+    return small, wide
+
+
+def test_support_crop_gives_the_same_features_for_a_structure_translated_to_a_wider_grid():
+    """The right base sits at the grid's last column, so a design of SpanHourglass-v0 (30 x 20) replayed on
+    SpanHourglass-Wide-v0 (40 x 32) is the same structure 10 columns further right: same features, state by
+    state, from the same weights; different states give different features."""
+    small, wide = _crop_pair()
+    a, b = _planner_states("SpanHourglass-v0", [5, 12]), _planner_states("SpanHourglass-Wide-v0", [5, 12])
+    assert a.shape[2:] == (20, 30) and b.shape[2:] == (32, 40) and len(a) == len(b) == 15
+    with th.no_grad():
+        fa, fb = small(a), wide(b)
+    th.testing.assert_close(fa, fb, rtol=0, atol=1e-6)
+    assert (fa[1:] - fa[:-1]).abs().amax(dim=1).min() > 0  # consecutive states differ
+
+
+def test_support_crop_is_invariant_to_a_shift_inside_a_larger_canvas():
+    """The scene drawn into a 100-column canvas at two column offsets (the window reaches no canvas edge):
+    identical features; the anchor moves with the scene."""
+    import gymnasium as gym
+    from gymnasium import spaces as gspaces
+
+    from sb3_span.common.extractors import SupportCropCNN
+
+    grids = _planner_states("SpanHourglass-v0", [7])
+    canvas_space = gspaces.Box(0, 1, (grids.shape[1], 20, 100), dtype=np.uint8)
+    th.manual_seed(1)
+    ext = SupportCropCNN(canvas_space)
+    shifted = []
+    for dx in (20, 45):
+        canvas = th.zeros((len(grids), grids.shape[1], 20, 100), dtype=grids.dtype)
+        canvas[..., dx : dx + 30] = grids
+        shifted.append(canvas)
+    with th.no_grad():
+        th.testing.assert_close(ext(shifted[0]), ext(shifted[1]), rtol=0, atol=1e-6)
+        rows0, cols0, _ = ext.anchor(shifted[0].float())
+        rows1, cols1, _ = ext.anchor(shifted[1].float())
+    assert th.equal(rows0, rows1) and th.equal(cols1 - cols0, th.full_like(cols0, 25))
+    assert gym.make("SpanHourglass-v0").observation_space[OBS_KEY].shape == grids.shape[1:]
+
+
+def test_support_crop_anchor_and_global_features_known_answers():
+    """Bare grounds of gap 5 (SpanHourglass-v0): the support is the start base, the single triangle (0, 29), not a
+    block; the far region's nearest cell is the left base's edge cell (0, 23), 6 triangle widths to the left in
+    the real plane, and the nearest ground is the base itself (distance 0)."""
+    small, _ = _crop_pair()
+    grids = _planner_states("SpanHourglass-v0", [5]).float()
+    rows, cols, is_block = small.anchor(grids)
+    assert (rows[0].item(), cols[0].item(), bool(is_block[0])) == (0, 29, False)
+    assert bool(is_block[1:].all())  # after the first placement the support is the last block
+    g = small.global_features(grids, rows, cols, is_block)[0] * small.scale
+    th.testing.assert_close(g, th.tensor([-6.0, 0.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]), rtol=0, atol=1e-5)
+    window = small.window(grids, rows, cols)
+    assert window.shape == (len(grids), grids.shape[1] + 1, 16, 24)
+    # the window is centred on the anchor: its centre cell is the anchor's cell, the on-grid channel ends at the
+    # grid's right edge (column 29 + 1) and its lower bound (row -1)
+    on_grid = window[0, -1]
+    assert on_grid[8, 12] == 1 and on_grid[8, 13] == 0 and on_grid[7, 12] == 0
+
+
+def test_a_size_agnostic_agent_loads_for_another_grid_and_a_fixed_size_one_is_refused(tmp_path):
+    """``load_for_env``: a SupportCropCNN agent saved on SpanHourglass-v0 acts on SpanHourglass-Wide-v0 with the
+    same logits for the translated structure; a TriangleGridCNN agent gets an error naming its extractor."""
+    import gymnasium as gym
+
+    from sb3_span.common.evaluation import load_for_env
+    from sb3_span.common.extractors import SupportCropCNN, TriangleGridCNN
+
+    small_env, wide_env = gym.make("SpanHourglass-v0"), gym.make("SpanHourglass-Wide-v0")
+    kwargs = dict(net_arch=[16], features_extractor_kwargs=dict(features_dim=16))
+    SACD(
+        "MultiInputPolicy",
+        small_env,
+        buffer_size=100,
+        seed=0,
+        policy_kwargs=dict(features_extractor_class=SupportCropCNN, **kwargs),
+    ).save(tmp_path / "crop")
+    model = load_for_env(SACD, tmp_path / "crop.zip", wide_env)
+    assert model.observation_space == wide_env.observation_space
+    small = SACD.load(tmp_path / "crop.zip")
+    a, b = _planner_states("SpanHourglass-v0", [6]), _planner_states("SpanHourglass-Wide-v0", [6])
+    valid = th.ones((len(a), small_env.action_space.n), dtype=th.bool)
+    with th.no_grad():
+        la = small.policy.actor.action_log_probs({OBS_KEY: a.float(), "action_mask": valid.float()}, valid)
+        lb = model.policy.actor.action_log_probs({OBS_KEY: b.float(), "action_mask": valid.float()}, valid)
+    th.testing.assert_close(la, lb, rtol=0, atol=1e-6)
+    SACD(
+        "MultiInputPolicy",
+        small_env,
+        buffer_size=100,
+        seed=0,
+        policy_kwargs=dict(features_extractor_class=TriangleGridCNN, **kwargs),
+    ).save(tmp_path / "flat")
+    with pytest.raises(ValueError, match="its extractor TriangleGridCNN reads a grid of fixed size"):
+        load_for_env(SACD, tmp_path / "flat.zip", wide_env)
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        (dict(crop=(3, 24)), "crop must be"),
+        (dict(crop=16), "crop must be"),
+        (dict(start="up"), "start must be one of"),
+        (dict(scale=0.0), "scale must be"),
+        (dict(n_conv_layers=0), "n_conv_layers must be"),
+    ],
+)
+def test_support_crop_bad_kwargs_are_named(kwargs, message):
+    import gymnasium as gym
+
+    from sb3_span.common.extractors import SupportCropCNN
+
+    with pytest.raises(ValueError, match=message):
+        SupportCropCNN(gym.make("SpanHourglass-v0").observation_space, **kwargs)
+    with pytest.raises(ValueError, match="the grid needs the env's 22 channels"):
+        SupportCropCNN(lattice_space())

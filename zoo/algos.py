@@ -124,9 +124,9 @@ def register() -> None:
     # extractors names in both.
     import rl_zoo3.utils
 
-    for name in ("TriangleGridCNN", "TriangleGraphExtractor"):
-        setattr(rl_zoo3.exp_manager, name, getattr(extractors, name))
-        setattr(rl_zoo3.utils, name, getattr(extractors, name))
+    for name, cls in extractors.EXTRACTORS.items():
+        setattr(rl_zoo3.exp_manager, name, cls)
+        setattr(rl_zoo3.utils, name, cls)
     # resumable runs, honest interrupts and masked evaluation: an ExperimentManager subclass installed by name
     from sb3_span.zoo.exp_manager import install
 

@@ -19,6 +19,7 @@ from typing import Any
 
 import yaml
 
+from sb3_span.common.search import SEARCH_METHODS
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV
 from sb3_span.zoo.cli_checks import (
@@ -67,6 +68,22 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--no-render", action="store_true", help="do not write PNG/GIF pictures")
     p.add_argument("--out", type=Path, help="output folder (default: out/enjoy/<algo>/<run folder>)")
     p.add_argument("--compare-optimal", action="store_true", help="report the planner's minimum block count per gap")
+    p.add_argument(
+        "--search",
+        type=int,
+        metavar="N",
+        help="policy-guided search instead of greedy play: N candidate placements per placement, each played on "
+        "the env (its release checked by the LP), the policy's likeliest first",
+    )
+    p.add_argument(
+        "--search-method",
+        choices=SEARCH_METHODS,
+        default="dfs",
+        help="dfs: depth first with backtracking (N x max_steps candidates in all); beam: N per placement",
+    )
+    p.add_argument(
+        "--search-width", type=int, help="placements tried per state (dfs) or designs kept (beam); default min(4, N)"
+    )
     p.add_argument("--device", default="auto")
     args = p.parse_args(argv)
     if args.setup is not None:
@@ -195,7 +212,8 @@ def _play(
     args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[int, tuple[int, float | None]], out: Path
 ) -> list[dict[str, Any]]:
     """``--episodes-per-gap`` episodes per gap (until ``-n`` steps), each saved to ``out``; :return: one row each."""
-    from sb3_span.common.evaluation import greedy_episode
+    from sb3_span.common.evaluation import greedy_episode, replay_actions
+    from sb3_span.common.search import search_design
     from sb3_span.envs.render import save_episode
 
     out.mkdir(parents=True, exist_ok=True)
@@ -206,16 +224,21 @@ def _play(
             if steps >= args.n_timesteps:
                 return results
             frames: list | None = None if args.no_render else []
+            searched = None
             try:
-                info = greedy_episode(
-                    model,
-                    env,
-                    gap,
-                    seed=args.seed + k,
-                    first_action=args.first_action,
-                    deterministic=not args.stochastic,
-                    frames=frames,
-                )
+                if args.search is not None:
+                    searched = search_design(model, env, gap, args.search, args.search_method, args.search_width)
+                    info = replay_actions(env, gap, searched.actions, seed=args.seed + k, frames=frames)
+                else:
+                    info = greedy_episode(
+                        model,
+                        env,
+                        gap,
+                        seed=args.seed + k,
+                        first_action=args.first_action,
+                        deterministic=not args.stochastic,
+                        frames=frames,
+                    )
             except ValueError as exc:  # a --first-action that is illegal on this gap
                 raise UsageError(str(exc)) from None
             steps += len(info["actions"])
@@ -223,10 +246,12 @@ def _play(
                 "gap": gap,
                 "episode": k,
                 "success": bool(info["is_success"]),
-                "termination": info["termination"],
+                "termination": info["termination"] if searched is None or searched.success else searched.termination,
                 "blocks": info["n_blocks"],
                 "return": round(info["return"], 3),
             }
+            if searched is not None:
+                row.update(lp_calls=searched.lp_calls, candidates=searched.candidates, seconds=round(searched.seconds, 3))
             if info.get("margin") is not None:
                 row["margin"] = round(float(info["margin"]), 4)
             if gap in optimum:
@@ -246,9 +271,11 @@ def _load_model(cls, path: str, device: str, env):
     """Load ``path`` as ``cls``; a file SB3 cannot read, or a model for other spaces, is a UsageError."""
     import zipfile
 
+    from sb3_span.common.evaluation import load_for_env
+
     check_model_algorithm(path, cls)
     try:
-        model = cls.load(path, device=device)
+        model = load_for_env(cls, path, env, device=device)  # a size-agnostic extractor runs on another grid
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
         raise UsageError(f"model {path!r} cannot be loaded as {cls.__name__}: {type(exc).__name__}: {exc}") from None
     if model.action_space != env.action_space:
@@ -281,6 +308,19 @@ def _check_enjoy_args(args: argparse.Namespace, env) -> list[int]:
     n = env.action_space.n
     if args.first_action is not None and not 0 <= args.first_action < n:
         raise UsageError(f"--first-action {args.first_action} is outside the action space; allowed: 0..{n - 1}")
+    if args.search is not None:
+        if args.search < 1:
+            raise UsageError(f"--search {args.search}: allowed: an integer >= 1 (candidate placements per placement)")
+        args.search_width = min(4, args.search) if args.search_width is None else args.search_width
+        if not 1 <= args.search_width <= args.search:
+            raise UsageError(f"--search-width {args.search_width}: allowed: 1..{args.search} (at most --search)")
+        clash = [
+            f for f, used in (("--first-action", args.first_action is not None), ("--stochastic", args.stochastic)) if used
+        ]
+        if clash:
+            raise UsageError(f"--search plays no greedy episode; it cannot be combined with {', '.join(clash)}")
+    elif args.search_width is not None:
+        raise UsageError("--search-width needs --search N")
     widest = max_gap(task.n_cols)
     bad = [g for g in args.gaps or [] if not 1 <= g <= widest]
     if bad:
@@ -299,6 +339,7 @@ def _run_marl(args: argparse.Namespace) -> int:
         for flag, used in (
             ("--first-action", args.first_action is not None),
             ("--compare-optimal", args.compare_optimal),
+            ("--search", args.search is not None),
             ("--load-best", args.load_best),
             ("--load-checkpoint", args.load_checkpoint is not None),
             ("--load-last-checkpoint", args.load_last_checkpoint),

@@ -20,6 +20,10 @@ finished yet through ``sb3-span-train`` and then writes the report; ``--report-o
 * ``exp2_load8`` (issue #29): experiment 2 with a live load (``live_load={"force": 8}``: the finished span must
   also carry 8 triangle weights at each top-surface point, one at a time). Setup ``sacd_explore`` (the unloaded
   headline recipe, 300,000 steps); the report sets its designs against the loaded planner's minima.
+* ``wide`` (issue #27): ``SpanHourglass-Wide-v0`` (experiment 2's rules on a 40 x 32 grid, gaps 1-30). Setup
+  ``sacd_explore`` (``zoo/hyperparams/wide_sacd_explore.yml``: the headline recipe with the size-agnostic
+  ``SupportCropCNN``) trains on gaps 1-12 only; the report's categories ``held_out`` (13-19) and ``beyond``
+  (20-30) are gaps training never saw.
 
 Layout: ``<log-folder>/<setup>/seed<k>/`` is the rl-zoo log folder of one (setup, seed). A run that was
 stopped continues from its newest checkpoint with ``sb3-span-train -i`` (model, replay buffer, step count) in a
@@ -101,6 +105,9 @@ SMALL_CNN = (
 )
 #: the paper's two experiment-1 categories (its runs train on gaps 1-5, so without our "wide" gaps 6-7)
 EXP1_CATEGORIES = {name: CATEGORIES_EXP1[name] for name in ("easy", "hard")}
+#: the wide experiment's categories: the gaps its agents train on, the held-out gaps of experiment 2's range and the
+#: gaps beyond experiment 2's grid (issue #27's targets are on the last two)
+WIDE_CATEGORIES = {"trained": (1, 12), "held_out": (13, 19), "beyond": (20, 30)}
 EXPERIMENTS = {
     "exp1": Experiment(
         "Span-v0",
@@ -195,6 +202,16 @@ EXPERIMENTS = {
         setups={"sacd_explore": {"algo": "sacd", "conf": "exp2_sacd_explore.yml"}},
         default_steps=300_000,
         robust_gaps=tuple(range(1, 20)),
+    ),
+    # issue #27: one agent for every width. SpanHourglass-Wide-v0 (gaps 1-30), trained on gaps 1-12 only (the
+    # recipe's env_kwargs), evaluated on all 30: "trained" are the gaps it trains on, the others it never sees
+    "wide": Experiment(
+        "SpanHourglass-Wide-v0",
+        {},
+        WIDE_CATEGORIES,
+        setups={"sacd_explore": {"algo": "sacd", "conf": "wide_sacd_explore.yml"}},
+        default_steps=300_000,
+        robust_gaps=(1, 4, 8, 12),
     ),
 }
 

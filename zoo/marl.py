@@ -87,8 +87,7 @@ def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]
     namespace = {
         "nn": nn,
         "th": th,
-        "TriangleGridCNN": extractors.TriangleGridCNN,
-        "TriangleGraphExtractor": extractors.TriangleGraphExtractor,
+        **extractors.EXTRACTORS,
     }
     for key in ("policy_kwargs", "env_kwargs"):
         if isinstance(hp.get(key), str):

@@ -11,6 +11,31 @@ import numpy as np
 from sb3_span.common.masking import masked_action
 
 
+def size_agnostic(model) -> bool:
+    """Whether ``model``'s features extractor runs on a grid of any size (a class attribute ``size_agnostic``,
+    e.g. :class:`~sb3_span.common.extractors.SupportCropCNN`)."""
+    return bool(getattr(model.policy_kwargs.get("features_extractor_class"), "size_agnostic", False))
+
+
+def load_for_env(cls, path, env, device: str = "cpu"):
+    """``cls.load(path)`` for ``env``: a model whose extractor is size-agnostic is loaded with ``env``'s
+    observation space when its own grid has another size (the weights do not depend on it).
+
+    :raises ValueError: the grids differ and the extractor reads a grid of fixed size
+    """
+    model = cls.load(path, device=device)
+    if model.observation_space == env.observation_space:
+        return model
+    if not size_agnostic(model):
+        extractor = getattr(model.policy_kwargs.get("features_extractor_class"), "__name__", "the default extractor")
+        raise ValueError(
+            f"the model was trained on observations {model.observation_space}, the env gives {env.observation_space}, "
+            f"and its extractor {extractor} reads a grid of fixed size; allowed: the env kwargs it was trained with, "
+            "or an agent with a size-agnostic extractor (SupportCropCNN)"
+        )
+    return cls.load(path, device=device, custom_objects={"observation_space": env.observation_space})
+
+
 def greedy_episode(
     model,
     env,
@@ -50,15 +75,30 @@ def greedy_episode(
             return {**info, "return": total, "actions": actions}
 
 
-def replay_actions(env, gap: int, actions: Iterable[int]) -> dict[str, Any]:
-    """Play ``actions`` on ``gap`` from a reset, stopping where the episode ends; returns the last info (after
-    it, ``env.render()`` draws the structure they built)."""
-    _, info = env.reset(seed=0, options={"gap": gap})
-    for a in actions:
-        _, _, terminated, truncated, info = env.step(int(a))
+def replay_actions(env, gap: int, actions: Iterable[int], seed: int | None = 0, frames: list | None = None) -> dict[str, Any]:
+    """Play ``actions`` (a design) on ``gap`` from a reset, stopping where the episode ends; returns the last
+    info with ``return``, ``actions`` and ``final_structure`` added (the structure also when the actions stop
+    before the episode ends: a partial design). After it, ``env.render()`` draws the structure they built.
+
+    :param frames: if a list is given, rendered RGB frames are appended (env needs render_mode="rgb_array")
+    :raises ValueError: an action that is not legal where it is played
+    """
+    actions = [int(a) for a in actions]
+    _, info = env.reset(seed=seed, options={"gap": gap})
+    total = 0.0
+    if frames is not None:
+        frames.append(env.render())
+    for i, action in enumerate(actions):
+        if not env.unwrapped.action_masks()[action]:
+            raise ValueError(f"action {action} (step {i}) of the sequence is not legal on gap {gap}")
+        _, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        if frames is not None:
+            frames.append(env.render())
         if terminated or truncated:
             break
-    return info
+    final = info.get("final_structure") or env.unwrapped.export_structure()
+    return {**info, "return": total, "actions": actions, "final_structure": final}
 
 
 def greedy_success_by_gap(model, env, gaps: Iterable[int], episodes_per_gap: int = 1) -> dict[int, float]:

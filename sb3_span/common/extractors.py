@@ -17,6 +17,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sb3_span.envs.constants import OBS_KEY  # the grid's key in the Dict observation, defined with the envs
+from sb3_span.envs.observation import FEATURES, GROUND, LAST_BLOCK, LEFT_REGION, OCCUPIED, RIGHT_REGION, channel
 
 
 def grid_space(observation_space: gym.Space) -> spaces.Box:
@@ -95,7 +96,9 @@ class TriangleGridCNN(BaseFeaturesExtractor):
         if batch_norm:
             layers.append(nn.BatchNorm2d(n_channels))
         self.cnn = nn.Sequential(*layers)
-        self.linear = nn.Sequential(nn.Flatten(), nn.Linear(n_channels * height * width, features_dim), nn.ReLU())
+        #: size of the flattened conv output
+        self.n_flatten = n_channels * height * width
+        self.linear: nn.Module = nn.Sequential(nn.Flatten(), nn.Linear(self.n_flatten, features_dim), nn.ReLU())
 
     def feature_maps(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
         """:return: the conv feature maps, shape ``(batch, n_channels, Y', X')``."""
@@ -103,6 +106,154 @@ class TriangleGridCNN(BaseFeaturesExtractor):
 
     def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
         return self.linear(self.feature_maps(observations))
+
+
+def feature_channels(feature: int) -> tuple[int, int]:
+    """:return: the (up, down) channel pair of an observation feature (an index into
+    :data:`~sb3_span.envs.observation.FEATURES`, e.g. :data:`~sb3_span.envs.observation.GROUND`)."""
+    return channel(feature, 0), channel(feature, 1)
+
+
+#: The region a build under the ``last`` rule starts from, and the one it must reach, per ``start`` kwarg.
+_REGIONS = {"right": (RIGHT_REGION, LEFT_REGION), "left": (LEFT_REGION, RIGHT_REGION)}
+#: The lattice's real coordinates per axial cell (x, y): centre x = x + y / 2 + 1/2, centre y = y * sqrt(3) / 2.
+_ROW_HEIGHT = float(np.sqrt(3.0) / 2.0)
+
+
+class SupportCropCNN(BaseFeaturesExtractor):
+    """
+    A size-agnostic extractor for the ``last`` support rule (experiment 2): a window of the grid centred on the
+    support block, a small CNN over it, and a few global features relative to the support, so that the same
+    weights run on a grid of any size and a structure translated across the grid gives the same features.
+
+    The action space is already local: every placement is a side of the *support* (the last block placed, or
+    the start base before the first block) against a side of the new block. The window is ``crop`` =
+    (rows, columns) of the sheared axial grid centred on the support's lowest-leftmost cell (the last-block
+    channels, or the start base: ground cells of the start region), with one extra channel that is 1 on the
+    grid and 0 beyond its edge (the edge limits placements). The global features are the real-plane vectors
+    (dx, dy) and distances from that cell to the nearest cell of the far region (what the span must reach) and
+    to the nearest ground cell, whether the support is a block, and the number of blocks placed, each divided
+    by ``scale``. Every one of them is a difference of positions, so none depends on where the scene lies.
+
+    :param observation_space: the Dict observation (``"observation"`` key) or the grid Box (C, Y, X)
+    :param features_dim: size of the output (fully connected) layer
+    :param crop: (rows, columns) of the window
+    :param n_channels: channels of every conv layer
+    :param n_conv_layers: number of conv layers
+    :param kernel_size: conv kernel size
+    :param first_stride: stride of the first conv layer
+    :param stride: stride of the conv layers after the first
+    :param padding: zero padding of every conv layer
+    :param start: the env's ``start`` kwarg: the side whose base supports the first block
+    :param scale: divisor of the global distances (triangle widths), so that they stay of order one
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        features_dim: int = 128,
+        crop: tuple[int, int] | list[int] = (16, 24),
+        n_channels: int = 16,
+        n_conv_layers: int = 2,
+        kernel_size: int = 3,
+        first_stride: int = 2,
+        stride: int = 1,
+        padding: int = 1,
+        start: str = "right",
+        scale: float = 16.0,
+    ):
+        grid = grid_space(observation_space)
+        if grid.shape[0] != len(FEATURES) * 2:
+            raise ValueError(f"the grid needs the env's {len(FEATURES) * 2} channels (FEATURES up/down), got {grid.shape[0]}")
+        if start not in _REGIONS:
+            raise ValueError(f"start must be one of {sorted(_REGIONS)} (the env's start kwarg), got {start!r}")
+        crop_ok = isinstance(crop, (tuple, list)) and len(crop) == 2
+        if not crop_ok or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 4 for v in crop):
+            raise ValueError(f"crop must be (rows, columns), two integers >= 4, got {crop!r}")
+        if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+        super().__init__(observation_space, features_dim)
+        self.crop = (int(crop[0]), int(crop[1]))
+        self.scale = float(scale)
+        self.support_channels = feature_channels(LAST_BLOCK)
+        self.ground_channels = feature_channels(GROUND)
+        self.occupied_channels = feature_channels(OCCUPIED)
+        self.start_channels, self.far_channels = (feature_channels(r) for r in _REGIONS[start])
+        window = spaces.Box(0.0, 1.0, (grid.shape[0] + 1, *self.crop), dtype=np.float32)
+        # The window's CNN is the paper's encoder over the window (its checks name the bad conv settings)
+        self.window_cnn = TriangleGridCNN(
+            window,
+            features_dim=features_dim,
+            n_channels=n_channels,
+            n_conv_layers=n_conv_layers,
+            kernel_size=kernel_size,
+            stride=stride,
+            padding=padding,
+            first_stride=first_stride,
+        )
+        self.window_cnn.linear = nn.Flatten()  # the output layer below sees the window and the global features
+        self.output = nn.Sequential(nn.Linear(self.window_cnn.n_flatten + self.n_global, features_dim), nn.ReLU())
+
+    #: Global features: far (dx, dy, distance), ground (dx, dy, distance), support is a block, blocks placed.
+    n_global = 8
+    #: The weights do not depend on the grid's size (see :func:`~sb3_span.common.evaluation.load_for_env`).
+    size_agnostic = True
+
+    def _cells(self, grid: th.Tensor, channels: tuple[int, int]) -> th.Tensor:
+        return (grid[:, channels[0]] + grid[:, channels[1]]) > 0
+
+    def anchor(self, grid: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """:return: per observation the support's lowest row and leftmost column, and whether it is a block."""
+        support = self._cells(grid, self.support_channels)
+        is_block = support.flatten(1).any(dim=1)
+        start_base = self._cells(grid, self.ground_channels) & self._cells(grid, self.start_channels)
+        cells = th.where(is_block[:, None, None], support, start_base)
+        # argmax gives the first True (0 when there is none, e.g. SB3's all-zero probe observations)
+        row = cells.any(dim=2).to(th.uint8).argmax(dim=1)
+        col = cells.any(dim=1).to(th.uint8).argmax(dim=1)
+        return row, col, is_block
+
+    def window(self, grid: th.Tensor, row: th.Tensor, col: th.Tensor) -> th.Tensor:
+        """:return: the ``crop`` window of the grid (plus an on-grid channel) centred on (row, col), (B, C + 1, h, w)."""
+        h, w = self.crop
+        batch, _, n_y, n_x = grid.shape
+        on_grid = th.ones((batch, 1, n_y, n_x), dtype=grid.dtype, device=grid.device)
+        padded = nn.functional.pad(th.cat([grid, on_grid], dim=1), (w, w, h, h))
+        rows = row[:, None] + (h - h // 2) + th.arange(h, device=grid.device)  # padded index of row - h // 2 ...
+        cols = col[:, None] + (w - w // 2) + th.arange(w, device=grid.device)
+        b = th.arange(batch, device=grid.device)[:, None, None]
+        # advanced indices around a slice: the result is (B, h, w, C + 1)
+        return padded[b, :, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)
+
+    def _nearest(self, mask: th.Tensor, ax: th.Tensor, ay: th.Tensor) -> th.Tensor:
+        # (dx, dy, distance) in the real plane from the anchor to the nearest cell of mask; zeros if mask is empty
+        n_y, n_x = mask.shape[1:]
+        y = th.arange(n_y, device=mask.device, dtype=th.float32)[:, None]
+        x = th.arange(n_x, device=mask.device, dtype=th.float32)[None, :]
+        cx, cy = (x + y / 2 + 0.5).expand(n_y, n_x), (y * _ROW_HEIGHT).expand(n_y, n_x)
+        dx, dy = cx[None] - ax[:, None, None], cy[None] - ay[:, None, None]
+        d2 = th.where(mask, dx * dx + dy * dy, th.full_like(dx, float("inf"))).flatten(1)
+        idx = d2.argmin(dim=1)
+        found = mask.flatten(1).any(dim=1)
+        pick = th.stack([dx.flatten(1).gather(1, idx[:, None])[:, 0], dy.flatten(1).gather(1, idx[:, None])[:, 0]], dim=1)
+        pick = th.where(found[:, None], pick, th.zeros_like(pick))
+        return th.cat([pick, pick.norm(dim=1, keepdim=True)], dim=1)
+
+    def global_features(self, grid: th.Tensor, row: th.Tensor, col: th.Tensor, is_block: th.Tensor) -> th.Tensor:
+        """:return: the ``n_global`` features relative to the support, divided by ``scale``, (B, n_global)."""
+        ay = row.float() * _ROW_HEIGHT
+        ax = col.float() + row.float() / 2 + 0.5
+        ground = self._cells(grid, self.ground_channels)
+        blocks = (self._cells(grid, self.occupied_channels) & ~ground).flatten(1).sum(dim=1).float() / 6  # ~cells/block
+        far = self._nearest(self._cells(grid, self.far_channels), ax, ay)
+        near_ground = self._nearest(ground, ax, ay)
+        return th.cat([far, near_ground, is_block.float()[:, None] * self.scale, blocks[:, None]], dim=1) / self.scale
+
+    def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        grid = _grid(observations).float()
+        row, col, is_block = self.anchor(grid)
+        features = self.window_cnn(self.window(grid, row, col))
+        return self.output(th.cat([features, self.global_features(grid, row, col, is_block)], dim=1))
 
 
 def node_index(x: int, y: int, o: int, n_x: int, n_y: int) -> int:
@@ -242,4 +393,18 @@ class TriangleGraphExtractor(BaseFeaturesExtractor):
         return self.output(pooled)
 
 
-__all__ = ["OBS_KEY", "TriangleGraphExtractor", "TriangleGridCNN", "node_index", "triangle_lattice_edges"]
+#: The extractors by class name: the names that hyperparameter strings (zoo YAML, ``--marl``) may use.
+EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {
+    cls.__name__: cls for cls in (TriangleGridCNN, TriangleGraphExtractor, SupportCropCNN)
+}
+
+__all__ = [
+    "EXTRACTORS",
+    "OBS_KEY",
+    "SupportCropCNN",
+    "TriangleGraphExtractor",
+    "TriangleGridCNN",
+    "feature_channels",
+    "node_index",
+    "triangle_lattice_edges",
+]
