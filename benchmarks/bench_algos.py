@@ -49,12 +49,12 @@ from stable_baselines3.common.logger import Logger
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span import SACD
 from sb3_span.common.evaluation import greedy_success_by_gap
-from sb3_span.common.extractors import TriangleGraphExtractor, TriangleGridCNN
+from sb3_span.common.extractors import EXTRACTORS, TriangleGraphExtractor, TriangleGridCNN
 
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams" / "sacd.yml"
 #: Keys of a zoo entry that are not SACD arguments.
 ZOO_ONLY = ("n_timesteps", "policy", "n_envs", "monitor_kwargs", "callback", "env_kwargs", "env_wrapper", "normalize")
-NAMESPACE = {"dict": dict, "TriangleGridCNN": TriangleGridCNN, "TriangleGraphExtractor": TriangleGraphExtractor, "nn": th.nn}
+NAMESPACE = {"dict": dict, "nn": th.nn, **EXTRACTORS}  # the names hyperparameter strings may use, as in the zoo
 
 
 def zoo_entry(env_id: str, path: Path = HYPERPARAMS) -> dict[str, Any]:

@@ -31,7 +31,9 @@ def test_every_package_folder_is_listed_in_setup_cfg():
         for init in (ROOT / top).rglob("__init__.py"):
             rel = init.parent.relative_to(ROOT / top).parts
             found.add(".".join((name, *rel)))
-    assert found == listed
+    # plus the data-only package of the planner's committed designs (no code, so no __init__.py)
+    assert cfg["options"]["package_dir"].split().count("docs/planner_results") == 1
+    assert found | {"sb3_span.planner_results"} == listed
 
 
 def test_hyperparameter_files_load():
@@ -45,7 +47,8 @@ def test_torch_is_pinned_to_the_cpu_build():
 
 def test_a_built_wheel_ships_the_agents_and_replays_one_by_setup_and_seed(tmp_path):
     """The shipped agents are package data: the wheel of the checkout, installed alone, holds every indexed
-    agent at the path a checkout uses, and ``sb3-span-enjoy --setup/--seed`` replays one without ``-f``."""
+    agent at the path a checkout uses, and ``sb3-span-enjoy --setup/--seed`` replays one without ``-f``; the
+    planner's committed designs come with it (``sb3_span/planner_results``)."""
     import json
     import os
 
@@ -81,3 +84,14 @@ def test_a_built_wheel_ships_the_agents_and_replays_one_by_setup_and_seed(tmp_pa
     assert f"from {target}" in out.stdout  # the wheel's code, not the checkout's
     assert f"{shipped / index['exp2/sacd_explore/seed0']['path']}" in out.stdout
     assert "success per gap: 19: 1/1" in out.stdout
+    # the planner's committed designs are package data too: the material table and a recipe's docs/planner_results/...
+    # path read the installed copy (outside the checkout, cwd tmp_path)
+    code = (
+        "from sb3_span.envs.committed_plans import PLANNER_RESULTS, resolve_plans; "
+        "from sb3_span.zoo.material import planner_designs; "
+        "print(PLANNER_RESULTS); print(len(planner_designs('SpanHourglass-v0')), len(planner_designs('Span-v0'))); "
+        "print(resolve_plans('docs/planner_results/SpanHourglass-v0/plans.json').is_file())"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.split("\n")[:3] == [str(target / "sb3_span" / "planner_results"), "19 7", "True"]

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-PLANNER_RESULTS = Path(__file__).resolve().parents[1] / "docs" / "planner_results"
+from sb3_span.envs.committed_plans import PLANNER_RESULTS
+
 #: env kwargs that do not change the rules the planner solved (rewards only change what an agent prefers)
 #: (gap_range only picks which gaps are drawn: a gap's fewest-block design is the same)
 RULE_NEUTRAL_KWARGS = frozenset({"rewards", "render_mode", "compute_margin", "invalid_action", "categories", "gap_range"})

@@ -36,6 +36,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_span.common.buffers import MASK_INFO_KEY, NEXT_MASK_INFO_KEY
+from sb3_span.envs.committed_plans import resolve_plans
 from sb3_span.envs.constants import MASK_KEY
 from sb3_span.envs.plan_dataset import dataset_transitions, demonstration_transitions
 
@@ -67,7 +68,8 @@ def plan_actions(
     gaps = _check_gaps(gaps)
     known: dict[int, list[int]] = {}
     if isinstance(plans, (str, Path)):
-        data = json.loads(Path(plans).read_text())
+        plans = resolve_plans(plans)  # a recipe's docs/planner_results/... outside a checkout: the installed copy
+        data = json.loads(plans.read_text())
         if data.get("env") != env_id:
             raise ValueError(f"{plans} holds plans for {data.get('env')!r}, not {env_id!r}")
         known = {int(p["gap"]): list(p["actions"]) for p in data.get("plans", []) if p.get("found")}
