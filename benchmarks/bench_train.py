@@ -19,6 +19,9 @@ Recipes:
     critic pass.
 ``current``
     ``zoo/hyperparams/exp2_sacd.yml`` as it is now.
+``size-agnostic``
+    ``zoo/hyperparams/wide_sacd_explore.yml``'s network (issue #27: ``SupportCropCNN``, a window around the support
+    block plus global features), on ``SpanHourglass-v0`` like the others.
 ``--conf FILE``
     any further YAML file with a ``SpanHourglass-v0`` entry (repeatable), for candidates.
 
@@ -52,6 +55,9 @@ from sb3_span.common.extractors import TriangleGridCNN
 
 ENV_ID = "SpanHourglass-v0"
 CURRENT = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams" / "exp2_sacd.yml"
+#: issue #27's size-agnostic recipe (SupportCropCNN), timed on SpanHourglass-v0 (its network does not depend on the
+#: grid, and SpanHourglass-v0 is what the other recipes run on)
+WIDE = CURRENT.with_name("wide_sacd_explore.yml")
 #: exp2_sacd.yml's SACD settings up to commit 6b33baf (the recipe of the single-seed results).
 PREVIOUS: dict[str, Any] = dict(
     ent_coef="auto_0.1",
@@ -137,7 +143,12 @@ def main(argv: list[str] | None = None) -> None:
     if args.profile_steps < 0:
         p.error(f"--profile-steps must be >= 0, got {args.profile_steps}")
     th.set_num_threads(args.threads)
-    recipes = {"previous (exp2_sacd.yml at 6b33baf)": PREVIOUS, f"current ({CURRENT.name})": zoo_entry(ENV_ID, CURRENT)}
+    wide = {k: v for k, v in zoo_entry("SpanHourglass-Wide-v0", WIDE).items() if k != "env_kwargs"}
+    recipes = {
+        "previous (exp2_sacd.yml at 6b33baf)": PREVIOUS,
+        f"current ({CURRENT.name})": zoo_entry(ENV_ID, CURRENT),
+        f"size-agnostic ({WIDE.name})": wide,
+    }
     recipes.update({f"{path}": zoo_entry(ENV_ID, path) for path in args.conf})
     print(
         f"== SACD training throughput on {ENV_ID}, {args.threads} torch thread(s), {args.steps} steady-state steps "

@@ -148,6 +148,8 @@ class SupportCropCNN(BaseFeaturesExtractor):
     :param scale: divisor of the global distances (triangle widths), so that they stay of order one
     """
 
+    feature_index: th.Tensor  # buffer registered in __init__
+
     def __init__(
         self,
         observation_space: gym.Space,
@@ -175,10 +177,11 @@ class SupportCropCNN(BaseFeaturesExtractor):
         super().__init__(observation_space, features_dim)
         self.crop = (int(crop[0]), int(crop[1]))
         self.scale = float(scale)
-        self.support_channels = feature_channels(LAST_BLOCK)
-        self.ground_channels = feature_channels(GROUND)
-        self.occupied_channels = feature_channels(OCCUPIED)
-        self.start_channels, self.far_channels = (feature_channels(r) for r in _REGIONS[start])
+        start_region, far_region = _REGIONS[start]
+        # the channel pairs of the features read, in this order: support, ground, occupied, start and far region
+        channels = [c for f in (LAST_BLOCK, GROUND, OCCUPIED, start_region, far_region) for c in feature_channels(f)]
+        self.register_buffer("feature_index", th.as_tensor(channels), persistent=False)
+        self._coordinates: dict[tuple, tuple[th.Tensor, th.Tensor]] = {}
         window = spaces.Box(0.0, 1.0, (grid.shape[0] + 1, *self.crop), dtype=np.float32)
         # The window's CNN is the paper's encoder over the window (its checks name the bad conv settings)
         self.window_cnn = TriangleGridCNN(
@@ -199,15 +202,18 @@ class SupportCropCNN(BaseFeaturesExtractor):
     #: The weights do not depend on the grid's size (see :func:`~sb3_span.common.evaluation.load_for_env`).
     size_agnostic = True
 
-    def _cells(self, grid: th.Tensor, channels: tuple[int, int]) -> th.Tensor:
-        return (grid[:, channels[0]] + grid[:, channels[1]]) > 0
+    def feature_masks(self, grid: th.Tensor) -> th.Tensor:
+        """:return: per observation the cells (either orientation) of the support, ground, occupied, start-region
+        and far-region features, (B, 5, Y, X) bool."""
+        batch, _, n_y, n_x = grid.shape
+        return grid.index_select(1, self.feature_index).view(batch, 5, 2, n_y, n_x).amax(dim=2) > 0
 
-    def anchor(self, grid: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    def anchor(self, grid: th.Tensor, masks: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """:return: per observation the support's lowest row and leftmost column, and whether it is a block."""
-        support = self._cells(grid, self.support_channels)
+        masks = self.feature_masks(grid) if masks is None else masks
+        support = masks[:, 0]
         is_block = support.flatten(1).any(dim=1)
-        start_base = self._cells(grid, self.ground_channels) & self._cells(grid, self.start_channels)
-        cells = th.where(is_block[:, None, None], support, start_base)
+        cells = th.where(is_block[:, None, None], support, masks[:, 1] & masks[:, 3])  # else the start base
         # argmax gives the first True (0 when there is none, e.g. SB3's all-zero probe observations)
         row = cells.any(dim=2).to(th.uint8).argmax(dim=1)
         col = cells.any(dim=1).to(th.uint8).argmax(dim=1)
@@ -216,44 +222,52 @@ class SupportCropCNN(BaseFeaturesExtractor):
     def window(self, grid: th.Tensor, row: th.Tensor, col: th.Tensor) -> th.Tensor:
         """:return: the ``crop`` window of the grid (plus an on-grid channel) centred on (row, col), (B, C + 1, h, w)."""
         h, w = self.crop
-        batch, _, n_y, n_x = grid.shape
-        on_grid = th.ones((batch, 1, n_y, n_x), dtype=grid.dtype, device=grid.device)
-        padded = nn.functional.pad(th.cat([grid, on_grid], dim=1), (w, w, h, h))
-        rows = row[:, None] + (h - h // 2) + th.arange(h, device=grid.device)  # padded index of row - h // 2 ...
-        cols = col[:, None] + (w - w // 2) + th.arange(w, device=grid.device)
-        b = th.arange(batch, device=grid.device)[:, None, None]
-        # advanced indices around a slice: the result is (B, h, w, C + 1)
-        return padded[b, :, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)
+        batch, n_c, n_y, n_x = grid.shape
+        rows = row[:, None] - h // 2 + th.arange(h, device=grid.device)  # (B, h)
+        cols = col[:, None] - w // 2 + th.arange(w, device=grid.device)  # (B, w)
+        on_grid = ((rows >= 0) & (rows < n_y))[:, :, None] & ((cols >= 0) & (cols < n_x))[:, None, :]  # (B, h, w)
+        # one gather of the window's cells from the flat grid (clamped indices, zeroed beyond the edge): no padded
+        # copy of the grid, and few tensor ops (acting passes one observation at a time)
+        flat = rows.clamp(0, n_y - 1)[:, :, None] * n_x + cols.clamp(0, n_x - 1)[:, None, :]
+        cells = grid.flatten(2).gather(2, flat.view(batch, 1, h * w).expand(batch, n_c, h * w)).view(batch, n_c, h, w)
+        mask = on_grid[:, None].to(grid.dtype)
+        return th.cat([cells * mask, mask], dim=1)
 
-    def _nearest(self, mask: th.Tensor, ax: th.Tensor, ay: th.Tensor) -> th.Tensor:
-        # (dx, dy, distance) in the real plane from the anchor to the nearest cell of mask; zeros if mask is empty
-        n_y, n_x = mask.shape[1:]
-        y = th.arange(n_y, device=mask.device, dtype=th.float32)[:, None]
-        x = th.arange(n_x, device=mask.device, dtype=th.float32)[None, :]
-        cx, cy = (x + y / 2 + 0.5).expand(n_y, n_x), (y * _ROW_HEIGHT).expand(n_y, n_x)
-        dx, dy = cx[None] - ax[:, None, None], cy[None] - ay[:, None, None]
-        d2 = th.where(mask, dx * dx + dy * dy, th.full_like(dx, float("inf"))).flatten(1)
-        idx = d2.argmin(dim=1)
-        found = mask.flatten(1).any(dim=1)
-        pick = th.stack([dx.flatten(1).gather(1, idx[:, None])[:, 0], dy.flatten(1).gather(1, idx[:, None])[:, 0]], dim=1)
-        pick = th.where(found[:, None], pick, th.zeros_like(pick))
-        return th.cat([pick, pick.norm(dim=1, keepdim=True)], dim=1)
+    def _centres(self, n_y: int, n_x: int, device: th.device) -> tuple[th.Tensor, th.Tensor]:
+        # real-plane centres (x, y) of the cells, flat in row-major order, per grid size
+        key = (n_y, n_x, str(device))
+        if key not in self._coordinates:
+            y = th.arange(n_y, device=device, dtype=th.float32)[:, None].expand(n_y, n_x)
+            x = th.arange(n_x, device=device, dtype=th.float32)[None, :].expand(n_y, n_x)
+            self._coordinates[key] = ((x + y / 2 + 0.5).reshape(-1), (y * _ROW_HEIGHT).reshape(-1))
+        return self._coordinates[key]
 
-    def global_features(self, grid: th.Tensor, row: th.Tensor, col: th.Tensor, is_block: th.Tensor) -> th.Tensor:
-        """:return: the ``n_global`` features relative to the support, divided by ``scale``, (B, n_global)."""
-        ay = row.float() * _ROW_HEIGHT
-        ax = col.float() + row.float() / 2 + 0.5
-        ground = self._cells(grid, self.ground_channels)
-        blocks = (self._cells(grid, self.occupied_channels) & ~ground).flatten(1).sum(dim=1).float() / 6  # ~cells/block
-        far = self._nearest(self._cells(grid, self.far_channels), ax, ay)
-        near_ground = self._nearest(ground, ax, ay)
-        return th.cat([far, near_ground, is_block.float()[:, None] * self.scale, blocks[:, None]], dim=1) / self.scale
+    def global_features(
+        self, grid: th.Tensor, row: th.Tensor, col: th.Tensor, is_block: th.Tensor, masks: th.Tensor | None = None
+    ) -> th.Tensor:
+        """:return: the ``n_global`` features relative to the support, divided by ``scale``, (B, n_global): the
+        real-plane (dx, dy, distance) to the nearest far-region cell and to the nearest ground cell (zeros if
+        there is none), whether the support is a block (times ``scale``) and the blocks placed."""
+        masks = self.feature_masks(grid) if masks is None else masks
+        cx, cy = self._centres(grid.shape[2], grid.shape[3], grid.device)
+        ax = (col.float() + row.float() / 2 + 0.5)[:, None]
+        ay = (row.float() * _ROW_HEIGHT)[:, None]
+        targets = th.stack([masks[:, 4], masks[:, 1]], dim=1).flatten(2)  # far region, ground: (B, 2, Y * X)
+        d2 = ((cx - ax) ** 2 + (cy - ay) ** 2)[:, None, :].expand_as(targets)
+        nearest = d2.masked_fill(~targets, float("inf")).argmin(dim=2)  # (B, 2)
+        found = targets.any(dim=2)
+        dx = th.where(found, cx[nearest] - ax, 0.0)
+        dy = th.where(found, cy[nearest] - ay, 0.0)
+        blocks = (masks[:, 2] & ~masks[:, 1]).flatten(1).sum(dim=1).float() / 6  # about the cells of a block
+        columns = [dx[:, 0], dy[:, 0], th.hypot(dx[:, 0], dy[:, 0]), dx[:, 1], dy[:, 1], th.hypot(dx[:, 1], dy[:, 1])]
+        return th.stack([*columns, is_block.float() * self.scale, blocks], dim=1) / self.scale
 
     def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
         grid = _grid(observations).float()
-        row, col, is_block = self.anchor(grid)
+        masks = self.feature_masks(grid)
+        row, col, is_block = self.anchor(grid, masks)
         features = self.window_cnn(self.window(grid, row, col))
-        return self.output(th.cat([features, self.global_features(grid, row, col, is_block)], dim=1))
+        return self.output(th.cat([features, self.global_features(grid, row, col, is_block, masks)], dim=1))
 
 
 def node_index(x: int, y: int, o: int, n_x: int, n_y: int) -> int:
