@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def grid_wall(cpus: int, steps: int) -> float:
-    from sb3_span.zoo.cluster import local_head
+    from sb3_span.zoo.experiments.cluster import local_head
 
     with local_head(cpus) as (address, env), tempfile.TemporaryDirectory() as logs:
         t0 = time.perf_counter()

@@ -32,7 +32,7 @@ def _free_port() -> int:
 @pytest.fixture
 def ray_head():
     """A Ray head on 127.0.0.1 with two CPUs and its own token and temp folder; yields (address, env)."""
-    from sb3_span.zoo.cluster import local_head
+    from sb3_span.zoo.experiments.cluster import local_head
 
     with local_head(2) as head:
         yield head

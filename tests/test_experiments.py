@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from sb3_span.zoo import experiments as ex
+from sb3_span.zoo.algos import HYPERPARAMS_DIR
 
 
 def _monitor(run: Path, rows):
@@ -368,5 +369,5 @@ def test_the_planner_output_a_setup_trains_with_is_read_from_its_hyperparameter_
     for setup in ("sacd", "sacd_explore", "a2c_mask"):
         assert ex.planner_input(exp2, setup) == "none"
     # issue #26's headline recipe: nothing of the planner anywhere in its file
-    text = (ex.HYPERPARAMS_DIR / exp2.setups["sacd_explore"]["conf"]).read_text()
+    text = (HYPERPARAMS_DIR / exp2.setups["sacd_explore"]["conf"]).read_text()
     assert "planner" not in text.split("SpanHourglass-v0:")[1] and "plans" not in text.split("SpanHourglass-v0:")[1]

@@ -58,7 +58,7 @@ def test_a_span_that_stands_empty_but_not_under_a_person_ends_overloaded():
     "force, falling", [(4, [2, 6, 13, 15, 16, 19]), (8, [2, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 18, 19])]
 )
 def test_a_person_rules_out_part_of_the_unloaded_minimum_designs(force, falling):
-    # exp2_load8 (zoo/experiments.py) takes F=8: it rules out more than a third of the planner's 19 unloaded minima
+    # exp2_load8 (experiments.yml) takes F=8: it rules out more than a third of the planner's 19 unloaded minima
     env = gym.make("SpanHourglass-v0", live_load={"force": force})
     ended = {g: play(env, g, plan(g))[2]["termination"] for g in range(1, 20)}
     assert sorted(g for g, t in ended.items() if t == OVERLOADED) == falling

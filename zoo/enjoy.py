@@ -288,8 +288,8 @@ def _load_model(cls, path: str, device: str, env):
 def _pick_shipped(args: argparse.Namespace) -> None:
     """``--setup [EXP/]SETUP --seed K``: the algorithm, env and run folder of that agent of ``-f`` (default: the
     shipped agents), from its ``index.json``."""
-    from sb3_span.zoo.experiments import TRAINED_AGENTS
-    from sb3_span.zoo.trained_agents import find_shipped, run_path_parts
+    from sb3_span.zoo.experiments.agents import find_shipped, run_path_parts
+    from sb3_span.zoo.experiments.registry import TRAINED_AGENTS
 
     args.folder = args.folder or str(TRAINED_AGENTS)
     try:

@@ -33,6 +33,7 @@ import yaml
 
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
+from sb3_span.zoo.enjoy import saved_env_kwargs
 from sb3_span.zoo.experiments import EXPERIMENTS, TRAINED_AGENTS, planner_input
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 from sb3_span.zoo.trained_agents import (
@@ -66,8 +67,6 @@ def env_kwargs_of(folder: Path, env_name: str) -> dict[str, Any]:
     """The env kwargs an agent was trained with: rl-zoo's records, or a decentralised run's manifest."""
     if env_name == MARL_ENV:
         return dict(json.loads((folder / MARL_MANIFEST).read_text())["env_kwargs"])
-    from sb3_span.zoo.enjoy import saved_env_kwargs
-
     return saved_env_kwargs(folder, env_name)
 
 

@@ -21,9 +21,12 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from sb3_span.common.success_rate import PAPER_EMA, rate_curve
+from sb3_span.common.success_rate import PAPER_EMA
 from sb3_span.envs.cli_errors import FIGURE_SUFFIXES, check_output_file, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
+from sb3_span.zoo.experiments import EXPERIMENTS, collect_histories, draw_curves
+from sb3_span.zoo.experiments.agents import check_trained_agents_folder
+from sb3_span.zoo.experiments.curves import band, band_values, save_success_figure, success_ema
 from sb3_span.zoo.run_folders import MARL_MANIFEST, chain_episodes, load_episodes, load_marl_episodes, run_chains
 
 if TYPE_CHECKING:
@@ -33,16 +36,8 @@ if TYPE_CHECKING:
 __all__ = ["band", "band_values", "load_episodes", "main", "save_success_figure", "success_ema"]
 
 
-def success_ema(episodes: np.ndarray, gaps: tuple[int, int], ema: float = PAPER_EMA) -> tuple[np.ndarray, np.ndarray]:
-    """The paper's success rate over the episodes whose gap lies in ``gaps`` (inclusive): (steps, rate)."""
-    sel = (episodes[:, 1] >= gaps[0]) & (episodes[:, 1] <= gaps[1])
-    return episodes[sel, 0], rate_curve(episodes[sel, 2], ema)
-
-
 @error_boundary("sb3-span-plot")
 def main(argv: list[str] | None = None) -> int:
-    from sb3_span.zoo.experiments import EXPERIMENTS
-
     p = argparse.ArgumentParser(prog="sb3-span-plot", description=__doc__.splitlines()[0])
     p.add_argument("--algo", nargs="+", default=["sacd"], help="one or more algorithms")
     p.add_argument("--env", default="Span-Easy-v0")
@@ -142,40 +137,8 @@ def _marl_task(args):
     return span_parallel_v0.parallel_env(**json.loads(manifest.read_text())["env_kwargs"]).task
 
 
-def band_values(curves: list[tuple[np.ndarray, np.ndarray]], n_points: int = 300) -> tuple[np.ndarray, ...]:
-    """:return: (steps, mean, min, max) of the curves on a common grid up to the longest curve; at each step only
-    the curves that reach it count (a shorter run is not stretched, nor does it cut the others)."""
-    grid = np.linspace(0, max(x[-1] for x, _ in curves), n_points)
-    ys = np.ma.masked_array(
-        np.stack([np.interp(grid, x, y) for x, y in curves]), mask=np.stack([grid > x[-1] for x, _ in curves])
-    )
-    return grid, ys.mean(0).filled(np.nan), ys.min(0).filled(np.nan), ys.max(0).filled(np.nan)
-
-
-def band(ax, curves: list[tuple[np.ndarray, np.ndarray]], label: str) -> None:
-    """Mean of the curves on a common step grid, with their min-max band (the paper's Figure 10 style)."""
-    grid, mean, low, high = band_values(curves)
-    (line,) = ax.plot(grid, mean, label=label)
-    ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.25)
-
-
-def save_success_figure(fig, axes, path: Path) -> None:
-    """Common axes of the success-rate figures, then save (creating the folder)."""
-    for ax in axes[0]:
-        ax.set_xlabel("environment steps")
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("training success (EMA)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-
-
 def _plot_experiment(args, parser) -> int:
     """The curves of ``sb3-span-experiment`` runs (chained continuations joined, one band per setup)."""
-    from sb3_span.zoo.experiments import EXPERIMENTS, collect_histories, draw_curves
-    from sb3_span.zoo.trained_agents import check_trained_agents_folder
-
     exp = EXPERIMENTS[args.experiment]
     setups = args.setups or list(exp.setups)
     unknown = [s for s in setups if s not in exp.setups]

@@ -5,7 +5,7 @@ Every (setup, seed) becomes one Ray task asking for one CPU. A task runs the sam
 ``<log-folder>/<setup>/seed<K>/train.log``) in the driver's working directory, so the log folder must be on a
 file system every node sees. The command dies with its worker (Linux ``PR_SET_PDEATHSIG``); when a worker
 dies, Ray runs the task again and the command continues from the run's newest checkpoint. Ray is optional:
-``pip install sb3-span[distributed]``; without ``--ray`` nothing here is imported.
+``pip install sb3-span[distributed]``; without ``--ray`` it is not imported.
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from sb3_span.zoo.experiments.training import run_logged, seed_command
+
 #: how many times Ray re-runs a task whose worker died
 MAX_RETRIES = 3
 
 
 def _train_task(cmd: list[str], seed_dir: str, cwd: str) -> int:
-    from sb3_span.zoo.experiments import run_logged
-
     # this worker's interpreter: on a cluster the driver's path may not exist here
     return run_logged([sys.executable, *cmd[1:]], Path(seed_dir), cwd=cwd, die_with_parent=True)
 
@@ -36,7 +36,7 @@ def connect(address: str) -> None:
     """``ray.init`` for ``--ray``: ``local`` starts a private instance, ``auto`` finds the running cluster,
     anything else is a cluster address (``host:port`` or ``ray://host:port``)."""
     try:
-        import ray
+        import ray  # lazy: Ray is the optional distributed extra
     except ImportError:
         raise ValueError("--ray needs Ray: pip install 'sb3-span[distributed]'") from None
     if address not in ("local", "auto"):
@@ -48,8 +48,6 @@ def connect(address: str) -> None:
 def check_listening(address: str, timeout: float = 3.0) -> None:
     """Refuse a ``host:port`` (or ``ray://host:port``) at which nothing accepts connections: Ray's own error for
     it talks about authentication tokens instead."""
-    import socket
-
     host, sep, port = address.removeprefix("ray://").rpartition(":")
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise ValueError(f"--ray {address!r} is not allowed; allowed: local, auto, HOST:PORT or ray://HOST:PORT")
@@ -73,9 +71,7 @@ def train_on_ray(
     max_retries: int = MAX_RETRIES,
 ) -> int:
     """Train every (setup, seed) as a Ray task; :return: 0, or 1 when a task failed (its train.log says why)."""
-    import ray
-
-    from sb3_span.zoo.experiments import seed_command
+    import ray  # lazy: Ray is the optional distributed extra
 
     connect(address)
     try:

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.zoo.marl import enjoy_marl
+
 #: Sampled evaluation episodes per gap of the report.
 SAMPLED_EPISODES_PER_GAP = 100
 #: Episode ends in the order of the table's columns.
@@ -37,8 +39,6 @@ def training_ends(run: Path) -> dict[str, float] | None:
 
 def sampled_ends(run: Path, gaps: list[int], episodes_per_gap: int, seed: int = 0) -> dict[str, float]:
     """Episode ends when each arm samples its action from its policy (seeded)."""
-    from sb3_span.zoo.marl import enjoy_marl
-
     rows = enjoy_marl(run, gaps, episodes_per_gap, seed, None, False, deterministic=False)
     return episode_ends([r["termination"] for r in rows])
 
@@ -63,7 +63,7 @@ def ends_table(rows: list[dict[str, Any]], episodes_per_gap: int) -> str:
 def draw_dagger(runs: dict[str, list[tuple[int, Path]]], gaps: list[int], path: Path) -> bool:
     """Per distilled setup, the student's greedy success (fraction of ``gaps`` bridged) after every DAgger
     iteration against its joint steps, one line per seed. :return: whether there was anything to draw."""
-    import matplotlib
+    import matplotlib  # lazy: a second of start-up, needed only to draw
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
