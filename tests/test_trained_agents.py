@@ -11,6 +11,7 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 import torch as th
+import yaml
 
 import sb3_span  # noqa: F401  (registers the env ids)
 from sb3_span.common.evaluation import greedy_episode
@@ -268,7 +269,12 @@ def test_every_shipped_agent_has_its_generated_model_card_and_records():
     from sb3_span.zoo.model_cards import records
 
     files = records(AGENTS)
-    assert len(files) == 3 * len(INDEX)
+    decentralised = [k for k, e in INDEX.items() if "span_parallel_v0" in e["path"]]
+    assert decentralised and len(files) == 3 * len(INDEX) + 2 * len(decentralised)  # + their config.yml, args.yml
+    for key in INDEX:  # rl-zoo's three records in every folder: in <env>/, or beside a decentralised marl.json
+        folder = AGENTS / INDEX[key]["path"]
+        records_dir = folder if key in decentralised else folder / folder.name.rsplit("_", 1)[0]
+        assert all((records_dir / name).is_file() for name in ("config.yml", "args.yml", "env_kwargs.yml")), key
     for path, text in files.items():
         assert path.exists() and path.read_text() == text, f"{path} is stale: run python -m sb3_span.zoo.model_cards write"
     card = (AGENTS / INDEX["exp2/sacd_explore/seed0"]["path"] / "README.md").read_text()
@@ -324,8 +330,42 @@ def test_an_agent_staged_for_the_hub_loads_back_the_way_rl_zoo_lays_it_out(tmp_p
     )
     reported = int(_reported("exp2", "sacd_explore", 2)["per_gap"]["19"])
     assert f"success per gap: 19: {reported}/1" in capsys.readouterr().out
-    assert cards_main(["stage", "exp1/distilled/seed0", str(tmp_path / "marl")]) == 2
-    assert "is a decentralised run (one model per arm)" in capsys.readouterr().err
+    # a decentralised run with one model for both arms stages as one model, its records from its marl.json
+    assert cards_main(["stage", "exp1/distilled/seed0", str(tmp_path / "marl")]) == 0
+    staged = tmp_path / "marl"
+    assert sorted(p.name for p in staged.iterdir()) == sorted(
+        [
+            "sacd-span_parallel_v0.zip",
+            "config.yml",
+            "args.yml",
+            "env_kwargs.yml",
+            "marl.json",
+            "results.json",
+            "README.md",
+            "replay.gif",
+            "train_eval_metrics.zip",
+        ]
+    )
+    args = dict(yaml.load((staged / "args.yml").read_text(), Loader=yaml.UnsafeLoader))
+    assert (args["algo"], args["env"], args["marl"], args["seed"], args["n_timesteps"]) == (
+        "sacd",
+        "span_parallel_v0",
+        "distil",
+        0,
+        20000,
+    )
+    assert dict(yaml.load((staged / "config.yml").read_text(), Loader=yaml.UnsafeLoader))["gradient_steps"] == 300
+    # one model per arm: refused by name, nothing staged
+    entry = INDEX["exp1/distilled/seed0"]
+    per_arm = tmp_path / "per_arm"
+    shutil.copytree(AGENTS / entry["path"], per_arm / entry["path"])
+    model = per_arm / entry["path"] / "span_parallel_v0.zip"
+    shutil.copyfile(model, model.with_name("arm_1.zip"))
+    model.rename(model.with_name("arm_0.zip"))
+    (per_arm / "index.json").write_text(json.dumps({"exp1/distilled/seed0": entry}))
+    assert cards_main(["stage", "exp1/distilled/seed0", str(tmp_path / "arms"), "--agents", str(per_arm)]) == 2
+    err = capsys.readouterr().err
+    assert "one model per arm (arm_0.zip, arm_1.zip)" in err and not (tmp_path / "arms").exists()
 
 
 def test_shrink_rewrites_a_shipped_sacd_agent_acting_only_in_place(tmp_path, capsys):

@@ -9,11 +9,14 @@ For each agent of a trained-agents folder (``index.json``) this writes, generate
   folder has its ``replay.gif``, that picture: ``python -m sb3_span.zoo.trained_agents gif`` writes it);
 * ``results.json``: the greedy evaluation of the report (per category, per gap, episodes);
 * ``env_kwargs.yml``: the env kwargs it was trained with, beside rl-zoo's ``config.yml`` and ``args.yml``
-  (in ``<env>/``, where rl-zoo's ``load_from_hub`` puts them).
+  (in ``<env>/``, where rl-zoo's ``load_from_hub`` puts them). A decentralised run (``--marl``), whose folder is
+  flat, gets all three beside its ``marl.json``: ``config.yml`` its hyperparameters and ``args.yml`` its
+  command's arguments, both read from that manifest, in rl-zoo's format.
 
 :func:`stage_for_hub` lays one agent out as rl-zoo's ``push_to_hub`` does (``<algo>-<env>.zip``, ``config.yml``,
 ``args.yml``, ``env_kwargs.yml``, ``train_eval_metrics.zip``, ``results.json``, ``README.md`` at the top; the
-replay as ``replay.gif``, where rl-zoo records a ``replay.mp4``), so
+replay as ``replay.gif``, where rl-zoo records a ``replay.mp4``; a decentralised run with one model for both arms
+adds its ``marl.json``, one with a model per arm is refused: the layout holds one model), so
 publishing is one ``huggingface-cli upload ORG/<algo>-<env> FOLDER`` for whoever has an account; nothing
 uploads from here. ``python -m sb3_span.zoo.model_cards write|stage`` runs both.
 """
@@ -21,11 +24,13 @@ uploads from here. ``python -m sb3_span.zoo.model_cards write|stage`` runs both.
 from __future__ import annotations
 
 import argparse
+import ast
 import io
 import json
 import shutil
 import sys
 import zipfile
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
@@ -195,7 +200,35 @@ def records(folder: Path = TRAINED_AGENTS, reports: Path = REPORTS) -> dict[Path
         files[target / "README.md"] = model_card(key, entry, row, acting_only, (target / REPLAY_GIF).exists())
         files[target / "results.json"] = json.dumps(results, indent=1) + "\n"
         files[kwargs_dir / "env_kwargs.yml"] = yaml.safe_dump(_plain(env_kwargs_of(target, env_name)))
+        if env_name == MARL_ENV:
+            files.update(marl_zoo_records(target))
     return files
+
+
+def marl_zoo_records(target: Path) -> dict[Path, str]:
+    """rl-zoo's ``config.yml`` (the hyperparameters) and ``args.yml`` (the command's arguments) of the decentralised
+    run in ``target``, both from its ``marl.json``, written as rl-zoo writes them (an ``OrderedDict`` dump)."""
+    manifest = json.loads((target / MARL_MANIFEST).read_text())
+    hyperparams = manifest.get("hyperparams", {})
+    if isinstance(hyperparams, str):  # the manifest keeps str() of the hyperparameters
+        try:
+            hyperparams = ast.literal_eval(hyperparams) if hyperparams else {}
+        except (ValueError, SyntaxError):  # a class or callable in them: rl-zoo would write it as a string too
+            hyperparams = {"hyperparams": hyperparams}
+    args = {
+        "algo": manifest["algo"],
+        "env": manifest["env"],
+        "env_kwargs": _plain(manifest["env_kwargs"]),
+        "marl": manifest["mode"],
+        "n_timesteps": manifest["num_timesteps"],
+        "seed": manifest["seed"],
+    }
+    if manifest.get("teacher"):
+        args["teacher"] = manifest["teacher"]
+    return {
+        target / "config.yml": yaml.dump(OrderedDict(sorted(_plain(hyperparams).items()))),
+        target / "args.yml": yaml.dump(OrderedDict(sorted(args.items()))),
+    }
 
 
 def write_records(folder: Path = TRAINED_AGENTS, reports: Path = REPORTS) -> list[Path]:
@@ -222,14 +255,21 @@ def stage_for_hub(folder: Path, key: str, out: Path) -> Path:
         raise ValueError(f"{key!r} is not an agent of {folder}; agents: {', '.join(sorted(index))}")
     path = index[key]["path"]
     algo, env_name, _ = run_path_parts(path)
-    if env_name == MARL_ENV:
-        raise ValueError(f"{key} is a decentralised run (one model per arm): rl-zoo's Hub layout holds one model")
     source = folder / path
+    # rl-zoo's records lie in <env>/; a decentralised run's beside its marl.json, and its one model is required
+    records_dir, extra = (source, [MARL_MANIFEST]) if env_name == MARL_ENV else (source / env_name, [])
+    if env_name == MARL_ENV and not (source / f"{env_name}.zip").exists():
+        models = ", ".join(m.name for m in sorted(source.glob("*.zip")))
+        raise ValueError(
+            f"{key} is a decentralised run with one model per arm ({models}): rl-zoo's Hub layout holds one model"
+        )
     check_output_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(source / f"{env_name}.zip", out / f"{algo}-{env_name}.zip")
     for name in ("config.yml", "args.yml", "env_kwargs.yml"):
-        shutil.copyfile(source / env_name / name, out / name)
+        shutil.copyfile(records_dir / name, out / name)
+    for name in extra:
+        shutil.copyfile(source / name, out / name)
     for name in ("results.json", "README.md", REPLAY_GIF):
         if name != REPLAY_GIF or (source / name).exists():
             shutil.copyfile(source / name, out / name)

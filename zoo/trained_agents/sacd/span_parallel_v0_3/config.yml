@@ -1,0 +1,15 @@
+!!python/object/apply:collections.OrderedDict
+- - - batch_size
+    - 256
+  - - beta_decay
+    - 0.5
+  - - gradient_steps
+    - 300
+  - - init_from_teacher
+    - false
+  - - learning_rate
+    - 0.001
+  - - steps_per_iteration
+    - 2000
+  - - teacher_sampling
+    - true
