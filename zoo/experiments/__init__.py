@@ -19,7 +19,8 @@ finished yet through ``sb3-span-train`` and then writes the report; ``--report-o
   ``benchmarks/sample_efficiency.py``.
 * ``exp2_load8`` (issue #29): experiment 2 with a live load (``live_load={"force": 8}``: the finished span must
   also carry 8 triangle weights at each top-surface point, one at a time). Setup ``sacd_explore`` (the unloaded
-  headline recipe, 300,000 steps); the report sets its designs against the loaded planner's minima.
+  headline recipe, 100,000 steps, as exp2's ``sacd_explore_100k``); the report sets its designs against the
+  loaded planner's minima.
 * ``wide`` (issue #27): ``SpanHourglass-Wide-v0`` (experiment 2's rules on a 40 x 32 grid, gaps 1-30). Setup
   ``sacd_explore`` (``zoo/hyperparams/wide_sacd_explore.yml``: the headline recipe with the size-agnostic
   ``SupportCropCNN``) trains on gaps 1-12 only; the report's categories ``held_out`` (13-19) and ``beyond``

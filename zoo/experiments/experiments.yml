@@ -86,14 +86,16 @@ experiments:
 
   # issue #29: experiment 2 whose finished span must also carry a person, a vertical load of 8 triangle weights at
   # each top-surface point between the bases (one load case at a time); it rules out 13 of the planner's 19
-  # unloaded minimum designs (tests/test_live_load.py). The loaded planner's minima: docs/planner_results/live_load/F8
+  # unloaded minimum designs (tests/test_live_load.py). The loaded planner's minima: docs/planner_results/live_load/F8.
+  # 100,000 steps (what this project's 2-core machine trains three seeds of in one session): the unloaded
+  # comparison at the same steps and seeds is exp2's sacd_explore_100k (docs/experiments/exp2/aids)
   exp2_load8:
     env_id: SpanHourglass-v0
     env_kwargs: {live_load: {force: 8}}
     categories: {easy: [1, 4], intermediate: [5, 7], hard: [8, 10], extreme: [11, 19]}
     setups:
       sacd_explore: {algo: sacd, conf: exp2_sacd_explore.yml}
-    default_steps: 300000
+    default_steps: 100000
     robust_gaps: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
 
   # issue #27: one agent for every width. SpanHourglass-Wide-v0 (experiment 2's rules on a 40 x 32 grid, gaps 1-30),
