@@ -4,12 +4,13 @@ Iterative deepening on the number of blocks, depth-first inside each bound, over
 :class:`~sb3_span.envs.task.SpanTask` the environments use (alternating arms, the release check at every
 step, the support rule, the success test), with
 
-* an admissible bound from a **lattice relaxation**: every placement that fits the empty grid (grounds
-  only) is a node of a graph, and two placements are joined when they share a side without overlapping.
-  Linking the two sides needs at least as many more blocks as the shortest path in that graph between the
-  placements that touch one side and those that touch the other (a path ignores stability and the blocks
-  already there, so it never overestimates). With ``support="last"`` the path must start at the last
-  block; with ``support="any"`` at any piece of either side;
+* an admissible bound from a **lattice relaxation** (:mod:`~sb3_span.envs.lattice_relaxation`): every
+  placement that fits the empty grid (grounds only) is a node of a graph, and two placements are joined
+  when they share a side without overlapping. Linking the two sides needs at least as many more blocks as
+  the shortest path in that graph between the placements that touch one side and those that touch the
+  other (a path ignores stability and the blocks already there, so it never overestimates). With
+  ``support="last"`` the path must start at the last block; with ``support="any"`` at any piece of either
+  side;
 * children pruned *before* they are played: a child whose bound exceeds the budget left is never applied,
   so it costs no LP; children that land the same block at the same place (different sides against
   different supports) are played once;
@@ -27,7 +28,7 @@ step, the support rule, the success test), with
 Among minimum-block designs (up to ``max_solutions`` of them) the secondary objective is the largest
 stability margin :math:`\\lambda^*` of the final structure, then the largest minimum margin over the
 construction steps (holds as in the env). Every returned design is replayed on the task without the
-verdict cache before it is reported.
+verdict cache before it is reported (:mod:`~sb3_span.envs.plan_result`).
 """
 
 from __future__ import annotations
@@ -35,203 +36,27 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import sparse
 
 from sb3_span.envs import lattice as lt
-from sb3_span.envs.assembly import Assembly
+from sb3_span.envs.assembly import Assembly, max_gap
 from sb3_span.envs.constants import SUCCESS
-from sb3_span.envs.registration import check_kwarg_names
+from sb3_span.envs.lattice_relaxation import UNREACHABLE, LatticeRelaxation
+from sb3_span.envs.plan_result import PlanResult, record_best_design
+from sb3_span.envs.registration import ENV_IDS, check_kwarg_names
 from sb3_span.envs.stability import Verdict
 from sb3_span.envs.task import SpanTask
 
-_UNREACHABLE = np.iinfo(np.int32).max // 2
 #: Env keyword arguments that do not change the rules (accepted by :func:`plan` and ignored).
 ENV_ONLY_KWARGS = ("render_mode", "invalid_action", "compute_margin")
 #: how often (in search nodes) :attr:`Planner.on_nodes` hears of the search (progress bars)
 TICK_EVERY = 100
 
 
-@dataclass
-class PlanResult:
-    """Outcome of :func:`plan`.
-
-    ``proven`` is True only when the search ran to completion: then ``n_blocks`` is the minimum (or, when
-    nothing was found, no design exists within ``max_blocks``) and every minimum-block design the search
-    enumerated (up to ``max_solutions``) was compared for the margin. When a time or node limit stops the
-    search, ``proven`` is False and ``stop_reason`` says which limit; ``lower_bound`` still holds: every
-    bound below it was searched completely, so no design has fewer blocks. A design found before the stop
-    is returned (``found`` True); iterative deepening only finds designs at the current bound, so its
-    ``n_blocks`` equals ``lower_bound`` (the minimum), but fewer designs were compared for the margin.
-    """
-
-    gap: int
-    found: bool
-    proven: bool
-    n_blocks: int | None
-    actions: list[int] = field(default_factory=list)  # centralised action numbers, replayable in the env
-    margin: float | None = None  # lambda* of the final (freestanding) structure
-    min_step_margin: float | None = None  # smallest lambda* over the construction steps, holds as in the env
-    step_margins: list[float] = field(default_factory=list)  # lambda* after each step (inf: held or jammed)
-    lower_bound: int = 1  # proven: no design with fewer blocks exists
-    candidates: int = 0  # minimum-block designs compared for the margin
-    first_design_s: float | None = None  # seconds until the first minimum-block design was found
-    nodes: int = 0
-    lp_calls: int = 0
-    wall_s: float = 0.0
-    cpu_s: float = 0.0  # process CPU time (wall_s also counts waiting for a shared CPU)
-    stop_reason: str = "done"  # "done", "time_limit", "node_limit"
-    structure: dict[str, Any] | None = None
-
-    @property
-    def optimal(self) -> bool:
-        """A design was found and no design with fewer blocks exists (even if the tie-break was cut short)."""
-        return self.found and self.n_blocks == self.lower_bound
-
-    def summary(self) -> dict[str, Any]:
-        keys = (
-            "gap",
-            "found",
-            "proven",
-            "n_blocks",
-            "lower_bound",
-            "margin",
-            "min_step_margin",
-            "candidates",
-            "nodes",
-            "lp_calls",
-            "stop_reason",
-        )
-        d = {k: getattr(self, k) for k in keys}
-        d["first_design_s"] = None if self.first_design_s is None else round(self.first_design_s, 3)
-        d["wall_s"] = round(self.wall_s, 3)
-        d["cpu_s"] = round(self.cpu_s, 3)
-        return d
-
-
 class _Stop(Exception):
     pass
-
-
-class _Relaxation:
-    """The lattice relaxation of one gap: placements on the empty grid, side-sharing adjacency, BFS."""
-
-    def __init__(self, task: SpanTask) -> None:
-        self.shift = 8  # offsets of on-grid placements lie in [-shift, n + shift)
-        self._enumerate_placements(task)
-        # height of each placement's centroid (child ordering: lowest first)
-        cy = np.array([shape.centroid()[1] for shape in task.shapes])
-        self.height = cy[self.types] + lt.to_real(self.offsets.astype(float))[:, 1] if self.n else np.zeros(0)
-        self.adj = self._side_adjacency(task)
-        self.touch_base = self._base_contacts(task)
-
-    def _enumerate_placements(self, task: SpanTask) -> None:
-        """Every placement of every block type on the empty grid (off the grounds): ids, types, offsets."""
-        s = task.assembly.structure
-        nc, nr = s.n_cols, s.n_rows
-        self.pid = np.full((len(task.shapes), nc + 2 * self.shift, nr + 2 * self.shift), -1, dtype=np.int64)
-        types: list[int] = []
-        offs: list[tuple[int, int]] = []
-        for t, shape in enumerate(task.shapes):
-            c = shape.cell_array
-            ox: np.ndarray
-            oy: np.ndarray
-            ox, oy = np.meshgrid(
-                np.arange(-c[:, 0].min(), nc - c[:, 0].max()), np.arange(-c[:, 1].min(), nr - c[:, 1].max()), indexing="ij"
-            )
-            ox, oy = ox.ravel(), oy.ravel()
-            cells = c[None] + np.stack([ox, oy, np.zeros_like(ox)], -1)[:, None]
-            free = (s.occ[cells[..., 0], cells[..., 1], cells[..., 2]] < 0).all(-1)  # off the grounds
-            for x, y in zip(ox[free], oy[free], strict=True):
-                self.pid[t, x + self.shift, y + self.shift] = len(types)
-                types.append(t)
-                offs.append((int(x), int(y)))
-        self.n = len(types)
-        self.types = np.array(types, dtype=np.int64)
-        self.offsets = np.array(offs, dtype=np.int64).reshape(-1, 2)
-
-    def _side_adjacency(self, task: SpanTask) -> sparse.csr_matrix:
-        """0/1 matrix of the placement pairs that share a side without overlapping: relative offsets per type
-        pair, then every placement."""
-        rows, cols = [], []
-        for t1, s1 in enumerate(task.shapes):
-            own = {tuple(c) for c in s1.cell_array.tolist()}
-            nb = s1.outer_sides[0]
-            src = np.flatnonzero(self.types == t1)
-            for t2, s2 in enumerate(task.shapes):
-                deltas = set()
-                for nx, ny, no in nb.tolist():
-                    for cx, cy2, co in s2.cells:
-                        if co != no:
-                            continue
-                        d = (nx - cx, ny - cy2)
-                        if not any((x + d[0], y + d[1], o) in own for x, y, o in s2.cells):
-                            deltas.add(d)
-                for dx, dy in sorted(deltas):
-                    q = self.lookup(np.full(len(src), t2), self.offsets[src] + np.array([dx, dy]))
-                    ok = q >= 0
-                    rows.append(src[ok])
-                    cols.append(q[ok])
-        r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
-        c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
-        adj = sparse.csr_matrix((np.ones(len(r), np.int8), (r, c)), shape=(self.n, self.n))
-        adj.sum_duplicates()
-        adj.data[:] = 1
-        return adj
-
-    def _base_contacts(self, task: SpanTask) -> np.ndarray:
-        """(2, n) bool: the placements that share a side with the left (row 0) and the right (row 1) base."""
-        s = task.assembly.structure
-        nc, nr = s.n_cols, s.n_rows
-        touch = np.zeros((2, self.n), dtype=bool)
-        for t, shape in enumerate(task.shapes):
-            idx = np.flatnonzero(self.types == t)
-            if not len(idx):
-                continue
-            nbc = (
-                shape.outer_sides[0][None] + np.concatenate([self.offsets[idx], np.zeros((len(idx), 1), np.int64)], 1)[:, None]
-            )
-            inside = (nbc[..., 0] >= 0) & (nbc[..., 0] < nc) & (nbc[..., 1] >= 0) & (nbc[..., 1] < nr)
-            other = np.full(inside.shape, -1, dtype=np.int64)
-            other[inside] = s.occ[nbc[..., 0][inside], nbc[..., 1][inside], nbc[..., 2][inside]]
-            for b in range(2):
-                touch[b, idx] = (other == b).any(-1)
-        return touch
-
-    def lookup(self, types: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-        """Placement ids of ``(type, offset)`` pairs (-1 where the placement is not on the empty grid)."""
-        x, y = offsets[:, 0] + self.shift, offsets[:, 1] + self.shift
-        ok = (x >= 0) & (x < self.pid.shape[1]) & (y >= 0) & (y < self.pid.shape[2])
-        out = np.full(len(types), -1, dtype=np.int64)
-        out[ok] = self.pid[types[ok], x[ok], y[ok]]
-        return out
-
-    def neighbours(self, pids) -> np.ndarray:
-        """Boolean mask of the placements sharing a side with any of ``pids``."""
-        mask = np.zeros(self.n, dtype=bool)
-        if len(pids):
-            mask[self.adj[list(pids)].indices] = True
-        return mask
-
-    def bfs(self, sources: np.ndarray, max_depth: int) -> np.ndarray:
-        """Path length from the nearest source (0 on sources), up to ``max_depth`` (beyond: unreachable)."""
-        dist = np.full(self.n, _UNREACHABLE, dtype=np.int64)
-        frontier = sources.copy()
-        dist[frontier] = 0
-        seen = frontier.copy()
-        for d in range(1, max_depth + 1):
-            if not frontier.any():
-                break
-            nxt = np.zeros(self.n, dtype=bool)
-            nxt[self.adj[np.flatnonzero(frontier)].indices] = True
-            nxt &= ~seen
-            dist[nxt] = d
-            seen |= nxt
-            frontier = nxt
-        return dist
 
 
 class Planner:
@@ -255,14 +80,12 @@ class Planner:
                 raise ValueError(f"{name}={v!r} must be an integer >= 1")
         self.task = task
         self.time_limit, self.node_limit, self.max_solutions = float(time_limit), int(node_limit), int(max_solutions)
-        self._relax: dict[int, _Relaxation] = {}
+        self._relax: dict[int, LatticeRelaxation] = {}
         self.on_nodes: Callable[..., None] | None = None  # called with the node count every TICK_EVERY nodes
 
     # ------------------------------------------------------------------ entry point
     def plan(self, gap: int, max_blocks: int | None = None) -> PlanResult:
         """Fewest-block design for ``gap`` with at most ``max_blocks`` blocks (default: the task's ``max_steps``)."""
-        from sb3_span.envs.assembly import max_gap
-
         task = self.task
         if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(task.n_cols):
             raise ValueError(
@@ -277,7 +100,7 @@ class Planner:
         cpu0 = time.process_time()
         relax = self._relax.get(gap)
         if relax is None:
-            relax = self._relax[gap] = _Relaxation(task)
+            relax = self._relax[gap] = LatticeRelaxation(task)
         self.relax = relax
         self._target = None
         if task.support == "last":  # the chain grows from the start base's block towards the other base
@@ -288,7 +111,7 @@ class Planner:
         self._geo: dict[int, tuple] = {}
         self._solutions: list[list[int]] = []
         root = self._root_bound(limit)
-        start_bound = root if root < _UNREACHABLE else limit + 1
+        start_bound = root if root < UNREACHABLE else limit + 1
         bound = result.lower_bound = start_bound
         self._install_cache()
         try:
@@ -304,7 +127,7 @@ class Planner:
         finally:
             self._remove_cache()
         if self._solutions:
-            self._finish(result, bound)
+            record_best_design(result, task, self._solutions, bound)
             result.proven = result.proven and result.found
             result.first_design_s = self._first_s
         result.nodes, result.lp_calls = self.nodes, _solves(task) - self._lp0
@@ -322,7 +145,7 @@ class Planner:
             d = self._target[relax.touch_base[start]]
         else:
             d = relax.bfs(relax.touch_base[0], limit + 1)[relax.touch_base[1]]
-        return 1 + int(d.min()) if len(d) and d.min() < _UNREACHABLE else _UNREACHABLE
+        return 1 + int(d.min()) if len(d) and d.min() < UNREACHABLE else UNREACHABLE
 
     def _any_bounds(self, budget: int) -> tuple[int, np.ndarray, np.ndarray] | None:
         """Support "any": (bound of this state, path lengths to the left / right side's touching placements)."""
@@ -338,7 +161,7 @@ class Planner:
         d_left = relax.bfs(sides[0], budget)
         d_right = relax.bfs(sides[1], budget)
         reach = d_left[sides[1]]
-        node = 1 + int(reach.min()) if len(reach) and reach.min() < _UNREACHABLE else _UNREACHABLE
+        node = 1 + int(reach.min()) if len(reach) and reach.min() < UNREACHABLE else UNREACHABLE
         return node, np.where(sides[0], 0, d_left), np.where(sides[1], 0, d_right)
 
     # ------------------------------------------------------------------ search
@@ -357,7 +180,7 @@ class Planner:
         arm = self.task.acting_arm
         prev = asm.held.get(arm)
         if prev is not None and not self._stands(arm):  # every child releases this block first
-            self._seen[key] = _UNREACHABLE
+            self._seen[key] = UNREACHABLE
             return
         children = self._children(budget, key, arm, prev)
         if not children:
@@ -481,7 +304,7 @@ class Planner:
                 if verdict.stable is True:
                     kept.append(item)
                 else:
-                    self._seen[child] = _UNREACHABLE
+                    self._seen[child] = UNREACHABLE
         finally:
             for piece in released:
                 model.hold(piece, True)
@@ -535,48 +358,6 @@ class Planner:
     def _remove_cache(self) -> None:
         self.task.assembly.verdict_cache = None
 
-    # ------------------------------------------------------------------ tie-break and result
-    def _finish(self, result: PlanResult, n_blocks: int) -> None:
-        best, best_key = None, None
-        for actions in self._solutions:
-            scores = self._replay(actions)
-            if scores is None:  # pragma: no cover - a cached verdict disagreed with a fresh LP
-                continue
-            steps = [m for m in scores if m is not None]
-            final, lowest = scores[-1], (min(steps) if steps else None)
-            key = (_num(final), _num(lowest))
-            if best_key is None or key > best_key:
-                best, best_key = actions, key
-                result.margin, result.min_step_margin, result.step_margins = final, lowest, steps
-            result.candidates += 1
-        if best is None:  # pragma: no cover
-            return
-        result.found, result.n_blocks, result.actions = True, n_blocks, best
-        self._replay(best)
-        result.structure = self.task.assembly.export()
-
-    def _replay(self, actions: list[int]) -> list[float | None] | None:
-        """Play a plan on the task (fresh LPs): the margin after each step, None if the plan fails."""
-        task = self.task
-        task.reset(task.gap)
-        margins = []
-        out = None
-        for a in actions:
-            arm, sub = task.encoding.split(a)
-            if not task.placement_mask()[sub] or arm != task.acting_arm:
-                return None
-            out = task.apply({arm: sub})
-            if out.terminated and out.termination != SUCCESS:
-                return None
-            margins.append(task.margin())
-        if out is None or out.termination != SUCCESS:
-            return None
-        return margins
-
-
-def _num(v: float | None) -> float:
-    return -math.inf if v is None else v
-
 
 def _solves(task: SpanTask) -> int:
     return sum(a.model.n_solves for a, *_ in task._assemblies.values())
@@ -584,8 +365,6 @@ def _solves(task: SpanTask) -> int:
 
 def make_task(env_id: str, **env_kwargs: Any) -> SpanTask:
     """The :class:`~sb3_span.envs.task.SpanTask` of a registered env id (kwargs override its defaults)."""
-    from sb3_span.envs.registration import ENV_IDS
-
     if env_id not in ENV_IDS:
         raise ValueError(f"unknown env id {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     kwargs = {**ENV_IDS[env_id], **{k: v for k, v in env_kwargs.items() if k not in ENV_ONLY_KWARGS}}
@@ -612,8 +391,6 @@ def plan(
     :param max_solutions: minimum-block designs compared for the margin tie-break
     :raises ValueError: unknown id or keyword, a gap the grid cannot hold, a limit < 1
     """
-    from sb3_span.envs.assembly import max_gap
-
     task = make_task(env_id, **env_kwargs)
     if isinstance(gap, bool) or not isinstance(gap, (int, np.integer)) or not 1 <= gap <= max_gap(task.n_cols):
         raise ValueError(f"gap={gap!r} does not fit {env_id}'s grid; allowed: integers 1..{max_gap(task.n_cols)}")

@@ -159,7 +159,7 @@ def fmt_margin(v: float | None) -> str:
 
 
 def status(r) -> str:
-    """Human-readable proof status of a :class:`~sb3_span.envs.planner.PlanResult`."""
+    """Human-readable proof status of a :class:`~sb3_span.envs.plan_result.PlanResult`."""
     if r.proven:
         return "yes" if r.found else f"none with <= {r.lower_bound - 1}"
     if r.found:
