@@ -16,8 +16,9 @@ import numpy as np
 from sb3_span.envs.fabrication import path_planner
 from sb3_span.envs.fabrication.cell import connect
 from sb3_span.envs.fabrication.collision import CollisionChecker
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
+from sb3_span.envs.fabrication.fabricator import Fabricator
 from sb3_span.envs.fabrication.robot import joint_limits, load_gofa, write_urdf
+from sb3_span.envs.fabrication.settings import FabricationSettings
 
 DATA = Path(__file__).resolve().parents[1] / "envs" / "fabrication" / "data"
 

@@ -35,9 +35,10 @@ import numpy as np
 from sb3_span.envs.assembly import Assembly
 from sb3_span.envs.fabrication.cell import Cell, CellConfig
 from sb3_span.envs.fabrication.design import parse_design
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator
+from sb3_span.envs.fabrication.fabricator import Fabricator
 from sb3_span.envs.fabrication.holds import released
 from sb3_span.envs.fabrication.report import measure
+from sb3_span.envs.fabrication.settings import FabricationSettings
 from sb3_span.envs.polygons import check_structure
 from sb3_span.envs.task import SpanTask
 

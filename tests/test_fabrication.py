@@ -150,7 +150,7 @@ pybullet = pytest.importorskip("pybullet")
 from sb3_span.envs.fabrication import path_planner  # noqa: E402
 from sb3_span.envs.fabrication.cell import CellConfig, connect  # noqa: E402
 from sb3_span.envs.fabrication.collision import CollisionChecker, densify  # noqa: E402
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, Fabricator, fabricate  # noqa: E402
+from sb3_span.envs.fabrication.fabricator import Fabricator, fabricate  # noqa: E402
 from sb3_span.envs.fabrication.ik import IKSolver, set_joints, tcp_pose  # noqa: E402
 from sb3_span.envs.fabrication.prisms import PlaneMap, block_friction, create_prism, prism_spec  # noqa: E402
 from sb3_span.envs.fabrication.robot import (  # noqa: E402
@@ -164,6 +164,7 @@ from sb3_span.envs.fabrication.robot import (  # noqa: E402
     shipped_urdf_path,
     write_urdf,
 )
+from sb3_span.envs.fabrication.settings import FabricationSettings  # noqa: E402
 from sb3_span.envs.fabrication.suction import Suction  # noqa: E402
 
 

@@ -19,7 +19,7 @@ from typing import Any
 _LAZY = {
     "fabricate": "fabricator",
     "Fabricator": "fabricator",
-    "FabricationSettings": "fabricator",
+    "FabricationSettings": "settings",
     "Cell": "cell",
     "CellConfig": "cell",
     "gofa_urdf": "robot",

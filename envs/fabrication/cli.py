@@ -90,7 +90,8 @@ def _run(args: argparse.Namespace) -> int:
         check_output_dir("--frames", args.frames)
     if args.frame_every < 0:
         raise ValueError(f"--frame-every {args.frame_every} is not allowed: 0 (frames at checkpoints only) or more")
-    from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
+    from sb3_span.envs.fabrication.fabricator import fabricate
+    from sb3_span.envs.fabrication.settings import FabricationSettings
 
     settings = FabricationSettings(
         settle_s=args.settle,

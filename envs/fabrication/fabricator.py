@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,76 +32,24 @@ import numpy as np
 
 from sb3_span.envs.fabrication.cell import Cell, CellConfig, pick_station
 from sb3_span.envs.fabrication.design import Design, load_design, parse_design
-from sb3_span.envs.fabrication.holds import FRICTION_RESERVE, lp_hold_force, partial_structure, released
+from sb3_span.envs.fabrication.holds import lp_hold_force, partial_structure, released
 from sb3_span.envs.fabrication.ik import tcp_pose
 from sb3_span.envs.fabrication.motion import ArmMotion, Pose, pick_orientations, place_orientations
 from sb3_span.envs.fabrication.path_planner import PlanningError, resolve_backend, seed_ompl
-from sb3_span.envs.fabrication.report import LPCheck, default_lp_check, lp_verdict, measure
+from sb3_span.envs.fabrication.report import (
+    LPCheck,
+    default_lp_check,
+    lp_verdict,
+    measure,
+    report_notes,
+    write_gif,
+    write_json,
+    write_pngs,
+)
+from sb3_span.envs.fabrication.settings import FabricationSettings
 from sb3_span.envs.fabrication.suction import GRAVITY
 
 _USE_DEFAULT: Any = object()
-HOLD_MODES = ("press", "rigid")
-
-
-@dataclass(frozen=True)
-class FabricationSettings:
-    """Timing, thresholds and planner of a run.
-
-    :param settle_s: simulated seconds after each release before measuring
-    :param hold_s: simulated seconds after each placement (block held) before measuring
-    :param final_s: simulated seconds after both arms released at the end
-    :param dt: physics time step in s (1/1000: resting stacks creep 0.2-0.5 mm in 40 s, not centimetres)
-    :param solver_iterations: constraint solver iterations per step
-    :param joint_speed: rad/s used to time executed moves (GoFa axes 1-2 reach 2.18 rad/s)
-    :param approach: straight approach and retreat distance along the tool axis (m)
-    :param plan_time: seconds per RRT-Connect attempt (3 attempts per transit)
-    :param seed: seed of IK restarts, our RRT and OMPL (whose process-wide generator is seeded by the first
-        build of a process: see :func:`~sb3_span.envs.fabrication.path_planner.seed_ompl`)
-    :param displacement_tol: metres a block may move and the state still counts as standing
-    :param rotation_tol: radians a block may turn and the state still counts as standing
-    :param planner: ``"auto"`` (OMPL if installed), ``"ompl"`` or ``"rrt"`` (ours)
-    :param stop_on_failure: stop at the first step that does not stand (the env ends the episode there)
-    :param frame_every: capture a frame every n executed path states (0: only at checkpoints)
-    :param image_size: (width, height) of rendered frames
-    :param hold: ``"press"``: before an arm lets go, the other arm applies the LP's hold for the state after
-        the release (a force-controlled hold); ``"rigid"``: every hold stays a stiff position hold
-    :param press_stiffness: spring (N/m) of a pressing hold about its starting pose; soft, like a bellows cup
-    :param press_s: simulated seconds of pressing before the other arm lets go
-    :param friction_reserve: μ is reduced by this fraction when the press force is chosen
-    """
-
-    settle_s: float = 1.0
-    hold_s: float = 0.5
-    final_s: float = 3.0
-    dt: float = 1e-3
-    solver_iterations: int = 100
-    joint_speed: float = 1.0
-    approach: float = 0.08
-    planner: str = "auto"
-    plan_time: float = 5.0
-    seed: int = 0
-    displacement_tol: float = 3e-3
-    rotation_tol: float = 0.02
-    stop_on_failure: bool = True
-    frame_every: int = 0
-    image_size: tuple[int, int] = (160, 120)
-    hold: str = "press"
-    press_stiffness: float = 300.0
-    press_s: float = 0.2
-    friction_reserve: float = FRICTION_RESERVE
-
-    def __post_init__(self) -> None:
-        for name in ("dt", "joint_speed", "approach", "plan_time", "displacement_tol", "rotation_tol"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be > 0")
-        for name in ("settle_s", "hold_s", "final_s", "press_s", "press_stiffness"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be >= 0")
-        if not 0 <= self.friction_reserve < 1:
-            raise ValueError(f"friction_reserve = {self.friction_reserve!r} is not allowed: it must be in [0, 1)")
-        if self.hold not in HOLD_MODES:
-            raise ValueError(f"hold = {self.hold!r} is not allowed; use one of {list(HOLD_MODES)}")
-        resolve_backend(self.planner)
 
 
 class Fabricator:
@@ -415,7 +362,7 @@ class Fabricator:
                 "press_s": s.press_s,
                 "friction_reserve": s.friction_reserve,
             },
-            "notes": self._notes(steps, error),
+            "notes": report_notes(steps, self.structure, self.reproducible),
             "thresholds": {"displacement_m": s.displacement_tol, "rotation_rad": s.rotation_tol},
             "scale_m": cfg.scale,
             "depth_m": cfg.depth,
@@ -455,59 +402,6 @@ class Fabricator:
         holds = sum(1 for st in steps if st.get("after_hold") is not None)
         return releases * s.settle_s + holds * s.hold_s + self._press_time + s.final_s
 
-    def _notes(self, steps: list[dict[str, Any]], error: str | None) -> list[str]:
-        """Plain-language remarks on how the physics relates to the LP (holds, held marks)."""
-        notes = []
-        if not self.reproducible:
-            notes.append(
-                "OMPL seeds its generator once per process, and an earlier build of this process used it: "
-                "this build's paths do not follow its seed alone (build each seed in its own process, as "
-                "sb3-span-fabricate and repeat_builds do, or use planner='rrt')"
-            )
-        held = [b.order for b in self.structure.blocks if b.support == "held"]
-        if held:
-            notes.append(
-                f"the JSON marks blocks {held} as held; both arms let go at the end, so lp_stable is the "
-                "LP verdict of the released structure"
-            )
-        if any((st.get("press") or {}).get("applied") for st in steps):
-            notes.append(
-                "hold='press': before each release the other arm took up the LP's hold, a force at its "
-                "block's centroid, as the LP models holds. A stiff position hold (hold='rigid') pushes "
-                "only on a block that moves into it, so a state that relies on the holding arm's push "
-                "falls with it (docs/fabrication.md, 'Why the holding arm presses')"
-            )
-        for st in steps:
-            p = st.get("press")
-            if not p or "force_N" not in p:
-                continue
-            f = p["force_N"]
-            hold = (
-                f"F = ({f[0]:+.2f}, {f[2]:+.2f}) N (x, z; block weight {p['block_weight_N']:.2f} N), the "
-                f"smallest hold the LP needs for the state after the release (at mu = {p['lp_mu']})"
-            )
-            head = f"step {st['step']}: before arm {st['arm']} let go of block {st['released']}, "
-            if p["applied"]:
-                what = head + f"arm {p['arm']} took up the LP's hold on block {p['order']}: {hold}"
-                if not st.get("stood"):
-                    what += (
-                        "; the step did not stand although the arm applied the LP's hold: a disagreement "
-                        "between the physics and the LP"
-                    )
-            else:
-                what = (
-                    head + f"the LP needs a hold on block {p['order']} from arm {p['arm']} of {hold}; with "
-                    "hold='rigid' the arm holds a position instead"
-                )
-                if not st.get("stood"):
-                    what += (
-                        "; the step did not stand although the LP says this state stands. A position hold "
-                        "pushes only on a block that moves into it, and this state needs the push: the "
-                        "difference is the hold model, not the LP (use hold='press')"
-                    )
-            notes.append(what)
-        return notes
-
 
 def fabricate(
     structure: Design | Mapping[str, Any] | str | Path,
@@ -525,8 +419,6 @@ def fabricate(
     :return: the report dict
     :raises ValueError: for an invalid structure, scale or setting (message names the value)
     """
-    from sb3_span.envs.fabrication.report import write_gif, write_json, write_pngs
-
     fab = Fabricator(
         structure, cell_config, settings, lp_check, record=gif is not None or frames_dir is not None, progress=progress
     )

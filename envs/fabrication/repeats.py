@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from sb3_span.envs.fabrication.cell import CellConfig
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
+from sb3_span.envs.fabrication.fabricator import fabricate
+from sb3_span.envs.fabrication.settings import FabricationSettings
 
 
 def _build_one(args: tuple[Any, CellConfig, FabricationSettings]) -> dict[str, Any]:

@@ -1,4 +1,4 @@
-"""Measurements, the LP cross-check and output files of a fabrication run.
+"""Measurements, the LP cross-check, the report's notes and the output files of a fabrication run.
 
 Displacement and rotation of every placed block are measured against its
 designed pose. A state *stood* when no block moved more than
@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.envs.fabrication.design import Design
 from sb3_span.envs.fabrication.ik import orientation_error
 
 LPCheck = Callable[[Mapping[str, Any]], Any]
@@ -85,6 +86,60 @@ def lp_verdict(structure: Mapping[str, Any], lp_check: LPCheck | None) -> tuple[
     if isinstance(stable, (bool, np.bool_)):
         return bool(stable), None
     return None, f"LP check returned no boolean 'stable' (got {stable!r})"
+
+
+def report_notes(steps: list[dict[str, Any]], design: Design, reproducible: bool) -> list[str]:
+    """The report's ``notes``: plain-language remarks on how the physics relates to the LP (holds, held marks)."""
+    notes = []
+    if not reproducible:
+        notes.append(
+            "OMPL seeds its generator once per process, and an earlier build of this process used it: "
+            "this build's paths do not follow its seed alone (build each seed in its own process, as "
+            "sb3-span-fabricate and repeat_builds do, or use planner='rrt')"
+        )
+    held = [b.order for b in design.blocks if b.support == "held"]
+    if held:
+        notes.append(
+            f"the JSON marks blocks {held} as held; both arms let go at the end, so lp_stable is the "
+            "LP verdict of the released structure"
+        )
+    if any((st.get("press") or {}).get("applied") for st in steps):
+        notes.append(
+            "hold='press': before each release the other arm took up the LP's hold, a force at its "
+            "block's centroid, as the LP models holds. A stiff position hold (hold='rigid') pushes "
+            "only on a block that moves into it, so a state that relies on the holding arm's push "
+            "falls with it (docs/fabrication.md, 'Why the holding arm presses')"
+        )
+    for st in steps:
+        p = st.get("press")
+        if not p or "force_N" not in p:
+            continue
+        f = p["force_N"]
+        hold = (
+            f"F = ({f[0]:+.2f}, {f[2]:+.2f}) N (x, z; block weight {p['block_weight_N']:.2f} N), the "
+            f"smallest hold the LP needs for the state after the release (at mu = {p['lp_mu']})"
+        )
+        head = f"step {st['step']}: before arm {st['arm']} let go of block {st['released']}, "
+        if p["applied"]:
+            what = head + f"arm {p['arm']} took up the LP's hold on block {p['order']}: {hold}"
+            if not st.get("stood"):
+                what += (
+                    "; the step did not stand although the arm applied the LP's hold: a disagreement "
+                    "between the physics and the LP"
+                )
+        else:
+            what = (
+                head + f"the LP needs a hold on block {p['order']} from arm {p['arm']} of {hold}; with "
+                "hold='rigid' the arm holds a position instead"
+            )
+            if not st.get("stood"):
+                what += (
+                    "; the step did not stand although the LP says this state stands. A position hold "
+                    "pushes only on a block that moves into it, and this state needs the push: the "
+                    "difference is the hold model, not the LP (use hold='press')"
+                )
+        notes.append(what)
+    return notes
 
 
 def write_json(report: Mapping[str, Any], path: str | Path) -> Path:
