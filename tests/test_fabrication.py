@@ -116,6 +116,26 @@ def test_lp_hold_force_of_the_arch_pushes_block_2_into_block_1() -> None:
         lp_hold_force(partial_structure(raw, (0, 1), [1]), 2)
 
 
+def test_lp_hold_force_is_clamped_to_the_grippers_limit() -> None:
+    # the arch's step-3 state: with the 40 % friction reserve the smallest hold is 1.22 block weights (45 degrees
+    # up and right); a gripper that holds 1.0 gets a hold within it by using less reserve, one of 0.8 is refused
+    from sb3_span.envs.fabrication.holds import lp_hold_force, partial_structure
+
+    state = partial_structure(json.loads(ARCH.read_text()), (0, 1, 2), [2])
+    free = lp_hold_force(state, 2)
+    assert np.hypot(*free.force_lp[:2]) / free.weight_lp == pytest.approx(1.221, abs=2e-3) and free.mu == pytest.approx(0.42)
+    within = lp_hold_force(state, 2, max_hold=1.0)
+    assert within.stable and not within.beyond_limit
+    assert np.hypot(*within.force_lp[:2]) / within.weight_lp <= 1.0 + 1e-3 and 0.42 < within.mu < 0.7
+    refused = lp_hold_force(state, 2, max_hold=0.8)
+    assert not refused.stable and refused.beyond_limit and refused.force_lp is None
+    # a state the LP refuses whatever the hold is not beyond the limit: at mu = 0.01 block 1 slides however hard it is pressed
+    fallen = lp_hold_force(partial_structure(json.loads(ARCH.read_text()), (0, 1, 2), [2]) | {"mu": 0.01}, 2, max_hold=0.8)
+    assert not fallen.stable and not fallen.beyond_limit
+    with pytest.raises(ValueError, match="max_hold = -1 is not allowed"):
+        lp_hold_force(state, 2, max_hold=-1)
+
+
 @pytest.mark.parametrize(
     "mutate, message",
     [
@@ -497,6 +517,7 @@ def test_arch_gap5_every_step_and_the_arch_stand() -> None:
     for st in rep["steps"][2:]:  # each release: the other arm first takes up the LP's hold
         press = st["press"]
         assert press["applied"] and press["lp_stable"] and press["arm"] == 1 - st["arm"]
+        assert np.linalg.norm(press["force_N"]) <= rep["suction_limit_N"]  # within the gripper's limit
         assert st["after_release"]["stood"]
     step3 = rep["steps"][3]
     assert step3["press"]["order"] == 2 and step3["press"]["force_N"][0] > 0.5  # block 2 pushed into block 1

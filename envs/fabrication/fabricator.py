@@ -196,23 +196,31 @@ class Fabricator:
         s = self.settings
         rec: dict[str, Any] = {"arm": arm, "order": order, "applied": False}
         state = partial_structure(self.structure.raw, sorted(self.cell.blocks["sim"]), [order])
+        weight_n = self.cell.specs[order].mass * GRAVITY
+        limit_n = self.arms[arm].suction.max_force  # the cell's gripper bounds the LP's hold (issue #28)
         try:
-            hf = lp_hold_force(state, order, s.friction_reserve)
+            hf = lp_hold_force(state, order, s.friction_reserve, max_hold=limit_n / weight_n)
         except Exception as exc:  # the press is optional physics; the run goes on with a rigid hold
             rec.update(lp_stable=None, error=f"LP hold force unavailable ({type(exc).__name__}: {exc}); the hold stayed rigid")
             return rec
         rec["lp_stable"] = hf.stable
+        if hf.beyond_limit:
+            rec["error"] = (
+                f"the state after the release stands in the LP only with a hold above the gripper's {limit_n:.1f} N; "
+                "the hold stayed rigid"
+            )
+            return rec
         if not hf.stable:
             rec["error"] = "the LP says the state after the release does not stand; the hold stayed rigid"
             return rec
-        force, torque = hf.world(self.cell.specs[order].mass * GRAVITY, self.cfg.scale)
+        force, torque = hf.world(weight_n, self.cfg.scale)
         assert hf.force_lp is not None and hf.mu is not None  # a stable HoldForce carries both (see lp_hold_force)
         rec.update(
             lp_hold=[round(v, 5) for v in hf.force_lp],
             lp_mu=round(hf.mu, 4),
             force_N=[round(float(v), 4) for v in force],
             torque_Nm=[round(float(v), 5) for v in torque],
-            block_weight_N=round(self.cell.specs[order].mass * GRAVITY, 4),
+            block_weight_N=round(weight_n, 4),
         )
         if s.hold == "press":
             self.arms[arm].suction.press(force, torque, s.press_stiffness, ramp_steps=self._ramp_steps())

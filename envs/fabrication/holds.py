@@ -19,6 +19,15 @@ the hold bound), solved with the friction coefficient reduced by
 contact of the LP's solution some friction in reserve. If the state is
 infeasible at the reduced μ, the smallest feasible μ between the two is used
 (bisection): as much reserve as the state allows.
+
+A real cell's hold is bounded by what its gripper carries (the GoFa's suction cup:
+its 5 kg payload, 49 N). With ``max_hold`` (that limit in weights of the held
+block) a state whose smallest hold exceeds it is not stable for the cell: the LP
+refuses it (``HoldForce.beyond_limit``), so the arm never pushes harder than a
+suction gripper holds. The LP's hold bound is per component, the gripper's on
+the force's magnitude: the search runs with the box bound at the limit and, if
+the hold it finds is longer than the limit, again at limit / √2 (every hold of
+that box is within it); a state that neither finds is refused.
 """
 
 from __future__ import annotations
@@ -42,6 +51,7 @@ class HoldForce:
     :param mu: the friction coefficient the force was chosen with
     :param bound: the smallest hold bound (max-norm, LP units) that was feasible at ``mu``
     :param weight_lp: the held block's LP weight
+    :param beyond_limit: the state would stand only with a hold above ``max_hold`` (then ``stable`` is False)
     """
 
     stable: bool
@@ -49,6 +59,7 @@ class HoldForce:
     mu: float | None = None
     bound: float | None = None
     weight_lp: float | None = None
+    beyond_limit: bool = False
 
     def world(self, weight_n: float, scale: float) -> tuple[np.ndarray, np.ndarray]:
         """(force N, torque N·m) in the world frame for a held block of ``weight_n`` newtons.
@@ -81,13 +92,20 @@ def released(raw: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def lp_hold_force(
-    structure: Mapping[str, Any], held_order: int, friction_reserve: float = FRICTION_RESERVE, rel_tol: float = 1e-3
+    structure: Mapping[str, Any],
+    held_order: int,
+    friction_reserve: float = FRICTION_RESERVE,
+    rel_tol: float = 1e-3,
+    max_hold: float | None = None,
 ) -> HoldForce:
     """Smallest LP hold on the block with placement order ``held_order``.
 
     ``structure`` must mark exactly the blocks that are held as ``"held"`` (see :func:`partial_structure`).
 
-    :raises ValueError: if the simulator's LP rejects the structure dict, or that block is not held
+    :param max_hold: the gripper's limit on the hold's magnitude, in weights of the held block (None: the
+        structure's ``robot_force`` only)
+    :raises ValueError: if the simulator's LP rejects the structure dict, or that block is not held, or
+        ``max_hold`` is not a number >= 0
     """
     from sb3_span.envs.polygons import build_model, parse_structure
 
@@ -95,8 +113,12 @@ def lp_hold_force(
     if len(found) != 1 or structure["blocks"][found[0]].get("support") != "held":
         raise ValueError(f"block order {held_order!r} is not exactly one block marked 'held'")
     held_index = found[0]
+    if max_hold is not None and not (isinstance(max_hold, (int, float)) and max_hold >= 0):
+        raise ValueError(f"max_hold = {max_hold!r} is not allowed: it must be a number >= 0 (block weights)")
     params, polys = parse_structure(dict(structure))
-    limit = params["robot_force"]
+    weight_lp = float(polys[held_index].mass)
+    cap = None if max_hold is None else float(max_hold) * weight_lp
+    limit = params["robot_force"] if cap is None else min(params["robot_force"], cap)
 
     def solve(mu: float, bound: float):
         p = dict(params, mu=mu, robot_force=bound)
@@ -105,10 +127,22 @@ def lp_hold_force(
             return None
         return model.hold_forces()[rank[held_index]]
 
-    mu_full = params["mu"]
-    if solve(mu_full, limit) is None:
+    if solve(params["mu"], params["robot_force"]) is None:
         return HoldForce(stable=False)
-    # as much friction reserve as the state allows, up to the requested one
+    # the box bound ``cap`` admits holds up to sqrt(2) cap in magnitude; the box cap / sqrt(2) only holds within it
+    for bound in [params["robot_force"]] if cap is None else [limit, limit / np.sqrt(2.0)]:
+        found = _smallest_hold(solve, params["mu"], bound, friction_reserve, rel_tol)
+        if found is not None and (cap is None or float(np.hypot(*found[0][:2])) <= cap * (1.0 + rel_tol)):
+            force, mu, hi = found
+            return HoldForce(True, tuple(float(v) for v in force), mu, hi, weight_lp)
+    return HoldForce(stable=False, beyond_limit=True)
+
+
+def _smallest_hold(solve, mu_full: float, limit: float, friction_reserve: float, rel_tol: float):
+    """(force, mu, bound) of the smallest hold (max-norm) within ``limit``, with as much friction reserve as the
+    state allows, up to ``friction_reserve``; None when the state needs more than ``limit`` even at ``mu_full``."""
+    if solve(mu_full, limit) is None:
+        return None
     mu = (1.0 - friction_reserve) * mu_full
     if mu <= 0 or solve(mu, limit) is None:
         lo, hi = max(mu, 0.0), mu_full
@@ -122,5 +156,4 @@ def lp_hold_force(
     while hi - lo > rel_tol * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if solve(mu, mid) is not None else (mid, hi)
-    force = solve(mu, hi)
-    return HoldForce(True, tuple(float(v) for v in force), mu, hi, float(polys[held_index].mass))
+    return solve(mu, hi), mu, hi
