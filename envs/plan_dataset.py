@@ -16,6 +16,7 @@ import warnings
 from itertools import groupby
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from sb3_span.envs.constants import SUCCESS
@@ -39,10 +40,6 @@ def demonstration_transitions(
         ``terminated``, ``truncated``, ``info`` and ``gap``
     :raises ValueError: a sequence that does not end in success there (another rule set than it was planned for)
     """
-    import gymnasium as gym
-
-    import sb3_span.envs  # noqa: F401  (registers the ids)
-
     env = gym.make(env_id, invalid_action="raise", **_rule_kwargs(env_kwargs))
     out: list[dict[str, Any]] = []
     try:
@@ -108,7 +105,6 @@ def write_plan_dataset(
     :param code: what wrote it (the command line; Minari's ``code_permalink``)
     :return: the new ``minari.MinariDataset``
     """
-    import gymnasium as gym
     import minari
     from minari.data_collector import EpisodeBuffer
 

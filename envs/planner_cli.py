@@ -24,8 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
+from sb3_span.envs.assembly import Assembly, max_gap
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
+from sb3_span.envs.plan_dataset import check_dataset_id, write_plan_dataset
+from sb3_span.envs.planner import Planner, make_task
 from sb3_span.envs.progress import counter
+from sb3_span.envs.render import render_assembly, save_png
 
 #: the largest --dpi (a 19-gap picture at 1000 dpi is already ~100 MB of pixels)
 MAX_DPI = 1000
@@ -75,8 +79,6 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
     gaps = [g for group in args.gaps for g in group]
-    from sb3_span.envs.assembly import max_gap
-    from sb3_span.envs.planner import Planner, make_task
 
     try:
         task = make_task(args.env, **task_kwargs(args))
@@ -118,8 +120,6 @@ def main(argv: list[str] | None = None) -> int:
                 json.dumps({"env": args.env, "command": command, "plans": plans}, indent=1, default=_json_float) + "\n"
             )
     if args.minari is not None:
-        from sb3_span.envs.plan_dataset import write_plan_dataset
-
         found = {r.gap: r.actions for r in rows if r.found}
         if not found:
             raise ValueError(f"--minari {args.minari}: the planner found no design, so there is no dataset to write")
@@ -139,8 +139,6 @@ def task_kwargs(args: argparse.Namespace) -> dict:
 
 def _check_minari(dataset_id: str) -> None:
     """Refuse a bad or taken dataset id, or a missing Minari, before any search."""
-    from sb3_span.envs.plan_dataset import check_dataset_id
-
     try:
         import minari  # noqa: F401
     except ImportError:
@@ -197,9 +195,6 @@ def table(rows, env_id: str, command: str, pictures: bool = False) -> str:
 
 
 def _picture(r, env_id: str, path: Path, dpi: int) -> None:
-    from sb3_span.envs.assembly import Assembly
-    from sb3_span.envs.render import render_assembly, save_png
-
     title = f"{env_id} gap {r.gap}: {r.n_blocks} blocks, margin {fmt_margin(r.margin)}"
     save_png(crop(render_assembly(Assembly.from_export(r.structure), title=title, dpi=dpi)), path)
 

@@ -25,6 +25,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from shapely import STRtree
+from shapely.geometry import Point
+from shapely.geometry import Polygon as Shape
 
 from sb3_span.envs.stability import StabilityModel, Verdict, validate_params
 
@@ -212,9 +215,6 @@ def _number_pair(raw: Any, where: str) -> tuple[float, float]:
 
 
 def _covers(vertices: np.ndarray, point: tuple[float, float]) -> bool:
-    from shapely.geometry import Point
-    from shapely.geometry import Polygon as Shape
-
     return bool(Shape(vertices).buffer(1e-9).covers(Point(point)))
 
 
@@ -227,9 +227,6 @@ def _short(value: Any, limit: int = 80) -> str:
 def check_no_overlap(vertices: list[np.ndarray]) -> None:
     """Refuse blocks (their corner arrays, numbered as given) whose interiors overlap; touching along edges is a
     contact and allowed."""
-    from shapely import STRtree
-    from shapely.geometry import Polygon as Shape
-
     shapes = [Shape(v) for v in vertices]
     tree = STRtree(shapes)
     for i, j in zip(*tree.query(shapes, predicate="intersects"), strict=True):

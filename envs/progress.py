@@ -10,6 +10,8 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from typing import TypeVar
 
+from tqdm import tqdm
+
 T = TypeVar("T")
 
 
@@ -23,7 +25,6 @@ def progress(items: Iterable[T], desc: str, total: int | None = None, unit: str 
     if not in_terminal():
         yield from items
         return
-    from tqdm import tqdm
 
     yield from tqdm(items, desc=desc, total=total, unit=unit, leave=False, file=sys.stderr)
 
@@ -33,7 +34,6 @@ def counter(desc: str, unit: str) -> Callable[[int, int | None], None] | None:
     terminal (callers skip calling it)."""
     if not in_terminal():
         return None
-    from tqdm import tqdm
 
     bar = tqdm(desc=desc, unit=unit, leave=False, file=sys.stderr)
 

@@ -6,8 +6,15 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
+import gymnasium
+
 from sb3_span.envs.constants import CATEGORIES_EXP1, CATEGORIES_EXP2, CATEGORIES_WIDE
 from sb3_span.envs.task import SpanTask
+
+try:
+    import pettingzoo
+except ImportError:  # pragma: no cover - pettingzoo is a dependency; the simulator works without it
+    pettingzoo = None  # type: ignore[assignment]
 
 #: :class:`~sb3_span.envs.task.SpanTask` arguments that the env faces set themselves (the turn structure is
 #: what tells the Gymnasium env from the PettingZoo one), so users do not pass them.
@@ -91,14 +98,10 @@ PETTINGZOO_ID = "sb3_span/span_parallel-v0"
 
 def register_envs() -> None:
     """Register every id with Gymnasium, and the decentralised env with PettingZoo (idempotent)."""
-    import gymnasium
-
     for env_id, kwargs in ENV_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs), disable_env_checker=False)
-    try:
-        import pettingzoo
-    except ImportError:  # pragma: no cover - pettingzoo is a dependency; the simulator works without it
+    if pettingzoo is None:
         return
     if hasattr(pettingzoo, "register") and PETTINGZOO_ID not in pettingzoo.parallel_registry:
         pettingzoo.register("parallel", PETTINGZOO_ID, entry_point="sb3_span.envs.span_parallel:parallel_env")

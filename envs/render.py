@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import imageio.v3 as iio
 import numpy as np
 
 from sb3_span.envs import lattice as lt
+from sb3_span.envs.assembly import Assembly
 
 ARM_COLOURS = ("#f28e2b", "#edc948")  # arm 0 orange, arm 1 yellow (the paper's Figure 3 colours)
 GROUND_COLOUR = "#7f7f7f"
@@ -98,8 +101,6 @@ def _draw_mechanism(ax, assembly) -> None:
 
 def save_png(rgb: np.ndarray, path: str | Path) -> Path:
     """Write an RGB array as PNG."""
-    import imageio.v3 as iio
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     iio.imwrite(path, rgb)
@@ -109,10 +110,6 @@ def save_png(rgb: np.ndarray, path: str | Path) -> Path:
 def save_episode(stem: str | Path, structure: dict, frames: list[np.ndarray] | None, title: str) -> None:
     """An episode's files: its final structure as ``<stem>.json`` (the stability CLI's form) and, with
     ``frames``, a picture of it (``<stem>.png``) and a GIF of every step (``<stem>.gif``)."""
-    import json
-
-    from sb3_span.envs.assembly import Assembly
-
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     stem.with_suffix(".json").write_text(json.dumps(structure, indent=1))
@@ -123,8 +120,6 @@ def save_episode(stem: str | Path, structure: dict, frames: list[np.ndarray] | N
 
 def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 2.0) -> Path:
     """Write frames (padded to a common size) as a looping GIF."""
-    import imageio.v3 as iio
-
     if not frames:
         raise ValueError("save_gif needs at least one frame")
     h = max(f.shape[0] for f in frames)

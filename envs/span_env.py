@@ -15,6 +15,7 @@ from sb3_span.envs.live_load import overloaded_load_case
 from sb3_span.envs.observation import CHANNELS
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import check_kwarg_names
+from sb3_span.envs.render import render_assembly
 from sb3_span.envs.task import SpanTask
 
 if TYPE_CHECKING:
@@ -183,7 +184,6 @@ class SpanningEnv(ReplayPickle, gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gymnasium.make")
             return None
-        from sb3_span.envs.render import render_assembly
 
         title = f"gap {self.task.gap}, step {self.task.n_steps}"
         rgb = render_assembly(self.task.asm, title=title)

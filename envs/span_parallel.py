@@ -25,6 +25,7 @@ from sb3_span.envs.live_load import overloaded_load_case
 from sb3_span.envs.observation import CHANNELS
 from sb3_span.envs.pickling import ReplayPickle
 from sb3_span.envs.registration import EXPERIMENT_1, check_kwarg_names
+from sb3_span.envs.render import render_assembly
 from sb3_span.envs.rewards import StepOutcome
 from sb3_span.envs.task import SpanTask
 
@@ -120,7 +121,6 @@ class raw_env(ReplayPickle, ParallelEnv):
         """RGB array of the structure, or None without a render mode."""
         if self.render_mode is None:
             return None
-        from sb3_span.envs.render import render_assembly
 
         return render_assembly(self.task.asm, title=f"gap {self.task.gap}, step {self.task.n_steps}")
 

@@ -23,6 +23,8 @@ model, a hold or release changes column bounds, :meth:`StabilityModel.remove_las
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,9 +46,6 @@ def new_highs() -> highspy.Highs:
     if _BANNER_SHOWN:
         h = highspy.Highs()
     else:
-        import os
-        import sys
-
         sys.stdout.flush()
         saved = os.dup(1)
         try:
@@ -537,12 +536,7 @@ def check_linprog(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.nda
     return Verdict({0: "stable", 2: "unstable"}.get(res.status, f"linprog status {res.status}: {res.message}"))
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Console entry point (``sb3-span-check`` / ``python -m sb3_span.envs.stability``)."""
-    from sb3_span.envs.stability_cli import main as cli_main
+if __name__ == "__main__":  # python -m sb3_span.envs.stability: the CLI of sb3_span.envs.stability_cli
+    from sb3_span.envs.stability_cli import main
 
-    return cli_main(argv)
-
-
-if __name__ == "__main__":
     raise SystemExit(main())

@@ -12,7 +12,7 @@ from functools import cached_property
 import numpy as np
 
 from sb3_span.envs import lattice as lt
-from sb3_span.envs.blocks import BlockShape, Side, block_shape
+from sb3_span.envs.blocks import BlockShape, Side, block_shape, ground_shape
 
 
 @dataclass
@@ -103,8 +103,6 @@ class Structure:
     # ------------------------------------------------------------------ construction
     def add_ground(self, n_triangles: int, x0: int) -> int:
         """Add a ground base of ``n_triangles`` down triangles on row 0 from column ``x0``; returns its index."""
-        from sb3_span.envs.blocks import ground_shape
-
         return self._add(Piece(ground_shape(n_triangles), (x0, 0), True))
 
     def place(self, shape: BlockShape | str, offset: tuple[int, int], arm: int) -> int:

@@ -209,7 +209,7 @@ CASES = [
 MAINS = {
     "train": "sb3_span.zoo.train",
     "enjoy": "sb3_span.zoo.enjoy",
-    "check": "sb3_span.envs.stability",
+    "check": "sb3_span.envs.stability_cli",
     "plot": "sb3_span.zoo.plot",
     "plan": "sb3_span.envs.planner_cli",
     "experiment": "sb3_span.zoo.experiments",

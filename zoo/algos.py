@@ -10,20 +10,32 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import optuna
+import rl_zoo3
+import rl_zoo3.callbacks
+import rl_zoo3.exp_manager
+import rl_zoo3.hyperparams_opt as opt
+import rl_zoo3.utils
+from sb3_contrib import MaskablePPO
+
+from sb3_span.a2c_mask import MaskableA2C
+from sb3_span.common import extractors
+from sb3_span.common.extractors import TriangleGridCNN
+from sb3_span.sacd import SACD
+from sb3_span.zoo.exp_manager import install
+
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 OUR_ALGOS = ("sacd", "a2c_mask", "ppo_mask")
+#: torch threads of a training run unless ``--num-threads`` says otherwise (sb3-span-train, with or without
+#: ``--marl``; see :mod:`sb3_span.zoo.train`)
+DEFAULT_THREADS = "1"
 _REGISTERED = False
 
 
 def algorithm_classes() -> dict[str, type[BaseAlgorithm]]:
-    from sb3_contrib import MaskablePPO
-
-    from sb3_span.a2c_mask import MaskableA2C
-    from sb3_span.sacd import SACD
-
     return {"sacd": SACD, "a2c_mask": MaskableA2C, "ppo_mask": MaskablePPO}
 
 
@@ -34,8 +46,6 @@ def _net_arch(trial) -> list[int]:
 
 
 def _extractor(trial) -> dict[str, Any]:
-    from sb3_span.common.extractors import TriangleGridCNN
-
     channels = trial.suggest_categorical("cnn_channels", [16, 32, 64])
     layers = trial.suggest_int("cnn_layers", 1, 4)
     return dict(
@@ -93,8 +103,6 @@ def _converter(sampler):
     """Hyperparameters from a stored trial's raw parameters (``--trial-id``): replay the sampler on them."""
 
     def convert(params: dict[str, Any]) -> dict[str, Any]:
-        import optuna
-
         return sampler(optuna.trial.FixedTrial(dict(params)), 0, 1, {})
 
     return convert
@@ -105,13 +113,6 @@ def register() -> None:
     global _REGISTERED
     if _REGISTERED:
         return
-    import rl_zoo3
-    import rl_zoo3.callbacks
-    import rl_zoo3.exp_manager
-    import rl_zoo3.hyperparams_opt as opt
-
-    import sb3_span  # noqa: F401  (registers the env ids)
-    from sb3_span.common import extractors
 
     rl_zoo3.ALGOS.update(algorithm_classes())  # one dict object shared by train, enjoy and exp_manager
     opt.HYPERPARAMS_SAMPLER.update(sacd=sample_sacd_params, a2c_mask=sample_a2c_mask_params, ppo_mask=sample_ppo_mask_params)
@@ -122,13 +123,11 @@ def register() -> None:
     )
     # The zoo evaluates YAML strings in exp_manager's namespace and -params values in rl_zoo3.utils': give our
     # extractors names in both.
-    import rl_zoo3.utils
 
     for name, cls in extractors.EXTRACTORS.items():
         setattr(rl_zoo3.exp_manager, name, cls)
         setattr(rl_zoo3.utils, name, cls)
     # resumable runs, honest interrupts and masked evaluation: an ExperimentManager subclass installed by name
-    from sb3_span.zoo.exp_manager import install
 
     install()
     _REGISTERED = True

@@ -10,11 +10,20 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import importlib.util
 import inspect
+import json
+import math
 import zipfile
 import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import rl_zoo3
+import rl_zoo3.utils
+import yaml
+from stable_baselines3.common.save_util import json_to_data
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -60,8 +69,6 @@ def _parser() -> argparse.ArgumentParser:
 
 def parse_store_dict(flag: str, items: list[str] | None) -> dict[str, Any]:
     """Values of a ``key:value ...`` flag, evaluated as rl-zoo's ``StoreDict`` does (same namespace)."""
-    import rl_zoo3.utils
-
     out: dict[str, Any] = {}
     for item in items or []:
         key, sep, text = item.partition(":")
@@ -100,8 +107,6 @@ def check_steps(flag: str, value: str | int | None) -> None:
 
 
 def check_env_id(env_id: str) -> None:
-    import gymnasium as gym
-
     if env_id not in gym.registry:
         close = difflib.get_close_matches(env_id, list(gym.registry), n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
@@ -110,8 +115,6 @@ def check_env_id(env_id: str) -> None:
 
 def hyperparams_entry(conf: str, env_id: str) -> dict[str, Any]:
     """The entry of ``env_id`` (or ``default``) in a YAML hyperparameter file."""
-    import yaml
-
     path = Path(conf)
     if not path.is_file():
         raise UsageError(f"-conf {conf!r}: no such file")
@@ -133,8 +136,6 @@ def hyperparams_entry(conf: str, env_id: str) -> dict[str, Any]:
 
 def check_conf_module(conf: str) -> None:
     """rl-zoo reads a ``-conf`` that is no ``.yml`` file as a Python module name (``hyperparams.python.x``)."""
-    import importlib.util
-
     if Path(conf).exists():
         what = "a folder" if Path(conf).is_dir() else "a file without the .yml/.yaml extension"
         raise UsageError(f"-conf {conf!r} is {what}; give a YAML hyperparameter file (.yml) or a Python module name")
@@ -164,8 +165,6 @@ def _is_int(v: Any) -> bool:
 
 
 def _is_real(v: Any) -> bool:
-    import math
-
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
@@ -263,10 +262,6 @@ def check_model_algorithm(path: str | Path, algo_class: type[BaseAlgorithm], wha
     """A model zip saved by ``algo_class`` (its policy is one of the algorithm's policies), read from the zip's
     ``data`` alone: loading another algorithm's model would first build that algorithm (a 1M-transition replay
     buffer for SACD) and then fail deep inside it."""
-    import json
-
-    from stable_baselines3.common.save_util import json_to_data
-
     with zipfile.ZipFile(path) as z:
         raw = z.read("data").decode()
     saved = json_to_data(raw).get("policy_class")
@@ -285,8 +280,6 @@ def check_model_algorithm(path: str | Path, algo_class: type[BaseAlgorithm], wha
 def make_env(env_id: str, kwargs: dict[str, Any], flag: str, **extra: Any):
     """``gymnasium.make(env_id, **extra, **kwargs)``; the env's own checks of ``kwargs`` (named by ``flag``)
     become a UsageError."""
-    import gymnasium as gym
-
     try:
         return gym.make(env_id, **extra, **kwargs)
     except (ValueError, TypeError, gym.error.Error) as exc:
@@ -300,8 +293,6 @@ def check_env_kwargs(env_id: str, kwargs: dict[str, Any], flag: str) -> None:
 
 def check_train_argv(argv: list[str]) -> None:
     """Check an ``sb3-span-train`` line (with our defaults filled in); :raises UsageError: the first problem."""
-    import rl_zoo3
-
     args, _ = _parser().parse_known_args(argv)
     if args.algo not in rl_zoo3.ALGOS:
         raise UsageError(f"--algo {args.algo!r} is unknown; allowed: {', '.join(sorted(rl_zoo3.ALGOS))}")

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from sb3_span.envs.cli_errors import error_boundary
+from sb3_span.zoo import enjoy, train
 
 
 @error_boundary("make demo")
@@ -26,7 +27,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-f", "--log-folder", default="logs")
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="pictures and structures (default out/demo)")
     args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
-    from sb3_span.zoo import enjoy, train
 
     print(
         f"== training {args.algo} on {args.env} for {args.n_timesteps} steps (logs in {args.log_folder}/, "

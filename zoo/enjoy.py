@@ -14,14 +14,22 @@ import argparse
 import json
 import pickle
 import sys
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import yaml
+from rl_zoo3.utils import get_latest_run_id, get_model_path
 
-from sb3_span.common.search import SEARCH_METHODS
+from sb3_span.common.evaluation import greedy_episode, load_for_env, replay_actions
+from sb3_span.common.search import SEARCH_METHODS, search_design
+from sb3_span.envs.assembly import max_gap
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV
+from sb3_span.envs.planner import plan
+from sb3_span.envs.registration import ENV_IDS, task_defaults
+from sb3_span.envs.render import save_episode
+from sb3_span.zoo.algos import OUR_ALGOS, algorithm_classes, register
 from sb3_span.zoo.cli_checks import (
     UsageError,
     check_env_id,
@@ -30,14 +38,16 @@ from sb3_span.zoo.cli_checks import (
     make_env,
     parse_store_dict,
 )
+from sb3_span.zoo.experiments.agents import find_shipped, run_path_parts
+from sb3_span.zoo.experiments.registry import TRAINED_AGENTS
+from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
+from sb3_span.zoo.material import planner_designs
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 DEFAULT_ENV, DEFAULT_ALGO = "Span-Easy-v0", "sacd"
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
-    from sb3_span.zoo.algos import OUR_ALGOS
-
     p = argparse.ArgumentParser(prog="sb3-span-enjoy", description=__doc__.splitlines()[0])
     p.add_argument("--env", help=f"environment id (default {DEFAULT_ENV})")
     p.add_argument("--algo", choices=sorted(set(OUR_ALGOS)), help=f"algorithm (default {DEFAULT_ALGO})")
@@ -133,7 +143,6 @@ def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any]
     :param asked: the env kwargs of the evaluation (``--env-kwargs``)
     :param gaps: the gaps the evaluation plays
     """
-    from sb3_span.envs.registration import ENV_IDS, task_defaults
 
     def trained_value(key: str) -> Any:
         return trained.get(key, ENV_IDS.get(env_id, {}).get(key, task_defaults().get(key)))
@@ -153,10 +162,6 @@ def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any]
 
 
 def run(args: argparse.Namespace) -> int:
-    from rl_zoo3.utils import get_model_path
-
-    from sb3_span.zoo.algos import algorithm_classes, register
-
     register()
     try:
         if args.setup is not None:
@@ -212,10 +217,6 @@ def _play(
     args: argparse.Namespace, model, env, gaps: list[int], optimum: dict[int, tuple[int, float | None]], out: Path
 ) -> list[dict[str, Any]]:
     """``--episodes-per-gap`` episodes per gap (until ``-n`` steps), each saved to ``out``; :return: one row each."""
-    from sb3_span.common.evaluation import greedy_episode, replay_actions
-    from sb3_span.common.search import search_design
-    from sb3_span.envs.render import save_episode
-
     out.mkdir(parents=True, exist_ok=True)
     results: list[dict[str, Any]] = []
     steps = 0
@@ -269,10 +270,6 @@ def _play(
 
 def _load_model(cls, path: str, device: str, env):
     """Load ``path`` as ``cls``; a file SB3 cannot read, or a model for other spaces, is a UsageError."""
-    import zipfile
-
-    from sb3_span.common.evaluation import load_for_env
-
     check_model_algorithm(path, cls)
     try:
         model = load_for_env(cls, path, env, device=device)  # a size-agnostic extractor runs on another grid
@@ -288,9 +285,6 @@ def _load_model(cls, path: str, device: str, env):
 def _pick_shipped(args: argparse.Namespace) -> None:
     """``--setup [EXP/]SETUP --seed K``: the algorithm, env and run folder of that agent of ``-f`` (default: the
     shipped agents), from its ``index.json``."""
-    from sb3_span.zoo.experiments.agents import find_shipped, run_path_parts
-    from sb3_span.zoo.experiments.registry import TRAINED_AGENTS
-
     args.folder = args.folder or str(TRAINED_AGENTS)
     try:
         key, path = find_shipped(args.setup, args.seed, Path(args.folder))
@@ -302,8 +296,6 @@ def _pick_shipped(args: argparse.Namespace) -> None:
 
 def _check_enjoy_args(args: argparse.Namespace, env) -> list[int]:
     """The gaps to play; refuses a first action or gap the env does not have."""
-    from sb3_span.envs.assembly import max_gap
-
     task = env.unwrapped.task
     n = env.action_space.n
     if args.first_action is not None and not 0 <= args.first_action < n:
@@ -330,10 +322,6 @@ def _check_enjoy_args(args: argparse.Namespace, env) -> list[int]:
 
 def _run_marl(args: argparse.Namespace) -> int:
     """``sb3-span-enjoy --env span_parallel_v0``: a decentralised run, replayed from its final save."""
-    from rl_zoo3.utils import get_latest_run_id
-
-    from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
-
     unsupported = [
         flag
         for flag, used in (
@@ -367,9 +355,6 @@ def _optimal_designs(env_id: str, gaps: list[int], env_kwargs: dict[str, Any]) -
     """gap -> (fewest blocks, margin of the planner's max-margin fewest-block design): the committed planner
     results that hold under the env's rules (the id's, reward weights aside, or a committed live load), else
     planned now (60 s per gap)."""
-    from sb3_span.envs.planner import plan
-    from sb3_span.zoo.material import planner_designs
-
     committed = planner_designs(env_id, env_kwargs)
     out = {}
     for gap in gaps:

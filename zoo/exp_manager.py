@@ -13,11 +13,14 @@ What it changes, and why:
 
 from __future__ import annotations
 
+import inspect
 import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
+import rl_zoo3.exp_manager
+import rl_zoo3.train
 from rl_zoo3.exp_manager import ExperimentManager
 from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
 
@@ -34,8 +37,6 @@ class TrainingInterrupted(KeyboardInterrupt):
 
 
 def accepts_masks(model) -> bool:
-    import inspect
-
     return "action_masks" in inspect.signature(model.predict).parameters
 
 
@@ -153,9 +154,6 @@ def install() -> None:
     """Make ``rl_zoo3.train`` use :class:`SpanExperimentManager`, and its set-up the resumable checkpoints and
     the mask-aware evaluation callbacks
     (name substitution in rl-zoo's modules, as its SBX guide does for algorithms; idempotent)."""
-    import rl_zoo3.exp_manager
-    import rl_zoo3.train
-
     # mypy forbids rebinding an imported class name; rebinding it is the point (rl-zoo has no plugin hook)
     rl_zoo3.train.ExperimentManager = SpanExperimentManager  # type: ignore[misc]
     rl_zoo3.exp_manager.CheckpointCallback = ResumableCheckpointCallback  # type: ignore[misc]

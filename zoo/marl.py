@@ -20,15 +20,27 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
+import torch as th
 import yaml
+from rl_zoo3.utils import get_callback_list, get_latest_run_id
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import VecMonitor
+from torch import nn
 
+from sb3_span.common import extractors
+from sb3_span.common.callbacks import SpanMetricsCallback
 from sb3_span.common.evaluation import parallel_episode
+from sb3_span.common.masking import masked_action
 from sb3_span.common.success_rate import updated_rate
-from sb3_span.envs.constants import OBS_KEY, PARALLEL_ENV
-from sb3_span.marl.independent import MANIFEST, write_manifest
-from sb3_span.zoo.algos import HYPERPARAMS_DIR
+from sb3_span.envs import span_parallel_v0
+from sb3_span.envs.constants import MASK_KEY, OBS_KEY, PARALLEL_ENV
+from sb3_span.envs.render import save_episode
+from sb3_span.marl import CentralisedTeacher, IndependentLearners, PettingZooVecEnv, TeacherDistillation
+from sb3_span.marl.distillation import copy_shared_layers
+from sb3_span.marl.independent import MANIFEST, AgentSpaceEnv, write_manifest
+from sb3_span.zoo.algos import DEFAULT_THREADS, HYPERPARAMS_DIR, algorithm_classes, default_conf_file
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
-from sb3_span.zoo.train import DEFAULT_THREADS
 
 ENV_NAME = PARALLEL_ENV
 MODES = ("independent", "shared", "distil")
@@ -73,12 +85,6 @@ def _parser() -> argparse.ArgumentParser:
 
 def load_hyperparams(algo: str, conf_file: str | None, overrides: dict[str, Any]) -> dict[str, Any]:
     """The ``span_parallel_v0`` entry of the YAML, with policy_kwargs strings evaluated like rl-zoo does."""
-    import torch as th
-    from torch import nn
-
-    from sb3_span.common import extractors
-    from sb3_span.zoo.algos import default_conf_file
-
     path = Path(conf_file) if conf_file else default_conf_file(algo)
     data = yaml.safe_load(path.read_text())
     if ENV_NAME not in data:
@@ -123,8 +129,6 @@ def _pop_callbacks(mode: str, hp: dict[str, Any]) -> list[Any]:
 
 
 def _run_folder(log_folder: str, algo: str) -> Path:
-    from rl_zoo3.utils import get_latest_run_id
-
     base = Path(log_folder) / algo
     return base / f"{ENV_NAME}_{get_latest_run_id(str(base), ENV_NAME) + 1}"
 
@@ -134,8 +138,6 @@ def train_marl(mode: str, argv: list[str]) -> int:
         print(f"sb3-span-train: error: --marl {mode!r} is not allowed; allowed: {', '.join(MODES)}", file=sys.stderr)
         return 2
     args = _parser().parse_args(argv)
-    from sb3_span.envs import span_parallel_v0
-    from sb3_span.zoo.algos import algorithm_classes
 
     classes = algorithm_classes()
     if args.algo not in classes or (mode in ("independent", "distil") and args.algo != "sacd"):
@@ -162,7 +164,6 @@ def train_marl(mode: str, argv: list[str]) -> int:
     except ValueError as exc:
         print(f"sb3-span-train: error: {exc}", file=sys.stderr)
         return 2
-    import torch
 
     if args.num_threads > 0:  # rl-zoo's rule for --num-threads
         torch.set_num_threads(args.num_threads)
@@ -190,8 +191,6 @@ def _tensorboard(args: argparse.Namespace) -> str | None:
 
 
 def _train_independent(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
-    from sb3_span.marl import IndependentLearners
-
     policy = hp.pop("policy", "MultiInputPolicy")
     hp.pop("n_envs", None)
     metrics = _EpisodeMetrics(_tensorboard(args), args.verbose)
@@ -207,11 +206,6 @@ def _train_independent(args, algo_class, hp, make_env, n_timesteps, save: Path, 
 
 
 def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
-    from stable_baselines3.common.vec_env import VecMonitor
-
-    from sb3_span.common.callbacks import SpanMetricsCallback
-    from sb3_span.marl import PettingZooVecEnv
-
     policy = hp.pop("policy", "MultiInputPolicy")
     n_envs = int(hp.pop("n_envs", 1))
     venv = VecMonitor(PettingZooVecEnv(make_env, n_copies=n_envs), str(save / "monitor"), info_keywords=("is_success", "gap"))
@@ -219,7 +213,6 @@ def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
     model = algo_class(
         policy, venv, seed=args.seed, device=args.device, verbose=args.verbose, tensorboard_log=_tensorboard(args), **hp
     )
-    from rl_zoo3.utils import get_callback_list
 
     callbacks = [SpanMetricsCallback(image_freq=0), *get_callback_list({"callback": args.yaml_callbacks})]
     model.learn(n_timesteps, callback=callbacks, tb_log_name=f"Shared{type(model).__name__}")
@@ -243,12 +236,6 @@ def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
 
 
 def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
-    import torch as th
-
-    from sb3_span.marl import CentralisedTeacher, TeacherDistillation
-    from sb3_span.marl.distillation import copy_shared_layers
-    from sb3_span.marl.independent import AgentSpaceEnv
-
     env = make_env()
     teacher = algo_class.load(args.teacher, device=args.device)
     if teacher.observation_space[OBS_KEY] != env.observation_space("arm_0")[OBS_KEY]:
@@ -286,8 +273,6 @@ class _EpisodeMetrics:
     """Team metrics of the independent runner (success EMA per gap and category) for TensorBoard."""
 
     def __init__(self, folder: str | None, verbose: int, run_name: str = "IndependentSACD") -> None:
-        from stable_baselines3.common.logger import configure
-
         formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
         self.logger = configure(str(Path(folder) / run_name / "team") if folder else None, formats)
         self.success: dict[str, float] = {}
@@ -317,10 +302,6 @@ class _EpisodeMetrics:
 def load_marl_policy(folder: Path, env):
     """The policy of a saved decentralised run: ``predict(observations, deterministic) -> {agent: action}``,
     each arm's action from its own observation (two models for ``independent``, one shared otherwise)."""
-    from sb3_span.common.masking import masked_action
-    from sb3_span.marl import IndependentLearners
-    from sb3_span.zoo.algos import algorithm_classes
-
     info = json.loads((folder / MANIFEST).read_text())
     algo_class = algorithm_classes()[info["algo"]]
     if info["mode"] == "independent":
@@ -346,11 +327,6 @@ def enjoy_marl(
     """Episodes of a saved decentralised run (greedy unless ``deterministic=False``); prints success per gap.
 
     With ``out``: each episode's final structure as JSON and, with ``render``, a PNG of it and a GIF of every step."""
-    import torch as th
-
-    from sb3_span.envs import span_parallel_v0
-    from sb3_span.envs.render import save_episode
-
     info = json.loads((folder / MANIFEST).read_text())
     env = span_parallel_v0.parallel_env(**info["env_kwargs"], render_mode="rgb_array" if render and out else None)
     policy = load_marl_policy(folder, env)
@@ -401,9 +377,6 @@ def forced_first_action(folder: Path, gaps: list[int]) -> dict[int, list[bool]]:
     """The paper's Figure-14 robustness test for a decentralised run: for every legal first placement of arm 0
     that is not the policy's own first move, force it (arm 1 keeps its hands free), let the policy play on
     greedily and record the success; :return: gap -> successes."""
-    from sb3_span.envs import span_parallel_v0
-    from sb3_span.envs.constants import MASK_KEY
-
     info = json.loads((folder / MANIFEST).read_text())
     env = span_parallel_v0.parallel_env(**info["env_kwargs"])
     policy = load_marl_policy(folder, env)

@@ -9,12 +9,19 @@ through the pybullet cell with both GoFa arms.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
+from sb3_span.common.evaluation import replay_actions
 from sb3_span.envs.committed_plans import PLANNER_RESULTS
+from sb3_span.envs.fabrication.design import load_design
+from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
 
 #: env kwargs that do not change the rules the planner solved (rewards only change what an agent prefers)
 #: (gap_range only picks which gaps are drawn: a gap's fewest-block design is the same)
@@ -141,11 +148,6 @@ def material_table(
 
 def design_structure(env_id: str, env_kwargs: dict[str, Any], gap: int, actions: list[int]) -> dict[str, Any]:
     """Replay ``actions`` on ``gap`` and return the final structure in the checker's JSON form."""
-    import gymnasium as gym
-
-    import sb3_span  # noqa: F401
-    from sb3_span.common.evaluation import replay_actions
-
     env = gym.make(env_id, **env_kwargs)
     info = replay_actions(env, gap, actions)
     env.close()
@@ -160,11 +162,6 @@ def fabricate_designs(
     Writes ``gapNN.json`` (structure) and ``gapNN_report.json`` per gap, and GIFs of the ``gif_gaps`` widest.
     :return: one row per gap: completed, stood, max displacement (mm), LP verdict, wall seconds
     """
-    import time
-
-    from sb3_span.envs.fabrication.design import load_design
-    from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
-
     out.mkdir(parents=True, exist_ok=True)
     bridged = sorted(g for g, d in designs.items() if d["success"])
     with_gif = set(bridged[-gif_gaps:]) if gif_gaps else set()
@@ -219,14 +216,7 @@ def draw_designs_vs_planner(
     env_id: str, env_kwargs: dict[str, Any], designs: dict[int, dict[str, Any]], path: Path, title: str, pairs_per_row: int = 3
 ) -> None:
     """Every gap's greedy design next to the planner's fewest-block design, in one picture."""
-    import gymnasium as gym
-    import matplotlib
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    import sb3_span  # noqa: F401
-    from sb3_span.common.evaluation import replay_actions
 
     plans = planner_designs(env_id, env_kwargs)
     gaps = sorted(g for g in designs if g in plans)

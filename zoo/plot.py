@@ -15,13 +15,18 @@ at different steps the band covers the runs still going. Several ``--algo`` shar
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
+import gymnasium as gym
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
 from sb3_span.common.success_rate import PAPER_EMA
+from sb3_span.envs import span_parallel_v0
 from sb3_span.envs.cli_errors import FIGURE_SUFFIXES, check_output_file, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
 from sb3_span.zoo.experiments import EXPERIMENTS, collect_histories, draw_curves
@@ -77,13 +82,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--agents needs --experiment (it names the experiment whose shipped agents to plot)")
     if args.experiment:
         return _plot_experiment(args, p)
-    import gymnasium as gym
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    import sb3_span  # noqa: F401
 
     try:
         task = _marl_task(args) if args.env == MARL_ENV else cast("SpanningEnv", gym.make(args.env).unwrapped).task
@@ -125,10 +125,6 @@ def _histories(base: Path, env: str, exp_ids: list[int] | None) -> list[np.ndarr
 
 def _marl_task(args):
     """The task of the decentralised runs to plot (from the first run's ``marl.json``: its env kwargs)."""
-    import json
-
-    from sb3_span.envs import span_parallel_v0
-
     base = Path(args.folder) / args.algo[0]
     ids = args.exp_ids or sorted(int(d.name.rsplit("_", 1)[1]) for d in base.glob(f"{MARL_ENV}_*") if d.is_dir())
     manifest = base / f"{MARL_ENV}_{ids[0]}" / MARL_MANIFEST if ids else None

@@ -13,6 +13,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from stable_baselines3.common.monitor import LoadMonitorResultsError, load_results
 
 #: File name of a checkpoint (``CheckpointCallback``'s default prefix); group 1 is its step count.
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
@@ -35,8 +36,6 @@ def load_episodes(run_dir: Path, offset: int = 0) -> np.ndarray:
     """Episodes of all monitor files of a run as rows (steps, gap, success, wall time), sorted by wall time;
     ``offset`` is the step count the run started at (a continued run's checkpoint). Episodes that began from a
     partial design (a ``start_steps`` column above 0, restarts) count for the steps only."""
-    from stable_baselines3.common.monitor import LoadMonitorResultsError, load_results
-
     try:
         df = load_results(str(run_dir))  # every monitor file, sorted by time, t from the earliest file's start
     except LoadMonitorResultsError:
@@ -58,10 +57,6 @@ def load_marl_episodes(run_dir: Path) -> np.ndarray:
     """Episodes of a decentralised (``span_parallel_v0``) run as rows (steps, gap, success), steps counted in
     joint env steps: the runner's ``episodes.json`` (``--marl independent`` and ``distil``), else the VecMonitor
     file of a ``shared`` run, which has one row per arm of every game (the first of each pair is kept)."""
-    import json
-
-    from stable_baselines3.common.monitor import LoadMonitorResultsError, load_results
-
     path = run_dir / "episodes.json"
     if path.exists():
         data = json.loads(path.read_text())

@@ -17,12 +17,17 @@ from __future__ import annotations
 import argparse
 import sys
 
+import rl_zoo3.train
+
 from sb3_span.envs.cli_errors import error_boundary
+from sb3_span.zoo.algos import DEFAULT_THREADS, OUR_ALGOS, default_conf_file, register
+from sb3_span.zoo.cli_checks import check_train_argv
+from sb3_span.zoo.exp_manager import TrainingInterrupted
+from sb3_span.zoo.marl import train_marl
 
 DEFAULT_ALGO = "sacd"
 DEFAULT_ENV = "Span-Easy-v0"
 DEFAULT_TB = "tensorboard/"
-DEFAULT_THREADS = "1"
 
 
 def _defaults_parser() -> argparse.ArgumentParser:
@@ -40,8 +45,6 @@ def _defaults_parser() -> argparse.ArgumentParser:
 def build_argv(argv: list[str]) -> list[str]:
     """rl-zoo's argv with our defaults filled in: SACD on ``Span-Easy-v0``, our hyperparameter file of the
     algorithm, one torch thread, TensorBoard logs in ``tensorboard/``."""
-    from sb3_span.zoo.algos import OUR_ALGOS, default_conf_file
-
     ours, rest = _defaults_parser().parse_known_args(argv)
     conf = ours.conf_file or (str(default_conf_file(ours.algo)) if ours.algo in OUR_ALGOS else None)
     return [
@@ -66,15 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     flags, argv = marl_parser.parse_known_args(argv)
     marl = flags.marl
     if marl is not None:
-        from sb3_span.zoo.marl import train_marl
-
         return train_marl(marl, argv)
-    from sb3_span.zoo.algos import register
-    from sb3_span.zoo.cli_checks import check_train_argv
-    from sb3_span.zoo.exp_manager import TrainingInterrupted
 
     register()
-    import rl_zoo3.train
 
     try:
         zoo_argv = build_argv(argv)

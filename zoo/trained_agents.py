@@ -15,6 +15,7 @@ so that ``sb3-span-experiment ... --report-only --agents <folder>`` regenerates 
 
 from __future__ import annotations
 
+import argparse
 import io
 import json
 import shutil
@@ -235,8 +236,6 @@ def _replay_frames(key: str, folder: Path, path: str, gap: int, dpi: int) -> lis
 
 @error_boundary("python -m sb3_span.zoo.trained_agents")
 def main(argv: list[str] | None = None) -> int:
-    import argparse
-
     p = argparse.ArgumentParser(
         prog="python -m sb3_span.zoo.trained_agents",
         description=(

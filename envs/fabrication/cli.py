@@ -17,6 +17,12 @@ from collections.abc import Sequence
 from typing import Any
 
 from sb3_span.envs.cli_errors import check_output_dir, check_output_file, error_boundary
+from sb3_span.envs.fabrication.cell import CellConfig
+from sb3_span.envs.fabrication.design import load_design
+from sb3_span.envs.fabrication.fabricator import fabricate
+from sb3_span.envs.fabrication.settings import FabricationSettings
+from sb3_span.envs.fabrication.repeats import repeat_builds
+from sb3_span.envs.fabrication.report import write_json
 from sb3_span.envs.progress import counter
 
 PROG = "sb3-span-fabricate"
@@ -69,9 +75,6 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from sb3_span.envs.fabrication.cell import CellConfig
-    from sb3_span.envs.fabrication.design import load_design
-
     cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
     structure = load_design(args.structure)
     size = _size(args.size)
@@ -90,8 +93,6 @@ def _run(args: argparse.Namespace) -> int:
         check_output_dir("--frames", args.frames)
     if args.frame_every < 0:
         raise ValueError(f"--frame-every {args.frame_every} is not allowed: 0 (frames at checkpoints only) or more")
-    from sb3_span.envs.fabrication.fabricator import fabricate
-    from sb3_span.envs.fabrication.settings import FabricationSettings
 
     settings = FabricationSettings(
         settle_s=args.settle,
@@ -136,9 +137,6 @@ def _summary_line(rep: dict[str, Any]) -> str:
 
 
 def _repeat(args: argparse.Namespace, cfg: Any, settings: Any) -> int:
-    from sb3_span.envs.fabrication.repeats import repeat_builds
-    from sb3_span.envs.fabrication.report import write_json
-
     seeds = list(range(args.seed, args.seed + args.repeats))
     out = repeat_builds(
         args.structure,

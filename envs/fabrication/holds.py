@@ -38,6 +38,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_span.envs.polygons import build_model, parse_structure
+
 #: fraction by which μ is reduced when choosing the press force (a reserve against sliding)
 FRICTION_RESERVE = 0.4
 
@@ -107,8 +109,6 @@ def lp_hold_force(
     :raises ValueError: if the simulator's LP rejects the structure dict, or that block is not held, or
         ``max_hold`` is not a number >= 0
     """
-    from sb3_span.envs.polygons import build_model, parse_structure
-
     found = [i for i, b in enumerate(structure["blocks"]) if b.get("support") != "ground" and b.get("order") == held_order]
     if len(found) != 1 or structure["blocks"][found[0]].get("support") != "held":
         raise ValueError(f"block order {held_order!r} is not exactly one block marked 'held'")

@@ -15,10 +15,13 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import imageio.v2 as imageio
 import numpy as np
 
 from sb3_span.envs.fabrication.design import Design
 from sb3_span.envs.fabrication.ik import orientation_error
+from sb3_span.envs.fabrication.suction import rotation_error
+from sb3_span.envs.polygons import check_structure
 
 LPCheck = Callable[[Mapping[str, Any]], Any]
 
@@ -34,8 +37,6 @@ def measure(
     sliding along y), with a verdict each: ``stood_in_plane`` is the LP's question, ``out_of_plane_ok`` the
     third dimension the LP has no variable for (a build can stand in-plane and twist out of it).
     """
-    from sb3_span.envs.fabrication.suction import rotation_error
-
     disp, rot, in_plane, out_plane, disp_in, disp_out = [], [], [], [], [], []
     for order in sorted(bodies):
         pos, orn = sim.getBasePositionAndOrientation(bodies[order])
@@ -69,8 +70,6 @@ def measure(
 
 def default_lp_check() -> LPCheck:
     """The simulator's stability LP on the structure JSON (:func:`sb3_span.envs.polygons.check_structure`)."""
-    from sb3_span.envs.polygons import check_structure
-
     return check_structure
 
 
@@ -152,8 +151,6 @@ def write_json(report: Mapping[str, Any], path: str | Path) -> Path:
 
 def write_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 8.0) -> Path:
     """Save frames as an animated GIF (imageio)."""
-    import imageio.v2 as imageio
-
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     imageio.mimsave(out, [np.asarray(f, dtype=np.uint8) for f in frames], duration=1.0 / fps, loop=0)
@@ -162,8 +159,6 @@ def write_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 8.0) 
 
 def write_pngs(frames: Sequence[np.ndarray], directory: str | Path) -> list[Path]:
     """Save frames as ``frame_0000.png`` ... in ``directory``."""
-    import imageio.v2 as imageio
-
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -5,12 +5,16 @@ from __future__ import annotations
 from collections import defaultdict, deque
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Image
 
+from sb3_span.common.evaluation import greedy_success_by_gap
 from sb3_span.common.success_rate import PAPER_EMA, updated_rate
+from sb3_span.envs.assembly import Assembly
 from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
+from sb3_span.envs.render import render_assembly
 
 #: Model attribute holding :meth:`SpanMetricsCallback.state_dict` (saved with the model by SB3).
 STATE_ATTRIBUTE = "span_metrics_state"
@@ -141,16 +145,11 @@ class SpanMetricsCallback(BaseCallback):
         setattr(self.model, STATE_ATTRIBUTE, self.state_dict())
 
     def _log_picture(self) -> None:
-        from sb3_span.envs.assembly import Assembly
-        from sb3_span.envs.render import render_assembly
-
         assert self._last_structure is not None  # _on_step calls this only once a structure was seen
         rgb = render_assembly(Assembly.from_export(self._last_structure), title=self._last_title, dpi=60)
         self.logger.record("span/last_structure", Image(rgb, "HWC"), exclude=("stdout", "log", "json", "csv"))
 
     def _greedy_eval(self) -> None:
-        from sb3_span.common.evaluation import greedy_success_by_gap
-
         env = self._evaluation_env()
         task = env.unwrapped.task
         by_gap = greedy_success_by_gap(
@@ -163,8 +162,6 @@ class SpanMetricsCallback(BaseCallback):
 
     def _evaluation_env(self):
         if self._eval_env is None:
-            import gymnasium as gym
-
             spec = self.training_env.get_attr("spec")[0]  # the training env's id and kwargs, without its wrappers
             self._eval_env = gym.make(spec.id, **spec.kwargs)
         return self._eval_env

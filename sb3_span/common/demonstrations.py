@@ -33,12 +33,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_span.common.buffers import MASK_INFO_KEY, NEXT_MASK_INFO_KEY
 from sb3_span.envs.committed_plans import resolve_plans
 from sb3_span.envs.constants import MASK_KEY
 from sb3_span.envs.plan_dataset import dataset_transitions, demonstration_transitions
+from sb3_span.envs.planner import plan
 
 __all__ = [
     "PlanDemonstrationsCallback",
@@ -82,7 +84,6 @@ def plan_actions(
         if gap in known:
             out[gap] = known[gap]
             continue
-        from sb3_span.envs.planner import plan
 
         r = plan(env_id, gap, time_limit=time_limit, **(env_kwargs or {}))
         if r.found:
@@ -259,8 +260,6 @@ def _stack(items: list):
 
 
 def _check_space(space, obs) -> None:
-    from gymnasium import spaces
-
     if isinstance(space, spaces.Dict):
         if not isinstance(obs, dict) or set(obs) != set(space.spaces):
             raise ValueError(

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+import supersuit as ss
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
@@ -30,8 +31,6 @@ class PettingZooVecEnv(VecEnv):
     action_space: spaces.Discrete  # each agent's action space (the masks below need its size)
 
     def __init__(self, make_env: Callable[[], Any], n_copies: int = 1) -> None:
-        import supersuit as ss
-
         if isinstance(n_copies, bool) or not isinstance(n_copies, int) or n_copies < 1:
             raise ValueError(f"n_copies={n_copies!r} must be an integer >= 1")
         par = make_env()

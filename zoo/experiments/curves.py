@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
 from sb3_span.common.success_rate import PAPER_EMA, rate_curve
@@ -62,10 +64,7 @@ def seed_curves(exp: Experiment, histories: list[History]) -> dict[str, list[tup
 def draw_curves(exp: Experiment, histories: list[History], path: Path) -> None:
     """The paper's Figures 6 / 10: training success per category against steps, mean and min-max band over the
     seeds of each setup."""
-    import matplotlib  # lazy: a second of start-up, needed only to draw
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(exp.categories), figsize=(4.2 * len(exp.categories), 3.3), squeeze=False)
     drawn = 0

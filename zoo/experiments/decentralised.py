@@ -13,6 +13,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
 from sb3_span.zoo.marl import enjoy_marl
@@ -63,10 +65,7 @@ def ends_table(rows: list[dict[str, Any]], episodes_per_gap: int) -> str:
 def draw_dagger(runs: dict[str, list[tuple[int, Path]]], gaps: list[int], path: Path) -> bool:
     """Per distilled setup, the student's greedy success (fraction of ``gaps`` bridged) after every DAgger
     iteration against its joint steps, one line per seed. :return: whether there was anything to draw."""
-    import matplotlib  # lazy: a second of start-up, needed only to draw
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     curves = {
         name: [

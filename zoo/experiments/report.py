@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import matplotlib.pyplot as plt
 import numpy as np
 
 from sb3_span.common.evaluation import replay_actions
@@ -223,8 +224,6 @@ def planner_minimum(env_id: str, env_kwargs: dict[str, Any] | None = None) -> di
 
 def _draw_structures(exp: Experiment, designs: dict[int, dict[str, Any]], path: Path, title: str) -> None:
     """The greedy structure of every gap (replayed from its actions) in one picture."""
-    import matplotlib.pyplot as plt  # lazy: a second of start-up, needed only to draw
-
     env = gym.make(exp.env_id, render_mode="rgb_array", **exp.env_kwargs)
     gaps = sorted(designs)
     cols = min(5, len(gaps))
