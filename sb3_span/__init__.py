@@ -11,14 +11,14 @@ import importlib
 from pathlib import Path
 from typing import Any
 
+from sb3_span.algorithms import ALGORITHMS
+
 __version__ = (Path(__file__).parent / "version.txt").read_text().strip()
 
-_LAZY = {
-    "SACD": "sb3_span.sacd",
-    "MaskableA2C": "sb3_span.a2c_mask",
-}
+#: class name -> module of the algorithms of this package (the rows of the one table, sb3_span.algorithms)
+_LAZY = {cls: module for module, cls in ALGORITHMS.values() if module.startswith("sb3_span.")}
 
-__all__ = ["SACD", "MaskableA2C", "__version__"]
+__all__ = ["SACD", "MaskableA2C", "__version__"]  # the names of _LAZY, written out for type checkers (tests check)
 
 
 def __getattr__(name: str) -> Any:

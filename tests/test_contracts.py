@@ -24,6 +24,8 @@ from toy_envs import Corridor, EmptyMaskBanditEnv, MaskedBanditEnv, MaskedCorrid
 import sb3_span
 from sb3_span import SACD, MaskableA2C
 from sb3_span.a2c_mask import MlpPolicy, MultiInputPolicy
+from sb3_span.algorithms import ALGORITHMS, algorithm_class
+from sb3_span.zoo import algos
 
 th.set_num_threads(1)  # tiny networks: threads cost more than they save on 2 cores
 
@@ -91,7 +93,19 @@ LEARNERS = {
         10_000,
     ),
 }
-ALL = pytest.mark.parametrize("name", sorted(LEARNERS))
+ALL = pytest.mark.parametrize("name", sorted(ALGORITHMS))  # the one table: a new row needs a Learner above
+
+
+def test_the_one_algorithm_table_is_what_the_contracts_the_zoo_and_the_lazy_exports_read():
+    assert set(LEARNERS) == set(ALGORITHMS)
+    assert all(LEARNERS[name].cls is algorithm_class(name) for name in ALGORITHMS)
+    assert algos.OUR_ALGOS == tuple(ALGORITHMS) and set(algos.algorithm_classes()) == set(ALGORITHMS)
+    assert set(algos.SAMPLERS) == set(ALGORITHMS)  # every algorithm has its Optuna search space
+    ours = {cls for module, cls in ALGORITHMS.values() if module.startswith("sb3_span.")}
+    assert set(sb3_span.__all__) - {"__version__"} == ours
+    assert all(getattr(sb3_span, name) is algorithm_class(key) for key, (_, name) in ALGORITHMS.items() if name in ours)
+    with pytest.raises(ValueError, match="unknown algorithm 'dqn'; allowed: sacd, a2c_mask, ppo_mask"):
+        algorithm_class("dqn")
 
 
 @ALL

@@ -16,19 +16,18 @@ import rl_zoo3.callbacks
 import rl_zoo3.exp_manager
 import rl_zoo3.hyperparams_opt as opt
 import rl_zoo3.utils
-from sb3_contrib import MaskablePPO
 
-from sb3_span.a2c_mask import MaskableA2C
+from sb3_span.algorithms import ALGORITHMS, algorithm_class
 from sb3_span.common import extractors
 from sb3_span.common.extractors import TriangleGridCNN
-from sb3_span.sacd import SACD
 from sb3_span.zoo.exp_manager import install
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
-OUR_ALGOS = ("sacd", "a2c_mask", "ppo_mask")
+#: The algorithms of sb3_span.algorithms.ALGORITHMS (the one table), in its order: rl-zoo's --algo names
+OUR_ALGOS = tuple(ALGORITHMS)
 #: torch threads of a training run unless ``--num-threads`` says otherwise (sb3-span-train, with or without
 #: ``--marl``; see :mod:`sb3_span.zoo.train`)
 DEFAULT_THREADS = "1"
@@ -36,7 +35,7 @@ _REGISTERED = False
 
 
 def algorithm_classes() -> dict[str, type[BaseAlgorithm]]:
-    return {"sacd": SACD, "a2c_mask": MaskableA2C, "ppo_mask": MaskablePPO}
+    return {name: algorithm_class(name) for name in ALGORITHMS}
 
 
 def _net_arch(trial) -> list[int]:
@@ -99,6 +98,10 @@ def sample_ppo_mask_params(trial, n_actions: int, n_envs: int, additional_args: 
     }
 
 
+#: The Optuna search space of every algorithm of :data:`~sb3_span.algorithms.ALGORITHMS` (tests check it has each).
+SAMPLERS = {"sacd": sample_sacd_params, "a2c_mask": sample_a2c_mask_params, "ppo_mask": sample_ppo_mask_params}
+
+
 def _converter(sampler):
     """Hyperparameters from a stored trial's raw parameters (``--trial-id``): replay the sampler on them."""
 
@@ -115,12 +118,8 @@ def register() -> None:
         return
 
     rl_zoo3.ALGOS.update(algorithm_classes())  # one dict object shared by train, enjoy and exp_manager
-    opt.HYPERPARAMS_SAMPLER.update(sacd=sample_sacd_params, a2c_mask=sample_a2c_mask_params, ppo_mask=sample_ppo_mask_params)
-    opt.HYPERPARAMS_CONVERTER.update(
-        sacd=_converter(sample_sacd_params),
-        a2c_mask=_converter(sample_a2c_mask_params),
-        ppo_mask=_converter(sample_ppo_mask_params),
-    )
+    opt.HYPERPARAMS_SAMPLER.update({name: SAMPLERS[name] for name in ALGORITHMS})
+    opt.HYPERPARAMS_CONVERTER.update({name: _converter(SAMPLERS[name]) for name in ALGORITHMS})
     # The zoo evaluates YAML strings in exp_manager's namespace and -params values in rl_zoo3.utils': give our
     # extractors names in both.
 
