@@ -157,10 +157,7 @@ class SpanTask:
         return float(self._distance)
 
     def category(self, gap: int) -> str:
-        for name, (lo, hi) in self.categories.items():
-            if lo <= gap <= hi:
-                return name
-        return "other"
+        return ta.category_of(self.categories, gap)
 
     def _piece_targets(self, p: int) -> np.ndarray:
         """(6, max_sup, 3): the cell a new block's side of orientation k must land on, per side of piece ``p``."""

@@ -8,6 +8,7 @@ or an action space that does not fit in memory: the mask and the action table gr
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -59,6 +60,16 @@ def _is_int_pair(value: Any) -> bool:
         and len(value) == 2
         and all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in value)
     )
+
+
+def category_of(categories: Mapping[str, tuple[int, int]], gap: int) -> str:
+    """The name of the category whose gap range holds ``gap`` (the first, should ranges overlap), else
+    ``"other"``: the one rule of :meth:`~sb3_span.envs.task.SpanTask.category` and of the experiments' report
+    categories (:func:`~sb3_span.zoo.experiments.registry.exp_category`)."""
+    for name, (lo, hi) in categories.items():
+        if lo <= gap <= hi:
+            return name
+    return "other"
 
 
 def check_categories(categories: Any, gap_range: tuple[int, int], n_cols: int) -> dict[str, tuple[int, int]]:

@@ -29,6 +29,34 @@ def find_action(env, block_type: str, offset: tuple[int, int]) -> int:
     raise AssertionError(f"no legal action places {block_type} at {offset}")
 
 
+HEXAGONS = ("hexagon",)
+HOURGLASSES = ("hexagon", "hourglass-0", "hourglass-60", "hourglass-120")
+#: Every registered id's block list, action count and grid shape, written out: a block type added to
+#: sb3_span.envs.blocks.BLOCK_TYPES (or any other change) must not change an existing id's spaces, on which every
+#: shipped agent of that id depends. A new id is a new row.
+PINNED = {
+    "Span-v0": (HEXAGONS, 1848, (22, 10, 15)),
+    "Span-Easy-v0": (HEXAGONS, 1848, (22, 10, 15)),
+    "Span-Hard-v0": (HEXAGONS, 1584, (22, 10, 15)),
+    "SpanHourglass-v0": (HOURGLASSES, 192, (22, 20, 30)),
+    "SpanHourglass-Easy-v0": (HOURGLASSES, 192, (22, 20, 30)),
+    "SpanHourglass-Intermediate-v0": (HOURGLASSES, 192, (22, 20, 30)),
+    "SpanHourglass-Hard-v0": (HOURGLASSES, 192, (22, 20, 30)),
+    "SpanHourglass-Extreme-v0": (HOURGLASSES, 192, (22, 20, 30)),
+    "SpanHourglass-Wide-v0": (HOURGLASSES, 192, (22, 32, 40)),
+}
+
+
+def test_every_registered_id_pins_its_block_list_and_spaces():
+    assert set(PINNED) == set(ENV_IDS)
+    for env_id, (blocks, n_actions, grid) in PINNED.items():
+        assert tuple(gym.spec(env_id).kwargs["block_types"]) == blocks, env_id  # named in the id's kwargs
+        env = gym.make(env_id)
+        assert env.unwrapped.task.block_types == blocks, env_id
+        assert (env.action_space.n, env.observation_space["observation"].shape) == (n_actions, grid), env_id
+        env.close()
+
+
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
 def test_env_checkers_accept_every_id(env_id):
     from gymnasium.utils.env_checker import check_env as gym_check

@@ -60,7 +60,7 @@ DISTIL_KEYS = (
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="sb3-span-train", description="sb3-span-train --marl: decentralised training on span_parallel_v0"
+        prog="sb3-span-train", description=f"sb3-span-train --marl: decentralised training on {ENV_NAME}"
     )
     p.add_argument("--algo", default="sacd")
     p.add_argument("--env", default=ENV_NAME, choices=[ENV_NAME])

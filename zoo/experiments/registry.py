@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from sb3_span.envs.constants import PARALLEL_ENV
+from sb3_span.envs.task_args import category_of
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 
 #: The experiments' table (YAML: the data a new setup is one entry of).
@@ -117,10 +118,8 @@ def planner_input(exp: Experiment, setup_name: str) -> str:
 
 
 def exp_category(exp: Experiment, gap: int) -> str:
-    for c, (lo, hi) in exp.categories.items():
-        if lo <= gap <= hi:
-            return c
-    return "other"
+    """The report category of ``gap`` in ``exp`` (its own table, which may differ from its env's: SpanTask's rule)."""
+    return category_of(exp.categories, gap)
 
 
 def category_means(exp: Experiment, per_gap: dict[int, float]) -> dict[str, float]:
