@@ -20,9 +20,9 @@ from sb3_span.envs.cli_errors import check_output_dir, check_output_file, error_
 from sb3_span.envs.fabrication.cell import CellConfig
 from sb3_span.envs.fabrication.design import load_design
 from sb3_span.envs.fabrication.fabricator import fabricate
-from sb3_span.envs.fabrication.settings import FabricationSettings
 from sb3_span.envs.fabrication.repeats import repeat_builds
 from sb3_span.envs.fabrication.report import write_json
+from sb3_span.envs.fabrication.settings import FabricationSettings
 from sb3_span.envs.progress import counter
 
 PROG = "sb3-span-fabricate"
