@@ -127,7 +127,7 @@ CASES = [
     ("enjoy", [*ENJOY, "--first-action", "99999"], "--first-action 99999 is outside the action space; allowed: 0..1847"),
     ("enjoy", [*ENJOY, "--env-kwargs", "foo:1"], "unknown keyword arguments ['foo']"),
     ("enjoy", [*ENJOY, "--env-kwargs", "n_cols:("], "is not a Python expression"),
-    ("enjoy", [*ENJOY, "--env-kwargs", "n_cols:20", "gap_range:(1,5)"], "was trained for Discrete(1848), the env has"),
+    ("enjoy", [*ENJOY, "--env-kwargs", "n_cols:20", "gap_range:(1,5)"], "reads a grid of fixed size; allowed: the env kwargs"),
     ("enjoy", [*ENJOY, "--gaps", "40"], "--gaps [40]: the grid of Span-v0 holds gaps 1..13"),
     ("enjoy", [*ENJOY, "-n", "0"], "-n 0: must be >= 1"),
     ("enjoy", [*ENJOY, "--episodes-per-gap", "0"], "--episodes-per-gap 0: must be >= 1"),
