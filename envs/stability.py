@@ -18,91 +18,32 @@ Formulation (after Whiting et al. 2009 and Frick et al. 2015; see ``docs/concept
 :class:`StabilityModel` mirrors a build: adding a block appends rows and columns to the live HiGHS
 model, a hold or release changes column bounds, :meth:`StabilityModel.remove_last` deletes, and each
 :meth:`StabilityModel.check` warm-starts from the previous basis.
+
+Its helpers live beside it, and the names are re-exported here: parameter ranges and their check in
+:mod:`~sb3_span.envs.stability_params`, HiGHS instances, :class:`~sb3_span.envs.stability_highs.Verdict` and
+LP arrays in :mod:`~sb3_span.envs.stability_highs`, the contact generators in
+:mod:`~sb3_span.envs.stability_contacts`, the dense matrices and ``linprog`` cross-check in
+:mod:`~sb3_span.envs.stability_reference`.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import sys
 from dataclasses import dataclass, field
 from typing import Any
 
-import highspy
 import numpy as np
 
-INF = highspy.kHighsInf
-_BANNER_SHOWN = False
-
-
-def new_highs() -> highspy.Highs:
-    """A silent HiGHS instance.
-
-    HiGHS prints a copyright banner on stdout when the first instance of a process is created, before any
-    option can be set; it would corrupt the CLI's JSON lines, so that first construction runs with file
-    descriptor 1 pointed at /dev/null.
-    """
-    global _BANNER_SHOWN
-    if _BANNER_SHOWN:
-        h = highspy.Highs()
-    else:
-        sys.stdout.flush()
-        saved = os.dup(1)
-        try:
-            with open(os.devnull, "w") as null:
-                os.dup2(null.fileno(), 1)
-                h = highspy.Highs()
-        finally:
-            os.dup2(saved, 1)
-            os.close(saved)
-        _BANNER_SHOWN = True
-    h.setOptionValue("output_flag", False)
-    return h
-
+from sb3_span.envs.stability_contacts import _generators as _generators
+from sb3_span.envs.stability_contacts import contact_generators as contact_generators
+from sb3_span.envs.stability_highs import INF, Verdict, highs_from_arrays, lp_arrays, new_highs, status_name
+from sb3_span.envs.stability_params import MU_MAX as MU_MAX
+from sb3_span.envs.stability_params import ROBOT_MAX as ROBOT_MAX
+from sb3_span.envs.stability_params import validate_params
+from sb3_span.envs.stability_reference import check_linprog as check_linprog
+from sb3_span.envs.stability_reference import dense_lp
 
 _MARGIN_CAP = 1e3  # a load factor this large means "held or jammed": reported as inf
-
-
-#: The largest friction coefficient and robot bounds the LP takes. Measured on the planner's 19 designs of
-#: SpanHourglass-v0: HiGHS gives every verdict up to mu = 1e7 (the first 'no verdict' at 1e8, wrong verdicts by
-#: 1e15) and up to robot_force = 1e19 (a held last block); the limits keep a margin below both.
-MU_MAX = 1e6
-ROBOT_MAX = 1e9
-
-
-def validate_params(mu: float, kernel: float, robot_force: float, robot_torque: float) -> None:
-    """Raise ValueError naming any LP parameter outside its allowed range."""
-    checks = (
-        ("mu", mu, lambda v: 0 <= v <= MU_MAX, f"a number in [0, {MU_MAX:g}] (beyond it HiGHS may give no verdict)"),
-        ("kernel", kernel, lambda v: 0 <= v < 1, "a number in [0, 1)"),
-        ("robot_force", robot_force, lambda v: 0 <= v <= ROBOT_MAX, f"a number in [0, {ROBOT_MAX:g}]"),
-        ("robot_torque", robot_torque, lambda v: 0 <= v <= ROBOT_MAX, f"a number in [0, {ROBOT_MAX:g}]"),
-    )
-    for name, value, ok, allowed in checks:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float, np.number))
-            or not math.isfinite(value)
-            or not ok(value)
-        ):
-            raise ValueError(f"{name}={value!r} is not allowed; {name} must be {allowed}")
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """Outcome of a stability check: ``status`` is "stable", "unstable" or HiGHS's status name."""
-
-    status: str
-
-    @property
-    def stable(self) -> bool | None:
-        """True / False for a decisive solve, None when the solver gave no verdict."""
-        return {"stable": True, "unstable": False}.get(self.status)
-
-    def __bool__(self) -> bool:
-        if self.stable is None:
-            raise RuntimeError(f"the stability LP gave no verdict (HiGHS status {self.status!r})")
-        return self.stable
 
 
 @dataclass
@@ -118,34 +59,6 @@ class _Group:
     @property
     def hold_start(self) -> int:
         return self.start + self.n_contact
-
-
-def contact_generators(p0, p1, normal, mu: float, kernel: float) -> tuple[np.ndarray, np.ndarray]:
-    """Application points (4, 2) and unit-generator force vectors (4, 2) of one contact segment.
-
-    ``normal`` points from the supporting piece into the supported one; the segment's end points move
-    inward by ``kernel / 2`` of its length (the paper code's safety kernel).
-    """
-    as_row = lambda v: np.asarray(v, float).reshape(1, 2)  # noqa: E731
-    return _generators(as_row(p0), as_row(p1), as_row(normal), mu, kernel)
-
-
-def _generators(p0: np.ndarray, p1: np.ndarray, n: np.ndarray, mu: float, kernel: float) -> tuple[np.ndarray, np.ndarray]:
-    """Vectorised :func:`contact_generators` over m segments: points and forces, each (4m, 2).
-
-    Column order: segment, then end point, then generator (n + mu t, n - mu t).
-    """
-    m = len(p0)
-    d = (0.5 * kernel) * (p1 - p0)
-    points = np.empty((m, 2, 2, 2))
-    points[:, 0] = (p0 + d)[:, None, :]
-    points[:, 1] = (p1 - d)[:, None, :]
-    t = np.empty_like(n)
-    t[:, 0], t[:, 1] = -n[:, 1], n[:, 0]
-    forces = np.empty((m, 2, 2, 2))
-    forces[:, :, 0] = (n + mu * t)[:, None, :]
-    forces[:, :, 1] = (n - mu * t)[:, None, :]
-    return points.reshape(-1, 2), forces.reshape(-1, 2)
 
 
 class StabilityModel:
@@ -180,39 +93,13 @@ class StabilityModel:
     def __getstate__(self) -> dict[str, Any]:
         """Everything but the HiGHS instance (it does not pickle): the LP goes as its sparse arrays."""
         state = {k: v for k, v in self.__dict__.items() if k != "_h"}
-        lp = self._h.getLp()
-        m = lp.a_matrix_
-        state["_lp"] = {
-            "row_lower": np.asarray(lp.row_lower_),
-            "row_upper": np.asarray(lp.row_upper_),
-            "col_lower": np.asarray(lp.col_lower_),
-            "col_upper": np.asarray(lp.col_upper_),
-            "start": np.asarray(m.start_, np.int32),
-            "index": np.asarray(m.index_, np.int32),
-            "value": np.asarray(m.value_),
-        }
+        state["_lp"] = lp_arrays(self._h)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         lp = state.pop("_lp")
         self.__dict__.update(state)
-        self._h = new_highs()  # the same LP, built afresh (a copy solves cold once, then warm again)
-        n_rows, n_cols = len(lp["row_lower"]), len(lp["col_lower"])
-        if n_rows:
-            self._h.addRows(
-                n_rows, lp["row_lower"], lp["row_upper"], 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0)
-            )
-        if n_cols:
-            self._h.addCols(
-                n_cols,
-                np.zeros(n_cols),
-                lp["col_lower"],
-                lp["col_upper"],
-                len(lp["index"]),
-                lp["start"][:n_cols],
-                lp["index"],
-                lp["value"],
-            )
+        self._h = highs_from_arrays(lp)  # the same LP, built afresh (a copy solves cold once, then warm again)
 
     # ------------------------------------------------------------------ building
     @property
@@ -387,7 +274,7 @@ class StabilityModel:
             self._h.addCol(-1.0, 0.0, _MARGIN_CAP, len(rows), np.array(rows, np.int32), np.array(values))
             self._h.run()
             self.n_solves += 1
-            status = _status_name(self._h)
+            status = status_name(self._h)
             if status != "stable":
                 raise RuntimeError(f"the load-margin LP ended with HiGHS status {status!r}")
             lam = float(self._h.getSolution().col_value[col])
@@ -424,7 +311,7 @@ class StabilityModel:
             return self.last_verdict
         self._h.run()
         self.n_solves += 1
-        self.last_verdict = Verdict(_status_name(self._h))
+        self.last_verdict = Verdict(status_name(self._h))
         return self.last_verdict
 
     def contact_forces(self) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
@@ -475,7 +362,7 @@ class StabilityModel:
         try:
             self._h.run()
             self.n_solves += 1
-            status = _status_name(self._h)
+            status = status_name(self._h)
             if status != "stable":
                 raise RuntimeError(f"the load-factor LP ended with HiGHS status {status!r}")
             return float(self._h.getSolution().col_value[col])
@@ -506,34 +393,7 @@ class StabilityModel:
     # ------------------------------------------------------------------ matrix export (references, benchmarks)
     def matrix(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Dense ``(A, b, lower, upper)`` of the current LP (for reference solvers and tests)."""
-        lp = self._h.getLp()
-        a = np.zeros((lp.num_row_, lp.num_col_))
-        m = lp.a_matrix_
-        starts, index, value = np.asarray(m.start_), np.asarray(m.index_), np.asarray(m.value_)
-        for j in range(lp.num_col_):
-            a[index[starts[j] : starts[j + 1]], j] = value[starts[j] : starts[j + 1]]
-        return a, np.asarray(lp.row_lower_), np.asarray(lp.col_lower_), np.asarray(lp.col_upper_)
-
-
-def _status_name(h: highspy.Highs) -> str:
-    s = h.getModelStatus()
-    if s == highspy.HighsModelStatus.kOptimal:
-        return "stable"
-    if s == highspy.HighsModelStatus.kInfeasible:
-        return "unstable"
-    return h.modelStatusToString(s)
-
-
-def check_linprog(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> Verdict:
-    """Reference verdict by a fresh ``scipy.optimize.linprog`` (HiGHS) solve of the same LP."""
-    from scipy.optimize import linprog
-
-    if a.shape[0] == 0:
-        return Verdict("stable")
-    # None (no bound) as an object element: numpy's stubs accept no None here
-    bounds = list(zip(lower, np.where(np.isinf(upper), None, upper), strict=False))  # type: ignore[call-overload]
-    res = linprog(np.zeros(a.shape[1]), A_eq=a, b_eq=b, bounds=bounds, method="highs")
-    return Verdict({0: "stable", 2: "unstable"}.get(res.status, f"linprog status {res.status}: {res.message}"))
+        return dense_lp(self._h)
 
 
 if __name__ == "__main__":  # python -m sb3_span.envs.stability: the CLI of sb3_span.envs.stability_cli

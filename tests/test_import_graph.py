@@ -37,7 +37,10 @@ LAYERS = {
 LAZY_IMPORTS = {
     ("sb3_span.envs.render", "matplotlib"): "drawing only: matplotlib would add ~0.2 s to every import of the simulator",
     ("sb3_span.envs.span_env", "matplotlib"): "render_mode='human' only: pyplot (~0.6 s) stays out of the simulator",
-    ("sb3_span.envs.stability", "scipy"): "the linprog cross-check only: scipy.optimize would add ~0.4 s to the simulator",
+    (
+        "sb3_span.envs.stability_reference",
+        "scipy",
+    ): "the linprog cross-check only: scipy.optimize would add ~0.4 s to the simulator",
     ("sb3_span.envs.plan_dataset", "minari"): "Minari is the optional 'data' extra",
     ("sb3_span.envs.planner_cli", "minari"): "Minari is the optional 'data' extra (checked only with --minari)",
     ("sb3_span.envs.fabrication.cell", "pybullet"): "pybullet is the optional 'fabrication' extra",
