@@ -169,7 +169,7 @@ def full_sacd_zip(path: Path, steps: int = 300) -> Path:
 
 def test_an_acting_only_sacd_save_predicts_as_the_full_model_and_refuses_to_learn(tmp_path):
     from sb3_span.sacd import SACD
-    from sb3_span.sacd.sacd import CRITIC_PREFIXES
+    from sb3_span.sacd.acting_only import CRITIC_PREFIXES
     from sb3_span.zoo.trained_agents import policy_only
 
     full_zip = full_sacd_zip(tmp_path / "full.zip")

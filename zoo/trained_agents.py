@@ -33,7 +33,7 @@ from sb3_span.envs import span_parallel_v0
 from sb3_span.envs.cli_errors import error_boundary
 from sb3_span.envs.render import render_assembly
 from sb3_span.sacd import SACD
-from sb3_span.sacd.sacd import CRITIC_PREFIXES
+from sb3_span.sacd.acting_only import CRITIC_PREFIXES
 from sb3_span.zoo.algos import algorithm_classes
 from sb3_span.zoo.experiments.agents import (
     INDEX,

@@ -8,7 +8,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from sb3_contrib.common.maskable.utils import get_action_masks, is_masking_supported
+from sb3_contrib.common.maskable.utils import is_masking_supported
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
@@ -16,38 +16,23 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import get_parameters_by_name, polyak_update
-from torch.nn import functional as F
 
 from sb3_span.common.buffers import (
-    MASK_INFO_KEY,
-    NEXT_MASK_INFO_KEY,
     CompactDictReplayBuffer,
     CompactReplayBuffer,
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
-from sb3_span.common.masking import MASK_KEY, has_mask_key, masked_probs, sample_valid_action
+from sb3_span.common.masking import has_mask_key, masked_probs, sample_valid_action
 from sb3_span.common.utils import check_action_space
+from sb3_span.sacd import losses
+from sb3_span.sacd.acting_only import check_acting_only_fit, is_acting_only
+from sb3_span.sacd.arguments import check_arguments
+from sb3_span.sacd.collection import current_action_masks, infos_with_masks
 from sb3_span.sacd.policies import Actor, CnnPolicy, DiscreteCritic, MlpPolicy, MultiInputPolicy, SACDPolicy
 from sb3_span.sacd.target_entropy import parse_target_entropy
 
 SelfSACD = TypeVar("SelfSACD", bound="SACD")
-
-#: The policy's state-dict prefixes that acting does not need: the twin critics and their target.
-CRITIC_PREFIXES = ("critic.", "critic_target.")
-
-
-def acting_only_policy_state(policy_state: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
-    """The entries of a SACD policy's ``state_dict`` that ``predict`` uses (the actor and its extractor)."""
-    return {key: value for key, value in policy_state.items() if not key.startswith(CRITIC_PREFIXES)}
-
-
-def _min_q(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
-    """Element-wise minimum over the critics (``th.minimum``: ``th.stack(...).min(dim=0)`` is ~100x slower on CPU)."""
-    out = q_values[0]
-    for q in q_values[1:]:
-        out = th.minimum(out, q)
-    return out
 
 
 class SACD(OffPolicyAlgorithm):
@@ -154,18 +139,15 @@ class SACD(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ):
-        if not 0.0 < tau <= 1.0:
-            raise ValueError(f"tau must be in (0, 1] (1 = hard target copy), got {tau}")
-        if not 0.0 <= gamma <= 1.0:
-            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
-        if not (isinstance(target_update_interval, int) and target_update_interval >= 1):
-            raise ValueError(f"target_update_interval must be an integer >= 1, got {target_update_interval!r}")
-        if max_grad_norm is not None and max_grad_norm <= 0:
-            raise ValueError(f"max_grad_norm must be positive or None, got {max_grad_norm}")
-        if not isinstance(reuse_critic_q, bool):
-            raise ValueError(f"reuse_critic_q must be True or False, got {reuse_critic_q!r}")
-        parse_target_entropy(target_entropy)  # fail early on a malformed value
-        self._check_ent_coef(ent_coef)
+        check_arguments(
+            tau=tau,
+            gamma=gamma,
+            target_update_interval=target_update_interval,
+            max_grad_norm=max_grad_norm,
+            reuse_critic_q=reuse_critic_q,
+            target_entropy=target_entropy,
+            ent_coef=ent_coef,
+        )
         env = check_action_space(env, (spaces.Discrete,), "SACD", verbose)
         super().__init__(
             policy,
@@ -210,20 +192,6 @@ class SACD(OffPolicyAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    @staticmethod
-    def _check_ent_coef(ent_coef: str | float) -> None:
-        value: object = ent_coef
-        if isinstance(ent_coef, str):
-            value = "1.0" if ent_coef == "auto" else (ent_coef[len("auto_") :] if ent_coef.startswith("auto_") else None)
-        try:
-            number = float(value)  # type: ignore[arg-type]
-            # A learned alpha needs a positive initial value; a fixed one may be 0 (no entropy bonus)
-            ok = not isinstance(value, bool) and (number > 0.0 if isinstance(ent_coef, str) else number >= 0.0)
-        except (TypeError, ValueError):
-            ok = False
-        if not ok:
-            raise ValueError(f"ent_coef must be 'auto', 'auto_<initial value > 0>' or a float >= 0, got {ent_coef!r}")
-
     def _setup_model(self) -> None:
         if self.replay_buffer_class is None:
             dict_obs = isinstance(self.observation_space, spaces.Dict)
@@ -263,8 +231,8 @@ class SACD(OffPolicyAlgorithm):
 
     def _target_q_values(self, replay_data: Any, next_valid: th.Tensor, ent_coef: th.Tensor) -> th.Tensor:
         """
-        Soft TD target y = r + gamma * (1 - done) * V(s'), with
-        V(s') = sum_a pi(a|s') [min_i Qtarget_i(s', a) - alpha * log pi(a|s')] over the valid actions of s'.
+        Soft TD target y = r + gamma * (1 - done) * V(s') (:func:`~sb3_span.sacd.losses.soft_td_target`) under the
+        target critics, with this model's ``paper_mode`` and ``value_lower_bound``.
 
         :param replay_data: a replay-buffer sample (rewards, dones, next_observations, discounts)
         :param next_valid: boolean validity of the actions at s'
@@ -272,19 +240,18 @@ class SACD(OffPolicyAlgorithm):
         :return: targets of shape ``(batch, 1)``
         """
         next_log_probs = self.actor.action_log_probs(replay_data.next_observations, next_valid)
-        next_q = _min_q(self.critic_target(replay_data.next_observations, next_valid))
-        soft_q = masked_probs(next_log_probs, next_valid) * (next_q - ent_coef * next_log_probs)
-        next_v = th.where(next_valid, soft_q, th.zeros_like(soft_q)).sum(dim=1, keepdim=True)
-        not_done = 1.0 - replay_data.dones
-        if self.paper_mode:
-            # The paper bootstraps terminal states with alpha * H_target instead of 0
-            terminal_v = ent_coef * self.target_entropy_for(next_valid).reshape(-1, 1)
-            next_v = not_done * next_v + (1.0 - not_done) * terminal_v
-            not_done = th.ones_like(not_done)
-        if self.value_lower_bound is not None:
-            next_v = th.clamp(next_v, min=self.value_lower_bound)
-        discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
-        return replay_data.rewards + not_done * discounts * next_v
+        next_q = losses.min_q(self.critic_target(replay_data.next_observations, next_valid))
+        return losses.soft_td_target(
+            next_log_probs,
+            next_q,
+            next_valid,
+            ent_coef,
+            replay_data.rewards,
+            replay_data.dones,
+            replay_data.discounts if replay_data.discounts is not None else self.gamma,
+            terminal_entropy=self.target_entropy_for(next_valid) if self.paper_mode else None,
+            value_lower_bound=self.value_lower_bound,
+        )
 
     def _step(self, optimizer: th.optim.Optimizer, loss: th.Tensor, parameters: Any) -> None:
         optimizer.zero_grad()
@@ -310,14 +277,13 @@ class SACD(OffPolicyAlgorithm):
 
             log_probs = self.actor.action_log_probs(replay_data.observations, valid)
             probs = masked_probs(log_probs, valid)
-            entropy = -th.where(valid, probs * log_probs, th.zeros_like(probs)).sum(dim=1)
+            entropy = losses.masked_entropy(probs, log_probs, valid)
             target_entropy = self.target_entropy_for(valid)
 
             if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
                 # Detach alpha from the graph so that other losses do not change it (softlearning #60)
                 ent_coef = th.exp(self.log_ent_coef.detach())
-                # alpha rises when the entropy is below its target: d loss / d log(alpha) = H - H_target
-                ent_coef_loss = (self.log_ent_coef * (entropy - target_entropy).detach()).mean()
+                ent_coef_loss = losses.temperature_loss(self.log_ent_coef, entropy, target_entropy)
                 self.ent_coef_optimizer.zero_grad()
                 ent_coef_loss.backward()
                 self.ent_coef_optimizer.step()
@@ -330,19 +296,16 @@ class SACD(OffPolicyAlgorithm):
             actions = replay_data.actions.long().reshape(-1, 1)
             all_q = self.critic(replay_data.observations, valid)
             current_q = [q.gather(1, actions) for q in all_q]
-            loss_fn = F.smooth_l1_loss if self.huber_loss else F.mse_loss
-            critic_loss = 0.5 * sum(loss_fn(q, target_q) for q in current_q)
-            assert isinstance(critic_loss, th.Tensor)
+            critic_loss = losses.critic_loss(current_q, target_q, self.huber_loss)
             self._step(self.critic.optimizer, critic_loss, self.critic.parameters())
 
             # Expectation over actions instead of reparameterisation; Q is a constant for the actor
             if self.reuse_critic_q:
-                min_q = _min_q(tuple(q.detach() for q in all_q))
+                min_q = losses.min_q(tuple(q.detach() for q in all_q))
             else:
                 with th.no_grad():
-                    min_q = _min_q(self.critic(replay_data.observations, valid))
-            per_action = probs * (ent_coef * log_probs - min_q)
-            actor_loss = th.where(valid, per_action, th.zeros_like(per_action)).sum(dim=1).mean()
+                    min_q = losses.min_q(self.critic(replay_data.observations, valid))
+            actor_loss = losses.actor_loss(probs, log_probs, min_q, valid, ent_coef)
             self._step(self.actor.optimizer, actor_loss, self.actor.parameters())
 
             self._n_updates += 1
@@ -365,14 +328,6 @@ class SACD(OffPolicyAlgorithm):
         if len(logs["alpha"]) > 0:
             self.logger.record("train/ent_coef_loss", np.mean(logs["alpha"]))
 
-    def _current_action_masks(self) -> np.ndarray | None:
-        """:return: masks of ``self._last_obs`` (from the observation or the env method), or None."""
-        if isinstance(self._last_obs, dict) and MASK_KEY in self._last_obs:
-            return np.asarray(self._last_obs[MASK_KEY])
-        if self.env is not None and is_masking_supported(self.env):
-            return np.asarray(get_action_masks(self.env))
-        return None
-
     def _sample_action(
         self,
         learning_starts: int,
@@ -380,7 +335,7 @@ class SACD(OffPolicyAlgorithm):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         # SB3 samples the warm-up actions unmasked and calls predict() without masks: both must see the masks
-        masks = self._current_action_masks()
+        masks = current_action_masks(self._last_obs, self.env)
         self._last_action_masks = masks
         if self.num_timesteps < learning_starts:
             env_masks = [None] * n_envs if masks is None else list(masks)
@@ -400,16 +355,7 @@ class SACD(OffPolicyAlgorithm):
         infos: list[dict[str, Any]],
     ) -> None:
         if isinstance(replay_buffer, (MaskableReplayBuffer, MaskableDictReplayBuffer)) and self.env is not None:
-            # For finished episodes env_method returns the post-reset mask: use the terminal one from info
-            post_step_masks = np.asarray(get_action_masks(self.env))
-            last_masks = self._last_action_masks if self._last_action_masks is not None else np.ones_like(post_step_masks)
-            infos = [dict(info) for info in infos]  # do not modify the env's dicts
-            for idx, info in enumerate(infos):
-                next_mask = post_step_masks[idx]
-                if dones[idx]:
-                    next_mask = np.asarray(info.get(MASK_KEY, np.ones_like(next_mask)))
-                info[MASK_INFO_KEY] = last_masks[idx]
-                info[NEXT_MASK_INFO_KEY] = next_mask
+            infos = infos_with_masks(infos, dones, self._last_action_masks, self.env)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
 
     def predict(  # type: ignore[override]
@@ -473,15 +419,11 @@ class SACD(OffPolicyAlgorithm):
             _, loaded, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)
             params = dict(loaded or {})
         policy_state: dict[str, th.Tensor] | None = params.get("policy")
-        if policy_state is None or any(key.startswith(CRITIC_PREFIXES) for key in policy_state):
+        if policy_state is None or not is_acting_only(policy_state):
             super().set_parameters(params, exact_match=exact_match, device=device)
             return
-        expected = set(acting_only_policy_state(self.policy.state_dict()))
-        if exact_match and set(policy_state) != expected:
-            missing, unexpected = sorted(expected - set(policy_state)), sorted(set(policy_state) - expected)
-            raise ValueError(
-                f"acting-only SACD weights do not fit this policy: missing {missing[:5]}, unexpected {unexpected[:5]}"
-            )
+        if exact_match:
+            check_acting_only_fit(policy_state, self.policy.state_dict())
         self.policy.load_state_dict(policy_state, strict=False)
         rest = {name: value for name, value in params.items() if name != "policy"}
         if rest:

@@ -20,7 +20,7 @@ import numpy as np
 import torch as th
 
 from sb3_span.envs.constants import PARALLEL_ENV as MARL_ENV
-from sb3_span.sacd.sacd import acting_only_policy_state
+from sb3_span.sacd.acting_only import acting_only_policy_state
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
 from sb3_span.zoo.experiments.registry import EXPERIMENTS, TRAINED_AGENTS
 from sb3_span.zoo.experiments.runs import History, logged_history, run_folders
