@@ -46,6 +46,15 @@ def test_result_figures_are_the_reports_statistics(setup):
     assert span_results.result(f"exp2 {setup} steps max") == f"{max(r['steps'] for r in rows):,}"
 
 
+def test_a_seed_without_a_figure_is_left_out_of_the_statistics():
+    # exp2_load8 sacd_explore: seed 2 bridges no hard gap (no blocks ratio there); seed 0 bridges gap 8 with the
+    # loaded planner's 7 blocks (1.00), seed 1 gaps 8 and 9 with 9 and 10 blocks against 7 and 8: (9/7 + 10/8) / 2
+    seed1 = (9 / 7 + 10 / 8) / 2
+    assert span_results.result("exp2_load8 sacd_explore blocks_ratio_hard seed2") == "-"
+    assert span_results.result("exp2_load8 sacd_explore blocks_ratio_hard") == f"1.00 / {(1 + seed1) / 2:.2f} / {seed1:.2f}"
+    assert span_results.result("exp2_load8 sacd_explore blocks_ratio_extreme") == "-"
+
+
 def test_json_values_follow_a_dotted_path():
     plans = json.loads((ROOT / "docs" / "planner_results" / "SpanHourglass-v0" / "plans.json").read_text())["plans"]
     file = "planner_results/SpanHourglass-v0/plans.json"

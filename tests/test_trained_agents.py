@@ -62,7 +62,7 @@ def test_shipped_agent_builds_its_env_and_replays_its_reported_results(key):
     assert (folder / f"{env_name}.zip").stat().st_size < 8_000_000  # policy only: no buffer, no optimiser moments
     if algo == "sacd" and model.acting_only:  # saved for acting: the actor alone
         assert (folder / f"{env_name}.zip").stat().st_size < 2_000_000
-    if setup_name == HEADLINES[exp_name][0] and exp_name == "exp2":  # the headline agents are acting-only saves
+    if exp_name == "exp2" and setup_name == HEADLINES["exp2"][0]:  # the headline agents are acting-only saves
         assert model.acting_only
     for gap in exp.gaps:  # the env is deterministic given the gap: one greedy episode per gap is the result
         assert float(greedy_episode(model, env, gap, seed=0)["is_success"]) == reported["per_gap"][str(gap)], gap

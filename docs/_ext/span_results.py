@@ -23,6 +23,7 @@ from the same files, and the build fails while the committed README differs from
 from __future__ import annotations
 
 import json
+import math
 import statistics
 import sys
 import textwrap
@@ -104,17 +105,22 @@ def result(text: str) -> str:
         return str(len(rows))
     values = [_field(r, field, report) for r in rows]
     spec = values[0][1]
-    numbers = [v for v, _ in values]
+    # a seed without a figure (blocks_ratio of a category it bridges no gap of: NaN) is left out, as the material
+    # table leaves it out; no seed with one is '-'
+    numbers = [v for v, _ in values if not math.isnan(v)]
+    if not numbers:
+        return "-"
     if not stat:
         if len(numbers) == 1:
             return format(_cast(numbers[0], spec), spec)
         return " / ".join(format(_cast(STATS[s](numbers), spec), spec) for s in ("min", "median", "max"))
     (name,) = stat
     if name.startswith("seed") and name[4:].isdigit():
-        seeds = {r["seed"]: v for r, v in zip(rows, numbers, strict=True)}
+        seeds = {r["seed"]: v for r, (v, _) in zip(rows, values, strict=True)}
         if int(name[4:]) not in seeds:
             raise ResultError(f"setup {setup!r} of {report!r} has no seed {name[4:]}; it has {sorted(seeds)}")
-        return format(_cast(seeds[int(name[4:])], spec), spec)
+        value = seeds[int(name[4:])]
+        return "-" if math.isnan(value) else format(_cast(value, spec), spec)
     if name not in STATS:
         raise ResultError(f"unknown statistic {name!r}; allowed: {', '.join(STATS)}, seedK")
     return format(_cast(STATS[name](numbers), spec), spec)

@@ -1,0 +1,2 @@
+live_load:
+  force: 8
