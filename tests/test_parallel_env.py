@@ -151,6 +151,32 @@ def test_pettingzoo_vec_env_sub_env_indices_follow_sb3():
     assert len(venv.env_method("action_masks", indices=1)) == 1 and len(venv.get_attr("render_mode", [0, 3])) == 2
 
 
+def test_pettingzoo_vec_env_reports_a_finished_episodes_own_info():
+    """SuperSuit's automatic reset merges the next episode's reset info over the last one; the adapter gives
+    each arm the ended episode's info (its success, termination, gap), the next one's in reset_infos."""
+    from sb3_span.marl import PettingZooVecEnv
+
+    ref = span_parallel_v0.parallel_env(gap_range=(2, 2))
+    ref.reset(seed=0)
+    first = {"arm_0": placement_action(ref, hexagon_offset(6.5, 1)), "arm_1": placement_action(ref, hexagon_offset(9.5, 1))}
+    ref.step(first)
+    second = {"arm_0": ref.keep_holding, "arm_1": placement_action(ref, hexagon_offset(8, 2))}
+    venv = PettingZooVecEnv(lambda: span_parallel_v0.parallel_env(gap_range=(2, 2)))
+    venv.reset()
+    _, _, dones, infos = venv.step(np.array([first["arm_0"], first["arm_1"]]))
+    assert not dones.any() and [i["termination"] for i in infos] == [None, None]
+    _, _, dones, infos = venv.step(np.array([second["arm_0"], second["arm_1"]]))
+    assert (
+        dones.all()
+        and [(i["is_success"], i["termination"], i["gap"], i["n_blocks"]) for i in infos] == [(True, "success", 2, 3)] * 2
+    )
+    assert [i["agent"] for i in infos] == ["arm_0", "arm_1"] and all("terminal_observation" in i for i in infos)
+    assert [(i["agent"], i["termination"], i["n_blocks"]) for i in venv.reset_infos] == [
+        ("arm_0", None, 0),
+        ("arm_1", None, 0),
+    ]
+
+
 def test_joint_placements_under_last_block_support_are_read_against_the_state_before_the_step():
     """Experiment 2's rules (the one support slot is the last placed block): the second arm's placement is the
     one its mask offered, not the same action read against the first arm's new block (it was, and legal pairs

@@ -5,7 +5,11 @@ gymnasium base class). Its SB3 wrapper breaks with SB3 2.9 (no ``get_attr``/``en
 MaskablePPO; any ``seed=`` crashes; truncation is not reported; see ``shared/design/sb3-ecosystem.md``),
 so this adapter replaces that wrapper: it keeps the seed for the next reset, reports
 ``TimeLimit.truncated``, serves ``action_masks()`` from the observation and tags infos with the agent.
-Put :class:`~stable_baselines3.common.vec_env.VecMonitor` outside it for episode statistics.
+SuperSuit's automatic reset merges the next episode's reset info over the last info of the episode that ended
+(its ``is_success``, ``gap``, ``termination``, ...); the adapter carries the last info across
+(:class:`KeepLastInfo`), so that a finished episode's info is its own, as SB3's VecEnvs give it, and the next
+episode's reset info goes to ``reset_infos``. Put :class:`~stable_baselines3.common.vec_env.VecMonitor`
+outside it for episode statistics.
 """
 
 from __future__ import annotations
@@ -16,9 +20,24 @@ from typing import Any
 import numpy as np
 import supersuit as ss
 from gymnasium import spaces
+from pettingzoo.utils.wrappers import BaseParallelWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from sb3_span.envs.constants import MASK_KEY
+
+#: Info key that carries an episode's last info across SuperSuit's automatic reset.
+LAST_INFO_KEY = "sb3_span_last_info"
+
+
+class KeepLastInfo(BaseParallelWrapper):
+    """A ParallelEnv whose last step of an episode puts a copy of each agent's info under
+    :data:`LAST_INFO_KEY`, a key the next episode's reset info does not overwrite."""
+
+    def step(self, actions):
+        obs, rewards, terms, truncs, infos = self.env.step(actions)
+        if all(terms[a] or truncs[a] for a in terms):  # SuperSuit's rule for an episode's end
+            infos = {a: {**info, LAST_INFO_KEY: dict(info)} for a, info in infos.items()}
+        return obs, rewards, terms, truncs, infos
 
 
 class PettingZooVecEnv(VecEnv):
@@ -33,7 +52,7 @@ class PettingZooVecEnv(VecEnv):
     def __init__(self, make_env: Callable[[], Any], n_copies: int = 1) -> None:
         if isinstance(n_copies, bool) or not isinstance(n_copies, int) or n_copies < 1:
             raise ValueError(f"n_copies={n_copies!r} must be an integer >= 1")
-        par = make_env()
+        par = KeepLastInfo(make_env())
         self.agents = list(par.possible_agents)
         self.venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(par), n_copies, num_cpus=0, base_class="gymnasium")
         super().__init__(self.venv.num_envs, self.venv.observation_space, self.venv.action_space)
@@ -58,7 +77,14 @@ class PettingZooVecEnv(VecEnv):
 
     def step_wait(self):
         obs, rewards, terms, truncs, infos = self.venv.step(self._actions)
-        infos = self._tag([dict(i) for i in infos])
+        infos = [dict(i) for i in infos]
+        for i, info in enumerate(infos):
+            last = info.pop(LAST_INFO_KEY, None)
+            if last is not None:  # the episode ended: its own last info; the reset info is the next episode's
+                self.reset_infos[i] = {k: v for k, v in info.items() if k != "terminal_observation"}
+                self.reset_infos[i]["agent"] = self.agents[i % len(self.agents)]
+                infos[i] = {**last, "terminal_observation": info["terminal_observation"]}
+        infos = self._tag(infos)
         terms, truncs = np.asarray(terms, bool), np.asarray(truncs, bool)
         for i, info in enumerate(infos):
             info["TimeLimit.truncated"] = bool(truncs[i] and not terms[i])
