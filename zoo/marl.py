@@ -30,9 +30,9 @@ from torch import nn
 
 from sb3_span.common import extractors
 from sb3_span.common.callbacks import SpanMetricsCallback
+from sb3_span.common.episode_metrics import EpisodeMetrics
 from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.masking import masked_action
-from sb3_span.common.success_rate import updated_rate
 from sb3_span.envs import span_parallel_v0
 from sb3_span.envs.constants import MASK_KEY, OBS_KEY, PARALLEL_ENV
 from sb3_span.envs.render import save_episode
@@ -270,17 +270,18 @@ def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manif
 
 
 class _EpisodeMetrics:
-    """Team metrics of the independent runner (success EMA per gap and category) for TensorBoard."""
+    """Team metrics of the independent and distil runners: the tags of
+    :class:`~sb3_span.common.episode_metrics.EpisodeMetrics` (the Gymnasium callback's) for TensorBoard."""
 
     def __init__(self, folder: str | None, verbose: int, run_name: str = "IndependentSACD") -> None:
         formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
         self.logger = configure(str(Path(folder) / run_name / "team") if folder else None, formats)
-        self.success: dict[str, float] = {}
-        self.counts: dict[str, int] = {}  # episodes per termination reason so far
+        self.metrics = EpisodeMetrics()
         self.episodes: list[dict[str, Any]] = []  # saved as episodes.json (the monitor file of this runner)
+        self._last_end = 0  # the runner's steps at the end of the previous episode
 
     def __call__(self, runner, infos: dict[str, dict]) -> None:
-        info = infos["arm_0"]
+        info = infos["arm_0"]  # every arm ends with the team's info: count the episode once
         self.episodes.append(
             {
                 "steps": runner.num_timesteps,
@@ -290,11 +291,8 @@ class _EpisodeMetrics:
                 "blocks": info["n_blocks"],
             }
         )
-        for key in (f"gap_{info['gap']}", info["category"]):
-            self.success[key] = updated_rate(self.success.get(key, 0.0), info["is_success"])
-            self.logger.record(f"span/success_rate_{key}", self.success[key])
-        self.counts[str(info["termination"])] = self.counts.get(str(info["termination"]), 0) + 1
-        self.logger.record("span/termination_" + str(info["termination"]), self.counts[str(info["termination"])])
+        self.metrics.add(info, self.logger, length=runner.num_timesteps - self._last_end)
+        self._last_end = runner.num_timesteps
         if runner.episodes % 50 == 0:
             self.logger.dump(runner.num_timesteps)
 

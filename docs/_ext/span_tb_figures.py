@@ -38,6 +38,8 @@ DOCUMENTED = (
     r"span/truncations",
     r"span/dead_ends",
     r"span/invalid_actions",
+    r"span/collisions",
+    r"span/overloaded",
     r"span/last_structure",
     r"eval/greedy_success_[a-z]+",
 )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections import defaultdict, deque
 from typing import Any
 
 import gymnasium as gym
@@ -10,10 +9,10 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Image
 
+from sb3_span.common.episode_metrics import EpisodeMetrics
 from sb3_span.common.evaluation import greedy_success_by_gap
-from sb3_span.common.success_rate import PAPER_EMA, updated_rate
+from sb3_span.common.success_rate import PAPER_EMA
 from sb3_span.envs.assembly import Assembly
-from sb3_span.envs.constants import COLLAPSE, DEAD_END, INVALID, TRUNCATED
 from sb3_span.envs.render import render_assembly
 
 #: Model attribute holding :meth:`SpanMetricsCallback.state_dict` (saved with the model by SB3).
@@ -23,10 +22,14 @@ STATE_ATTRIBUTE = "span_metrics_state"
 class SpanMetricsCallback(BaseCallback):
     """Logs what the paper reports, next to SB3's standard keys (which stay as they are).
 
+    The ``span/`` episode tags come from :class:`~sb3_span.common.episode_metrics.EpisodeMetrics`, the recorder
+    the decentralised runners use too:
+
     * ``span/success_rate_gap_<g>`` and ``span/success_rate_<category>``: the paper's exponential moving
       average ``s <- (1 - ema) s + ema [success]`` over finished episodes of that gap / category;
     * ``span/episode_length``, ``span/blocks_used`` (means over the last 100 finished episodes),
-      ``span/collapses``, ``span/truncations``, ``span/dead_ends``, ``span/invalid_actions`` (totals);
+      ``span/collapses``, ``span/truncations``, ``span/dead_ends``, ``span/invalid_actions``,
+      ``span/collisions`` (the decentralised env's), ``span/overloaded`` (``live_load``) (totals);
     * ``span/restarts``, ``span/restart_successes`` (totals): episodes that began from a partial design
       (``info["start_steps"] > 0``, :class:`~sb3_span.common.restarts.SelfRestartWrapper`); every other key
       counts only the episodes that began from the bare grounds;
@@ -54,8 +57,7 @@ class SpanMetricsCallback(BaseCallback):
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
-        if not 0 < ema <= 1:
-            raise ValueError(f"ema={ema!r} must be in (0, 1]")
+        self.metrics = EpisodeMetrics(ema)  # the span/ tags, shared with the decentralised runners
         for name, v in (
             ("image_freq", image_freq),
             ("eval_freq", eval_freq),
@@ -63,34 +65,35 @@ class SpanMetricsCallback(BaseCallback):
         ):
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name}={v!r} must be an integer >= 0")
-        self.ema, self.image_freq, self.eval_freq = ema, image_freq, eval_freq
+        self.image_freq, self.eval_freq = image_freq, eval_freq
         self.eval_episodes_per_gap = max(1, eval_episodes_per_gap)
-        self.success_gap: dict[int, float] = defaultdict(float)
-        self.success_category: dict[str, float] = defaultdict(float)
-        self.counts: dict[str, int] = defaultdict(int)
-        self._lengths: deque[int] = deque(maxlen=100)
-        self._blocks: deque[int] = deque(maxlen=100)
         self._last_structure: dict[str, Any] | None = None
         self._last_title = ""
         self._eval_env = None
 
+    @property
+    def ema(self) -> float:
+        return self.metrics.ema
+
+    @property
+    def success_gap(self) -> dict[int, float]:
+        return self.metrics.success_gap
+
+    @property
+    def success_category(self) -> dict[str, float]:
+        return self.metrics.success_category
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return self.metrics.counts
+
     def state_dict(self) -> dict[str, Any]:
         """:return: the statistics that continue across a resumed run, as JSON-friendly values."""
-        return {
-            "success_gap": [[g, v] for g, v in sorted(self.success_gap.items())],
-            "success_category": dict(self.success_category),
-            "counts": dict(self.counts),
-            "lengths": list(self._lengths),
-            "blocks": list(self._blocks),
-        }
+        return self.metrics.state_dict()
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Take up the statistics of :meth:`state_dict` (a checkpoint's)."""
-        self.success_gap.update({int(g): float(v) for g, v in state["success_gap"]})
-        self.success_category.update({str(c): float(v) for c, v in state["success_category"].items()})
-        self.counts.update({str(k): int(v) for k, v in state["counts"].items()})
-        self._lengths.extend(int(v) for v in state["lengths"])
-        self._blocks.extend(int(v) for v in state["blocks"])
+        self.metrics.load_state_dict(state)
 
     def _on_training_start(self) -> None:
         state = getattr(self.model, STATE_ATTRIBUTE, None)
@@ -109,38 +112,12 @@ class SpanMetricsCallback(BaseCallback):
         return True
 
     def _episode_end(self, info: dict[str, Any]) -> None:
-        success = float(bool(info.get("is_success")))
-        gap, category = int(info["gap"]), str(info.get("category", "all"))
-        if info.get("start_steps", 0):  # began from a partial design (restarts): not a success from the bare grounds
-            self.counts["restarts"] += 1
-            self.counts["restart_successes"] += int(success)
-            self.logger.record("span/restarts", self.counts["restarts"])
-            self.logger.record("span/restart_successes", self.counts["restart_successes"])
-            setattr(self.model, STATE_ATTRIBUTE, self.state_dict())
-            return
-        self.success_gap[gap] = updated_rate(self.success_gap[gap], success, self.ema)
-        self.success_category[category] = updated_rate(self.success_category[category], success, self.ema)
-        self.logger.record(f"span/success_rate_gap_{gap}", self.success_gap[gap])
-        self.logger.record(f"span/success_rate_{category}", self.success_category[category])
-        self.counts["episodes"] += 1
-        termination = info.get("termination")
-        for key, name in (
-            (COLLAPSE, "collapses"),
-            (TRUNCATED, "truncations"),
-            (DEAD_END, "dead_ends"),
-            (INVALID, "invalid_actions"),
-        ):
-            self.counts[name] += termination == key
-            self.logger.record(f"span/{name}", self.counts[name])
-        self._blocks.append(int(info.get("n_blocks", 0)))
-        if "episode" in info:
-            self._lengths.append(int(info["episode"]["l"]))
-        self.logger.record("span/blocks_used", float(np.mean(self._blocks)))
-        if self._lengths:
-            self.logger.record("span/episode_length", float(np.mean(self._lengths)))
-        if "final_structure" in info:
+        self.metrics.add(info, self.logger)
+        if "final_structure" in info and not info.get("start_steps", 0):
             self._last_structure = info["final_structure"]
-            self._last_title = f"gap {gap}: {termination}, {info.get('n_blocks')} blocks, step {self.num_timesteps}"
+            self._last_title = (
+                f"gap {int(info['gap'])}: {info.get('termination')}, {info.get('n_blocks')} blocks, step {self.num_timesteps}"
+            )
         # on the model, so that every checkpoint saves it (a few hundred numbers)
         setattr(self.model, STATE_ATTRIBUTE, self.state_dict())
 
