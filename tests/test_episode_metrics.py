@@ -1,8 +1,12 @@
 """One recorder of the paper's episode metrics (sb3_span.common.episode_metrics), in every way of training:
 the Gymnasium callback and the three ``--marl`` modes log the same ``span/`` tags, collisions included."""
 
+from pathlib import Path
+
+import numpy as np
 import pytest
 from stable_baselines3.common.logger import Logger
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from sb3_span import SACD
 from sb3_span.common.callbacks import STATE_ATTRIBUTE, SpanMetricsCallback
@@ -11,7 +15,10 @@ from sb3_span.common.extractors import TriangleGridCNN
 from sb3_span.envs import span_parallel_v0
 from sb3_span.envs.constants import COLLISION, TERMINATIONS
 from sb3_span.marl.independent import AgentSpaceEnv
+from sb3_span.marl.training import TeamMetrics, train_distil, train_independent, train_shared
 
+TEACHER = Path(__file__).resolve().parents[1] / "zoo" / "trained_agents" / "sacd" / "Span-v0_5" / "Span-v0.zip"
+EXP1 = {"gap_range": (1, 5), "categories": {"easy": (1, 2), "hard": (3, 5)}}
 TINY = {
     "buffer_size": 100,
     "learning_starts": 10_000,  # never trains: the runs below only play
@@ -118,3 +125,62 @@ def test_the_gymnasium_callback_logs_the_recorders_tags():
 def span_parallel_v0_as_gym():
     env = span_parallel_v0.parallel_env()
     return AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0"))
+
+
+class CollidingArms(span_parallel_v0.raw_env):
+    """Both arms place the same block at the same place on every step, whatever they chose: a collision."""
+
+    def step(self, actions):
+        both = self.action_mask("arm_0")[:-1] & self.action_mask("arm_1")[:-1]
+        return super().step(dict.fromkeys(self.agents, int(np.flatnonzero(both)[0])))
+
+
+def test_a_collision_is_one_collision_to_the_team_metrics():
+    env = CollidingArms()
+    env.reset(seed=0, options={"gap": 3})
+    *_, infos = env.step({"arm_0": 0, "arm_1": 0})
+    assert infos["arm_0"]["termination"] == infos["arm_1"]["termination"] == COLLISION
+
+    class Runner:
+        num_timesteps, episodes = 1, 1
+
+    metrics = TeamMetrics(None, verbose=0)
+    metrics(Runner(), infos)
+    assert metrics.metrics.counts["collisions"] == 1 and metrics.logger.name_to_value["span/collisions"] == 1
+    assert metrics.logger.name_to_value["span/episode_length"] == 1.0
+    assert metrics.episodes == [{"steps": 1, "gap": 3, "success": False, "termination": COLLISION, "blocks": 0}]
+
+
+def scalars(folder: Path) -> dict[str, float]:
+    """The last value of every scalar of the one TensorBoard event file under ``folder``."""
+    (events,) = folder.rglob("events.out.tfevents.*")
+    acc = EventAccumulator(str(events.parent)).Reload()
+    return {tag: acc.Scalars(tag)[-1].value for tag in acc.Tags()["scalars"]}
+
+
+def test_independent_runs_count_collisions_under_the_callbacks_tags(tmp_path):
+    make_env = lambda: CollidingArms(gap_range=(1, 2))  # noqa: E731
+    tb = tmp_path / "tb"
+    runner = train_independent(SACD, TINY, make_env, 50, tmp_path / "run", {}, tensorboard_log=str(tb), verbose=0)
+    assert runner.callback.metrics.counts["collisions"] == 50  # every joint step is a collision episode
+    logged = scalars(tb / "IndependentSACD" / "team")
+    assert logged["span/collisions"] == 50 and logged["span/episode_length"] == 1.0
+    assert logged["span/success_rate_easy"] == 0.0 and logged["span/collapses"] == 0
+    assert not [t for t in logged if t.startswith("span/termination_")]  # the old --marl tags are gone
+
+
+def test_shared_runs_count_each_collision_once(tmp_path):
+    make_env = lambda: CollidingArms(gap_range=(1, 2))  # noqa: E731
+    model = train_shared(SACD, {**TINY, "n_envs": 2}, make_env, 20, tmp_path / "run", {}, verbose=0)
+    counts = getattr(model, STATE_ATTRIBUTE)["counts"]
+    # 2 copies of the game, 2 arms each: 4 sub-envs, 5 VecEnv steps of 4; each episode counted once, from arm_0
+    assert counts["collisions"] == counts["episodes"] == 10
+
+
+@pytest.mark.skipif(not TEACHER.exists(), reason="the shipped teacher is not in this checkout")
+def test_distil_runs_count_collisions(tmp_path):
+    make_env = lambda: CollidingArms(**EXP1)  # noqa: E731
+    hp = {"steps_per_iteration": 20, "gradient_steps": 1, "batch_size": 8}
+    runner = train_distil(SACD, hp, make_env, 20, tmp_path / "run", {}, teacher=TEACHER, device="cpu", verbose=0)
+    assert runner.callback.metrics.counts["collisions"] == 20
+    assert runner.callback.logger.name_to_value["span/collisions"] == 20

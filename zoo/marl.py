@@ -1,11 +1,13 @@
-"""``sb3-span-train --marl independent|shared`` and ``sb3-span-enjoy`` on the PettingZoo env.
+"""``sb3-span-train --marl independent|shared|distil`` and ``sb3-span-enjoy`` on the PettingZoo env: the
+command line. The runs themselves are :mod:`sb3_span.marl.training`'s:
 
 * ``independent`` (the paper's setup): one SACD per arm with its own replay buffer
-  (:class:`~sb3_span.marl.IndependentLearners`);
+  (:func:`~sb3_span.marl.training.train_independent`);
 * ``shared``: one policy for both arms through :class:`~sb3_span.marl.PettingZooVecEnv` (any of our
-  algorithms, e.g. ``--algo ppo_mask``), with ``VecMonitor`` outside;
+  algorithms, e.g. ``--algo ppo_mask``; :func:`~sb3_span.marl.training.train_shared`), with the YAML's
+  callbacks built by rl-zoo;
 * ``distil``: one policy for both arms distilled by DAgger from a centralised model (``--teacher``;
-  :class:`~sb3_span.marl.TeacherDistillation`), hyperparameters from ``zoo/hyperparams/distil.yml``.
+  :func:`~sb3_span.marl.training.train_distil`), hyperparameters from ``zoo/hyperparams/distil.yml``.
 
 Runs are saved like rl-zoo's: ``<log-folder>/<algo>/span_parallel_v0_<id>/`` with the models and a
 ``marl.json`` manifest; TensorBoard logs go to ``<tensorboard-log>/span_parallel_v0/``.
@@ -24,21 +26,17 @@ import torch
 import torch as th
 import yaml
 from rl_zoo3.utils import get_callback_list, get_latest_run_id
-from stable_baselines3.common.logger import configure
-from stable_baselines3.common.vec_env import VecMonitor
 from torch import nn
 
 from sb3_span.common import extractors
-from sb3_span.common.callbacks import SpanMetricsCallback
-from sb3_span.common.episode_metrics import EpisodeMetrics
 from sb3_span.common.evaluation import parallel_episode
 from sb3_span.common.masking import masked_action
 from sb3_span.envs import span_parallel_v0
-from sb3_span.envs.constants import MASK_KEY, OBS_KEY, PARALLEL_ENV
+from sb3_span.envs.constants import MASK_KEY, PARALLEL_ENV
 from sb3_span.envs.render import save_episode
-from sb3_span.marl import CentralisedTeacher, IndependentLearners, PettingZooVecEnv, TeacherDistillation
-from sb3_span.marl.distillation import copy_shared_layers
-from sb3_span.marl.independent import MANIFEST, AgentSpaceEnv, write_manifest
+from sb3_span.marl import IndependentLearners
+from sb3_span.marl.independent import MANIFEST
+from sb3_span.marl.training import train_distil, train_independent, train_shared
 from sb3_span.zoo.algos import DEFAULT_THREADS, HYPERPARAMS_DIR, algorithm_classes, default_conf_file
 from sb3_span.zoo.cli_checks import UsageError, check_hyperparam_keys, check_model_file, check_steps, parse_store_dict
 
@@ -176,9 +174,8 @@ def train_marl(mode: str, argv: list[str]) -> int:
         "hyperparams": str(hp),
         "num_threads": torch.get_num_threads(),
     }
-    train = {"independent": _train_independent, "shared": _train_shared, "distil": _train_distil}[mode]
     try:
-        train(args, classes[args.algo], hp, make_env, n_timesteps, save, manifest)
+        _train(mode, args, classes[args.algo], hp, make_env, n_timesteps, save, manifest)
     except ValueError as exc:  # e.g. a teacher of another task: found when the models meet
         print(f"sb3-span-train: error: {exc}", file=sys.stderr)
         return 2
@@ -190,34 +187,16 @@ def _tensorboard(args: argparse.Namespace) -> str | None:
     return str(Path(args.tensorboard_log) / ENV_NAME) if args.tensorboard_log else None
 
 
-def _train_independent(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
-    policy = hp.pop("policy", "MultiInputPolicy")
-    hp.pop("n_envs", None)
-    metrics = _EpisodeMetrics(_tensorboard(args), args.verbose)
-    runner = IndependentLearners(
-        make_env(),
-        lambda agent, env: algo_class(policy, env, seed=args.seed, device=args.device, verbose=0, **hp),
-        callback=metrics,
-    )
-    runner.learn(n_timesteps, seed=args.seed, tensorboard_log=_tensorboard(args))
-    save.mkdir(parents=True, exist_ok=True)
-    (save / "episodes.json").write_text(json.dumps(metrics.episodes))
-    runner.save(save, **manifest)
-
-
-def _train_shared(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
-    policy = hp.pop("policy", "MultiInputPolicy")
-    n_envs = int(hp.pop("n_envs", 1))
-    venv = VecMonitor(PettingZooVecEnv(make_env, n_copies=n_envs), str(save / "monitor"), info_keywords=("is_success", "gap"))
-    save.mkdir(parents=True, exist_ok=True)
-    model = algo_class(
-        policy, venv, seed=args.seed, device=args.device, verbose=args.verbose, tensorboard_log=_tensorboard(args), **hp
-    )
-
-    callbacks = [SpanMetricsCallback(image_freq=0), *get_callback_list({"callback": args.yaml_callbacks})]
-    model.learn(n_timesteps, callback=callbacks, tb_log_name=f"Shared{type(model).__name__}")
-    model.save(save / f"{ENV_NAME}.zip")
-    write_manifest(save, {"mode": "shared", **manifest})
+def _train(mode: str, args: argparse.Namespace, algo_class, hp, make_env, n_timesteps: int, save: Path, manifest) -> None:
+    """Hand the parsed run to its trainer in :mod:`sb3_span.marl.training` (rl-zoo builds the YAML callbacks)."""
+    common = dict(seed=args.seed, device=args.device, tensorboard_log=_tensorboard(args), verbose=args.verbose)
+    if mode == "independent":
+        train_independent(algo_class, hp, make_env, n_timesteps, save, manifest, **common)
+    elif mode == "shared":
+        callbacks = get_callback_list({"callback": args.yaml_callbacks})
+        train_shared(algo_class, hp, make_env, n_timesteps, save, manifest, callbacks=callbacks, **common)
+    else:
+        train_distil(algo_class, hp, make_env, n_timesteps, save, manifest, teacher=args.teacher, **common)
 
 
 def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
@@ -233,68 +212,6 @@ def _check_distil_args(args: argparse.Namespace, hp: dict[str, Any]) -> None:
             f"-params / -conf: unknown hyperparameter(s) {unknown} for --marl distil; allowed: "
             f"{sorted({*DISTIL_KEYS, 'n_timesteps', 'env_kwargs'})}"
         )
-
-
-def _train_distil(args, algo_class, hp, make_env, n_timesteps, save: Path, manifest) -> None:
-    env = make_env()
-    teacher = algo_class.load(args.teacher, device=args.device)
-    if teacher.observation_space[OBS_KEY] != env.observation_space("arm_0")[OBS_KEY]:
-        raise ValueError(
-            f"--teacher {args.teacher}: its observations {teacher.observation_space[OBS_KEY]} are not this "
-            f"task's {env.observation_space('arm_0')[OBS_KEY]}; train it on the Gymnasium env of the same task"
-        )
-    # The student has the teacher's architecture, for one arm's actions (its placements + keep holding)
-    student = algo_class(
-        "MultiInputPolicy",
-        AgentSpaceEnv(env.observation_space("arm_0"), env.action_space("arm_0")),
-        policy_kwargs=teacher.policy_kwargs,
-        seed=args.seed,
-        device=args.device,
-        buffer_size=1,
-        learning_starts=0,
-        verbose=0,
-    )
-    hp = dict(hp)
-    init = hp.pop("init_from_teacher", False)  # the documented default (docs/decentralised.md, distil.yml)
-    if not isinstance(init, bool):
-        raise ValueError(f"init_from_teacher={init!r} must be True or False")
-    if init:
-        copy_shared_layers(teacher, student)
-    metrics = _EpisodeMetrics(_tensorboard(args), args.verbose, run_name="DistilledSACD")
-    runner = TeacherDistillation(env, student, CentralisedTeacher(teacher, env.task.n_sub), callback=metrics, **hp)
-    th.manual_seed(args.seed)
-    runner.learn(n_timesteps, seed=args.seed)
-    save.mkdir(parents=True, exist_ok=True)
-    (save / "episodes.json").write_text(json.dumps(metrics.episodes))
-    runner.save(save, ENV_NAME, teacher=str(args.teacher), **manifest)
-
-
-class _EpisodeMetrics:
-    """Team metrics of the independent and distil runners: the tags of
-    :class:`~sb3_span.common.episode_metrics.EpisodeMetrics` (the Gymnasium callback's) for TensorBoard."""
-
-    def __init__(self, folder: str | None, verbose: int, run_name: str = "IndependentSACD") -> None:
-        formats = (["stdout"] if verbose else []) + (["tensorboard"] if folder else [])
-        self.logger = configure(str(Path(folder) / run_name / "team") if folder else None, formats)
-        self.metrics = EpisodeMetrics()
-        self.episodes: list[dict[str, Any]] = []  # saved as episodes.json (the monitor file of this runner)
-        self._last_end = 0  # the runner's steps at the end of the previous episode
-
-    def __call__(self, runner, infos: dict[str, dict]) -> None:
-        info = infos["arm_0"]  # every arm ends with the team's info: count the episode once
-        self.episodes.append(
-            {
-                "steps": runner.num_timesteps,
-                "gap": info["gap"],
-                "success": bool(info["is_success"]),
-                "termination": info["termination"],
-                "blocks": info["n_blocks"],
-            }
-        )
-        self.metrics.add(info, self.logger, length=runner.num_timesteps - self._last_end)
-        self._last_end = runner.num_timesteps
-        if runner.episodes % 50 == 0:
-            self.logger.dump(runner.num_timesteps)
 
 
 def load_marl_policy(folder: Path, env):
