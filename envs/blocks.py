@@ -15,14 +15,21 @@ import numpy as np
 
 from sb3_span.envs import lattice as lt
 
-#: Names of the block types, in the order used by action encodings.
-BLOCK_TYPES = ("hexagon", "hourglass-0", "hourglass-60", "hourglass-120")
-
 # The hexagon: the six triangles around lattice vertex (0, 0).
 _HEXAGON = ((0, 0, 0), (-1, 0, 0), (0, -1, 0), (0, 0, 1), (-1, 0, 1), (-1, 1, 1))
 # Vertical hourglass: trapezoid (U, D, U) on row 0 (long edge at the bottom) glued along its length-1 top
 # edge to an inverted trapezoid (D, U, D) whose long edge is on top. 8 outer sides: [2, 1, 1, 2, 1, 1].
 _HOURGLASS = ((0, 0, 0), (0, 1, 1), (1, 0, 0), (0, 1, 0), (-1, 2, 1), (0, 2, 1))
+
+#: Every block type: name -> its lattice cells ``(x, y, o)`` relative to the block's origin. A new block type
+#: is one row here (:func:`block_shape` and the ``block_types`` check read this table); the experiment ids
+#: pin their own lists (:data:`~sb3_span.envs.registration.EXPERIMENT_2_BLOCKS`), so a new row changes no id.
+BLOCK_CELLS: dict[str, tuple[tuple[int, int, int], ...]] = {
+    "hexagon": _HEXAGON,
+    **{f"hourglass-{60 * steps}": tuple(lt.rotate_cell(c, steps) for c in _HOURGLASS) for steps in range(3)},
+}
+#: Names of the block types, in the order of :data:`BLOCK_CELLS`.
+BLOCK_TYPES = tuple(BLOCK_CELLS)
 
 
 @dataclass(frozen=True)
@@ -151,13 +158,10 @@ def boundary_of(cells) -> list[tuple[int, int]]:
 
 @cache
 def block_shape(name: str) -> BlockShape:
-    """The block shape called ``name`` (one of :data:`BLOCK_TYPES`)."""
-    if name == "hexagon":
-        return BlockShape(name, _HEXAGON)
-    if name.startswith("hourglass-") and name in BLOCK_TYPES:
-        steps = int(name.split("-")[1]) // 60
-        return BlockShape(name, tuple(lt.rotate_cell(c, steps) for c in _HOURGLASS))
-    raise ValueError(f"unknown block type {name!r}; allowed: {', '.join(BLOCK_TYPES)}")
+    """The block shape called ``name`` (a row of :data:`BLOCK_CELLS`)."""
+    if name not in BLOCK_CELLS:
+        raise ValueError(f"unknown block type {name!r}; allowed: {', '.join(BLOCK_CELLS)}")
+    return BlockShape(name, BLOCK_CELLS[name])
 
 
 @cache

@@ -23,7 +23,7 @@ from gymnasium.error import ResetNeeded
 from sb3_span.envs import task_args as ta
 from sb3_span.envs.actions import ActionEncoding
 from sb3_span.envs.assembly import LAYOUTS, N_ARMS, Assembly
-from sb3_span.envs.blocks import BLOCK_TYPES, block_shape
+from sb3_span.envs.blocks import BLOCK_CELLS, block_shape
 from sb3_span.envs.constants import COLLAPSE, COLLISION, DEAD_END, INVALID, OVERLOADED, SUCCESS, TRUNCATED
 from sb3_span.envs.live_load import LiveLoad, first_failure
 from sb3_span.envs.observation import ObservationGrid
@@ -62,7 +62,7 @@ class SpanTask:
         self.support = ta.check_choice("support", support, ("any", "last"))
         self.layout = ta.check_choice("layout", layout, LAYOUTS)
         self.start = ta.check_choice("start", start, ("left", "right"))
-        self.block_types = ta.check_block_types(block_types, BLOCK_TYPES)
+        self.block_types = ta.check_block_types(block_types, tuple(BLOCK_CELLS))
         self.shapes = [block_shape(t) for t in self.block_types]
         self.gap_range = ta.check_gap_range(gap_range, self.n_cols)
         self.lp_params = dict(mu=mu, kernel=kernel, robot_force=robot_force, robot_torque=robot_torque)

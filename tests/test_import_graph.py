@@ -18,15 +18,17 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from sb3_span.algorithms import ALGORITHMS
+
 ROOT = "sb3_span"
 #: Layers, lowest first: a module may import modules of its own layer and of those below, never above. A
 #: module's layer is its longest listed package; the package face ``sb3_span`` (which exports the
-#: algorithms lazily) sits with the algorithms. Every subpackage of ``sb3_span`` must be listed.
+#: algorithms lazily) sits with the algorithms. Every subpackage of ``sb3_span`` must be listed. The
+#: algorithms' packages are read from the one table (a new algorithm of this package is one row there).
 LAYERS = {
     "sb3_span.envs": 0,  # the simulator: numpy, scipy, HiGHS; no learning code
     "sb3_span.common": 1,  # learning code every algorithm shares
-    "sb3_span.sacd": 2,  # the algorithms
-    "sb3_span.a2c_mask": 2,
+    **{module: 2 for module, _ in ALGORITHMS.values() if module.startswith(f"{ROOT}.")},  # the algorithms
     "sb3_span": 2,
     "sb3_span.marl": 3,  # decentralised training over the algorithms
     "sb3_span.zoo": 4,  # the rl-zoo plugin and the experiment harness

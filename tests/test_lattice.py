@@ -104,7 +104,7 @@ def test_hourglass_waist_is_one_edge_and_rotations_are_rotations():
         assert rotated == sorted(block_shape(name).cells)
 
 
-@pytest.mark.parametrize("name", ["hexagon", "hourglass-0", "hourglass-60", "hourglass-120"])
+@pytest.mark.parametrize("name", BLOCK_TYPES)
 @pytest.mark.parametrize("shift", [(3, 0), (0, 2), (-4, 5)])
 def test_side_numbering_is_translation_invariant(name, shift):
     """The i-th side of orientation k of a translated block is the translated i-th side of the block."""

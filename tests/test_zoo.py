@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from sb3_span.algorithms import ALGORITHMS
 from sb3_span.envs import ENV_IDS
 
 ZOO = Path(__file__).resolve().parents[1] / "zoo" / "hyperparams"
@@ -22,7 +23,7 @@ def run(module, *args, cwd, timeout=600, omp_threads=1):
 
 
 def test_every_hyperparameter_file_has_every_env_id():
-    for algo in ("sacd", "a2c_mask", "ppo_mask"):
+    for algo in ALGORITHMS:  # the one table: a new algorithm needs its file
         data = yaml.safe_load((ZOO / f"{algo}.yml").read_text())
         assert set(ENV_IDS) <= set(data), algo
         for env_id, entry in data.items():

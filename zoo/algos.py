@@ -135,5 +135,5 @@ def register() -> None:
 def default_conf_file(algo: str) -> Path:
     path = HYPERPARAMS_DIR / f"{algo}.yml"
     if not path.exists():
-        raise ValueError(f"no hyperparameter file for algo {algo!r} in {HYPERPARAMS_DIR}; ours: {', '.join(OUR_ALGOS)}")
+        raise ValueError(f"no hyperparameter file for algo {algo!r} in {HYPERPARAMS_DIR}; ours: {', '.join(ALGORITHMS)}")
     return path

@@ -21,6 +21,7 @@ from typing import Any
 import yaml
 from rl_zoo3.utils import get_latest_run_id, get_model_path
 
+from sb3_span.algorithms import ALGORITHMS
 from sb3_span.common.evaluation import greedy_episode, load_for_env, replay_actions
 from sb3_span.common.search import SEARCH_METHODS, search_design
 from sb3_span.envs.assembly import max_gap
@@ -29,7 +30,7 @@ from sb3_span.envs.constants import PARALLEL_ENV
 from sb3_span.envs.planner import plan
 from sb3_span.envs.registration import ENV_IDS, task_defaults
 from sb3_span.envs.render import save_episode
-from sb3_span.zoo.algos import OUR_ALGOS, algorithm_classes, register
+from sb3_span.zoo.algos import algorithm_classes, register
 from sb3_span.zoo.cli_checks import (
     UsageError,
     check_env_id,
@@ -50,7 +51,7 @@ DEFAULT_ENV, DEFAULT_ALGO = "Span-Easy-v0", "sacd"
 def parse_args(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="sb3-span-enjoy", description=__doc__.splitlines()[0])
     p.add_argument("--env", help=f"environment id (default {DEFAULT_ENV})")
-    p.add_argument("--algo", choices=sorted(set(OUR_ALGOS)), help=f"algorithm (default {DEFAULT_ALGO})")
+    p.add_argument("--algo", choices=sorted(ALGORITHMS), help=f"algorithm (default {DEFAULT_ALGO})")
     p.add_argument(
         "-f",
         "--folder",

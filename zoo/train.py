@@ -19,8 +19,9 @@ import sys
 
 import rl_zoo3.train
 
+from sb3_span.algorithms import ALGORITHMS
 from sb3_span.envs.cli_errors import error_boundary
-from sb3_span.zoo.algos import DEFAULT_THREADS, OUR_ALGOS, default_conf_file, register
+from sb3_span.zoo.algos import DEFAULT_THREADS, default_conf_file, register
 from sb3_span.zoo.cli_checks import check_train_argv
 from sb3_span.zoo.exp_manager import TrainingInterrupted
 from sb3_span.zoo.marl import train_marl
@@ -46,7 +47,7 @@ def build_argv(argv: list[str]) -> list[str]:
     """rl-zoo's argv with our defaults filled in: SACD on ``Span-Easy-v0``, our hyperparameter file of the
     algorithm, one torch thread, TensorBoard logs in ``tensorboard/``."""
     ours, rest = _defaults_parser().parse_known_args(argv)
-    conf = ours.conf_file or (str(default_conf_file(ours.algo)) if ours.algo in OUR_ALGOS else None)
+    conf = ours.conf_file or (str(default_conf_file(ours.algo)) if ours.algo in ALGORITHMS else None)
     return [
         *rest,
         "--algo",

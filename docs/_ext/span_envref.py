@@ -24,8 +24,8 @@ from sphinx.pycode import ModuleAnalyzer
 TASK_KWARGS = {
     "n_cols": "grid width in lattice columns (cells with 0 <= x < n_cols); an integer in [3, 100]",
     "n_rows": "grid height in lattice rows (0 <= y < n_rows); row 0 holds the bases; an integer in [2, 100]",
-    "block_types": "block types the agent may place, a subset of "
-    "`hexagon`, `hourglass-0`, `hourglass-60`, `hourglass-120` (in action-encoding order)",
+    # {block_types}: the names of sb3_span.envs.blocks.BLOCK_CELLS, filled in by kwargs_table
+    "block_types": "block types the agent may place, a subset of {block_types} (in action-encoding order)",
     "support": '`"any"`: a new block goes against any base or placed block (experiment 1); '
     '`"last"`: only against the last placed block (experiment 2)',
     "layout": '`"centred"`: two bases of about equal width around the gap; '
@@ -193,10 +193,12 @@ def env_ids() -> str:
 
 
 def kwargs_table() -> str:
+    from sb3_span.envs.blocks import BLOCK_CELLS
     from sb3_span.envs.registration import EXPERIMENT_1, EXPERIMENT_2, task_kwarg_names
     from sb3_span.envs.span_env import SpanningEnv
     from sb3_span.envs.task import SpanTask
 
+    types = ", ".join(f"`{t}`" for t in BLOCK_CELLS)
     task_sig = inspect.signature(SpanTask.__init__).parameters
     names = list(task_kwarg_names())  # what users pass; the turn structure (`arms`) is the face's
     _check("TASK_KWARGS", TASK_KWARGS, names)
@@ -214,7 +216,7 @@ def kwargs_table() -> str:
         e1 = EXPERIMENT_1.get(n, default)
         e2 = EXPERIMENT_2.get(n, default)
         fmt = lambda v: f"`{list(v) if isinstance(v, tuple) else v!r}`"  # noqa: E731
-        rows.append([f"`{n}`", fmt(default), fmt(e1), fmt(e2), TASK_KWARGS[n]])
+        rows.append([f"`{n}`", fmt(default), fmt(e1), fmt(e2), TASK_KWARGS[n].replace("{block_types}", types)])
     return _table(["kwarg", "class default", "`Span-*`", "`SpanHourglass-*`", "meaning"], rows)
 
 
