@@ -24,7 +24,7 @@ from sb3_span.envs.constants import MASK_KEY, OBS_KEY, PARALLEL_ENV, SUCCESS
 from sb3_span.envs.live_load import overloaded_load_case
 from sb3_span.envs.observation import CHANNELS
 from sb3_span.envs.pickling import ReplayPickle
-from sb3_span.envs.registration import EXPERIMENT_1, check_kwarg_names
+from sb3_span.envs.registration import check_kwarg_names
 from sb3_span.envs.render import render_assembly
 from sb3_span.envs.rewards import StepOutcome
 from sb3_span.envs.task import SpanTask
@@ -37,8 +37,9 @@ class raw_env(ReplayPickle, ParallelEnv):
 
     :param render_mode: None or "rgb_array"
     :param invalid_action: "penalize" (collapse reward, episode ends; default) or "raise"
-    :param task_kwargs: as for :class:`~sb3_span.envs.task.SpanTask`; defaults: experiment 1 (hexagons, any
-        support, centred bases on 15 columns, gaps 1-7)
+    :param task_kwargs: as for :class:`~sb3_span.envs.task.SpanTask`, with its defaults, as
+        :class:`~sb3_span.envs.span_env.SpanningEnv` (experiment 1's rules: hexagons, any support, centred bases
+        on 15 columns, gaps 1-7, one category ``"all"``; pass ``categories`` for experiment 1's easy / hard / wide)
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -55,7 +56,9 @@ class raw_env(ReplayPickle, ParallelEnv):
         if invalid_action not in ("penalize", "raise"):
             raise ValueError(f"invalid_action={invalid_action!r} is not allowed; allowed: ('penalize', 'raise')")
         check_kwarg_names(task_kwargs, ("render_mode", "invalid_action"))
-        self.task = SpanTask(**{**EXPERIMENT_1, **task_kwargs}, arms="simultaneous")
+        # SpanTask's defaults, as SpanningEnv(): the two faces of one task agree (experiment 1's categories come
+        # with the id Span-v0 and the experiments' env kwargs, not with the class)
+        self.task = SpanTask(**task_kwargs, arms="simultaneous")
         self.render_mode, self.invalid_action = render_mode, invalid_action
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []

@@ -159,7 +159,7 @@ def scalars(folder: Path) -> dict[str, float]:
 
 
 def test_independent_runs_count_collisions_under_the_callbacks_tags(tmp_path):
-    make_env = lambda: CollidingArms(gap_range=(1, 2))  # noqa: E731
+    make_env = lambda: CollidingArms(gap_range=(1, 2), categories={"easy": (1, 2)})  # noqa: E731
     tb = tmp_path / "tb"
     runner = train_independent(SACD, TINY, make_env, 50, tmp_path / "run", {}, tensorboard_log=str(tb), verbose=0)
     assert runner.callback.metrics.counts["collisions"] == 50  # every joint step is a collision episode

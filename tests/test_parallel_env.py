@@ -214,3 +214,20 @@ def test_pettingzoo_state_test_under_both_rule_sets(rules):
 
     kwargs = {} if rules == "exp1" else EXPERIMENT_2
     state_test(span_parallel_v0.env(**kwargs), span_parallel_v0.parallel_env(**kwargs), num_cycles=100)
+
+
+def test_both_faces_of_the_task_have_the_same_defaults():
+    # constructed without kwargs, the PettingZoo env and the Gymnasium env are one task (SpanTask's defaults: one
+    # category over the gap range); experiment 1's categories come with an id or explicit kwargs, and a smaller
+    # grid no longer trips over categories nobody asked for
+    from sb3_span.envs.span_env import SpanningEnv
+
+    parallel, single = span_parallel_v0.parallel_env().task, SpanningEnv().task
+    assert parallel.categories == single.categories == {"all": single.gap_range}
+    assert {k: v for k, v in parallel.config().items() if k != "arms"} == {
+        k: v for k, v in single.config().items() if k != "arms"
+    }
+    small = dict(n_cols=8, gap_range=(1, 4))
+    assert span_parallel_v0.parallel_env(**small).task.categories == SpanningEnv(**small).task.categories == {"all": (1, 4)}
+    easy_hard = {"easy": (1, 2), "hard": (3, 5)}
+    assert span_parallel_v0.parallel_env(gap_range=(1, 5), categories=easy_hard).task.categories == easy_hard
