@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from sb3_span.envs.constants import CATEGORIES_EXP2
-from sb3_span.zoo.material import (
+from sb3_span.zoo.experiments.material import (
     design_structure,
     excess_by_category,
     material_table,

@@ -88,7 +88,7 @@ def test_a_built_wheel_ships_the_agents_and_replays_one_by_setup_and_seed(tmp_pa
     # path read the installed copy (outside the checkout, cwd tmp_path)
     code = (
         "from sb3_span.envs.committed_plans import PLANNER_RESULTS, resolve_plans; "
-        "from sb3_span.zoo.material import planner_designs; "
+        "from sb3_span.zoo.experiments.material import planner_designs; "
         "print(PLANNER_RESULTS); print(len(planner_designs('SpanHourglass-v0')), len(planner_designs('Span-v0'))); "
         "print(resolve_plans('docs/planner_results/SpanHourglass-v0/plans.json').is_file())"
     )

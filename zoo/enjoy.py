@@ -40,9 +40,9 @@ from sb3_span.zoo.cli_checks import (
     parse_store_dict,
 )
 from sb3_span.zoo.experiments.agents import find_shipped, run_path_parts
+from sb3_span.zoo.experiments.material import planner_designs
 from sb3_span.zoo.experiments.registry import TRAINED_AGENTS
 from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
-from sb3_span.zoo.material import planner_designs
 from sb3_span.zoo.run_folders import MARL_MANIFEST
 
 DEFAULT_ENV, DEFAULT_ALGO = "Span-Easy-v0", "sacd"

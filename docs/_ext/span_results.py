@@ -84,7 +84,7 @@ def _field(row: dict[str, Any], field: str, report: str) -> tuple[float, str]:
 
 def _blocks_ratio(row: dict[str, Any], category: str, exp_name: str) -> float:
     from sb3_span.zoo.experiments import EXPERIMENTS, planner_minimum
-    from sb3_span.zoo.material import excess_by_category
+    from sb3_span.zoo.experiments.material import excess_by_category
 
     exp = EXPERIMENTS[exp_name]
     if category not in exp.categories:

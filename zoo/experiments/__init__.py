@@ -39,6 +39,7 @@ The package, by job: :mod:`~sb3_span.zoo.experiments.registry` (the experiments 
 :mod:`~sb3_span.zoo.experiments.training` and :mod:`~sb3_span.zoo.experiments.cluster` (training, here or on Ray),
 :mod:`~sb3_span.zoo.experiments.evaluation`, :mod:`~sb3_span.zoo.experiments.curves`,
 :mod:`~sb3_span.zoo.experiments.report` and :mod:`~sb3_span.zoo.experiments.decentralised` (the report),
+:mod:`~sb3_span.zoo.experiments.material` (the designs against the planner's minima and their builds),
 :mod:`~sb3_span.zoo.experiments.agents` (the shipped agents' index and their export) and
 :mod:`~sb3_span.zoo.experiments.cli` (the command line; ``python -m sb3_span.zoo.experiments`` runs it).
 """

@@ -21,15 +21,15 @@ from sb3_span.zoo.experiments.agents import shipped_history
 from sb3_span.zoo.experiments.curves import draw_curves
 from sb3_span.zoo.experiments.decentralised import decentralised_extras
 from sb3_span.zoo.experiments.evaluation import evaluate, evaluate_marl
-from sb3_span.zoo.experiments.registry import EXPERIMENTS, Experiment, exp_category, planner_input
-from sb3_span.zoo.experiments.runs import History, logged_history
-from sb3_span.zoo.material import (
+from sb3_span.zoo.experiments.material import (
     draw_designs_vs_planner,
     fabricate_designs,
     fabrication_table,
     material_table,
     planner_designs,
 )
+from sb3_span.zoo.experiments.registry import EXPERIMENTS, Experiment, exp_category, planner_input
+from sb3_span.zoo.experiments.runs import History, logged_history
 
 
 def collect_histories(

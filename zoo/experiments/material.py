@@ -21,7 +21,8 @@ import numpy as np
 from sb3_span.common.evaluation import replay_actions
 from sb3_span.envs.committed_plans import PLANNER_RESULTS
 from sb3_span.envs.fabrication.design import load_design
-from sb3_span.envs.fabrication.fabricator import FabricationSettings, fabricate
+from sb3_span.envs.fabrication.fabricator import fabricate
+from sb3_span.envs.fabrication.settings import FabricationSettings
 
 #: env kwargs that do not change the rules the planner solved (rewards only change what an agent prefers)
 #: (gap_range only picks which gaps are drawn: a gap's fewest-block design is the same)
