@@ -100,7 +100,8 @@ def test_the_one_algorithm_table_is_what_the_contracts_the_zoo_and_the_lazy_expo
     assert set(LEARNERS) == set(ALGORITHMS)
     assert all(LEARNERS[name].cls is algorithm_class(name) for name in ALGORITHMS)
     assert algos.OUR_ALGOS == tuple(ALGORITHMS) and set(algos.algorithm_classes()) == set(ALGORITHMS)
-    assert set(algos.SAMPLERS) == set(ALGORITHMS)  # every algorithm has its Optuna search space
+    # the shipped algorithms have their Optuna search space (a new one trains without; -optimize refuses it)
+    assert set(algos.SAMPLERS) <= set(ALGORITHMS) and {"sacd", "a2c_mask", "ppo_mask"} <= set(algos.SAMPLERS)
     ours = {cls for module, cls in ALGORITHMS.values() if module.startswith("sb3_span.")}
     assert set(sb3_span.__all__) - {"__version__"} == ours
     assert all(getattr(sb3_span, name) is algorithm_class(key) for key, (_, name) in ALGORITHMS.items() if name in ours)

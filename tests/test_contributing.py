@@ -145,8 +145,9 @@ class TinyA2C(MaskableA2C):
 '''
 
 
-def test_recipe_algorithm(tmp_path, monkeypatch):
-    """A row of ALGORITHMS, its sampler and its hyperparameter file: sb3-span-train --algo trains it."""
+def test_recipe_algorithm(tmp_path, monkeypatch, capsys):
+    """A row of ALGORITHMS and its hyperparameter file: sb3-span-train --algo trains it; without a search space
+    in SAMPLERS, -optimize refuses it by name (the sampler is the optional step of the recipe)."""
     (tmp_path / "span_tiny_algo.py").write_text(TINY_MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
     hyperparams = tmp_path / "hyperparams"
@@ -157,7 +158,6 @@ def test_recipe_algorithm(tmp_path, monkeypatch):
         'features_extractor_kwargs=dict(n_channels=4, n_conv_layers=1, padding=1))"\n'
     )
     monkeypatch.setitem(ALGORITHMS, "tiny_a2c", ("span_tiny_algo", "TinyA2C"))  # 1. the row
-    monkeypatch.setitem(algos.SAMPLERS, "tiny_a2c", algos.sample_a2c_mask_params)  # 2. its search space
     monkeypatch.setattr(algos, "HYPERPARAMS_DIR", hyperparams)  # its file, zoo/hyperparams/tiny_a2c.yml
     # rl-zoo's tables are global: entries the registration adds are taken out again after the test
     for table in (rl_zoo3.ALGOS, opt.HYPERPARAMS_SAMPLER, opt.HYPERPARAMS_CONVERTER):
@@ -169,9 +169,13 @@ def test_recipe_algorithm(tmp_path, monkeypatch):
     assert tiny.__name__ == "TinyA2C"
     argv = ["--algo", "tiny_a2c", "--env", "Span-Easy-v0", "-n", "16", "--seed", "0", "-f", "logs", "--eval-freq", "-1"]
     assert train.main([*argv, "--log-interval", "-1", "-tb", "tb", "--verbose", "0"]) == 0
-    assert rl_zoo3.ALGOS["tiny_a2c"] is tiny and opt.HYPERPARAMS_SAMPLER["tiny_a2c"] is algos.sample_a2c_mask_params
+    assert rl_zoo3.ALGOS["tiny_a2c"] is tiny and opt.HYPERPARAMS_SAMPLER["tiny_a2c"] is None  # no search space added
     model = tiny.load(tmp_path / "logs" / "tiny_a2c" / "Span-Easy-v0_1" / "Span-Easy-v0.zip", device="cpu")
     assert type(model) is tiny and model.num_timesteps == 16
+    monkeypatch.delitem(opt.HYPERPARAMS_SAMPLER, "tiny_a2c")
+    assert train.main([*argv, "-optimize", "--n-trials", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "-optimize: --algo 'tiny_a2c' has no Optuna search space; tunable: a2c, a2c_mask," in err and "sacd" in err
     # without its hyperparameter file the zoo names what is missing
     (hyperparams / "tiny_a2c.yml").unlink()
     assert train.main(argv) == 2

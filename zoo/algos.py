@@ -98,7 +98,8 @@ def sample_ppo_mask_params(trial, n_actions: int, n_envs: int, additional_args: 
     }
 
 
-#: The Optuna search space of every algorithm of :data:`~sb3_span.algorithms.ALGORITHMS` (tests check it has each).
+#: The Optuna search spaces (``-optimize``, ``--trial-id``) of the algorithms of
+#: :data:`~sb3_span.algorithms.ALGORITHMS`; an algorithm without one trains, and is refused by ``-optimize``.
 SAMPLERS = {"sacd": sample_sacd_params, "a2c_mask": sample_a2c_mask_params, "ppo_mask": sample_ppo_mask_params}
 
 
@@ -118,8 +119,9 @@ def register() -> None:
         return
 
     rl_zoo3.ALGOS.update(algorithm_classes())  # one dict object shared by train, enjoy and exp_manager
-    opt.HYPERPARAMS_SAMPLER.update({name: SAMPLERS[name] for name in ALGORITHMS})
-    opt.HYPERPARAMS_CONVERTER.update({name: _converter(SAMPLERS[name]) for name in ALGORITHMS})
+    tunable = [name for name in ALGORITHMS if name in SAMPLERS]
+    opt.HYPERPARAMS_SAMPLER.update({name: SAMPLERS[name] for name in tunable})
+    opt.HYPERPARAMS_CONVERTER.update({name: _converter(SAMPLERS[name]) for name in tunable})
     # The zoo evaluates YAML strings in exp_manager's namespace and -params values in rl_zoo3.utils': give our
     # extractors names in both.
 

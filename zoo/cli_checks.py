@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import rl_zoo3
+import rl_zoo3.hyperparams_opt as opt
 import rl_zoo3.utils
 import yaml
 from stable_baselines3.common.save_util import json_to_data
@@ -64,6 +65,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-env-kwargs", nargs="+")
     p.add_argument("-params", "--hyperparams", nargs="+")
     p.add_argument("--num-threads")
+    p.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
+    p.add_argument("--trial-id")
     return p
 
 
@@ -296,6 +299,12 @@ def check_train_argv(argv: list[str]) -> None:
     args, _ = _parser().parse_known_args(argv)
     if args.algo not in rl_zoo3.ALGOS:
         raise UsageError(f"--algo {args.algo!r} is unknown; allowed: {', '.join(sorted(rl_zoo3.ALGOS))}")
+    if (args.optimize_hyperparameters or args.trial_id is not None) and args.algo not in opt.HYPERPARAMS_SAMPLER:
+        flag = "-optimize" if args.optimize_hyperparameters else "--trial-id"
+        raise UsageError(
+            f"{flag}: --algo {args.algo!r} has no Optuna search space; tunable: {', '.join(sorted(opt.HYPERPARAMS_SAMPLER))} "
+            "(an algorithm's sampler goes into SAMPLERS of sb3_span/zoo/algos.py)"
+        )
     check_env_id(args.env)
     check_steps("-n", args.n_timesteps)
     check_num_threads(args.num_threads)
