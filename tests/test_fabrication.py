@@ -551,6 +551,33 @@ def test_bad_cell_and_settings_values() -> None:
         FabricationSettings(hold="soft")
     with pytest.raises(ValueError, match=r"friction_reserve = 1\.0 is not allowed"):
         FabricationSettings(friction_reserve=1.0)
+    with pytest.raises(ValueError, match="planar = 'yes' is not allowed: it must be True or False"):
+        FabricationSettings(planar="yes")
+
+
+MATERIAL_GAP14 = Path(__file__).resolve().parents[1] / "docs/experiments/exp2/fabrication_sacd_material_heavy/gap14.json"
+
+
+def test_the_material_agents_gap_14_stands_in_the_2d_agreement_mode() -> None:
+    # issue #28's regression: the design that failed most reliably (12 blocks, LP-stable at every step; RRT seed 0)
+    # stands when the placed blocks are held in the build plane, as the 2-D LP assumes
+    # plan_time: RRT's budget is wall time, and a query that runs out of it on a loaded machine takes the next
+    # seed's path; a generous budget keeps the seeded path on any machine
+    rep = fabricate(MATERIAL_GAP14, settings=FabricationSettings(planner="rrt", seed=0, planar=True, plan_time=60.0))
+    assert rep["planar"] is True and rep["completed"] and rep["n_placed"] == 12
+    assert rep["final_stood"] and rep["final_stood_in_plane"] and rep["agrees_with_lp"] is True
+    assert rep["final"]["max_out_of_plane_rotation_rad"] < 1e-3 and rep["final"]["max_out_of_plane_displacement_m"] < 1e-4
+
+
+@pytest.mark.slow
+def test_the_material_agents_gap_14_tips_out_of_the_plane_in_the_free_3d_build() -> None:
+    # the same build without the planar joint: a step tips, and what tips it is the out-of-plane twist (the 2-D LP
+    # has no variable for it): in the build plane that state stands
+    rep = fabricate(MATERIAL_GAP14, settings=FabricationSettings(planner="rrt", seed=0, plan_time=60.0))
+    assert rep["planar"] is False and not rep["completed"]
+    failed = next(st for st in rep["steps"] if not st["stood"])
+    measured = failed["after_hold"] or failed["after_release"]
+    assert measured["stood_in_plane"] and not measured["out_of_plane_ok"]
 
 
 # -- command line --------------------------------------------------------------------------------------------

@@ -56,6 +56,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="build seeds SEED..SEED+K-1, each in a fresh process, and report the standing rate (default 1)",
     )
     p.add_argument(
+        "--planar",
+        action="store_true",
+        help="2-D agreement mode: placed blocks move in the build plane only, as the 2-D LP assumes "
+        "(default: free 3-D motion, which may twist out of the plane)",
+    )
+    p.add_argument(
         "--holds",
         default="press",
         help="press (before one arm lets go, the other applies the "
@@ -104,6 +110,7 @@ def _run(args: argparse.Namespace) -> int:
         frame_every=args.frame_every,
         image_size=size,
         hold=args.holds,
+        planar=args.planar,
     )
     if importlib.util.find_spec("pybullet") is None:
         raise ValueError("pybullet is not installed: pip install 'sb3-span[fabrication]'")

@@ -98,6 +98,9 @@ class Fabricator:
                 ArmMotion(cell, a, s.planner, s.plan_time, s.seed, s.joint_speed, on_state=self._on_state) for a in (0, 1)
             ]
             self.holding: dict[int, int | None] = {0: None, 1: None}
+            self.placed: list[int] = []  # orders at their place, held or released (not on the table or carried)
+            if s.planar:  # the 2-D agreement mode: every placed block moves in the build plane only
+                cell.before_step.append(lambda: cell.keep_in_plane(self.placed))
             self._states = 0
             self._press_time = 0.0
             steps, error = self._build()
@@ -246,6 +249,7 @@ class Fabricator:
         goal = c.multiplyTransforms(spec.position, spec.orientation, inv[0], inv[1])
         self._approach(motion, goal, motion.checker(0.001))
         self.holding[arm] = order
+        self.placed.append(order)
 
     def _approach(self, motion: ArmMotion, goal: Pose, line_chk: Any) -> None:
         """Transit to the start of a straight approach that ends at ``goal``, then run it."""
@@ -372,6 +376,7 @@ class Fabricator:
             },
             "notes": report_notes(steps, self.structure, self.reproducible),
             "thresholds": {"displacement_m": s.displacement_tol, "rotation_rad": s.rotation_tol},
+            "planar": s.planar,
             "scale_m": cfg.scale,
             "depth_m": cfg.depth,
             "density_kg_m3": cfg.density,

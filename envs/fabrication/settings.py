@@ -37,6 +37,10 @@ class FabricationSettings:
     :param press_stiffness: spring (N/m) of a pressing hold about its starting pose; soft, like a bellows cup
     :param press_s: simulated seconds of pressing before the other arm lets go
     :param friction_reserve: μ is reduced by this fraction when the press force is chosen
+    :param planar: the 2-D agreement mode: every placed block moves in the build plane only, a planar joint
+        as the 2-D LP assumes (before each physics step its depth and out-of-plane tilt are put back to the
+        design's and its velocity out of the plane is removed: :meth:`Cell.keep_in_plane`); False (the 3-D
+        mode): blocks move freely, and a build may also twist out of the plane
     """
 
     settle_s: float = 1.0
@@ -58,6 +62,7 @@ class FabricationSettings:
     press_stiffness: float = 300.0
     press_s: float = 0.2
     friction_reserve: float = FRICTION_RESERVE
+    planar: bool = False
 
     def __post_init__(self) -> None:
         for name in ("dt", "joint_speed", "approach", "plan_time", "displacement_tol", "rotation_tol"):
@@ -70,4 +75,6 @@ class FabricationSettings:
             raise ValueError(f"friction_reserve = {self.friction_reserve!r} is not allowed: it must be in [0, 1)")
         if self.hold not in HOLD_MODES:
             raise ValueError(f"hold = {self.hold!r} is not allowed; use one of {list(HOLD_MODES)}")
+        if not isinstance(self.planar, bool):
+            raise ValueError(f"planar = {self.planar!r} is not allowed: it must be True or False")
         resolve_backend(self.planner)

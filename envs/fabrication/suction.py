@@ -93,7 +93,7 @@ class Press:
         return (1 - s) * self.start[0] + s * self.force, (1 - s) * self.start[1] + s * self.torque
 
 
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (x, y, z, w) quaternions."""
     ax, ay, az, aw = a
     bx, by, bz, bw = b
@@ -109,7 +109,7 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def rotation_error(current: tuple, target: tuple) -> np.ndarray:
     """Rotation vector (world frame, rad) that turns ``current`` into ``target``."""
-    q = _quat_mul(np.asarray(target, float), np.array([-current[0], -current[1], -current[2], current[3]]))
+    q = quat_mul(np.asarray(target, float), np.array([-current[0], -current[1], -current[2], current[3]]))
     if q[3] < 0:
         q = -q
     v = q[:3]
