@@ -6,7 +6,8 @@ Two roles, so that no page types a measured figure by hand:
   results.json`` (written by ``sb3-span-experiment``; REPORT is e.g. ``exp2`` or ``exp2/aids``). FIELD is a
   category (``extreme``), ``gapN`` (greedy success on gap N), ``blocks_ratio_CATEGORY`` (the material table's
   mean of blocks / the planner's minimum over the bridged gaps), ``forced_CATEGORY`` (Figure 14: success with the
-  first action forced to another legal placement), ``bridged`` (gaps with greedy success > 0),
+  first action forced to another legal placement), ``search_CATEGORY`` (policy-guided search's success rate over
+  the category's searched gaps), ``bridged`` (gaps with greedy success > 0),
   ``widest`` (the widest of those), ``steps``, ``wall_min`` (training wall minutes) or ``seeds`` (how many).
   STAT is ``min``, ``median``, ``max`` or ``mean`` over the setup's seeds, or ``seedK`` for one seed; without it,
   ``min / median / max`` (one value for a single seed).
@@ -65,6 +66,11 @@ def _field(row: dict[str, Any], field: str, report: str) -> tuple[float, str]:
         if field[len("forced_") :] not in forced:
             raise ResultError(f"{field}: the report has no forced-first-action figure of {field[len('forced_') :]!r}")
         return float(forced[field[len("forced_") :]][0]), ".2f"
+    if field.startswith("search_"):  # policy-guided search: its success rate over a category's searched gaps
+        searched = row.get("search_per_category") or {}
+        if field[len("search_") :] not in searched:
+            raise ResultError(f"{field}: the report has no search figure of {field[len('search_') :]!r}")
+        return float(searched[field[len("search_") :]]), ".2f"
     if field.startswith("blocks_ratio_"):  # the material table's figure: mean blocks / planner minimum, bridged gaps
         return _blocks_ratio(row, field[len("blocks_ratio_") :], report.split("/")[0]), ".2f"
     bridged = [int(g) for g, v in row["per_gap"].items() if float(v) > 0]

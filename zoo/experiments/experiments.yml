@@ -2,8 +2,9 @@
 #
 # Per experiment: env_id, env_kwargs (passed to sb3-span-train as --env-kwargs: they replace a recipe's own;
 # lists are read as tuples, the form rl-zoo's --env-kwargs writes them in), categories (name: [first gap, last gap]),
-# default_steps, robust_gaps (the Figure-14 forced-first-action test) and reference (rows the summary table quotes
-# for comparison: label -> category -> text). Per setup: algo; conf (a recipe of zoo/hyperparams/); params (extra
+# default_steps, robust_gaps (the Figure-14 forced-first-action test), reference (rows the summary table quotes
+# for comparison: label -> category -> text) and search (policy-guided search in the report: gaps [first, last],
+# budget, method dfs|beam, width, time_limit seconds per design; sb3_span.zoo.experiments.search_eval). Per setup: algo; conf (a recipe of zoo/hyperparams/); params (extra
 # sb3-span-train -params); marl (decentralised: independent or distil) with teacher (a shipped agent's key);
 # checkpoint_of ([setup, steps]: that setup's checkpoints, trained with it). The setups' order is the report's.
 
@@ -109,3 +110,8 @@ experiments:
       sacd_explore: {algo: sacd, conf: wide_sacd_explore.yml}
     default_steps: 300000
     robust_gaps: [1, 4, 8, 12]
+    # issue #27 item 4: depth first, the policy's two likeliest placements per state, 32 candidate placements (LP
+    # solves) per placement, 10 s per design. Width 2 was chosen on seed 0's 240,000-step checkpoint (gaps 16, 19,
+    # 21, 25, 30: width 2 bridged 4, widths 8 and beams of 4-16 at most 1), so seed 0's search figures are not
+    # held out from that choice; seeds 1 and 2 are
+    search: {gaps: [13, 30], budget: 32, method: dfs, width: 2, time_limit: 10}

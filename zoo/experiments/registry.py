@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from sb3_span.common.search import SEARCH_METHODS
 from sb3_span.envs.constants import PARALLEL_ENV
 from sb3_span.envs.task_args import category_of
 from sb3_span.zoo.algos import HYPERPARAMS_DIR
@@ -37,12 +38,50 @@ class Experiment:
     robust_gaps: tuple[int, ...] = ()
     # rows the summary table quotes for comparison: label -> category -> text
     reference: dict[str, dict[str, str]] = field(default_factory=dict)
+    # policy-guided search of the report (see search_settings; None: the report runs none)
+    search: dict[str, Any] | None = None
 
     @property
     def gaps(self) -> range:
         lo = min(r[0] for r in self.categories.values())
         hi = max(r[1] for r in self.categories.values())
         return range(lo, hi + 1)
+
+
+#: the keys of an experiment's ``search`` entry, with their defaults (``gaps`` has none)
+SEARCH_DEFAULTS: dict[str, Any] = {"budget": 32, "method": "dfs", "width": 2, "time_limit": 10.0}
+
+
+def search_settings(entry: dict[str, Any] | None, where: str = "search entry") -> dict[str, Any] | None:
+    """An experiment's ``search`` entry, checked, with the defaults filled in (None: the experiment has none).
+
+    :raises ValueError: an unknown key, a gap range that is not two ordered gaps, or a bad budget, method, width
+        or time limit, named with what is allowed
+    """
+    if entry is None:
+        return None
+    if not isinstance(entry, dict):
+        raise ValueError(f"{where}: {entry!r}; allowed: a mapping with gaps, {', '.join(SEARCH_DEFAULTS)}")
+    unknown = sorted(set(entry) - set(SEARCH_DEFAULTS) - {"gaps"})
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {unknown}; allowed: gaps, {', '.join(SEARCH_DEFAULTS)}")
+    settings = {**SEARCH_DEFAULTS, **entry}
+    gaps = settings.get("gaps")
+    if not (isinstance(gaps, (list, tuple)) and len(gaps) == 2 and all(isinstance(g, int) and g >= 1 for g in gaps)):
+        raise ValueError(f"{where}: gaps={gaps!r}; allowed: [first, last], two gaps >= 1")
+    if gaps[0] > gaps[1]:
+        raise ValueError(f"{where}: gaps={list(gaps)!r}; allowed: first <= last")
+    if settings["method"] not in SEARCH_METHODS:
+        raise ValueError(f"{where}: method={settings['method']!r}; allowed: {', '.join(SEARCH_METHODS)}")
+    for key in ("budget", "width"):
+        if not isinstance(settings[key], int) or settings[key] < 1:
+            raise ValueError(f"{where}: {key}={settings[key]!r}; allowed: an integer >= 1")
+    if settings["width"] > settings["budget"]:
+        raise ValueError(f"{where}: width={settings['width']} > budget={settings['budget']}; allowed: width <= budget")
+    if not isinstance(settings["time_limit"], (int, float)) or not settings["time_limit"] > 0:
+        raise ValueError(f"{where}: time_limit={settings['time_limit']!r}; allowed: seconds > 0")
+    settings["gaps"] = (int(gaps[0]), int(gaps[1]))
+    return settings
 
 
 def _tuples(value: Any) -> Any:
@@ -73,6 +112,7 @@ def load_experiments(path: Path = EXPERIMENTS_FILE) -> dict[str, Experiment]:
             default_steps=int(entry["default_steps"]),
             robust_gaps=tuple(entry.get("robust_gaps") or ()),
             reference=dict(entry.get("reference") or {}),
+            search=search_settings(entry.get("search"), f"{path.name}, experiment {name!r}: search"),
         )
         for name, entry in table.items()
     }

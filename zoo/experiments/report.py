@@ -1,7 +1,8 @@
 """The report of an experiment: every (setup, seed) with a model evaluated, its curves and greedy structures
 drawn, and ``results.md`` (per setup and seed: training steps, wall time, greedy success per category, the
-Figure-14 forced-first-action success), ``results.json``, ``summary.md`` (per setup, over its seeds) and
-``material.md`` written; ``--fabricate`` builds the designs in the pybullet cell."""
+Figure-14 forced-first-action success), ``results.json``, ``summary.md`` (per setup, over its seeds),
+``material.md`` and, for an experiment with a ``search`` entry, ``search.md`` written; ``--fabricate`` builds
+the designs in the pybullet cell."""
 
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ from sb3_span.zoo.experiments.material import (
 )
 from sb3_span.zoo.experiments.registry import EXPERIMENTS, Experiment, exp_category, planner_input
 from sb3_span.zoo.experiments.runs import History, logged_history
+from sb3_span.zoo.experiments.search_eval import evaluate_search, search_categories, search_table
 
 
 def collect_histories(
@@ -85,13 +87,11 @@ def report(
         if setup.get("marl"):
             row = evaluate_marl(exp, h.model, episodes_per_gap, first_actions)
         else:
-            row = evaluate(
-                exp,
-                classes[setup["algo"]].load(h.model, device="cpu"),
-                episodes_per_gap,
-                first_actions,
-                f"{h.setup} seed {h.seed}",
-            )
+            model = classes[setup["algo"]].load(h.model, device="cpu")
+            row = evaluate(exp, model, episodes_per_gap, first_actions, f"{h.setup} seed {h.seed}")
+            if exp.search is not None:
+                row["search"] = evaluate_search(exp, model, f"{h.setup} seed {h.seed}")
+                row["search_per_category"] = search_categories(exp, row["search"])
         row.update(
             setup=h.setup,
             seed=h.seed,
@@ -108,6 +108,13 @@ def report(
             _draw_structures(
                 exp, row["designs"], out / f"structures_{h.setup}.png", f"{h.setup}, seed {h.seed}, {h.steps} steps"
             )
+            if row.get("search"):
+                _draw_structures(
+                    exp,
+                    row["search"],
+                    out / f"search_designs_{h.setup}.png",
+                    f"{h.setup}, seed {h.seed}: the designs of policy-guided search",
+                )
             if planner_designs(exp.env_id, exp.env_kwargs):
                 draw_designs_vs_planner(
                     exp.env_id,
@@ -126,6 +133,9 @@ def report(
     material = material_table(results, exp.env_id, exp.categories, env_kwargs=exp.env_kwargs)
     if material:
         (out / "material.md").write_text(material)
+    searched = search_table(exp, results)
+    if searched:
+        (out / "search.md").write_text(searched)
     if fabricate:
         for setup in [s for s in dict.fromkeys(r["setup"] for r in results) if s in fabricate]:
             first = next(r for r in results if r["setup"] == setup)

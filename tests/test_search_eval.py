@@ -1,0 +1,112 @@
+"""Policy-guided search in experiment reports (issue #27 items 4-5): the ``search`` entry, the evaluation of a
+model and ``search.md``, against the exact planner's committed designs."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+import torch as th
+
+import sb3_span  # noqa: F401  (registers the ids)
+from sb3_span import SACD
+from sb3_span.common.extractors import SupportCropCNN
+from sb3_span.zoo.experiments.registry import EXPERIMENTS, Experiment, search_settings
+from sb3_span.zoo.experiments.search_eval import evaluate_search, search_categories, search_table
+
+th.set_num_threads(1)
+PLANS = Path(__file__).resolve().parents[1] / "docs" / "planner_results" / "SpanHourglass-v0" / "plans.json"
+CATEGORIES = {"easy": (1, 2), "hard": (3, 4)}
+
+
+def small_experiment(**search) -> Experiment:
+    """SpanHourglass-v0 (whose planner designs are committed) with a search of gaps 1-3."""
+    return Experiment("SpanHourglass-v0", {}, CATEGORIES, search=search_settings({"gaps": [1, 3], **search}))
+
+
+def test_the_wide_experiment_searches_the_gaps_it_never_trains_on():
+    settings = EXPERIMENTS["wide"].search
+    assert settings is not None and settings["gaps"] == (13, 30)
+    assert settings["budget"] <= 32 and settings["time_limit"] <= 10  # issue #27 item 4: N <= 32, <= 10 s per design
+
+
+@pytest.mark.parametrize(
+    "entry, message",
+    [
+        ({"gaps": [1, 3], "budjet": 4}, r"unknown keys \['budjet'\]; allowed: gaps, budget"),
+        ({"gaps": [5, 3]}, r"gaps=\[5, 3\]; allowed: first <= last"),
+        ({"gaps": 3}, r"gaps=3; allowed: \[first, last\]"),
+        ({"gaps": [1, 3], "method": "mcts"}, "method='mcts'; allowed: dfs, beam"),
+        ({"gaps": [1, 3], "budget": 0}, "budget=0; allowed: an integer >= 1"),
+        ({"gaps": [1, 3], "budget": 4, "width": 8}, "width=8 > budget=4; allowed: width <= budget"),
+        ({"gaps": [1, 3], "time_limit": -1}, "time_limit=-1; allowed: seconds > 0"),
+        ([1, 3], r"\[1, 3\]; allowed: a mapping"),
+    ],
+)
+def test_a_bad_search_entry_is_named(entry, message):
+    with pytest.raises(ValueError, match=message):
+        search_settings(entry, "wide: search")
+
+
+def test_an_exhaustive_search_in_the_report_finds_the_planners_designs():
+    """A beam that covers every legal placement finds the planner's fewest blocks (2, 2, 3) on gaps 1-3 whatever
+    the prior (an untrained policy); the category rates and the table's blocks / planner follow from them."""
+    env = gym.make("SpanHourglass-v0")
+    kwargs = dict(net_arch=[16], features_extractor_class=SupportCropCNN, features_extractor_kwargs=dict(features_dim=16))
+    model = SACD("MultiInputPolicy", env, buffer_size=100, seed=0, policy_kwargs=kwargs)
+    exp = small_experiment(budget=400, method="beam", width=400, time_limit=60)
+    found = evaluate_search(exp, model)
+    assert sorted(found) == [1, 2, 3]
+    assert [found[g]["blocks"] for g in (1, 2, 3)] == [2, 2, 3] and all(found[g]["success"] for g in found)
+    assert all(found[g]["lp_calls"] > 0 and len(found[g]["actions"]) == found[g]["blocks"] for g in found)
+    assert search_categories(exp, found) == {"easy": 1.0, "hard": 1.0}  # gap 4 is not searched
+
+
+def _row(seed: int, greedy: dict[int, float], searched: dict[int, tuple[bool, int]]) -> dict:
+    exp = small_experiment()
+    search = {
+        g: {"success": ok, "blocks": b, "lp_calls": 10 * b, "seconds": 0.5 * b, "termination": "success" if ok else "budget"}
+        for g, (ok, b) in searched.items()
+    }
+    per_gap = {**greedy, 4: 0.0}
+    return {
+        "setup": "s",
+        "seed": seed,
+        "per_gap": per_gap,
+        "per_category": {c: sum(per_gap[g] for g in range(lo, hi + 1)) / (hi - lo + 1) for c, (lo, hi) in CATEGORIES.items()},
+        "search": search,
+        "search_per_category": search_categories(exp, search),
+    }
+
+
+def test_the_search_table_sets_seeds_beside_the_planner():
+    """Two hand-made seeds on gaps 1-3: the planner's committed records (2, 2, 3 blocks, proven), how many seeds
+    bridge each gap greedily and by search, the search's blocks over the planner's, and per category the min /
+    median / max of the success rates over the seeds; read back from JSON (string keys) the same."""
+    plans = {p["gap"]: p for p in json.loads(PLANS.read_text())["plans"]}
+    rows = [
+        _row(0, {1: 1.0, 2: 1.0, 3: 0.0}, {1: (True, 2), 2: (True, 3), 3: (True, 3)}),
+        _row(1, {1: 1.0, 2: 0.0, 3: 0.0}, {1: (True, 2), 2: (True, 2), 3: (False, 5)}),
+    ]
+    exp = small_experiment()
+    table = search_table(exp, rows)
+    assert table == search_table(exp, json.loads(json.dumps(rows)))
+    lines = {line.split(" | ")[0].lstrip("| "): line for line in table.splitlines() if line.startswith("| ")}
+    wall = {g: f"{plans[g]['wall_s']:.0f}" for g in (1, 2, 3)}
+    one = "| 2 | 2 | 2 / 2 / 2 | 1.00 / 1.00 / 1.00 | 20 / 20 / 20 | 1.0 / 1.0 / 1.0 |"
+    assert lines["1"] == f"| 1 | easy | yes | yes | 2 | {wall[1]} {one}"
+    two = "| 1 | 2 | 2 / 2 / 3 | 1.00 / 1.25 / 1.50 | 20 / 25 / 30 | 1.0 / 1.2 / 1.5 |"
+    assert lines["2"] == f"| 2 | easy | yes | yes | 2 | {wall[2]} {two}"
+    assert lines["3"] == f"| 3 | hard | yes | yes | 3 | {wall[3]} | 0 | 1 | 3 | 1.00 | 30 / 40 / 50 | 1.5 / 2.0 / 2.5 |"
+    assert lines["greedy"] == "| greedy | 0.50 / 0.75 / 1.00 | 0.00 / 0.00 / 0.00 |"
+    assert lines["search"] == "| search | 1.00 / 1.00 / 1.00 | 0.00 / 0.50 / 1.00 |"
+    assert "budget 32 candidate placements per placement" in table
+
+
+def test_no_search_no_table():
+    exp = replace(small_experiment(), search=None)
+    assert search_table(exp, [_row(0, {1: 1.0, 2: 1.0, 3: 1.0}, {1: (True, 2)})]) == ""
+    assert evaluate_search(exp, None) == {}
