@@ -94,6 +94,14 @@ def timed_stretch(model: SACD, steps: int) -> tuple[float, int]:
     return time.perf_counter() - start, model._n_updates - updates
 
 
+def update_ms(model: SACD, calls: int) -> float:
+    """:return: mean milliseconds of one update (one gradient step of ``model.batch_size``) over ``calls`` calls."""
+    start = time.perf_counter()
+    for _ in range(calls):
+        model.train(gradient_steps=1, batch_size=model.batch_size)
+    return (time.perf_counter() - start) / calls * 1e3
+
+
 def _cumulative(stats: pstats.Stats, file_part: str, name: str) -> float:
     """Cumulative seconds of the functions called ``name`` defined in a file whose path contains ``file_part``
     (outermost calls only: pstats' cumulative time already counts recursion once)."""
@@ -133,11 +141,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--steps", type=int, default=2000, help="timed steady-state steps per repeat (default 2000)")
     p.add_argument("--repeats", type=int, default=2, help="timed stretches per recipe, interleaved (default 2)")
     p.add_argument("--profile-steps", type=int, default=1000, help="profiled steps per recipe (default 1000; 0: none)")
+    p.add_argument("--update-calls", type=int, default=50, help="updates per timed round of the update cost (default 50)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1, as sb3-span-train)")
     p.add_argument("--conf", type=Path, action="append", default=[], help="more recipes: zoo YAML files")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
-    for name in ("steps", "repeats", "threads"):
+    for name in ("steps", "repeats", "threads", "update_calls"):
         if getattr(args, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if args.profile_steps < 0:
@@ -170,6 +179,16 @@ def main(argv: list[str] | None = None) -> None:
         update_rate = float(np.median(np.array(updates[name]) / np.array(seconds[name])))
         base = base or rate
         print(f"{name:48s} {rate:12.1f} {update_rate:10.2f} {rate / base:7.2f}x", flush=True)
+    costs: dict[str, list[float]] = {name: [] for name in models}
+    for _ in range(5 * args.repeats):  # rounds, interleaved like the stretches
+        for name, model in models.items():
+            costs[name].append(update_ms(model, args.update_calls))
+    reference = list(models)[1] if len(models) > 1 else next(iter(models))
+    ref_ms = float(np.median(costs[reference]))
+    print(f"\n{'recipe':48s} {'ms/update':>10s} {'vs ' + reference.split(' ')[0]:>12s}")
+    for name in models:
+        ms = float(np.median(costs[name]))
+        print(f"{name:48s} {ms:10.2f} {ms / ref_ms:11.2f}x", flush=True)
     if args.profile_steps:
         print(f"\nshare of wall time per part ({args.profile_steps} profiled steady-state steps):")
         shares = {name: profile_shares(model, args.profile_steps) for name, model in models.items()}

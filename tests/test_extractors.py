@@ -293,6 +293,31 @@ def test_support_crop_anchor_and_global_features_known_answers():
     assert on_grid[8, 12] == 1 and on_grid[8, 13] == 0 and on_grid[7, 12] == 0
 
 
+def test_support_views_of_a_batch_are_computed_once_and_only_for_the_same_content():
+    """The update runs three extractors four times on two batches (each a new float copy): a copy with the same
+    content gets the stored views (the same tensors), equal to a fresh computation; a batch that differs in one
+    cell, or an extractor with another crop, computes its own."""
+    small, _ = _crop_pair()
+    grids = _planner_states("SpanHourglass-v0", [5, 12]).float()
+    masks = small.feature_masks(grids)
+    rows, cols, is_block = small.anchor(grids, masks)
+    fresh = small.window(grids, rows, cols), small.global_features(grids, rows, cols, is_block, masks)
+    first = small.support_views(grids)
+    again = small.support_views(grids.clone())
+    assert again[0] is first[0] and again[1] is first[1]
+    assert th.equal(first[0], fresh[0]) and th.equal(first[1], fresh[1])
+    changed = grids.clone()
+    changed[3, :, 0, 0] = 1 - changed[3, :, 0, 0]
+    other = small.support_views(changed)
+    assert other[0] is not first[0] and not th.equal(other[0], first[0])
+    import gymnasium as gym
+
+    from sb3_span.common.extractors import SupportCropCNN
+
+    narrow = SupportCropCNN(gym.make("SpanHourglass-v0").observation_space, crop=(8, 12))
+    assert narrow.support_views(grids.clone())[0].shape[2:] == (8, 12)
+
+
 def test_a_size_agnostic_agent_loads_for_another_grid_and_a_fixed_size_one_is_refused(tmp_path):
     """``load_for_env``: a SupportCropCNN agent saved on SpanHourglass-v0 acts on SpanHourglass-Wide-v0 with the
     same logits for the translated structure; a TriangleGridCNN agent gets an error naming its extractor."""

@@ -9,6 +9,8 @@ Both extractors read only the ``"observation"`` key (the mask reaches the policy
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import gymnasium as gym
 import numpy as np
 import torch as th
@@ -148,7 +150,10 @@ class SupportCropCNN(BaseFeaturesExtractor):
     :param scale: divisor of the global distances (triangle widths), so that they stay of order one
     """
 
-    feature_index: th.Tensor  # buffer registered in __init__
+    feature_index: th.Tensor  # buffers registered in __init__
+    row_offsets: th.Tensor
+    col_offsets: th.Tensor
+    target_index: th.Tensor
 
     def __init__(
         self,
@@ -177,11 +182,16 @@ class SupportCropCNN(BaseFeaturesExtractor):
         super().__init__(observation_space, features_dim)
         self.crop = (int(crop[0]), int(crop[1]))
         self.scale = float(scale)
+        self._view_settings = (self.crop, self.scale, start)  # what the support views depend on
         start_region, far_region = _REGIONS[start]
         # the channel pairs of the features read, in this order: support, ground, occupied, start and far region
         channels = [c for f in (LAST_BLOCK, GROUND, OCCUPIED, start_region, far_region) for c in feature_channels(f)]
         self.register_buffer("feature_index", th.as_tensor(channels), persistent=False)
-        self._coordinates: dict[tuple, tuple[th.Tensor, th.Tensor]] = {}
+        self._coordinates: dict[tuple, th.Tensor] = {}
+        # the window's row and column offsets from its centre; the masks' far-region and ground channels
+        self.register_buffer("row_offsets", th.arange(self.crop[0]) - self.crop[0] // 2, persistent=False)
+        self.register_buffer("col_offsets", th.arange(self.crop[1]) - self.crop[1] // 2, persistent=False)
+        self.register_buffer("target_index", th.as_tensor([4, 1]), persistent=False)
         window = spaces.Box(0.0, 1.0, (grid.shape[0] + 1, *self.crop), dtype=np.float32)
         # The window's CNN is the paper's encoder over the window (its checks name the bad conv settings)
         self.window_cnn = TriangleGridCNN(
@@ -223,23 +233,23 @@ class SupportCropCNN(BaseFeaturesExtractor):
         """:return: the ``crop`` window of the grid (plus an on-grid channel) centred on (row, col), (B, C + 1, h, w)."""
         h, w = self.crop
         batch, n_c, n_y, n_x = grid.shape
-        rows = row[:, None] - h // 2 + th.arange(h, device=grid.device)  # (B, h)
-        cols = col[:, None] - w // 2 + th.arange(w, device=grid.device)  # (B, w)
-        on_grid = ((rows >= 0) & (rows < n_y))[:, :, None] & ((cols >= 0) & (cols < n_x))[:, None, :]  # (B, h, w)
+        rows = row[:, None] + self.row_offsets  # (B, h)
+        cols = col[:, None] + self.col_offsets  # (B, w)
         # one gather of the window's cells from the flat grid (clamped indices, zeroed beyond the edge): no padded
         # copy of the grid, and few tensor ops (acting passes one observation at a time)
-        flat = rows.clamp(0, n_y - 1)[:, :, None] * n_x + cols.clamp(0, n_x - 1)[:, None, :]
-        cells = grid.flatten(2).gather(2, flat.view(batch, 1, h * w).expand(batch, n_c, h * w)).view(batch, n_c, h, w)
-        mask = on_grid[:, None].to(grid.dtype)
+        rows_in, cols_in = rows.clamp(0, n_y - 1), cols.clamp(0, n_x - 1)
+        mask = ((rows == rows_in)[:, None, :, None] & (cols == cols_in)[:, None, None, :]).to(grid.dtype)  # (B, 1, h, w)
+        flat = (rows_in[:, :, None] * n_x + cols_in[:, None, :]).view(batch, 1, h * w).expand(batch, n_c, h * w)
+        cells = grid.flatten(2).gather(2, flat).view(batch, n_c, h, w)
         return th.cat([cells * mask, mask], dim=1)
 
-    def _centres(self, n_y: int, n_x: int, device: th.device) -> tuple[th.Tensor, th.Tensor]:
-        # real-plane centres (x, y) of the cells, flat in row-major order, per grid size
+    def _centres(self, n_y: int, n_x: int, device: th.device) -> th.Tensor:
+        # real-plane centres (x, y) of the cells, (Y * X, 2) in row-major order, per grid size
         key = (n_y, n_x, str(device))
         if key not in self._coordinates:
             y = th.arange(n_y, device=device, dtype=th.float32)[:, None].expand(n_y, n_x)
             x = th.arange(n_x, device=device, dtype=th.float32)[None, :].expand(n_y, n_x)
-            self._coordinates[key] = ((x + y / 2 + 0.5).reshape(-1), (y * _ROW_HEIGHT).reshape(-1))
+            self._coordinates[key] = th.stack([(x + y / 2 + 0.5).reshape(-1), (y * _ROW_HEIGHT).reshape(-1)], dim=1)
         return self._coordinates[key]
 
     def global_features(
@@ -249,25 +259,49 @@ class SupportCropCNN(BaseFeaturesExtractor):
         real-plane (dx, dy, distance) to the nearest far-region cell and to the nearest ground cell (zeros if
         there is none), whether the support is a block (times ``scale``) and the blocks placed."""
         masks = self.feature_masks(grid) if masks is None else masks
-        cx, cy = self._centres(grid.shape[2], grid.shape[3], grid.device)
-        ax = (col.float() + row.float() / 2 + 0.5)[:, None]
-        ay = (row.float() * _ROW_HEIGHT)[:, None]
-        targets = th.stack([masks[:, 4], masks[:, 1]], dim=1).flatten(2)  # far region, ground: (B, 2, Y * X)
-        d2 = ((cx - ax) ** 2 + (cy - ay) ** 2)[:, None, :].expand_as(targets)
+        centres = self._centres(grid.shape[2], grid.shape[3], grid.device)
+        rows = row.float()
+        anchor = th.stack([col.float() + rows / 2 + 0.5, rows * _ROW_HEIGHT], dim=1)  # (B, 2)
+        offsets = centres[None] - anchor[:, None]  # (B, Y * X, 2): every cell's (dx, dy) from the support
+        targets = masks.index_select(1, self.target_index).flatten(2)  # far region, ground: (B, 2, Y * X)
+        d2 = offsets.square().sum(dim=2)[:, None, :]
         nearest = d2.masked_fill(~targets, float("inf")).argmin(dim=2)  # (B, 2)
-        found = targets.any(dim=2)
-        dx = th.where(found, cx[nearest] - ax, 0.0)
-        dy = th.where(found, cy[nearest] - ay, 0.0)
-        blocks = (masks[:, 2] & ~masks[:, 1]).flatten(1).sum(dim=1).float() / 6  # about the cells of a block
-        columns = [dx[:, 0], dy[:, 0], th.hypot(dx[:, 0], dy[:, 0]), dx[:, 1], dy[:, 1], th.hypot(dx[:, 1], dy[:, 1])]
-        return th.stack([*columns, is_block.float() * self.scale, blocks], dim=1) / self.scale
+        # (dx, dy) to the nearest cell of each, zeros if there is none
+        vectors = offsets.gather(1, nearest[:, :, None].expand(-1, -1, 2)) * targets.any(dim=2)[:, :, None]
+        distances = th.hypot(vectors[:, :, 0], vectors[:, :, 1])[:, :, None]
+        blocks = (masks[:, 2] & ~masks[:, 1]).flatten(1).sum(dim=1, keepdim=True).float() / 6  # about a block's cells
+        columns = th.cat([vectors, distances], dim=2).flatten(1)  # far (dx, dy, d), ground (dx, dy, d)
+        return th.cat([columns, is_block.float()[:, None] * self.scale, blocks], dim=1) / self.scale
 
-    def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
-        grid = _grid(observations).float()
+    #: The support-relative views of the last batches, shared by every instance: (grid, the extractor's
+    #: settings, window, global features). A SACD update runs its three extractors (actor, critic, target critic)
+    #: four times on two batches, each time on a new float copy of the same observations; the views do not
+    #: depend on the weights, so each batch's are computed once. A batch is recognised by its content (an exact
+    #: comparison, much cheaper than the views).
+    _recent_views: ClassVar[list[tuple[th.Tensor, tuple, th.Tensor, th.Tensor]]] = []
+    _RECENT = 4
+
+    def support_views(self, grid: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """:return: the window around the support and the global features of ``grid`` (see :meth:`window`,
+        :meth:`global_features`), memoised for the last few batches."""
+        settings = (*self._view_settings, grid.device)
+        batch = grid.shape[0] > 1 and not grid.requires_grad  # acting sees each observation once: not cached
+        if batch:
+            for cached, cached_settings, window, features in self._recent_views:
+                if cached_settings == settings and cached.shape == grid.shape and th.equal(cached, grid):
+                    return window, features
         masks = self.feature_masks(grid)
         row, col, is_block = self.anchor(grid, masks)
-        features = self.window_cnn(self.window(grid, row, col))
-        return self.output(th.cat([features, self.global_features(grid, row, col, is_block, masks)], dim=1))
+        window, features = self.window(grid, row, col), self.global_features(grid, row, col, is_block, masks)
+        if batch:
+            recent = SupportCropCNN._recent_views
+            recent.append((grid, settings, window, features))
+            del recent[: -self._RECENT]
+        return window, features
+
+    def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
+        window, features = self.support_views(_grid(observations).float())
+        return self.output(th.cat([self.window_cnn(window), features], dim=1))
 
 
 def node_index(x: int, y: int, o: int, n_x: int, n_y: int) -> int:
