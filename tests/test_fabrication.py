@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,7 @@ def hourglass_in_notch() -> dict:
     }
 
 
-FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.0)
+FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0)
 
 
 # -- pure geometry and input validation (no pybullet) ------------------------------------------------
@@ -283,6 +284,28 @@ def test_planner_path_is_collision_free(arm, wall, backend: str) -> None:
     exact = CollisionChecker(client, robot, [wall], safety=0.0)
     dense = densify(res.path, 0.005)
     assert all(exact.is_valid(q) for q in dense)
+
+
+def test_a_check_budget_gives_the_same_path_on_a_slower_machine(arm, wall) -> None:
+    """Issue #28 item 1: the planners' budget counts collision checks, not seconds, so a seeded search whose
+    every check is slowed (as on a loaded machine) returns the same path; a budget too small for the detour
+    (spent before the first sample) fails by its count, not by the (far) time limit."""
+    client, robot = arm
+    start, goal = np.array([-1.0, 0.5, 0.3, 0, 0.6, 0]), np.array([1.0, 0.5, 0.3, 0, 0.6, 0])
+    chk = CollisionChecker(client, robot, [wall], safety=0.005)
+
+    def slowed(q: np.ndarray) -> bool:
+        time.sleep(2e-4)
+        return chk.is_valid(q)
+
+    plan = dict(backend="rrt", seed=1, max_checks=20_000, time_limit=600.0)
+    fast = path_planner.plan_path(start, goal, chk.is_valid, *joint_limits(), **plan)
+    slow = path_planner.plan_path(start, goal, slowed, *joint_limits(), **plan)
+    assert len(fast.path) == len(slow.path) > 2
+    assert all(np.array_equal(a, b) for a, b in zip(fast.path, slow.path, strict=True))
+    for backend in ("rrt", "ompl"):
+        with pytest.raises(path_planner.PlanningError, match=r"in 3 x 1 checks or 600.0 s"):
+            path_planner.plan_path(start, goal, chk.is_valid, *joint_limits(), backend=backend, max_checks=1, time_limit=600.0)
 
 
 def test_planner_backend_names(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -561,9 +584,7 @@ MATERIAL_GAP14 = Path(__file__).resolve().parents[1] / "docs/experiments/exp2/fa
 def test_the_material_agents_gap_14_stands_in_the_2d_agreement_mode() -> None:
     # issue #28's regression: the design that failed most reliably (12 blocks, LP-stable at every step; RRT seed 0)
     # stands when the placed blocks are held in the build plane, as the 2-D LP assumes
-    # plan_time: RRT's budget is wall time, and a query that runs out of it on a loaded machine takes the next
-    # seed's path; a generous budget keeps the seeded path on any machine
-    rep = fabricate(MATERIAL_GAP14, settings=FabricationSettings(planner="rrt", seed=0, planar=True, plan_time=60.0))
+    rep = fabricate(MATERIAL_GAP14, settings=FabricationSettings(planner="rrt", seed=0, planar=True))
     assert rep["planar"] is True and rep["completed"] and rep["n_placed"] == 12
     assert rep["final_stood"] and rep["final_stood_in_plane"] and rep["agrees_with_lp"] is True
     assert rep["final"]["max_out_of_plane_rotation_rad"] < 1e-3 and rep["final"]["max_out_of_plane_displacement_m"] < 1e-4
@@ -573,7 +594,7 @@ def test_the_material_agents_gap_14_stands_in_the_2d_agreement_mode() -> None:
 def test_the_material_agents_gap_14_tips_out_of_the_plane_in_the_free_3d_build() -> None:
     # the same build without the planar joint: a step tips, and what tips it is the out-of-plane twist (the 2-D LP
     # has no variable for it): in the build plane that state stands
-    rep = fabricate(MATERIAL_GAP14, settings=FabricationSettings(planner="rrt", seed=0, plan_time=60.0))
+    rep = fabricate(MATERIAL_GAP14, settings=FabricationSettings(planner="rrt", seed=0))
     assert rep["planar"] is False and not rep["completed"]
     failed = next(st for st in rep["steps"] if not st["stood"])
     measured = failed["after_hold"] or failed["after_release"]
@@ -816,3 +837,16 @@ def test_cli_repeats_prints_each_seed_and_the_rate(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "r.json").read_text())["seeds"] == [3, 4]
     bad = _cli(str(path), "--repeats", "2", "--gif", str(tmp_path / "x.gif"))
     assert bad.returncode == 2 and "--gif and --frames draw one build: not with --repeats above 1" in bad.stderr
+
+
+def test_the_displacement_limit_grows_with_the_designs_length() -> None:
+    """Issue #28 item 2: 3 mm for a short design, 1/125 of the length for a long one (an arch sags by closing
+    each joint's clearance), the fixed limit alone with sag_per_length 0; a bad ratio is named."""
+    s = FabricationSettings()
+    assert s.displacement_limit(0.25) == pytest.approx(3e-3)  # gap-5 scale: 2 mm by length, the 3 mm floor
+    assert s.displacement_limit(0.7) == pytest.approx(5.6e-3)
+    assert FabricationSettings(sag_per_length=0).displacement_limit(0.7) == pytest.approx(3e-3)
+    with pytest.raises(ValueError, match=r"sag_per_length = 0.5 is not allowed: it must be in \[0, 0.1\)"):
+        FabricationSettings(sag_per_length=0.5)
+    with pytest.raises(ValueError, match="plan_checks = 0 is not allowed"):
+        FabricationSettings(plan_checks=0)

@@ -42,6 +42,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", type=float, default=0.05, help="prism depth in metres (default 0.05)")
     p.add_argument("--density", type=float, default=600.0, help="block density in kg/m^3 (default 600)")
     p.add_argument("--planner", default="auto", help="auto (OMPL if installed), ompl or rrt (default auto)")
+    p.add_argument(
+        "--plan-checks",
+        type=int,
+        default=30_000,
+        help="collision checks per path-planning attempt: the planners' budget, so a seed gives the same "
+        "build on any machine load (default 30000)",
+    )
     p.add_argument("--settle", type=float, default=1.0, help="simulated seconds after each release (default 1)")
     p.add_argument("--hold", type=float, default=0.5, help="simulated seconds after each placement (default 0.5)")
     p.add_argument("--final", type=float, default=3.0, help="simulated seconds after the final release (default 3)")
@@ -106,6 +113,7 @@ def _run(args: argparse.Namespace) -> int:
         final_s=args.final,
         joint_speed=args.speed,
         planner=args.planner,
+        plan_checks=args.plan_checks,
         seed=args.seed,
         frame_every=args.frame_every,
         image_size=size,

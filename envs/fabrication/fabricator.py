@@ -94,8 +94,13 @@ class Fabricator:
         with Cell(self.structure, self.cfg, dt=s.dt, solver_iterations=s.solver_iterations) as cell:
             self.cell = cell
             self.targets = {k: (spec.position, spec.orientation) for k, spec in enumerate(cell.specs)}
+            # the design's length (its blocks' horizontal extent, world x): what its displacement limit scales with
+            xs = [float(spec.position[0]) for spec in cell.specs]
+            self.length_m = max(xs) - min(xs) + 2 * self.cfg.scale if xs else 0.0  # plus a hexagon's width
+            self.displacement_limit = s.displacement_limit(self.length_m)
             self.arms = [
-                ArmMotion(cell, a, s.planner, s.plan_time, s.seed, s.joint_speed, on_state=self._on_state) for a in (0, 1)
+                ArmMotion(cell, a, s.planner, s.plan_time, s.seed, s.joint_speed, self._on_state, s.plan_checks)
+                for a in (0, 1)
             ]
             self.holding: dict[int, int | None] = {0: None, 1: None}
             self.placed: list[int] = []  # orders at their place, held or released (not on the table or carried)
@@ -317,7 +322,7 @@ class Fabricator:
     # -- measuring ------------------------------------------------------------------------------
     def _measure(self) -> dict[str, Any]:
         s = self.settings
-        return measure(self.cell.sim, self.cell.blocks["sim"], self.targets, s.displacement_tol, s.rotation_tol)
+        return measure(self.cell.sim, self.cell.blocks["sim"], self.targets, self.displacement_limit, s.rotation_tol)
 
     def _wrenches(self) -> dict[str, Any]:
         out = {}
@@ -375,7 +380,13 @@ class Fabricator:
                 "friction_reserve": s.friction_reserve,
             },
             "notes": report_notes(steps, self.structure, self.reproducible),
-            "thresholds": {"displacement_m": s.displacement_tol, "rotation_rad": s.rotation_tol},
+            "thresholds": {
+                "displacement_m": round(self.displacement_limit, 6),
+                "rotation_rad": s.rotation_tol,
+                "design_length_m": round(self.length_m, 4),
+                "base_displacement_m": s.displacement_tol,
+                "sag_per_length": s.sag_per_length,
+            },
             "planar": s.planar,
             "scale_m": cfg.scale,
             "depth_m": cfg.depth,

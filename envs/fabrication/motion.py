@@ -77,6 +77,7 @@ class ArmMotion:
 
     :param joint_speed: joint speed used to time executed moves (rad/s, max-norm)
     :param on_state: called after each executed path state (frame capture)
+    :param plan_checks: collision checks per planning attempt (see :class:`FabricationSettings`)
     """
 
     def __init__(
@@ -84,12 +85,14 @@ class ArmMotion:
         cell: Cell,
         arm: int,
         backend: str = "auto",
-        plan_time: float = 5.0,
+        plan_time: float = 60.0,
         seed: int = 0,
         joint_speed: float = 1.0,
         on_state: Callable[[], None] | None = None,
+        plan_checks: int | None = None,
     ) -> None:
         self.cell, self.arm = cell, arm
+        self.plan_checks = plan_checks  # the planners' budget per attempt (None: plan_time alone)
         self.robot, self.plan_robot = cell.robots["sim"][arm], cell.robots["plan"][arm]
         self.ik = IKSolver(cell.plan, self.plan_robot, seed=seed + 17 * arm)
         self.suction = Suction(cell.sim, self.robot)
@@ -154,6 +157,7 @@ class ArmMotion:
             backend=self.backend,
             time_limit=self.plan_time,
             seed=self.seed + self.stats.plans,
+            max_checks=self.plan_checks,
         )
         self.stats.plans += 1
         self.stats.planner_s += res.time_s

@@ -5,6 +5,11 @@ Both back ends take the same validity callback (a
 of joint vectors from start to goal, and the result is shortcut, densified and
 re-checked state by state before it is handed out, so a returned path is
 collision free at ``resolution`` whatever back end produced it.
+
+Their budget is a number of validity checks per attempt (``max_checks``), not seconds: a seeded search then
+takes the same samples and returns the same path however loaded the machine is, so a build's seed gives the
+same report. The wall-time limit stays as a safety stop only; a search that reaches it first depends on the
+machine's speed again.
 """
 
 from __future__ import annotations
@@ -23,7 +28,21 @@ BACKENDS = ("auto", "ompl", "rrt")
 
 
 class PlanningError(RuntimeError):
-    """No collision-free path was found within the time budget."""
+    """No collision-free path was found within the budget."""
+
+
+class _CountedValid:
+    """A validity callback that counts its calls, and says when a budget of them is spent."""
+
+    def __init__(self, valid: Valid, budget: int | None) -> None:
+        self.valid, self.budget, self.calls = valid, budget, 0
+
+    def __call__(self, q: np.ndarray) -> bool:
+        self.calls += 1
+        return bool(self.valid(q))
+
+    def spent(self) -> bool:
+        return self.budget is not None and self.calls >= self.budget
 
 
 @dataclass(frozen=True)
@@ -77,14 +96,19 @@ class RRTConnect:
         self.step, self.res = step, edge_resolution
         self.rng = np.random.default_rng(seed)
 
-    def solve(self, start: np.ndarray, goal: np.ndarray, valid: Valid, time_limit: float) -> list[np.ndarray] | None:
-        """A path from start to goal, or None when time runs out."""
+    def solve(
+        self, start: np.ndarray, goal: np.ndarray, valid: Valid, time_limit: float, max_checks: int | None = None
+    ) -> list[np.ndarray] | None:
+        """A path from start to goal, or None when ``max_checks`` validity checks are spent (no new sample is
+        drawn after that) or, first, ``time_limit`` seconds have passed."""
+        counted = _CountedValid(valid, max_checks)
+        valid = counted
         if _edge_valid(start, goal, valid, self.res):
             return [start, goal]
         trees = ([start], [-1]), ([goal], [-1])
         deadline = time.perf_counter() + time_limit
         swap = False
-        while time.perf_counter() < deadline:
+        while not counted.spent() and time.perf_counter() < deadline:
             a, b = (trees[1], trees[0]) if swap else trees
             sample = self.rng.uniform(self.lower, self.upper)
             new = self._extend(a, sample, valid)
@@ -159,6 +183,7 @@ def _ompl_solve(
     upper: np.ndarray,
     time_limit: float,
     resolution: float,
+    max_checks: int | None = None,
 ) -> list[np.ndarray] | None:
     from ompl import base as ob
     from ompl import geometric as og
@@ -173,7 +198,8 @@ def _ompl_solve(
         bounds.setHigh(i, float(upper[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(lambda s: bool(valid(np.array([s[i] for i in range(n)]))))
+    counted = _CountedValid(valid, max_checks)
+    ss.setStateValidityChecker(lambda s: counted(np.array([s[i] for i in range(n)])))
     si = ss.getSpaceInformation()
     # OMPL's resolution is a fraction of the space's extent (√Σ range² ≈ 15 rad for the GoFa)
     si.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
@@ -182,7 +208,12 @@ def _ompl_solve(
         s0[i], s1[i] = float(start[i]), float(goal[i])
     ss.setStartAndGoalStates(s0, s1)
     ss.setPlanner(og.RRTConnect(si))
-    if not ss.solve(time_limit) or not ss.haveExactSolutionPath():
+    # OMPL asks the condition between its iterations: the check budget (deterministic, with OMPL seeded) or the
+    # wall-time safety stop, whichever comes first
+    done = ob.plannerOrTerminationCondition(
+        ob.timedPlannerTerminationCondition(time_limit), ob.PlannerTerminationCondition(counted.spent)
+    )
+    if not ss.solve(done) or not ss.haveExactSolutionPath():
         return None
     # OMPL's simplifySolution spends thousands of checks on smoothing; our shortcut pass is enough
     sol = ss.getSolutionPath()
@@ -216,11 +247,15 @@ def plan_path(
     resolution: float = 0.01,
     seed: int = 0,
     attempts: int = 3,
+    max_checks: int | None = None,
 ) -> JointPath:
     """Plan a collision-free joint path; the densified result is checked state by state.
 
     :param backend: ``"ompl"`` (OMPL RRTConnect), ``"rrt"`` (ours) or ``"auto"`` (OMPL when installed)
+    :param time_limit: seconds per attempt: the safety stop (see the module's docstring)
     :param resolution: max joint step (rad) of the returned path, every state of which is valid
+    :param max_checks: validity checks per attempt, the budget that makes a seeded search reproducible (None:
+        the time limit alone, as before)
     :raises PlanningError: when start or goal is invalid or no path is found
     """
     name = resolve_backend(backend)
@@ -233,12 +268,13 @@ def plan_path(
     t0 = time.perf_counter()
     for attempt in range(attempts):
         if name == "ompl":
-            raw = _ompl_solve(q0, q1, valid, lo, hi, time_limit, 2 * resolution)
+            raw = _ompl_solve(q0, q1, valid, lo, hi, time_limit, 2 * resolution, max_checks)
         else:
-            raw = RRTConnect(lo, hi, seed=seed + attempt).solve(q0, q1, valid, time_limit)
+            raw = RRTConnect(lo, hi, seed=seed + attempt).solve(q0, q1, valid, time_limit, max_checks)
         if raw is None:
             continue
         dense = densify(shortcut(raw, valid, rng, step=resolution), resolution)
         if all(valid(q) for q in dense):
             return JointPath(dense, name, time.perf_counter() - t0, len(dense))
-    raise PlanningError(f"{name} found no collision-free path in {attempts} x {time_limit:.1f} s")
+    budget = f"{max_checks} checks or {time_limit:.1f} s" if max_checks is not None else f"{time_limit:.1f} s"
+    raise PlanningError(f"{name} found no collision-free path in {attempts} x {budget}")

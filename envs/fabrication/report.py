@@ -1,11 +1,12 @@
 """Measurements, the LP cross-check, the report's notes and the output files of a fabrication run.
 
 Displacement and rotation of every placed block are measured against its
-designed pose. A state *stood* when no block moved more than
-``displacement_tol`` (default 3 mm) or turned more than ``rotation_tol``
-(default 0.02 rad): above the engine's creep at dt 1/1000 s and 100 iterations
-(0.2-0.5 mm in 40 s) and the 0.2 mm settling clearance per interface, far below
-what a falling block travels.
+designed pose. A state *stood* when no block moved more than the design's
+displacement limit (:meth:`FabricationSettings.displacement_limit`: 3 mm, or
+1/125 of the design's length when that is more) or turned more than
+``rotation_tol`` (default 0.02 rad): above the engine's creep at dt 1/1000 s and
+100 iterations (0.2-0.5 mm in 40 s) and the sag of a long arch closing the
+0.2 mm settling clearance of each joint, far below what a falling block travels.
 """
 
 from __future__ import annotations

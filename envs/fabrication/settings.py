@@ -23,10 +23,19 @@ class FabricationSettings:
     :param solver_iterations: constraint solver iterations per step
     :param joint_speed: rad/s used to time executed moves (GoFa axes 1-2 reach 2.18 rad/s)
     :param approach: straight approach and retreat distance along the tool axis (m)
-    :param plan_time: seconds per RRT-Connect attempt (3 attempts per transit)
+    :param plan_checks: collision checks per RRT-Connect attempt (3 attempts per transit): the planners' budget,
+        so that a seed gives the same paths, and the same report, however loaded the machine is (about 4-10 s
+        of this machine's planning; a free transit needs 1,000-4,000)
+    :param plan_time: seconds per attempt, a safety stop only: a search that reaches it before ``plan_checks``
+        depends on the machine's speed
     :param seed: seed of IK restarts, our RRT and OMPL (whose process-wide generator is seeded by the first
         build of a process: see :func:`~sb3_span.envs.fabrication.path_planner.seed_ompl`)
-    :param displacement_tol: metres a block may move and the state still counts as standing
+    :param displacement_tol: metres a block may move and the state still counts as standing, for a short
+        design; a long one may move :meth:`displacement_limit` (this, or its length times ``sag_per_length``)
+    :param sag_per_length: metres of displacement allowed per metre of the design's length: an arch of many
+        blocks sags by closing the 0.2 mm clearance of each of its joints, and the sag grows with its length
+        (issue #28: LP-stable arches of 12-14 blocks, 0.6-0.75 m, settled 2.6-5.0 mm and then stood still),
+        while a falling block travels centimetres; 1/125 allows 5.6 mm at 0.7 m. 0: the fixed limit alone
     :param rotation_tol: radians a block may turn and the state still counts as standing
     :param planner: ``"auto"`` (OMPL if installed), ``"ompl"`` or ``"rrt"`` (ours)
     :param stop_on_failure: stop at the first step that does not stand (the env ends the episode there)
@@ -51,9 +60,11 @@ class FabricationSettings:
     joint_speed: float = 1.0
     approach: float = 0.08
     planner: str = "auto"
-    plan_time: float = 5.0
+    plan_checks: int = 30_000
+    plan_time: float = 60.0
     seed: int = 0
     displacement_tol: float = 3e-3
+    sag_per_length: float = 1 / 125
     rotation_tol: float = 0.02
     stop_on_failure: bool = True
     frame_every: int = 0
@@ -68,6 +79,10 @@ class FabricationSettings:
         for name in ("dt", "joint_speed", "approach", "plan_time", "displacement_tol", "rotation_tol"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be > 0")
+        if not (isinstance(self.sag_per_length, (int, float)) and 0 <= self.sag_per_length < 0.1):
+            raise ValueError(f"sag_per_length = {self.sag_per_length!r} is not allowed: it must be in [0, 0.1)")
+        if isinstance(self.plan_checks, bool) or not isinstance(self.plan_checks, int) or self.plan_checks < 1:
+            raise ValueError(f"plan_checks = {self.plan_checks!r} is not allowed: it must be an integer >= 1")
         for name in ("settle_s", "hold_s", "final_s", "press_s", "press_stiffness"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is not allowed: it must be >= 0")
@@ -78,3 +93,8 @@ class FabricationSettings:
         if not isinstance(self.planar, bool):
             raise ValueError(f"planar = {self.planar!r} is not allowed: it must be True or False")
         resolve_backend(self.planner)
+
+    def displacement_limit(self, length_m: float) -> float:
+        """Metres a block of a design ``length_m`` long may move and still stand: ``displacement_tol``, or
+        ``sag_per_length`` times the length when that is more."""
+        return max(self.displacement_tol, self.sag_per_length * float(length_m))
