@@ -21,6 +21,14 @@ Physics paths (printed per design):
   judged after both arms let go.
 
 Prints the figures; asserts nothing. Disagreements are rendered to ``--pictures`` as PNGs.
+
+Two-arm build mode (``--builds FILE``, issue #28 item 4; see ``build_agreement.py``): the planner's designs of
+both envs, every design a shipped agent bridges and random ones, each built by the two GoFa arms with seeds 0-2
+(``--seeds``), each build in a fresh process; one JSON line per build, resumable; ``--markdown`` writes the
+docs table of the agreement from the file::
+
+    python benchmarks/lp_vs_physics.py --builds builds.jsonl --designs planner agents random --planar --jobs 2
+    python benchmarks/lp_vs_physics.py --builds builds.jsonl --markdown docs/lp_vs_physics/builds.md
 """
 
 from __future__ import annotations
@@ -42,7 +50,7 @@ from sb3_span.envs.fabrication.settings import FabricationSettings
 from sb3_span.envs.polygons import check_structure
 from sb3_span.envs.task import SpanTask
 
-FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, plan_time=5.0, planner="rrt")
+FAST = dict(settle_s=0.3, hold_s=0.2, final_s=1.0, joint_speed=4.0, planner="rrt")
 PLANNED = (
     ("Span-v0", 1),
     ("Span-v0", 2),
@@ -82,6 +90,17 @@ def random_sequence(rng: np.random.Generator, task: SpanTask) -> dict[str, Any] 
     return task.asm.export()
 
 
+def random_task() -> SpanTask:
+    """The small task of the random designs: a 7 x 4 grid, all four block types, gaps 1-3, 6 placements."""
+    return SpanTask(
+        n_cols=7,
+        n_rows=4,
+        block_types=("hexagon", "hourglass-0", "hourglass-60", "hourglass-120"),
+        gap_range=(1, 3),
+        max_steps=6,
+    )
+
+
 def lp_stable(structure: dict[str, Any]) -> bool | None:
     return check_structure(released(structure))["stable"]
 
@@ -114,17 +133,26 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     )
     ap.add_argument("--final", type=float, default=1.0, help="simulated seconds after the release (default 1)")
     ap.add_argument("--pictures", type=Path, default=Path("docs/lp_vs_physics"))
+    builds = ap.add_argument_group("two-arm build mode (build_agreement.py)")
+    builds.add_argument("--builds", type=Path, help="JSON-lines file of the builds (appended; resumable)")
+    builds.add_argument("--designs", nargs="+", default=[], help="planner, agents and/or random: build these")
+    builds.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="build seeds (default 0 1 2)")
+    builds.add_argument("--planar", action="store_true", help="the 2-D agreement mode (default: free 3-D builds)")
+    builds.add_argument("--fast", action="store_true", help="short settle/hold times and fast joints (a smoke run)")
+    builds.add_argument("--jobs", type=int, default=1, help="builds at a time, each in its own process (default 1)")
+    builds.add_argument("--limit", type=int, help="only the first N designs (a smoke run)")
+    builds.add_argument("--markdown", type=Path, help="write the agreement table of --builds here")
     args = ap.parse_args(argv)
+    if args.builds is None and (args.designs or args.markdown):
+        ap.error("--designs and --markdown need --builds FILE")
+    if args.jobs < 1 or any(s < 0 for s in args.seeds) or (args.limit is not None and args.limit < 1):
+        ap.error(f"--jobs {args.jobs}, --seeds {args.seeds}, --limit {args.limit}: allowed: >= 1, >= 0, >= 1")
     from sb3_span.envs.planner import plan
 
+    if args.builds is not None:
+        return _builds(args)
     rng = np.random.default_rng(args.seed)
-    task = SpanTask(
-        n_cols=7,
-        n_rows=4,
-        block_types=("hexagon", "hourglass-0", "hourglass-60", "hourglass-120"),
-        gap_range=(1, 3),
-        max_steps=6,
-    )
+    task = random_task()
     designs: list[tuple[str, str, dict[str, Any]]] = []
     while len(designs) < args.n:
         s = random_sequence(rng, task)
@@ -177,6 +205,29 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             )
             print(f"disagreement picture: {p}")
     return {"rows": rows, "confusion": conf}
+
+
+def _builds(args: argparse.Namespace) -> dict[str, Any]:
+    import build_agreement as ba  # this folder's module (benchmarks/ is on sys.path when run as a script)
+
+    if args.designs:
+        try:
+            todo = ba.designs(args.designs, args.n, args.seed)
+        except ValueError as exc:
+            raise SystemExit(f"lp_vs_physics.py: error: {exc}") from None
+        settings = {**(FAST if args.fast else {"planner": "rrt"}), "planar": args.planar}
+        ba.run_builds(args.builds, todo[: args.limit], args.seeds, settings, args.jobs)
+    rows = ba.read_builds(args.builds)
+    for planar in (True, False):
+        table = ba.per_design(rows, planar)
+        if table:
+            a = ba.agreement(table)
+            print(f"{'planar' if planar else 'free 3-D'}: {a}")
+    if args.markdown is not None:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(ba.markdown(rows))
+        print(f"wrote {args.markdown}")
+    return {"rows": rows}
 
 
 if __name__ == "__main__":

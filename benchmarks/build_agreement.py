@@ -1,0 +1,237 @@
+"""The two-arm build mode of ``lp_vs_physics.py`` (issue #28 item 4): every listed design built by the GoFa cell
+with seeds 0-2, each build in a fresh process, against the LP verdict of the design.
+
+Designs (``--designs``, any of):
+
+``planner``
+    the exact planner's committed designs, ``docs/planner_results/Span-v0`` (gaps 1-7) and
+    ``docs/planner_results/SpanHourglass-v0`` (gaps 1-19);
+``agents``
+    every design a shipped agent bridges in a committed report (``docs/experiments/**/results.json``: the greedy
+    designs of each seed and, where the report has them, the search's), replayed in the report's env, each
+    distinct structure once;
+``random``
+    ``--n`` random legal build sequences of ``lp_vs_physics.py`` (both verdicts).
+
+Each (design, seed) is one line of the ``--builds`` JSON-lines file, appended as it finishes: a stopped run
+goes on where it stopped (lines already there are not built again). ``--summary`` reads the file and prints the
+agreement, and ``--markdown FILE`` writes the docs table from it: per design the LP verdict and, over its seeds,
+how often it stood in the plane (the LP's question) and out of it. Target: at least 95 % of the LP-stable
+designs stand in-plane on every seed, and the LP-unstable ones fall.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import time
+from collections.abc import Iterator
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+PLANNER = (("Span-v0", range(1, 8)), ("SpanHourglass-v0", range(1, 20)))
+SOURCES = ("planner", "agents", "random")
+
+
+def planner_designs() -> Iterator[tuple[str, str, dict[str, Any]]]:
+    """(name, source, structure) of every committed planner design of both envs."""
+    for env_id, gaps in PLANNER:
+        for gap in gaps:
+            path = DOCS / "planner_results" / env_id / f"gap{gap:02d}.json"
+            if path.exists():
+                yield f"planner {env_id} gap {gap}", "planner", json.loads(path.read_text())
+
+
+def _report_env(report: Path) -> tuple[str, dict[str, Any]]:
+    from sb3_span.zoo.experiments import EXPERIMENTS
+
+    name = report.relative_to(DOCS / "experiments").parts[0]
+    exp = EXPERIMENTS[name]
+    return exp.env_id, dict(exp.env_kwargs)
+
+
+def agent_designs() -> Iterator[tuple[str, str, dict[str, Any]]]:
+    """(name, source, structure) of every distinct design a shipped agent bridges in a committed report."""
+    import gymnasium as gym
+
+    import sb3_span  # noqa: F401  (registers the ids)
+    from sb3_span.common.evaluation import replay_actions
+
+    seen: set[str] = set()
+    for report in sorted((DOCS / "experiments").rglob("results.json")):
+        env_id, kwargs = _report_env(report)
+        env = gym.make(env_id, **kwargs)
+        label = report.parent.relative_to(DOCS / "experiments").as_posix()
+        for row in json.loads(report.read_text()):
+            for kind, designs in (("greedy", row.get("designs") or {}), ("search", row.get("search") or {})):
+                for gap, design in sorted(designs.items(), key=lambda kv: int(kv[0])):
+                    if not design.get("success"):
+                        continue
+                    structure = replay_actions(env, int(gap), design["actions"])["final_structure"]
+                    key = json.dumps(structure, sort_keys=True)
+                    if key in seen:
+                        continue
+                    seen.add(key)
+                    yield f"{label} {row['setup']} seed {row['seed']} {kind} gap {gap}", "agents", structure
+        env.close()
+
+
+def random_designs(n: int, seed: int) -> Iterator[tuple[str, str, dict[str, Any]]]:
+    """(name, source, structure) of ``n`` random legal build sequences (``lp_vs_physics.random_sequence``)."""
+    from lp_vs_physics import random_sequence, random_task
+
+    rng, task, made = np.random.default_rng(seed), random_task(), 0
+    while made < n:
+        structure = random_sequence(rng, task)
+        if structure is not None:
+            yield f"random {made:02d}", "random", structure
+            made += 1
+
+
+def designs(sources: list[str], n_random: int, seed: int) -> list[tuple[str, str, dict[str, Any]]]:
+    """The designs of ``sources`` (see the module's docstring), in that order."""
+    unknown = [s for s in sources if s not in SOURCES]
+    if unknown:
+        raise ValueError(f"--designs {unknown}: allowed: {', '.join(SOURCES)}")
+    out: list[tuple[str, str, dict[str, Any]]] = []
+    for source in sources:
+        if source == "planner":
+            out += list(planner_designs())
+        elif source == "agents":
+            out += list(agent_designs())
+        else:
+            out += list(random_designs(n_random, seed))
+    return out
+
+
+def _build(job: tuple[str, str, dict[str, Any], int, dict[str, Any]]) -> dict[str, Any]:
+    """One build in this (fresh) process: the line of the results file."""
+    from sb3_span.envs.fabrication.fabricator import fabricate
+    from sb3_span.envs.fabrication.settings import FabricationSettings
+
+    name, source, structure, seed, settings = job
+    t0 = time.perf_counter()
+    rep = fabricate(structure, settings=replace(FabricationSettings(**settings), seed=seed))
+    final = rep["final"] or {}
+    return {
+        "design": name,
+        "source": source,
+        "seed": seed,
+        "planar": settings.get("planar", False),
+        "blocks": rep["n_blocks"],
+        "placed": rep["n_placed"],
+        "lp_stable": rep["lp_stable"],
+        "completed": rep["completed"],
+        "stood": rep["final_stood"],
+        "stood_in_plane": rep["final_stood_in_plane"],
+        "out_of_plane_ok": rep["final_out_of_plane_ok"],
+        "max_displacement_mm": round(1e3 * final.get("max_displacement_m", float("nan")), 3),
+        "max_in_plane_rotation_rad": final.get("max_in_plane_rotation_rad"),
+        "max_out_of_plane_rotation_rad": final.get("max_out_of_plane_rotation_rad"),
+        "displacement_limit_mm": round(1e3 * rep["thresholds"]["displacement_m"], 3),
+        "error": rep["error"],
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }
+
+
+def read_builds(path: Path) -> list[dict[str, Any]]:
+    """The lines of a results file (none if it does not exist)."""
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def run_builds(
+    path: Path, jobs_designs: list[tuple[str, str, dict[str, Any]]], seeds: list[int], settings: dict[str, Any], jobs: int
+) -> None:
+    """Build every (design, seed) not yet in ``path``, ``jobs`` processes at a time, each build in a fresh one."""
+    done = {(r["design"], r["seed"], r["planar"]) for r in read_builds(path)}
+    planar = settings.get("planar", False)
+    todo = [(n, s, st, seed, settings) for n, s, st in jobs_designs for seed in seeds if (n, seed, planar) not in done]
+    print(f"{len(todo)} builds to run ({len(done)} in {path} already), {jobs} at a time", flush=True)
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(processes=jobs, maxtasksperchild=1) as pool, path.open("a") as out:
+        for k, line in enumerate(pool.imap_unordered(_build, todo), 1):
+            out.write(json.dumps(line) + "\n")
+            out.flush()
+            verdict = "stood in-plane" if line["stood_in_plane"] else "fell in-plane"
+            print(f"[{k}/{len(todo)}] {line['design']} seed {line['seed']}: LP {line['lp_stable']}, {verdict}", flush=True)
+
+
+def per_design(rows: list[dict[str, Any]], planar: bool) -> list[dict[str, Any]]:
+    """Per design of one mode: its LP verdict, seeds, and how many stood in-plane and out of plane."""
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        if r["planar"] == planar:
+            by.setdefault(r["design"], []).append(r)
+    out = []
+    for name, runs in by.items():
+        runs.sort(key=lambda r: r["seed"])
+        out.append(
+            {
+                "design": name,
+                "source": runs[0]["source"],
+                "blocks": runs[0]["blocks"],
+                "lp_stable": runs[0]["lp_stable"],
+                "seeds": [r["seed"] for r in runs],
+                "in_plane": sum(bool(r["stood_in_plane"]) for r in runs),
+                "out_of_plane": sum(bool(r["out_of_plane_ok"]) for r in runs),
+                "stood": sum(bool(r["stood"]) for r in runs),
+                "max_displacement_mm": max(r["max_displacement_mm"] for r in runs),
+                "errors": sorted({r["error"] for r in runs if r["error"]}),
+            }
+        )
+    return out
+
+
+def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
+    """LP-stable designs that stood in-plane on every seed, and LP-unstable ones that fell on every seed."""
+    stable = [d for d in designs_ if d["lp_stable"]]
+    unstable = [d for d in designs_ if d["lp_stable"] is False]
+    ok_stable = [d for d in stable if d["in_plane"] == len(d["seeds"])]
+    ok_unstable = [d for d in unstable if d["in_plane"] == 0]
+    return {
+        "lp_stable": len(stable),
+        "lp_stable_stood_in_plane_every_seed": len(ok_stable),
+        "lp_stable_stood_out_of_plane_every_seed": sum(d["out_of_plane"] == len(d["seeds"]) for d in stable),
+        "lp_unstable": len(unstable),
+        "lp_unstable_fell_every_seed": len(ok_unstable),
+        "rate_stable": len(ok_stable) / len(stable) if stable else float("nan"),
+        "rate_unstable": len(ok_unstable) / len(unstable) if unstable else float("nan"),
+        "misses": [d["design"] for d in stable if d not in ok_stable]
+        + [d["design"] for d in unstable if d not in ok_unstable],
+    }
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """The docs' table per mode: the agreement, then every design with its standing counts over its seeds."""
+    lines: list[str] = []
+    for planar in (True, False):
+        table = per_design(rows, planar)
+        if not table:
+            continue
+        a = agreement(table)
+        mode = "2-D agreement mode (`--planar`)" if planar else "free 3-D build"
+        lines += [
+            f"**{mode}**: {a['lp_stable_stood_in_plane_every_seed']} of {a['lp_stable']} LP-stable designs stood "
+            f"in-plane on every seed ({100 * a['rate_stable']:.1f} %), "
+            f"{a['lp_stable_stood_out_of_plane_every_seed']} also out of the plane; "
+            f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed.",
+            "",
+            "| design | blocks | LP | seeds | stood in-plane | no twist out of plane | stood (both) | max displacement mm | errors |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for d in table:
+            n = len(d["seeds"])
+            lines.append(
+                f"| {d['design']} | {d['blocks']} | {'stable' if d['lp_stable'] else 'unstable'} | "
+                f"{', '.join(map(str, d['seeds']))} | {d['in_plane']}/{n} | {d['out_of_plane']}/{n} | {d['stood']}/{n} | "
+                f"{d['max_displacement_mm']:.2f} | {'; '.join(d['errors'])} |"
+            )
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,64 @@
+"""The agreement arithmetic of the two-arm build benchmark (benchmarks/build_agreement.py, issue #28 item 4):
+hand-made build lines with known counts."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import build_agreement as ba  # noqa: E402
+
+
+def line(design: str, seed: int, lp: bool, in_plane: bool, out_plane: bool = True, planar: bool = True) -> dict:
+    return {
+        "design": design,
+        "source": "planner",
+        "seed": seed,
+        "planar": planar,
+        "blocks": 5,
+        "lp_stable": lp,
+        "stood_in_plane": in_plane,
+        "out_of_plane_ok": out_plane,
+        "stood": in_plane and out_plane,
+        "max_displacement_mm": 1.0 + seed,
+        "error": None if in_plane else "collapse at block 4",
+    }
+
+
+def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
+    """a: stable, stood in-plane on 3/3 seeds (one twisted out of the plane); b: stable, fell once (a miss);
+    c: unstable, fell 3/3; a free 3-D line is kept apart. Read back from a JSON-lines file."""
+    rows = [line("a", s, True, True, out_plane=s != 2) for s in range(3)]
+    rows += [line("b", s, True, s != 1) for s in range(3)]
+    rows += [line("c", s, False, False) for s in range(3)]
+    rows.append(line("a", 0, True, False, planar=False))
+    path = tmp_path / "builds.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert ba.read_builds(path) == rows and ba.read_builds(tmp_path / "none.jsonl") == []
+    table = ba.per_design(ba.read_builds(path), planar=True)
+    assert [(d["design"], d["in_plane"], d["out_of_plane"], d["stood"]) for d in table] == [
+        ("a", 3, 2, 2),
+        ("b", 2, 3, 2),
+        ("c", 0, 3, 0),
+    ]
+    a = ba.agreement(table)
+    assert (a["lp_stable"], a["lp_stable_stood_in_plane_every_seed"], a["lp_stable_stood_out_of_plane_every_seed"]) == (
+        2,
+        1,
+        1,
+    )
+    assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (1, 1, 0.5, ["b"])
+    text = ba.markdown(rows)
+    assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
+    assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |" in text
+    assert "**free 3-D build**: 0 of 1 LP-stable designs" in text
+
+
+def test_an_unknown_design_source_is_named():
+    with pytest.raises(ValueError, match=r"--designs \['plans'\]: allowed: planner, agents, random"):
+        ba.designs(["plans"], 0, 0)
