@@ -223,7 +223,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             f"{a['lp_stable_stood_out_of_plane_every_seed']} also out of the plane; "
             f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed.",
             "",
-            "| design | blocks | LP | seeds | stood in-plane | no twist out of plane | stood (both) | max displacement mm | errors |",
+            "| design | blocks | LP | seeds | stood in-plane | no twist out of plane | stood (both) | max displacement mm "
+            "| errors |",
             "|---|---|---|---|---|---|---|---|---|",
         ]
         for d in table:

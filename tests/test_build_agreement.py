@@ -11,7 +11,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-import build_agreement as ba  # noqa: E402
+import build_agreement as ba
 
 
 def line(design: str, seed: int, lp: bool, in_plane: bool, out_plane: bool = True, planar: bool = True) -> dict:
