@@ -371,3 +371,19 @@ def test_the_planner_output_a_setup_trains_with_is_read_from_its_hyperparameter_
     # issue #26's headline recipe: nothing of the planner anywhere in its file
     text = (HYPERPARAMS_DIR / exp2.setups["sacd_explore"]["conf"]).read_text()
     assert "planner" not in text.split("SpanHourglass-v0:")[1] and "plans" not in text.split("SpanHourglass-v0:")[1]
+
+
+def test_the_forced_first_action_test_counts_in_the_experiments_own_categories():
+    """An experiment whose categories are not its env's (the wide experiment's trained / held_out / beyond):
+    the Figure-14 test files each forced episode under the experiment's category of its gap."""
+    import gymnasium as gym
+
+    from sb3_span import SACD
+    from sb3_span.zoo.experiments.evaluation import evaluate
+    from sb3_span.zoo.experiments.registry import Experiment
+
+    exp = Experiment("SpanHourglass-v0", {}, {"near": (1, 2), "far": (3, 3)}, robust_gaps=(1,))
+    model = SACD("MultiInputPolicy", gym.make("SpanHourglass-v0"), buffer_size=100, seed=0, policy_kwargs={"net_arch": [8]})
+    out = evaluate(exp, model, episodes_per_gap=1, first_actions=True)
+    assert set(out["per_category"]) == {"near", "far"} and set(out["forced_first_action"]) == {"near", "far"}
+    assert out["forced_first_action"]["near"][1] > 0 and out["forced_first_action"]["far"][1] == 0

@@ -44,7 +44,7 @@ def evaluate(exp: Experiment, model, episodes_per_gap: int, first_actions: bool,
             obs, _ = env.reset(seed=0, options={"gap": gap})
             mask = cast("SpanningEnv", env.unwrapped).action_masks()
             greedy = masked_action(model, obs, mask)
-            category = cast("SpanningEnv", env.unwrapped).task.category(gap)
+            category = exp_category(exp, gap)  # the experiment's categories, which may differ from its env's
             for a in np.flatnonzero(mask):
                 if int(a) != greedy:
                     forced[category].append(bool(greedy_episode(model, env, gap, seed=0, first_action=int(a))["is_success"]))
