@@ -127,7 +127,10 @@ def lp_hold_force(
             return None
         return model.hold_forces()[rank[held_index]]
 
-    if solve(params["mu"], params["robot_force"]) is None:
+    # with a gripper limit, first whether the state stands at all (at the LP's own bound): a state that stands
+    # only with more than the limit is "beyond the limit", not unstable; without one, _smallest_hold's first
+    # solve is that very LP
+    if cap is not None and solve(params["mu"], params["robot_force"]) is None:
         return HoldForce(stable=False)
     # the box bound ``cap`` admits holds up to sqrt(2) cap in magnitude; the box cap / sqrt(2) only holds within it
     for bound in [params["robot_force"]] if cap is None else [limit, limit / np.sqrt(2.0)]:
@@ -135,7 +138,7 @@ def lp_hold_force(
         if found is not None and (cap is None or float(np.hypot(*found[0][:2])) <= cap * (1.0 + rel_tol)):
             force, mu, hi = found
             return HoldForce(True, tuple(float(v) for v in force), mu, hi, weight_lp)
-    return HoldForce(stable=False, beyond_limit=True)
+    return HoldForce(stable=False) if cap is None else HoldForce(stable=False, beyond_limit=True)
 
 
 def _smallest_hold(solve, mu_full: float, limit: float, friction_reserve: float, rel_tol: float):
