@@ -92,6 +92,21 @@ def test_an_exhaustive_depth_first_search_finds_a_design_of_every_small_gap(untr
     assert result.success and result.blocks >= planner_minimum(gap)
 
 
+@pytest.mark.parametrize("gap", [2, 3, 4])
+def test_depth_first_search_for_the_fewest_blocks_finds_the_planners_minimum(untrained, gap):
+    """fewest=True goes on after the first design with only shorter ones (branch and bound on the block count):
+    with branching over every legal placement and an ample budget it ends with the planner's minimum (2, 3, 4
+    blocks) whatever the prior, never more than the first design's, and the design replays to a success."""
+    model, env = untrained
+    first = depth_first_search(model, env, gap, budget=400, branching=400)
+    fewest = depth_first_search(model, env, gap, budget=400, branching=400, fewest=True)
+    assert fewest.success and fewest.termination == "success"
+    assert fewest.blocks == len(fewest.actions) == planner_minimum(gap) <= first.blocks
+    info = replay_actions(gym.make("SpanHourglass-v0"), gap, fewest.actions)
+    assert info["is_success"] and info["n_blocks"] == planner_minimum(gap)
+    assert search_design(model, env, gap, 400, "dfs_fewest", 400).actions == fewest.actions
+
+
 def test_policy_log_probs_are_masked_and_normalised(untrained):
     model, env = untrained
     obs, _ = env.reset(options={"gap": 4})
@@ -118,7 +133,7 @@ def test_bad_search_arguments_are_named(untrained, kwargs, message):
     dfs_kwargs = {("branching" if k == "beam_width" else k): v for k, v in kwargs.items()}
     with pytest.raises(ValueError, match=message.replace("beam_width", "branching")):
         depth_first_search(model, env, 3, **dfs_kwargs)
-    with pytest.raises(ValueError, match="search method 'mcts' is unknown; allowed: dfs, beam"):
+    with pytest.raises(ValueError, match="search method 'mcts' is unknown; allowed: dfs, dfs_fewest, beam"):
         search_design(model, env, 3, 8, method="mcts")
 
 

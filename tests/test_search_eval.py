@@ -39,7 +39,7 @@ def test_the_wide_experiment_searches_the_gaps_it_never_trains_on():
         ({"gaps": [1, 3], "budjet": 4}, r"unknown keys \['budjet'\]; allowed: gaps, budget"),
         ({"gaps": [5, 3]}, r"gaps=\[5, 3\]; allowed: first <= last"),
         ({"gaps": 3}, r"gaps=3; allowed: \[first, last\]"),
-        ({"gaps": [1, 3], "method": "mcts"}, "method='mcts'; allowed: dfs, beam"),
+        ({"gaps": [1, 3], "method": "mcts"}, "method='mcts'; allowed: dfs, dfs_fewest, beam"),
         ({"gaps": [1, 3], "budget": 0}, "budget=0; allowed: an integer >= 1"),
         ({"gaps": [1, 3], "budget": 4, "width": 8}, "width=8 > budget=4; allowed: width <= budget"),
         ({"gaps": [1, 3], "time_limit": -1}, "time_limit=-1; allowed: seconds > 0"),

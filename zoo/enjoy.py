@@ -90,10 +90,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "--search-method",
         choices=SEARCH_METHODS,
         default="dfs",
-        help="dfs: depth first with backtracking (N x max_steps candidates in all); beam: N per placement",
+        help="dfs: depth first with backtracking (N x max_steps candidates in all), the first design; dfs_fewest: "
+        "the same, then fewer blocks with the rest of the budget; beam: N per placement",
     )
     p.add_argument(
-        "--search-width", type=int, help="placements tried per state (dfs) or designs kept (beam); default min(4, N)"
+        "--search-width", type=int, help="placements tried per state (dfs*) or designs kept (beam); default min(4, N)"
     )
     p.add_argument("--device", default="auto")
     args = p.parse_args(argv)

@@ -170,7 +170,13 @@ class _OutOfBudget(Exception):
 
 
 def depth_first_search(
-    model, env, gap: int, budget: int = 32, branching: int = 4, time_limit: float | None = None
+    model,
+    env,
+    gap: int,
+    budget: int = 32,
+    branching: int = 4,
+    time_limit: float | None = None,
+    fewest: bool = False,
 ) -> SearchResult:
     """Search a design of ``gap`` depth first: the policy's likeliest placement first, the next likeliest
     (at most ``branching`` per state) when everything below a placement fails; states reached twice (two orders
@@ -184,6 +190,8 @@ def depth_first_search(
     :param budget: candidate placements per placement (see above)
     :param branching: placements tried per state, likeliest first
     :param time_limit: stop after this many seconds (None: no limit)
+    :param fewest: after the first design, go on with what is left of the budget and time for designs with
+        fewer blocks (branch and bound on the block count) and return the fewest found; False: the first one
     """
     _check(budget, branching, time_limit, second="branching")
     task, gap = _start(env, gap)
@@ -191,9 +199,11 @@ def depth_first_search(
     limit = budget * task.max_steps
     visited: set[tuple] = set()
     path: list[int] = []
-    state = {"candidates": 0, "deepest": 0}
+    best: list[int] | None = None
+    state = {"candidates": 0, "bound": task.max_steps}  # bound: placements a design may still have
 
     def search(depth: int) -> bool:
+        nonlocal best
         arm = task.acting_arm
         mask = _legal(task, arm)
         if not mask.any():
@@ -206,11 +216,14 @@ def depth_first_search(
             state["candidates"] += 1
             out = task.apply({arm: task.encoding.split(int(action))[1]})
             path.append(int(action))
-            state["deepest"] = max(state["deepest"], len(path))
+            bridged = out.termination == SUCCESS
             try:
-                if out.termination == SUCCESS:
-                    return True
-                if not out.terminated and depth + 1 < task.max_steps:
+                if bridged:
+                    best = list(path)
+                    if not fewest:
+                        return True
+                    state["bound"] = len(path) - 1  # from now on only designs with fewer blocks
+                elif not out.terminated and depth + 1 < state["bound"]:
                     key = _state_key(task)
                     if key not in visited:
                         visited.add(key)
@@ -219,28 +232,32 @@ def depth_first_search(
             finally:
                 task.undo(out)  # the task is back at this state either way (the design is in path)
             path.pop()
+            if bridged:  # the other placements here would give designs as long
+                return False
         return False
 
     try:
-        found = search(0)
-        termination = SUCCESS if found else "no_candidates"
+        search(0)
+        termination = SUCCESS if best is not None else "no_candidates"
     except _OutOfBudget:
-        found = False
         over_time = time_limit is not None and time.perf_counter() - t0 > time_limit
-        termination = "time_limit" if over_time else "budget"
-    node = _Node(list(path), 0.0, len(path))
-    return _result(task, gap, node, found, termination, solves0, state["candidates"], t0, [])
+        termination = SUCCESS if best is not None else ("time_limit" if over_time else "budget")
+    design = best if best is not None else list(path)  # else the deepest branch when the search stopped
+    node = _Node(design, 0.0, len(design))
+    return _result(task, gap, node, best is not None, termination, solves0, state["candidates"], t0, [])
 
 
-#: The search methods, by name (``sb3-span-enjoy --search-method``).
-SEARCH_METHODS = ("dfs", "beam")
+#: The search methods, by name (``sb3-span-enjoy --search-method``): depth first (the first design, or with
+#: ``dfs_fewest`` the fewest blocks found within the budget) or a beam.
+SEARCH_METHODS = ("dfs", "dfs_fewest", "beam")
 
 
 def search_design(model, env, gap: int, budget: int, method: str = "dfs", width: int = 4, time_limit: float | None = None):
     """:func:`depth_first_search` (``"dfs"``, ``width`` placements per state) or :func:`policy_search`
     (``"beam"``, ``width`` designs kept)."""
-    if method == "dfs":
-        return depth_first_search(model, env, gap, budget=budget, branching=width, time_limit=time_limit)
+    if method in ("dfs", "dfs_fewest"):
+        fewest = method == "dfs_fewest"
+        return depth_first_search(model, env, gap, budget=budget, branching=width, time_limit=time_limit, fewest=fewest)
     if method == "beam":
         return policy_search(model, env, gap, budget=budget, beam_width=width, time_limit=time_limit)
     raise ValueError(f"search method {method!r} is unknown; allowed: {', '.join(SEARCH_METHODS)}")

@@ -108,10 +108,13 @@ experiments:
     categories: {trained: [1, 12], held_out: [13, 19], beyond: [20, 30]}
     setups:
       sacd_explore: {algo: sacd, conf: wide_sacd_explore.yml}
+      # the same runs' 100k-step checkpoints: three seeds at one step count while the third 300k run trains
+      sacd_explore_100k: {algo: sacd, conf: wide_sacd_explore.yml, checkpoint_of: [sacd_explore, 100000]}
     default_steps: 300000
     robust_gaps: [1, 4, 8, 12]
     # issue #27 item 4: depth first, the policy's two likeliest placements per state, 32 candidate placements (LP
-    # solves) per placement, 10 s per design. Width 2 was chosen on seed 0's 240,000-step checkpoint (gaps 16, 19,
-    # 21, 25, 30: width 2 bridged 4, widths 8 and beams of 4-16 at most 1), so seed 0's search figures are not
-    # held out from that choice; seeds 1 and 2 are
-    search: {gaps: [13, 30], budget: 32, method: dfs, width: 2, time_limit: 10}
+    # solves) per placement, 10 s per design, then fewer blocks with the rest of the budget (dfs_fewest). Width 2
+    # was chosen on seed 0's 240,000-step checkpoint (gaps 16, 19, 21, 25, 30: width 2 bridged 4, widths 8 and
+    # beams of 4-16 at most 1) and dfs_fewest on its final model (fewer blocks on gaps 13-15, the same elsewhere),
+    # so seed 0's search figures are not held out from those choices; seeds 1 and 2 are
+    search: {gaps: [13, 30], budget: 32, method: dfs_fewest, width: 2, time_limit: 10}
