@@ -31,6 +31,13 @@ def test_the_wide_experiment_searches_the_gaps_it_never_trains_on():
     settings = EXPERIMENTS["wide"].search
     assert settings is not None and settings["gaps"] == (13, 30)
     assert settings["budget"] <= 32 and settings["time_limit"] <= 10  # issue #27 item 4: N <= 32, <= 10 s per design
+    # what the report warns of (issue #27 item 6): its gaps 13-30 lie outside the recipe's training gaps
+    from sb3_span.zoo.experiments.registry import setup_env_kwargs
+    from sb3_span.zoo.training_scope import outside_training
+
+    wide = EXPERIMENTS["wide"]
+    warning = outside_training(wide.env_id, setup_env_kwargs(wide, "sacd_explore"), dict(wide.env_kwargs), list(wide.gaps))
+    assert warning == f"outside the agent's training: gaps {list(range(13, 31))} (trained on gaps 1-12)"
 
 
 @pytest.mark.parametrize(

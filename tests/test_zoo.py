@@ -609,7 +609,7 @@ def test_the_decentralised_manifest_has_one_name_in_both_layers():
 
 
 def test_outside_training_names_gaps_and_kwargs_the_agent_never_saw():
-    from sb3_span.zoo.enjoy import outside_training
+    from sb3_span.zoo.training_scope import outside_training
 
     assert outside_training("SpanHourglass-v0", {}, {}, list(range(1, 20))) is None
     assert outside_training("SpanHourglass-v0", {"gap_range": [1, 12]}, {"gap_range": (1, 12)}, [12]) is None

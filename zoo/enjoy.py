@@ -28,7 +28,6 @@ from sb3_span.envs.assembly import max_gap
 from sb3_span.envs.cli_errors import check_output_dir, error_boundary
 from sb3_span.envs.constants import PARALLEL_ENV
 from sb3_span.envs.planner import plan
-from sb3_span.envs.registration import ENV_IDS, task_defaults
 from sb3_span.envs.render import save_episode
 from sb3_span.zoo.algos import algorithm_classes, register
 from sb3_span.zoo.cli_checks import (
@@ -44,6 +43,7 @@ from sb3_span.zoo.experiments.material import planner_designs
 from sb3_span.zoo.experiments.registry import TRAINED_AGENTS
 from sb3_span.zoo.marl import ENV_NAME, enjoy_marl
 from sb3_span.zoo.run_folders import MARL_MANIFEST
+from sb3_span.zoo.training_scope import outside_training
 
 DEFAULT_ENV, DEFAULT_ALGO = "Span-Easy-v0", "sacd"
 
@@ -135,32 +135,6 @@ def default_out(algo: str, run_folder: Path) -> Path:
     """Where a replay writes without ``--out``: ``out/enjoy/<algo>/<run folder name>`` under the working directory
     (ignored by git), never into the run folder itself, which may be a shipped agent's."""
     return Path("out") / "enjoy" / algo / run_folder.name
-
-
-def outside_training(env_id: str, trained: dict[str, Any], asked: dict[str, Any], gaps: list[int]) -> str | None:
-    """One line naming what an evaluation asks that the agent was not trained on, or None.
-
-    :param trained: the env kwargs the run was trained with (:func:`saved_env_kwargs`); a key it lacks had the
-        env id's registered default, else :class:`~sb3_span.envs.task.SpanTask`'s
-    :param asked: the env kwargs of the evaluation (``--env-kwargs``)
-    :param gaps: the gaps the evaluation plays
-    """
-
-    def trained_value(key: str) -> Any:
-        return trained.get(key, ENV_IDS.get(env_id, {}).get(key, task_defaults().get(key)))
-
-    def same(a: Any, b: Any) -> bool:  # YAML gives lists where the command line gives tuples
-        plain = lambda v: json.dumps(v, sort_keys=True, default=repr)  # noqa: E731
-        return plain(a) == plain(b)
-
-    parts = [
-        f"{k}={v!r} (trained with {trained_value(k)!r})" for k, v in sorted(asked.items()) if not same(v, trained_value(k))
-    ]
-    lo, hi = trained_value("gap_range")
-    outside = [g for g in gaps if not lo <= g <= hi]
-    if outside:
-        parts.insert(0, f"gaps {outside} (trained on gaps {lo}-{hi})")
-    return "outside the agent's training: " + "; ".join(parts) if parts else None
 
 
 def run(args: argparse.Namespace) -> int:

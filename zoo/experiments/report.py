@@ -29,9 +29,10 @@ from sb3_span.zoo.experiments.material import (
     material_table,
     planner_designs,
 )
-from sb3_span.zoo.experiments.registry import EXPERIMENTS, Experiment, exp_category, planner_input
+from sb3_span.zoo.experiments.registry import EXPERIMENTS, Experiment, exp_category, planner_input, setup_env_kwargs
 from sb3_span.zoo.experiments.runs import History, logged_history
 from sb3_span.zoo.experiments.search_eval import evaluate_search, search_categories, search_table
+from sb3_span.zoo.training_scope import outside_training
 
 
 def collect_histories(
@@ -84,6 +85,9 @@ def report(
     for h in histories:
         setup = exp.setups[h.setup]
         t0 = time.time()
+        warning = outside_training(exp.env_id, setup_env_kwargs(exp, h.setup), dict(exp.env_kwargs), list(exp.gaps))
+        if warning and not setup.get("marl"):
+            print(f"{h.setup} seed {h.seed}: warning: {warning}", file=sys.stderr)
         if setup.get("marl"):
             row = evaluate_marl(exp, h.model, episodes_per_gap, first_actions)
         else:
