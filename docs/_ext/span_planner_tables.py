@@ -14,7 +14,7 @@ from types import SimpleNamespace
 from sb3_span.envs.planner_cli import fmt_margin, status
 
 #: the env folders the page shows, in its order
-ENVS = ("Span-v0", "SpanHourglass-v0")
+ENVS = ("Span-v0", "SpanHourglass-v0", "SpanHourglass-Wide-v0")
 HEAD = (
     "gap",
     "min blocks",

@@ -91,7 +91,7 @@ def _planner_cells(record: dict[str, Any] | None) -> list[str]:
         return [
             "no",
             "",
-            f"> {record.get('lower_bound', '?')}" if record.get("lower_bound") else "",
+            f">= {record['lower_bound']}" if record.get("lower_bound") else "",  # the proven bound: none with fewer
             f"{record['wall_s']:.0f}",
         ]
     return ["yes", "yes" if record.get("proven") else "no", str(record["n_blocks"]), f"{record['wall_s']:.0f}"]
@@ -151,8 +151,9 @@ def search_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
         lines += ["", *_category_lines(exp, runs), ""]
     lines.append(
         "Planner: the exact planner's committed result (`sb3-span-plan`, its time limit per gap; *proven*: no "
-        "design with fewer blocks exists). Greedy / search: how many seeds bridge the gap; blocks, LP calls and "
-        "seconds: min / median / max over the seeds (blocks over the seeds that bridge it)."
+        "design with fewer blocks exists; where it found none, *blocks* is its proven lower bound). Greedy / "
+        "search: how many seeds bridge the gap; blocks, LP calls and seconds: min / median / max over the seeds "
+        "(blocks over the seeds that bridge it)."
     )
     return "\n".join(lines) + "\n"
 
