@@ -7,7 +7,8 @@ The ``search`` entry of an experiment in ``experiments.yml``::
 
     search: {gaps: [13, 30], budget: 32, method: dfs, width: 2, time_limit: 10}
 
-``time_limit`` is seconds per design: a search still running then fails, so a success is one found in time.
+``time_limit`` is seconds per design: a search that has found no design by then fails, so a success is one found
+in time (``dfs_fewest`` keeps the fewest blocks it found by then).
 """
 
 from __future__ import annotations
