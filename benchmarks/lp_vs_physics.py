@@ -34,6 +34,7 @@ docs table of the agreement from the file::
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -142,6 +143,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     builds.add_argument("--jobs", type=int, default=1, help="builds at a time, each in its own process (default 1)")
     builds.add_argument("--limit", type=int, help="only the first N designs (a smoke run)")
     builds.add_argument("--markdown", type=Path, help="write the agreement table of --builds here")
+    ap.add_argument("--json", type=Path, help="write the figures of the settle/robot run here (the docs read them)")
     args = ap.parse_args(argv)
     if args.builds is None and (args.designs or args.markdown):
         ap.error("--designs and --markdown need --builds FILE")
@@ -196,6 +198,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print("confusion (LP rows, physics columns):")
     print(f"  LP stable:   stood {conf[True, True]:3d}   fell {conf[True, False]:3d}")
     print(f"  LP unstable: stood {conf[False, True]:3d}   fell {conf[False, False]:3d}")
+    if args.json is not None:
+        args.json.write_text(json.dumps(_figures(rows, conf, time.perf_counter() - t0), indent=1) + "\n")
+        print(f"wrote {args.json}")
     for r in rows:
         if r["lp"] != r["stood"]:
             p = save_picture(
@@ -205,6 +210,38 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             )
             print(f"disagreement picture: {p}")
     return {"rows": rows, "confusion": conf}
+
+
+def _figures(rows: list[dict[str, Any]], conf: dict[tuple[bool, bool], int], seconds: float) -> dict[str, Any]:
+    """The run's figures as the docs read them: counts, the confusion table and every design's verdicts."""
+    return {
+        "designs": len(rows),
+        "settle": sum(r["path"] == "settle" for r in rows),
+        "robot": sum(r["path"] == "robot" for r in rows),
+        "seconds": round(seconds),
+        "agree": sum(r["lp"] == r["stood"] for r in rows),
+        "lp_stable": conf[True, True] + conf[True, False],
+        "lp_stable_stood": conf[True, True],
+        "lp_unstable": conf[False, True] + conf[False, False],
+        "lp_unstable_fell": conf[False, False],
+        "lp_unstable_stood": conf[False, True],
+        "disagreements": [
+            {"name": r["name"], "blocks": r["n"], "lp_stable": r["lp"], "stood": r["stood"]}
+            for r in rows
+            if r["lp"] != r["stood"]
+        ],
+        "rows": [
+            {
+                "name": r["name"],
+                "path": r["path"],
+                "blocks": r["n"],
+                "lp_stable": r["lp"],
+                "stood": r["stood"],
+                "max_displacement_mm": round(1e3 * r["res"]["max_displacement_m"], 3),
+            }
+            for r in rows
+        ],
+    }
 
 
 def _builds(args: argparse.Namespace) -> dict[str, Any]:
