@@ -117,3 +117,22 @@ def test_no_search_no_table():
     exp = replace(small_experiment(), search=None)
     assert search_table(exp, [_row(0, {1: 1.0, 2: 1.0, 3: 1.0}, {1: (True, 2)})]) == ""
     assert evaluate_search(exp, None) == {}
+
+
+def test_a_gap_the_planner_found_nothing_for_shows_its_proven_lower_bound():
+    """SpanHourglass-Wide-v0's committed planner results: gap 24 found nothing in 600 s with every design below
+    17 blocks refuted, so the table's planner cells read 'no', '>= 17' and the seconds."""
+    plans = json.loads((PLANS.parents[1] / "SpanHourglass-Wide-v0" / "plans.json").read_text())["plans"]
+    record = next(p for p in plans if p["gap"] == 24)
+    assert not record["found"] and record["lower_bound"] == 17
+    exp = Experiment("SpanHourglass-Wide-v0", {}, {"beyond": (24, 24)}, search=search_settings({"gaps": [24, 24]}))
+    row = {
+        "setup": "s",
+        "seed": 0,
+        "per_gap": {24: 0.0},
+        "per_category": {"beyond": 0.0},
+        "search": {24: {"success": True, "blocks": 23, "lp_calls": 1921, "seconds": 4.1}},
+        "search_per_category": {"beyond": 1.0},
+    }
+    line = next(x for x in search_table(exp, [row]).splitlines() if x.startswith("| 24 "))
+    assert line == f"| 24 | beyond | no |  | >= 17 | {record['wall_s']:.0f} | 0 | 1 | 23 | - | 1921 | 4.1 |"
