@@ -21,6 +21,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from build_agreement import read_builds as read  # the JSON-lines reader of the build benchmark
+
 
 def run(structure: str, depths: list[float], seeds: list[int], out: Path) -> None:
     """Build ``structure`` at every depth and seed not yet in ``out``."""
@@ -54,11 +56,6 @@ def run(structure: str, depths: list[float], seeds: list[int], out: Path) -> Non
             print(json.dumps(line), flush=True)
 
         repeat_builds(structure, todo, CellConfig(depth=depth), FabricationSettings(planner="rrt"), on_build=write)
-
-
-def read(path: Path) -> list[dict[str, Any]]:
-    """The lines of a results file (none if it does not exist)."""
-    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()] if path.exists() else []
 
 
 def markdown(rows: list[dict[str, Any]], structure: str) -> str:

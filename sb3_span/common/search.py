@@ -242,7 +242,7 @@ def depth_first_search(
     except _OutOfBudget:
         over_time = time_limit is not None and time.perf_counter() - t0 > time_limit
         termination = SUCCESS if best is not None else ("time_limit" if over_time else "budget")
-    design = best if best is not None else list(path)  # else the deepest branch when the search stopped
+    design = best if best is not None else list(path)  # else the branch the search was on when it stopped
     node = _Node(design, 0.0, len(design))
     return _result(task, gap, node, best is not None, termination, solves0, state["candidates"], t0, [])
 

@@ -44,21 +44,27 @@ def planner_results_folder(env_id: str, env_kwargs: dict[str, Any] | None = None
     return folder if plans.exists() and json.loads(plans.read_text()).get("env") == env_id else None
 
 
-def planner_designs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[int, dict[str, Any]]:
-    """gap -> ``{"n_blocks", "margin", "actions", "proven"}`` of the committed planner results that hold under
-    ``env_kwargs`` ({} if none do)."""
+def planner_records(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[int, dict[str, Any]]:
+    """gap -> the committed planner record (found or not, as ``sb3-span-plan`` wrote it) of the results that hold
+    under ``env_kwargs`` ({} if none do)."""
     folder = planner_results_folder(env_id, env_kwargs)
     path = folder / "plans.json" if folder is not None else None
     if path is None or not path.exists():
         return {}
+    return {int(p["gap"]): p for p in json.loads(path.read_text())["plans"]}
+
+
+def planner_designs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[int, dict[str, Any]]:
+    """gap -> ``{"n_blocks", "margin", "actions", "proven"}`` of the committed planner results that hold under
+    ``env_kwargs`` ({} if none do): the gaps it found a design of."""
     return {
-        int(p["gap"]): {
+        gap: {
             "n_blocks": int(p["n_blocks"]),
             "margin": p.get("margin"),
             "actions": p["actions"],
             "proven": bool(p.get("proven")),
         }
-        for p in json.loads(path.read_text())["plans"]
+        for gap, p in planner_records(env_id, env_kwargs).items()
         if p.get("found")
     }
 

@@ -85,12 +85,12 @@ def report(
     for h in histories:
         setup = exp.setups[h.setup]
         t0 = time.time()
-        warning = outside_training(exp.env_id, setup_env_kwargs(exp, h.setup), dict(exp.env_kwargs), list(exp.gaps))
-        if warning and not setup.get("marl"):
-            print(f"{h.setup} seed {h.seed}: warning: {warning}", file=sys.stderr)
         if setup.get("marl"):
             row = evaluate_marl(exp, h.model, episodes_per_gap, first_actions)
         else:
+            warning = outside_training(exp.env_id, setup_env_kwargs(exp, h.setup), dict(exp.env_kwargs), list(exp.gaps))
+            if warning:
+                print(f"{h.setup} seed {h.seed}: warning: {warning}", file=sys.stderr)
             model = classes[setup["algo"]].load(h.model, device="cpu")
             row = evaluate(exp, model, episodes_per_gap, first_actions, f"{h.setup} seed {h.seed}")
             if exp.search is not None:

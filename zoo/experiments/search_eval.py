@@ -13,7 +13,6 @@ in time (``dfs_fewest`` keeps the fewest blocks it found by then).
 
 from __future__ import annotations
 
-import json
 import statistics
 from typing import Any
 
@@ -22,7 +21,7 @@ import numpy as np
 
 from sb3_span.common.search import search_design
 from sb3_span.envs.progress import progress
-from sb3_span.zoo.experiments.material import planner_results_folder
+from sb3_span.zoo.experiments.material import planner_records
 from sb3_span.zoo.experiments.registry import Experiment, exp_category
 
 
@@ -68,15 +67,6 @@ def search_categories(exp: Experiment, per_gap: dict[int, dict[str, Any]]) -> di
     return out
 
 
-def planner_records(exp: Experiment) -> dict[int, dict[str, Any]]:
-    """gap -> the committed planner record (found or not) of the experiment's rules; {} if none are committed."""
-    folder = planner_results_folder(exp.env_id, exp.env_kwargs)
-    path = folder / "plans.json" if folder is not None else None
-    if path is None or not path.exists():
-        return {}
-    return {int(p["gap"]): p for p in json.loads(path.read_text())["plans"]}
-
-
 def _min_med_max(values: list[float], spec: str) -> str:
     if not values:
         return "-"
@@ -106,7 +96,7 @@ def search_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
     rows = [r for r in results if r.get("search")]
     if settings is None or not rows:
         return ""
-    planner = planner_records(exp)
+    planner = planner_records(exp.env_id, exp.env_kwargs)
     lines = [
         f"Search: `{settings['method']}`, width {settings['width']}, budget {settings['budget']} candidate "
         f"placements per placement (each one LP solve), at most {settings['time_limit']:g} s per design; "
