@@ -195,6 +195,7 @@ CASES = [
     ("fabricate", ["{badjson_json}"], "is not valid JSON"),
     ("fabricate", ["{planned}", "--scale", "-1"], "scale = -1.0 is not allowed"),
     ("fabricate", ["{planned}", "--planner", "foo"], "planner 'foo' is not allowed"),
+    ("fabricate", ["{planned}", "--plan-checks", "0"], "plan_checks = 0 is not allowed: it must be an integer >= 1"),
     ("fabricate", ["{planned}", "--size", "10"], "--size '10' is not allowed"),
     ("fabricate", ["{planned}", "--frame-every", "-1"], "--frame-every -1 is not allowed"),
     ("fabricate", ["{planned}", "--density", "0"], "density = 0.0 is not allowed: it must be a positive density in kg/m^3"),

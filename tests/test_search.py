@@ -133,6 +133,8 @@ def test_bad_search_arguments_are_named(untrained, kwargs, message):
     dfs_kwargs = {("branching" if k == "beam_width" else k): v for k, v in kwargs.items()}
     with pytest.raises(ValueError, match=message.replace("beam_width", "branching")):
         depth_first_search(model, env, 3, **dfs_kwargs)
+    with pytest.raises(ValueError, match="fewest='yes' is not allowed; allowed: True or False"):
+        depth_first_search(model, env, 3, fewest="yes")
     with pytest.raises(ValueError, match="search method 'mcts' is unknown; allowed: dfs, dfs_fewest, beam"):
         search_design(model, env, 3, 8, method="mcts")
 

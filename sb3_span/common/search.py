@@ -194,6 +194,8 @@ def depth_first_search(
         fewer blocks (branch and bound on the block count) and return the fewest found; False: the first one
     """
     _check(budget, branching, time_limit, second="branching")
+    if not isinstance(fewest, bool):
+        raise ValueError(f"fewest={fewest!r} is not allowed; allowed: True or False")
     task, gap = _start(env, gap)
     t0, solves0 = time.perf_counter(), _lp_solves(task)
     limit = budget * task.max_steps
