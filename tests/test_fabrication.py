@@ -186,7 +186,7 @@ from sb3_span.envs.fabrication.robot import (  # noqa: E402
     write_urdf,
 )
 from sb3_span.envs.fabrication.settings import FabricationSettings  # noqa: E402
-from sb3_span.envs.fabrication.suction import Suction  # noqa: E402
+from sb3_span.envs.fabrication.suction import Suction, quat_product, rotation_vector  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -850,3 +850,16 @@ def test_the_displacement_limit_grows_with_the_designs_length() -> None:
         FabricationSettings(sag_per_length=0.5)
     with pytest.raises(ValueError, match="plan_checks = 0 is not allowed"):
         FabricationSettings(plan_checks=0)
+
+
+def test_rotation_vector_and_quaternion_product_known_answers():
+    """A quarter turn about y: the product of two eighth turns, and the rotation vector (0, pi/2, 0) from the
+    identity to it (and back, the opposite); the double cover (q and -q) gives the same vector."""
+    eighth = (0.0, math.sin(math.pi / 8), 0.0, math.cos(math.pi / 8))
+    quarter = quat_product(eighth, eighth)
+    assert quarter == pytest.approx((0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)))
+    identity = (0.0, 0.0, 0.0, 1.0)
+    assert rotation_vector(identity, quarter) == pytest.approx((0.0, math.pi / 2, 0.0))
+    assert rotation_vector(quarter, identity) == pytest.approx((0.0, -math.pi / 2, 0.0))
+    assert rotation_vector(identity, tuple(-v for v in quarter)) == pytest.approx((0.0, math.pi / 2, 0.0))
+    assert rotation_vector(quarter, quarter) == pytest.approx((0.0, 0.0, 0.0))

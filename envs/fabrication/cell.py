@@ -28,7 +28,7 @@ from sb3_span.envs.fabrication.design import Design, check_scale
 from sb3_span.envs.fabrication.ik import set_joints
 from sb3_span.envs.fabrication.prisms import SPINNING_PER_EDGE, PlaneMap, block_friction, create_prism, prism_spec
 from sb3_span.envs.fabrication.robot import ARM_JOINTS, load_gofa, write_urdf
-from sb3_span.envs.fabrication.suction import quat_mul, rotation_error
+from sb3_span.envs.fabrication.suction import quat_product, rotation_vector
 
 #: colours of blocks by the arm that places them, ground grey
 _ARM_RGBA = ((0.95, 0.55, 0.15, 1.0), (0.2, 0.5, 0.9, 1.0))
@@ -211,14 +211,18 @@ class Cell:
         turned about y only, their velocity along y and turning about x and z removed. The 2-D agreement mode of
         fabrication runs it before each physics step on the placed blocks: a planar joint, as the 2-D LP
         assumes (velocities alone are not enough: each step's contact impulses would creep out of the plane)."""
+        sim, bodies, specs = self.sim, self.blocks["sim"], self.specs
+        # bound once: the client's attribute lookup makes a new partial each time, at every step of every block
+        get_pose, set_pose = sim.getBasePositionAndOrientation, sim.resetBasePositionAndOrientation
+        get_velocity, set_velocity = sim.getBaseVelocity, sim.resetBaseVelocity
         for order in orders:
-            body, spec = self.blocks["sim"][order], self.specs[order]
-            pos, orn = self.sim.getBasePositionAndOrientation(body)
-            turn_y = float(rotation_error(spec.orientation, orn)[1])  # the design's pose -> now, about world y
-            in_plane = quat_mul(np.array([0.0, math.sin(turn_y / 2), 0.0, math.cos(turn_y / 2)]), np.asarray(spec.orientation))
-            self.sim.resetBasePositionAndOrientation(body, (pos[0], spec.position[1], pos[2]), tuple(in_plane))
-            (vx, _, vz), (_, wy, _) = self.sim.getBaseVelocity(body)
-            self.sim.resetBaseVelocity(body, (vx, 0.0, vz), (0.0, wy, 0.0))
+            body, spec = bodies[order], specs[order]
+            pos, orn = get_pose(body)
+            turn_y = rotation_vector(spec.orientation, orn)[1]  # the design's pose -> now, about world y
+            in_plane = quat_product((0.0, math.sin(turn_y / 2), 0.0, math.cos(turn_y / 2)), spec.orientation)
+            set_pose(body, (pos[0], spec.position[1], pos[2]), in_plane)
+            (vx, _, vz), (_, wy, _) = get_velocity(body)
+            set_velocity(body, (vx, 0.0, vz), (0.0, wy, 0.0))
 
     def step_once(self) -> None:
         """One physics step, after the :attr:`before_step` hooks (external forces last one step only)."""

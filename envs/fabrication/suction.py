@@ -22,6 +22,8 @@ with nothing. Out of the plane they are stiff, as the rigid hold was.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -93,28 +95,40 @@ class Press:
         return (1 - s) * self.start[0] + s * self.force, (1 - s) * self.start[1] + s * self.torque
 
 
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of (x, y, z, w) quaternions."""
+def quat_product(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
+    """Hamilton product of (x, y, z, w) quaternions, as plain floats (the fabrication loop calls it on every
+    block at every physics step, where numpy's per-call cost is most of the time)."""
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return np.array(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ]
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
     )
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of (x, y, z, w) quaternions."""
+    return np.array(quat_product(a, b))
+
+
+def rotation_vector(current: Sequence[float], target: Sequence[float]) -> tuple[float, float, float]:
+    """Rotation vector (world frame, rad) that turns ``current`` into ``target``, as plain floats."""
+    x, y, z, w = quat_product(
+        (float(target[0]), float(target[1]), float(target[2]), float(target[3])),
+        (-current[0], -current[1], -current[2], current[3]),
+    )
+    if w < 0:
+        x, y, z, w = -x, -y, -z, -w
+    n = math.sqrt(x * x + y * y + z * z)
+    scale = 2.0 * math.atan2(n, w) / n if n > 1e-12 else 2.0
+    return (x * scale, y * scale, z * scale)
 
 
 def rotation_error(current: tuple, target: tuple) -> np.ndarray:
     """Rotation vector (world frame, rad) that turns ``current`` into ``target``."""
-    q = quat_mul(np.asarray(target, float), np.array([-current[0], -current[1], -current[2], current[3]]))
-    if q[3] < 0:
-        q = -q
-    v = q[:3]
-    n = float(np.linalg.norm(v))
-    return v * (2.0 * np.arctan2(n, q[3]) / n) if n > 1e-12 else 2.0 * v
+    return np.array(rotation_vector(current, target))
 
 
 class Suction:
