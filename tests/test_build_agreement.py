@@ -62,3 +62,21 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
 def test_an_unknown_design_source_is_named():
     with pytest.raises(ValueError, match=r"--designs \['plans'\]: allowed: planner, agents, random"):
         ba.designs(["plans"], 0, 0)
+
+
+def test_depth_table_keeps_cells_with_other_arm_distances_apart():
+    """Depth 0.2 m built twice: with the arms at the default 0.55 m (a line from before the distance was
+    recorded: 0/2 completed, its error named) and moved back to 0.625 m (2/2 stood, one twisted 0.03 rad)."""
+    import twist_vs_depth as tvd
+
+    def row(seed: int, arm_y: float | None, completed: bool, twist: float | None, error: str | None = None) -> dict:
+        r = {"depth_m": 0.2, "seed": seed, "completed": completed, "placed": 12 if completed else 9, "blocks": 12}
+        r |= {"stood": completed, "stood_in_plane": completed, "out_of_plane_ok": completed and twist < 0.02}
+        r |= {"max_out_of_plane_rotation_rad": twist, "max_in_plane_rotation_rad": 0.001, "error": error}
+        return r if arm_y is None else {**r, "arm_y_m": arm_y}
+
+    rows = [row(s, None, False, None, "arm 0: no reachable pose") for s in (0, 1)]
+    rows += [row(0, 0.625, True, 0.01), row(1, 0.625, True, 0.03)]
+    table = tvd.markdown(rows, "gap14.json").splitlines()
+    assert "| 0.2 | 0.55 | 0, 1 | 0/2 | 0/2 | 0/2 | 0/2 | - | arm 0: no reachable pose |" in table
+    assert "| 0.2 | 0.625 | 0, 1 | 2/2 | 2/2 | 2/2 | 1/2 | 0.0300 |  |" in table
