@@ -103,14 +103,26 @@ def test_the_search_table_sets_seeds_beside_the_planner():
     assert table == search_table(exp, json.loads(json.dumps(rows)))
     lines = {line.split(" | ")[0].lstrip("| "): line for line in table.splitlines() if line.startswith("| ")}
     wall = {g: f"{plans[g]['wall_s']:.0f}" for g in (1, 2, 3)}
-    one = "| 2 | 2 | 2 / 2 / 2 | 1.00 / 1.00 / 1.00 | 20 / 20 / 20 | 1.0 / 1.0 / 1.0 |"
+    one = "| 2 | 2 | 2 / 2 / 2 | 1.00 / 1.00 / 1.00 | 20 / 20 / 20 | 1.0 / 1.0 / 1.0 |  |"
     assert lines["1"] == f"| 1 | easy | yes | yes | 2 | {wall[1]} {one}"
-    two = "| 1 | 2 | 2 / 2 / 3 | 1.00 / 1.25 / 1.50 | 20 / 25 / 30 | 1.0 / 1.2 / 1.5 |"
+    two = "| 1 | 2 | 2 / 2 / 3 | 1.00 / 1.25 / 1.50 | 20 / 25 / 30 | 1.0 / 1.2 / 1.5 |  |"
     assert lines["2"] == f"| 2 | easy | yes | yes | 2 | {wall[2]} {two}"
-    assert lines["3"] == f"| 3 | hard | yes | yes | 3 | {wall[3]} | 0 | 1 | 3 | 1.00 | 30 / 40 / 50 | 1.5 / 2.0 / 2.5 |"
+    assert (
+        lines["3"]
+        == f"| 3 | hard | yes | yes | 3 | {wall[3]} | 0 | 1 | 3 | 1.00 | 30 / 40 / 50 | 1.5 / 2.0 / 2.5 | 1 budget |"
+    )
     assert lines["greedy"] == "| greedy | 0.50 / 0.75 / 1.00 | 0.00 / 0.00 / 0.00 |"
     assert lines["search"] == "| search | 1.00 / 1.00 / 1.00 | 0.00 / 0.50 / 1.00 |"
     assert "budget 32 candidate placements per placement" in table
+
+
+def test_the_search_table_says_why_each_failed_seed_stopped():
+    """Three seeds fail gap 3, two of them with every placement tried (no_candidates), one out of time."""
+    rows = [_row(k, {1: 1.0, 2: 1.0, 3: 0.0}, {1: (True, 2), 2: (True, 2), 3: (False, 4)}) for k in range(3)]
+    rows[0]["search"][3]["termination"] = rows[1]["search"][3]["termination"] = "no_candidates"
+    rows[2]["search"][3]["termination"] = "time_limit"
+    line = next(x for x in search_table(small_experiment(), rows).splitlines() if x.startswith("| 3 |"))
+    assert line.endswith("| 0 | - | - | 40 / 40 / 40 | 2.0 / 2.0 / 2.0 | 2 exhausted, 1 time |")
 
 
 def test_no_search_no_table():
@@ -135,4 +147,4 @@ def test_a_gap_the_planner_found_nothing_for_shows_its_proven_lower_bound():
         "search_per_category": {"beyond": 1.0},
     }
     line = next(x for x in search_table(exp, [row]).splitlines() if x.startswith("| 24 "))
-    assert line == f"| 24 | beyond | no |  | >= 17 | {record['wall_s']:.0f} | 0 | 1 | 23 | - | 1921 | 4.1 |"
+    assert line == f"| 24 | beyond | no |  | >= 17 | {record['wall_s']:.0f} | 0 | 1 | 23 | - | 1921 | 4.1 |  |"

@@ -108,7 +108,7 @@ experiments:
     categories: {trained: [1, 12], held_out: [13, 19], beyond: [20, 30]}
     setups:
       sacd_explore: {algo: sacd, conf: wide_sacd_explore.yml}
-      # the same runs' 100k-step checkpoints: three seeds at one step count while the third 300k run trains
+      # the same runs' 100k-step checkpoints: the same three seeds earlier in training
       sacd_explore_100k: {algo: sacd, conf: wide_sacd_explore.yml, checkpoint_of: [sacd_explore, 100000]}
     default_steps: 300000
     robust_gaps: [1, 4, 8, 12]

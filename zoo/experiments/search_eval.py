@@ -119,6 +119,7 @@ def search_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
             "/ planner",
             "LP calls",
             "s",
+            "failed: why",
         ]
         lines += [f"`{setup}`, seeds {', '.join(str(r['seed']) for r in runs)}:", ""]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -137,6 +138,7 @@ def search_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
                 _min_med_max([f["blocks"] / best for f in wins], ".2f") if best else "-",
                 _min_med_max([float(f["lp_calls"]) for f in found], ".0f"),
                 _min_med_max([float(f["seconds"]) for f in found], ".1f"),
+                _failures(f["termination"] for f in found if not f["success"]),
             ]
             lines.append("| " + " | ".join(cells) + " |")
         lines += ["", *_category_lines(exp, runs), ""]
@@ -144,9 +146,25 @@ def search_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
         "Planner: the exact planner's committed result (`sb3-span-plan`, its time limit per gap; *proven*: no "
         "design with fewer blocks exists; where it found none, *blocks* is its proven lower bound). Greedy / "
         "search: how many seeds bridge the gap; blocks, LP calls and seconds: min / median / max over the seeds "
-        "(blocks over the seeds that bridge it)."
+        "(blocks over the seeds that bridge it). *Failed: why*: per seed that does not bridge it, where its search "
+        "stopped: *exhausted* (every placement the width allows was tried below every state: the policy's likeliest "
+        "placements all end in a collapse or a dead end), *budget* (the candidate placements were spent), *time* "
+        "(the time limit), *max steps* (the episode's length)."
     )
     return "\n".join(lines) + "\n"
+
+
+#: how the table names a failed search's termination
+_STOPPED = {"no_candidates": "exhausted", "budget": "budget", "time_limit": "time", "max_steps": "max steps"}
+
+
+def _failures(terminations: Any) -> str:
+    """'2 exhausted, 1 budget': how many failed seeds stopped for each reason ('' when none failed)."""
+    counts: dict[str, int] = {}
+    for t in terminations:
+        name = _STOPPED.get(t, str(t))
+        counts[name] = counts.get(name, 0) + 1
+    return ", ".join(f"{n} {name}" for name, n in counts.items())
 
 
 def _at(per_gap: dict, gap: int) -> Any:
