@@ -16,6 +16,7 @@ Run::
     python benchmarks/twist_vs_depth.py docs/experiments/exp2/fabrication_sacd_material_heavy/gap14.json \\
         --depths 0.05 0.1 0.2 --out twist.jsonl --markdown docs/lp_vs_physics/twist_vs_depth.md
     python benchmarks/twist_vs_depth.py ... --depths 0.1 0.15 0.2 --keep-reach --out twist.jsonl
+    python benchmarks/twist_vs_depth.py ... --depths 0.05 --arm-y 0.575 --out twist.jsonl
 
 Not a test: prints its figures.
 """
@@ -38,9 +39,12 @@ def arm_distance(line: dict[str, Any]) -> float:
     return float(line.get("arm_y_m", CellConfig().arm_y))
 
 
-def run(structure: str, depths: list[float], seeds: list[int], out: Path, keep_reach: bool = False) -> None:
+def run(
+    structure: str, depths: list[float], seeds: list[int], out: Path, keep_reach: bool = False, arm_y: float | None = None
+) -> None:
     """Build ``structure`` at every depth and seed not yet in ``out``; ``keep_reach``: with the arms moved back
-    by half the extra depth (see the module docstring)."""
+    by half the extra depth (see the module docstring); ``arm_y``: with the arm bases this far from the build
+    plane at every depth instead (a control: the arm distance without the depth)."""
     from sb3_span.envs.fabrication.cell import CellConfig
     from sb3_span.envs.fabrication.repeats import repeat_builds
     from sb3_span.envs.fabrication.settings import FabricationSettings
@@ -48,12 +52,15 @@ def run(structure: str, depths: list[float], seeds: list[int], out: Path, keep_r
     default = CellConfig()
     done = {(r["depth_m"], arm_distance(r), r["seed"]) for r in read(out)}
     for depth in depths:
-        arm_y = round(default.arm_y + (depth - default.depth) / 2, 6) if keep_reach else default.arm_y
-        todo = [s for s in seeds if (depth, arm_y, s) not in done]
+        if arm_y is None:
+            at = round(default.arm_y + (depth - default.depth) / 2, 6) if keep_reach else default.arm_y
+        else:
+            at = arm_y
+        todo = [s for s in seeds if (depth, at, s) not in done]
         if not todo:
             continue
 
-        def write(seed: int, rep: dict[str, Any], depth: float = depth, arm_y: float = arm_y) -> None:
+        def write(seed: int, rep: dict[str, Any], depth: float = depth, arm_y: float = at) -> None:
             final = rep["final"] or {}
             line = {
                 "depth_m": depth,
@@ -73,7 +80,7 @@ def run(structure: str, depths: list[float], seeds: list[int], out: Path, keep_r
                 f.write(json.dumps(line) + "\n")
             print(json.dumps(line), flush=True)
 
-        cell = CellConfig(depth=depth, arm_y=arm_y)
+        cell = CellConfig(depth=depth, arm_y=at)
         repeat_builds(structure, todo, cell, FabricationSettings(planner="rrt"), on_build=write)
 
 
@@ -109,12 +116,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, required=True, help="JSON-lines results file (appended; resumable)")
     p.add_argument("--markdown", type=Path, help="write the table here")
     p.add_argument("--keep-reach", action="store_true", help="move the arms back by half the extra depth (see the docstring)")
+    p.add_argument("--arm-y", type=float, help="the arm bases' distance from the build plane (m), at every depth")
     args = p.parse_args(argv)
+    if args.arm_y is not None and (args.keep_reach or not 0.3 <= args.arm_y <= 1.0):
+        p.error(f"--arm-y {args.arm_y}: allowed: a distance in [0.3, 1.0] m, without --keep-reach")
     if any(not 0 < d <= 1 for d in args.depths) or any(s < 0 for s in args.seeds):
         p.error(f"--depths {args.depths} / --seeds {args.seeds}: allowed: depths in (0, 1] m, seeds >= 0")
     if not Path(args.structure).is_file():
         p.error(f"structure {args.structure!r} is not a file")
-    run(args.structure, args.depths, args.seeds, args.out, args.keep_reach)
+    run(args.structure, args.depths, args.seeds, args.out, args.keep_reach, args.arm_y)
     if args.markdown is not None:
         args.markdown.write_text(markdown(read(args.out), args.structure))
         print(f"wrote {args.markdown}")
