@@ -18,6 +18,11 @@ goes on where it stopped (lines already there are not built again). ``--summary`
 agreement, and ``--markdown FILE`` writes the docs table from it: per design the LP verdict and, over its seeds,
 how often it stood in the plane (the LP's question) and out of it. Target: at least 95 % of the LP-stable
 designs stand in-plane on every seed, and the LP-unstable ones fall.
+
+A build's *mode* is the 2-D agreement mode (``--planar``) or the free 3-D build, and the cell it was built in:
+the prisms' depth (``--depth``) and the arm bases' distance from the build plane (``--keep-reach``: moved back
+by half the extra depth, so that the arms grip a deeper block's faces at the distance they grip 5 cm faces).
+Each mode has its own table.
 """
 
 from __future__ import annotations
@@ -28,14 +33,45 @@ import time
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
+
+from sb3_span.envs.fabrication.cell import CellConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 PLANNER = (("Span-v0", range(1, 8)), ("SpanHourglass-v0", range(1, 20)))
 SOURCES = ("planner", "agents", "random")
+#: the cell the builds were made in when a line does not say: CellConfig's prism depth and arm distance
+DEFAULT_DEPTH, DEFAULT_ARM_Y = CellConfig().depth, CellConfig().arm_y
+
+
+class Mode(NamedTuple):
+    """How a build was made: the 2-D agreement mode or the free 3-D build, in a cell of this depth and arm
+    distance (m)."""
+
+    planar: bool
+    depth_m: float = DEFAULT_DEPTH
+    arm_y_m: float = DEFAULT_ARM_Y
+
+    def label(self) -> str:
+        """The table's heading: the mode, and the cell where it is not the default one."""
+        name = "2-D agreement mode (`--planar`)" if self.planar else "free 3-D build"
+        if (self.depth_m, self.arm_y_m) == (DEFAULT_DEPTH, DEFAULT_ARM_Y):
+            return name
+        return f"{name}, prisms {self.depth_m:g} m deep, arm bases {self.arm_y_m:g} m from the build plane"
+
+
+def mode_of(line: dict[str, Any]) -> Mode:
+    """The mode of a results line (lines from before the cell was recorded: the default cell)."""
+    return Mode(bool(line["planar"]), float(line.get("depth_m", DEFAULT_DEPTH)), float(line.get("arm_y_m", DEFAULT_ARM_Y)))
+
+
+def reach_arm_y(depth: float) -> float:
+    """The arm bases' distance from the build plane at which they grip a ``depth`` m deep block's faces at the
+    distance they grip the default prism's (``--keep-reach``)."""
+    return round(DEFAULT_ARM_Y + (depth - DEFAULT_DEPTH) / 2, 6)
 
 
 def planner_designs() -> Iterator[tuple[str, str, dict[str, Any]]]:
@@ -115,14 +151,18 @@ def _build(job: tuple[str, str, dict[str, Any], int, dict[str, Any]]) -> dict[st
     from sb3_span.envs.fabrication.settings import FabricationSettings
 
     name, source, structure, seed, settings = job
+    settings = dict(settings)
+    cell = CellConfig(**settings.pop("cell", {}))  # the cell's kwargs ride in the settings
     t0 = time.perf_counter()
-    rep = fabricate(structure, settings=replace(FabricationSettings(**settings), seed=seed))
+    rep = fabricate(structure, cell_config=cell, settings=replace(FabricationSettings(**settings), seed=seed))
     final = rep["final"] or {}
     return {
         "design": name,
         "source": source,
         "seed": seed,
         "planar": settings.get("planar", False),
+        "depth_m": cell.depth,
+        "arm_y_m": cell.arm_y,
         "blocks": rep["n_blocks"],
         "placed": rep["n_placed"],
         "lp_stable": rep["lp_stable"],
@@ -149,10 +189,11 @@ def read_builds(path: Path) -> list[dict[str, Any]]:
 def run_builds(
     path: Path, jobs_designs: list[tuple[str, str, dict[str, Any]]], seeds: list[int], settings: dict[str, Any], jobs: int
 ) -> None:
-    """Build every (design, seed) not yet in ``path``, ``jobs`` processes at a time, each build in a fresh one."""
-    done = {(r["design"], r["seed"], r["planar"]) for r in read_builds(path)}
-    planar = settings.get("planar", False)
-    todo = [(n, s, st, seed, settings) for n, s, st in jobs_designs for seed in seeds if (n, seed, planar) not in done]
+    """Build every (design, seed) not yet in ``path`` in this mode, ``jobs`` processes at a time, each build in a
+    fresh one; ``settings``: FabricationSettings kwargs, and under ``"cell"`` CellConfig kwargs."""
+    done = {(r["design"], r["seed"], mode_of(r)) for r in read_builds(path)}
+    mode = mode_of({"planar": settings.get("planar", False), **_cell_fields(settings)})
+    todo = [(n, s, st, seed, settings) for n, s, st in jobs_designs for seed in seeds if (n, seed, mode) not in done]
     print(f"{len(todo)} builds to run ({len(done)} in {path} already), {jobs} at a time", flush=True)
     context = multiprocessing.get_context("spawn")
     with context.Pool(processes=jobs, maxtasksperchild=1) as pool, path.open("a") as out:
@@ -163,11 +204,22 @@ def run_builds(
             print(f"[{k}/{len(todo)}] {line['design']} seed {line['seed']}: LP {line['lp_stable']}, {verdict}", flush=True)
 
 
-def per_design(rows: list[dict[str, Any]], planar: bool) -> list[dict[str, Any]]:
+def _cell_fields(settings: dict[str, Any]) -> dict[str, float]:
+    # the line fields of the cell kwargs in ``settings`` (those not given: the default cell's)
+    cell = settings.get("cell", {})
+    return {k: v for k, v in (("depth_m", cell.get("depth")), ("arm_y_m", cell.get("arm_y"))) if v is not None}
+
+
+def modes(rows: list[dict[str, Any]]) -> list[Mode]:
+    """The modes of the lines, the 2-D agreement mode first, then by depth and arm distance."""
+    return sorted({mode_of(r) for r in rows}, key=lambda m: (not m.planar, m.depth_m, m.arm_y_m))
+
+
+def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
     """Per design of one mode: its LP verdict, seeds, and how many stood in-plane and out of plane."""
     by: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
-        if r["planar"] == planar:
+        if mode_of(r) == mode:
             by.setdefault(r["design"], []).append(r)
     out = []
     for name, runs in by.items():
@@ -211,14 +263,11 @@ def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
 def markdown(rows: list[dict[str, Any]]) -> str:
     """The docs' table per mode: the agreement, then every design with its standing counts over its seeds."""
     lines: list[str] = []
-    for planar in (True, False):
-        table = per_design(rows, planar)
-        if not table:
-            continue
+    for mode in modes(rows):
+        table = per_design(rows, mode)
         a = agreement(table)
-        mode = "2-D agreement mode (`--planar`)" if planar else "free 3-D build"
         lines += [
-            f"**{mode}**: {a['lp_stable_stood_in_plane_every_seed']} of {a['lp_stable']} LP-stable designs stood "
+            f"**{mode.label()}**: {a['lp_stable_stood_in_plane_every_seed']} of {a['lp_stable']} LP-stable designs stood "
             f"in-plane on every seed ({100 * a['rate_stable']:.1f} %), "
             f"{a['lp_stable_stood_out_of_plane_every_seed']} also out of the plane; "
             f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed.",

@@ -122,6 +122,18 @@ def save_picture(structure: dict[str, Any], path: Path, title: str) -> Path:
     return save_png(render_assembly(Assembly.from_export(released(structure)), mechanism=True, title=title), path)
 
 
+def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse bad values by name (argparse's error: one line and exit 2)."""
+    if args.builds is None and (args.designs or args.markdown):
+        ap.error("--designs and --markdown need --builds FILE")
+    if args.jobs < 1 or any(s < 0 for s in args.seeds) or (args.limit is not None and args.limit < 1):
+        ap.error(f"--jobs {args.jobs}, --seeds {args.seeds}, --limit {args.limit}: allowed: >= 1, >= 0, >= 1")
+    if args.depth is not None and not 0 < args.depth <= 1:
+        ap.error(f"--depth {args.depth}: allowed: a prism depth in (0, 1] m")
+    if (args.depth is not None or args.keep_reach) and not args.designs:
+        ap.error("--depth and --keep-reach choose the cell of new builds: they need --designs")
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=50, help="random build sequences (default 50)")
@@ -139,16 +151,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     builds.add_argument("--designs", nargs="+", default=[], help="planner, agents and/or random: build these")
     builds.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="build seeds (default 0 1 2)")
     builds.add_argument("--planar", action="store_true", help="the 2-D agreement mode (default: free 3-D builds)")
+    builds.add_argument("--depth", type=float, help="prism depth in m (default: the cell's, 0.05)")
+    builds.add_argument(
+        "--keep-reach", action="store_true", help="arms moved back by half the extra depth (build_agreement.py)"
+    )
     builds.add_argument("--fast", action="store_true", help="short settle/hold times and fast joints (a smoke run)")
     builds.add_argument("--jobs", type=int, default=1, help="builds at a time, each in its own process (default 1)")
     builds.add_argument("--limit", type=int, help="only the first N designs (a smoke run)")
     builds.add_argument("--markdown", type=Path, help="write the agreement table of --builds here")
     ap.add_argument("--json", type=Path, help="write the figures of the settle/robot run here (the docs read them)")
     args = ap.parse_args(argv)
-    if args.builds is None and (args.designs or args.markdown):
-        ap.error("--designs and --markdown need --builds FILE")
-    if args.jobs < 1 or any(s < 0 for s in args.seeds) or (args.limit is not None and args.limit < 1):
-        ap.error(f"--jobs {args.jobs}, --seeds {args.seeds}, --limit {args.limit}: allowed: >= 1, >= 0, >= 1")
+    _check_args(ap, args)
     from sb3_span.envs.planner import plan
 
     if args.builds is not None:
@@ -253,13 +266,13 @@ def _builds(args: argparse.Namespace) -> dict[str, Any]:
         except ValueError as exc:
             raise SystemExit(f"lp_vs_physics.py: error: {exc}") from None
         settings = {**(FAST if args.fast else {"planner": "rrt"}), "planar": args.planar}
+        depth = ba.DEFAULT_DEPTH if args.depth is None else args.depth
+        if (depth, args.keep_reach) != (ba.DEFAULT_DEPTH, False):
+            settings["cell"] = {"depth": depth, "arm_y": ba.reach_arm_y(depth) if args.keep_reach else ba.DEFAULT_ARM_Y}
         ba.run_builds(args.builds, todo[: args.limit], args.seeds, settings, args.jobs)
     rows = ba.read_builds(args.builds)
-    for planar in (True, False):
-        table = ba.per_design(rows, planar)
-        if table:
-            a = ba.agreement(table)
-            print(f"{'planar' if planar else 'free 3-D'}: {a}")
+    for mode in ba.modes(rows):
+        print(f"{mode.label()}: {ba.agreement(ba.per_design(rows, mode))}")
     if args.markdown is not None:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
         args.markdown.write_text(ba.markdown(rows))

@@ -28,15 +28,14 @@ import json
 from pathlib import Path
 from typing import Any
 
+from build_agreement import DEFAULT_ARM_Y, reach_arm_y
 from build_agreement import read_builds as read  # the JSON-lines reader of the build benchmark
 
 
 def arm_distance(line: dict[str, Any]) -> float:
     """The arms' distance from the build plane of a results line (lines written before it was recorded: the
     cell's default)."""
-    from sb3_span.envs.fabrication.cell import CellConfig
-
-    return float(line.get("arm_y_m", CellConfig().arm_y))
+    return float(line.get("arm_y_m", DEFAULT_ARM_Y))
 
 
 def run(
@@ -49,11 +48,10 @@ def run(
     from sb3_span.envs.fabrication.repeats import repeat_builds
     from sb3_span.envs.fabrication.settings import FabricationSettings
 
-    default = CellConfig()
     done = {(r["depth_m"], arm_distance(r), r["seed"]) for r in read(out)}
     for depth in depths:
         if arm_y is None:
-            at = round(default.arm_y + (depth - default.depth) / 2, 6) if keep_reach else default.arm_y
+            at = reach_arm_y(depth) if keep_reach else DEFAULT_ARM_Y
         else:
             at = arm_y
         todo = [s for s in seeds if (depth, at, s) not in done]

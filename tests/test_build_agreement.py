@@ -40,7 +40,8 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     path = tmp_path / "builds.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
     assert ba.read_builds(path) == rows and ba.read_builds(tmp_path / "none.jsonl") == []
-    table = ba.per_design(ba.read_builds(path), planar=True)
+    assert ba.modes(rows) == [ba.Mode(True), ba.Mode(False)]
+    table = ba.per_design(ba.read_builds(path), ba.Mode(True))
     assert [(d["design"], d["in_plane"], d["out_of_plane"], d["stood"]) for d in table] == [
         ("a", 3, 2, 2),
         ("b", 2, 3, 2),
@@ -57,6 +58,20 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
     assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |" in text
     assert "**free 3-D build**: 0 of 1 LP-stable designs" in text
+
+
+def test_builds_in_a_deeper_cell_are_a_mode_of_their_own(tmp_path):
+    """Free 3-D lines of design a: two in the default cell (lines from before the cell was recorded, and one
+    that names it), two with 0.1 m prisms and the arms moved back to 0.575 m: two tables, each with its cell."""
+    rows = [line("a", s, True, False, planar=False) for s in range(2)]
+    rows[1] |= {"depth_m": 0.05, "arm_y_m": 0.55}
+    deep = [line("a", s, True, True, planar=False) | {"depth_m": 0.1, "arm_y_m": ba.reach_arm_y(0.1)} for s in range(2)]
+    assert ba.reach_arm_y(0.1) == 0.575 and ba.reach_arm_y(ba.DEFAULT_DEPTH) == ba.DEFAULT_ARM_Y
+    assert ba.modes(rows + deep) == [ba.Mode(False), ba.Mode(False, 0.1, 0.575)]
+    assert [d["in_plane"] for d in ba.per_design(rows + deep, ba.Mode(False, 0.1, 0.575))] == [2]
+    text = ba.markdown(rows + deep)
+    assert "**free 3-D build**: 0 of 1 LP-stable designs stood in-plane" in text
+    assert "**free 3-D build, prisms 0.1 m deep, arm bases 0.575 m from the build plane**: 1 of 1" in text
 
 
 def test_an_unknown_design_source_is_named():
