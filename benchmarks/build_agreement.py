@@ -147,6 +147,8 @@ def designs(sources: list[str], n_random: int, seed: int) -> list[tuple[str, str
 
 def _build(job: tuple[str, str, dict[str, Any], int, dict[str, Any]]) -> dict[str, Any]:
     """One build in this (fresh) process: the line of the results file."""
+    from lp_vs_physics import lp_stable
+
     from sb3_span.envs.fabrication.fabricator import fabricate
     from sb3_span.envs.fabrication.settings import FabricationSettings
 
@@ -166,6 +168,7 @@ def _build(job: tuple[str, str, dict[str, Any], int, dict[str, Any]]) -> dict[st
         "blocks": rep["n_blocks"],
         "placed": rep["n_placed"],
         "lp_stable": rep["lp_stable"],
+        "lp_stable_without_kernel": lp_stable(structure, kernel=0.0),  # the exact verdict: contacts whole
         "completed": rep["completed"],
         "stood": rep["final_stood"],
         "stood_in_plane": rep["final_stood_in_plane"],
@@ -230,6 +233,7 @@ def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
                 "source": runs[0]["source"],
                 "blocks": runs[0]["blocks"],
                 "lp_stable": runs[0]["lp_stable"],
+                "lp_stable_without_kernel": runs[0].get("lp_stable_without_kernel"),  # None: not recorded
                 "seeds": [r["seed"] for r in runs],
                 "in_plane": sum(bool(r["stood_in_plane"]) for r in runs),
                 "out_of_plane": sum(bool(r["out_of_plane_ok"]) for r in runs),
@@ -260,6 +264,13 @@ def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _lp_cell(design: dict[str, Any]) -> str:
+    # an LP-unstable design that the exact verdict (contacts whole, kernel 0) calls stable is a marginal one
+    if design["lp_stable"]:
+        return "stable"
+    return "unstable (stable, κ = 0)" if design.get("lp_stable_without_kernel") else "unstable"
+
+
 def markdown(rows: list[dict[str, Any]]) -> str:
     """The docs' table per mode: the agreement, then every design with its standing counts over its seeds."""
     lines: list[str] = []
@@ -279,9 +290,16 @@ def markdown(rows: list[dict[str, Any]]) -> str:
         for d in table:
             n = len(d["seeds"])
             lines.append(
-                f"| {d['design']} | {d['blocks']} | {'stable' if d['lp_stable'] else 'unstable'} | "
+                f"| {d['design']} | {d['blocks']} | {_lp_cell(d)} | "
                 f"{', '.join(map(str, d['seeds']))} | {d['in_plane']}/{n} | {d['out_of_plane']}/{n} | {d['stood']}/{n} | "
                 f"{d['max_displacement_mm']:.2f} | {'; '.join(d['errors'])} |"
             )
         lines.append("")
+    if lines:
+        lines += [
+            "LP: the stability LP's verdict of the released design, with its safety kernel (κ = 0.2 of every contact "
+            "side removed); *stable, κ = 0*: stable with every contact side whole, as pybullet's contacts are "
+            "(recorded by builds since it was added).",
+            "",
+        ]
     return "\n".join(lines)

@@ -102,8 +102,13 @@ def random_task() -> SpanTask:
     )
 
 
-def lp_stable(structure: dict[str, Any]) -> bool | None:
-    return check_structure(released(structure))["stable"]
+def lp_stable(structure: dict[str, Any], kernel: float | None = None) -> bool | None:
+    """The LP verdict of the released structure, with its own safety kernel or ``kernel`` (0: the exact
+    rigid-block verdict, every contact side whole, as pybullet's contacts are)."""
+    data = released(structure)
+    if kernel is not None:
+        data = {**data, "kernel": kernel}
+    return check_structure(data)["stable"]
 
 
 def robot_run(structure: dict[str, Any], final_s: float) -> dict[str, Any]:
@@ -239,7 +244,13 @@ def _figures(rows: list[dict[str, Any]], conf: dict[tuple[bool, bool], int], sec
         "lp_unstable_fell": conf[False, False],
         "lp_unstable_stood": conf[False, True],
         "disagreements": [
-            {"name": r["name"], "blocks": r["n"], "lp_stable": r["lp"], "stood": r["stood"]}
+            {
+                "name": r["name"],
+                "blocks": r["n"],
+                "lp_stable": r["lp"],
+                "stood": r["stood"],
+                "lp_stable_without_kernel": lp_stable(r["s"], kernel=0.0),
+            }
             for r in rows
             if r["lp"] != r["stood"]
         ],

@@ -32,10 +32,12 @@ def line(design: str, seed: int, lp: bool, in_plane: bool, out_plane: bool = Tru
 
 def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     """a: stable, stood in-plane on 3/3 seeds (one twisted out of the plane); b: stable, fell once (a miss);
-    c: unstable, fell 3/3; a free 3-D line is kept apart. Read back from a JSON-lines file."""
+    c: unstable, fell 3/3; d: unstable with the LP's kernel, stable with whole contacts, stood (a marginal miss);
+    a free 3-D line is kept apart. Read back from a JSON-lines file."""
     rows = [line("a", s, True, True, out_plane=s != 2) for s in range(3)]
     rows += [line("b", s, True, s != 1) for s in range(3)]
     rows += [line("c", s, False, False) for s in range(3)]
+    rows += [line("d", s, False, True) | {"lp_stable_without_kernel": True} for s in range(3)]  # marginal: stood
     rows.append(line("a", 0, True, False, planar=False))
     path = tmp_path / "builds.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
@@ -46,6 +48,7 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
         ("a", 3, 2, 2),
         ("b", 2, 3, 2),
         ("c", 0, 3, 0),
+        ("d", 3, 3, 3),
     ]
     a = ba.agreement(table)
     assert (a["lp_stable"], a["lp_stable_stood_in_plane_every_seed"], a["lp_stable_stood_out_of_plane_every_seed"]) == (
@@ -53,10 +56,11 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
         1,
         1,
     )
-    assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (1, 1, 0.5, ["b"])
+    assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (2, 1, 0.5, ["b", "d"])
     text = ba.markdown(rows)
     assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
     assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |" in text
+    assert "| c | 5 | unstable | 0, 1, 2 | 0/3 |" in text and "| d | 5 | unstable (stable, κ = 0) | 0, 1, 2 | 3/3 |" in text
     assert "**free 3-D build**: 0 of 1 LP-stable designs" in text
 
 
