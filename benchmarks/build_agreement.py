@@ -207,6 +207,23 @@ def run_builds(
             print(f"[{k}/{len(todo)}] {line['design']} seed {line['seed']}: LP {line['lp_stable']}, {verdict}", flush=True)
 
 
+def fill_exact_verdicts(rows: list[dict[str, Any]], n_random: int, seed: int) -> list[dict[str, Any]]:
+    """The lines, those of LP-unstable random designs written before builds recorded the exact verdict given it
+    (the random designs are made again from ``n_random`` and ``seed``: the same names, the same designs)."""
+    from lp_vs_physics import lp_stable
+
+    missing = {r["design"] for r in rows if r["lp_stable"] is False and "lp_stable_without_kernel" not in r}
+    if not missing:
+        return rows
+    exact = {name: lp_stable(st, kernel=0.0) for name, _, st in random_designs(n_random, seed) if name in missing}
+    return [
+        r
+        if r["design"] not in exact or "lp_stable_without_kernel" in r
+        else {**r, "lp_stable_without_kernel": exact[r["design"]]}
+        for r in rows
+    ]
+
+
 def _cell_fields(settings: dict[str, Any]) -> dict[str, float]:
     # the line fields of the cell kwargs in ``settings`` (those not given: the default cell's)
     cell = settings.get("cell", {})
@@ -298,8 +315,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     if lines:
         lines += [
             "LP: the stability LP's verdict of the released design, with its safety kernel (κ = 0.2 of every contact "
-            "side removed); *stable, κ = 0*: stable with every contact side whole, as pybullet's contacts are "
-            "(recorded by builds since it was added).",
+            "side removed); *stable, κ = 0*: stable with every contact side whole, as pybullet's contacts are.",
             "",
         ]
     return "\n".join(lines)

@@ -281,7 +281,7 @@ def _builds(args: argparse.Namespace) -> dict[str, Any]:
         if (depth, args.keep_reach) != (ba.DEFAULT_DEPTH, False):
             settings["cell"] = {"depth": depth, "arm_y": ba.reach_arm_y(depth) if args.keep_reach else ba.DEFAULT_ARM_Y}
         ba.run_builds(args.builds, todo[: args.limit], args.seeds, settings, args.jobs)
-    rows = ba.read_builds(args.builds)
+    rows = ba.fill_exact_verdicts(ba.read_builds(args.builds), args.n, args.seed)
     for mode in ba.modes(rows):
         print(f"{mode.label()}: {ba.agreement(ba.per_design(rows, mode))}")
     if args.markdown is not None:

@@ -78,6 +78,15 @@ def test_builds_in_a_deeper_cell_are_a_mode_of_their_own(tmp_path):
     assert "**free 3-D build, prisms 0.1 m deep, arm bases 0.575 m from the build plane**: 1 of 1" in text
 
 
+def test_old_lines_of_random_designs_get_the_exact_verdict():
+    """random 16 of the benchmark's random designs (seed 0) is LP-unstable only through the kernel (an
+    hourglass leaning on a hexagon), random 00 with whole contacts too; a line that has the verdict keeps it."""
+    rows = [line("random 16", 0, False, True), line("random 00", 0, False, False), line("a", 0, True, True)]
+    rows.append(line("random 00", 1, False, False) | {"lp_stable_without_kernel": "kept"})
+    filled = ba.fill_exact_verdicts(rows, 17, 0)
+    assert [r.get("lp_stable_without_kernel") for r in filled] == [True, False, None, "kept"]
+
+
 def test_an_unknown_design_source_is_named():
     with pytest.raises(ValueError, match=r"--designs \['plans'\]: allowed: planner, agents, random"):
         ba.designs(["plans"], 0, 0)
