@@ -28,7 +28,11 @@ both envs, every design a shipped agent bridges and random ones, each built by t
 docs table of the agreement from the file::
 
     python benchmarks/lp_vs_physics.py --builds builds.jsonl --designs planner agents random --planar --jobs 2
+    python benchmarks/lp_vs_physics.py --builds builds.jsonl --designs planner --depth 0.1 --keep-reach
     python benchmarks/lp_vs_physics.py --builds builds.jsonl --markdown docs/lp_vs_physics/builds.md
+
+``--depth`` and ``--keep-reach`` build in a cell with deeper prisms and the arms set back (each cell its own
+table); lines record the exact LP verdict, every contact side whole, beside the LP's.
 """
 
 from __future__ import annotations
