@@ -281,6 +281,10 @@ def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _picture_cell(design: str, pictures: dict[str, str]) -> str:
+    return f"![{design}]({pictures[design]})" if design in pictures else ""
+
+
 def _lp_cell(design: dict[str, Any]) -> str:
     # an LP-unstable design that the exact verdict (contacts whole, kernel 0) calls stable is a marginal one
     if design["lp_stable"]:
@@ -288,8 +292,15 @@ def _lp_cell(design: dict[str, Any]) -> str:
     return "unstable (stable, κ = 0)" if design.get("lp_stable_without_kernel") else "unstable"
 
 
-def markdown(rows: list[dict[str, Any]]) -> str:
-    """The docs' table per mode: the agreement, then every design with its standing counts over its seeds."""
+def picture_name(design: str) -> str:
+    """The file name of a design's picture: its name with dashes for spaces."""
+    return design.replace(" ", "-") + ".png"
+
+
+def markdown(rows: list[dict[str, Any]], pictures: dict[str, str] | None = None) -> str:
+    """The docs' table per mode: the agreement, then every design with its standing counts over its seeds;
+    ``pictures``: design -> the link of its picture (the misses'), shown in a last column."""
+    pictures = pictures or {}
     lines: list[str] = []
     for mode in modes(rows):
         table = per_design(rows, mode)
@@ -301,15 +312,15 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed.",
             "",
             "| design | blocks | LP | seeds | stood in-plane | no twist out of plane | stood (both) | max displacement mm "
-            "| errors |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "| errors | picture |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for d in table:
             n = len(d["seeds"])
             lines.append(
                 f"| {d['design']} | {d['blocks']} | {_lp_cell(d)} | "
                 f"{', '.join(map(str, d['seeds']))} | {d['in_plane']}/{n} | {d['out_of_plane']}/{n} | {d['stood']}/{n} | "
-                f"{d['max_displacement_mm']:.2f} | {'; '.join(d['errors'])} |"
+                f"{d['max_displacement_mm']:.2f} | {'; '.join(d['errors'])} | {_picture_cell(d['design'], pictures)} |"
             )
         lines.append("")
     if lines:

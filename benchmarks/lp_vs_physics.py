@@ -290,9 +290,40 @@ def _builds(args: argparse.Namespace) -> dict[str, Any]:
         print(f"{mode.label()}: {ba.agreement(ba.per_design(rows, mode))}")
     if args.markdown is not None:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(ba.markdown(rows))
+        args.markdown.write_text(ba.markdown(rows, _miss_pictures(rows, args)))
         print(f"wrote {args.markdown}")
     return {"rows": rows}
+
+
+def _link(picture: Path, table: Path) -> str:
+    """A picture's link in a table: under docs/, from the docs root (Sphinx's "/" paths: the table is included
+    by a page elsewhere), else from the table's folder."""
+    import build_agreement as ba
+
+    try:
+        return "/" + picture.resolve().relative_to(ba.DOCS.resolve()).as_posix()
+    except ValueError:
+        return picture.resolve().relative_to(table.parent.resolve()).as_posix()
+
+
+def _miss_pictures(rows: list[dict[str, Any]], args: argparse.Namespace) -> dict[str, str]:
+    """Render every design some mode misses (an LP-stable one that fell on a seed, an LP-unstable one that stood)
+    to ``builds/`` beside the table, with the LP's mechanism where it has one; design -> its link (see
+    :func:`_link`)."""
+    import build_agreement as ba
+
+    misses = {name for mode in ba.modes(rows) for name in ba.agreement(ba.per_design(rows, mode))["misses"]}
+    if not misses:
+        return {}
+    sources = sorted({r["source"] for r in rows if r["design"] in misses})
+    folder = args.markdown.parent / "builds"
+    links = {}
+    for name, _, structure in ba.designs(sources, args.n, args.seed):
+        if name in misses:
+            lp = "stable" if lp_stable(structure) else "unstable"
+            path = save_picture(structure, folder / ba.picture_name(name), f"{name}: LP {lp}")
+            links[name] = _link(path, args.markdown)
+    return links
 
 
 if __name__ == "__main__":

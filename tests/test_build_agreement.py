@@ -59,7 +59,9 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (2, 1, 0.5, ["b", "d"])
     text = ba.markdown(rows)
     assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
-    assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |" in text
+    assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |  |" in text
+    pictured = ba.markdown(rows, {"b": "/lp/builds/" + ba.picture_name("b 1")})
+    assert "| collapse at block 4 | ![b](/lp/builds/b-1.png) |" in pictured
     assert "| c | 5 | unstable | 0, 1, 2 | 0/3 |" in text and "| d | 5 | unstable (stable, κ = 0) | 0, 1, 2 | 3/3 |" in text
     assert "**free 3-D build**: 0 of 1 LP-stable designs" in text
 
