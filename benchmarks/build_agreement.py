@@ -278,7 +278,18 @@ def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
         "rate_unstable": len(ok_unstable) / len(unstable) if unstable else float("nan"),
         "misses": [d["design"] for d in stable if d not in ok_stable]
         + [d["design"] for d in unstable if d not in ok_unstable],
+        # of the LP-unstable designs that stood on a seed, those stable with whole contacts (marginal ones)
+        "lp_unstable_stood_stable_without_kernel": sum(
+            bool(d.get("lp_stable_without_kernel")) for d in unstable if d not in ok_unstable
+        ),
     }
+
+
+def _marginal(a: dict[str, Any]) -> str:
+    n_stood = a["lp_unstable"] - a["lp_unstable_fell_every_seed"]
+    if not n_stood:
+        return ""
+    return f" (of the {n_stood} that stood, {a['lp_unstable_stood_stable_without_kernel']} stable with whole contacts, κ = 0)"
 
 
 def _picture_cell(design: str, pictures: dict[str, str]) -> str:
@@ -309,7 +320,9 @@ def markdown(rows: list[dict[str, Any]], pictures: dict[str, str] | None = None)
             f"**{mode.label()}**: {a['lp_stable_stood_in_plane_every_seed']} of {a['lp_stable']} LP-stable designs stood "
             f"in-plane on every seed ({100 * a['rate_stable']:.1f} %), "
             f"{a['lp_stable_stood_out_of_plane_every_seed']} also out of the plane; "
-            f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed.",
+            f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed"
+            + _marginal(a)
+            + ".",
             "",
             "| design | blocks | LP | seeds | stood in-plane | no twist out of plane | stood (both) | max displacement mm "
             "| errors | picture |",

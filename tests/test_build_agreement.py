@@ -59,6 +59,7 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (2, 1, 0.5, ["b", "d"])
     text = ba.markdown(rows)
     assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
+    assert "1 of 2 LP-unstable designs fell on every seed (of the 1 that stood, 1 stable with whole contacts" in text
     assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |  |" in text
     pictured = ba.markdown(rows, {"b": "/lp/builds/" + ba.picture_name("b 1")})
     assert "| collapse at block 4 | ![b](/lp/builds/b-1.png) |" in pictured
