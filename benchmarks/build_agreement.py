@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import re
 import time
 from collections.abc import Iterator
 from dataclasses import replace
@@ -257,15 +258,25 @@ def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
                 "stood": sum(bool(r["stood"]) for r in runs),
                 "max_displacement_mm": max(r["max_displacement_mm"] for r in runs),
                 "errors": sorted({r["error"] for r in runs if r["error"]}),
+                "not_built": sum(planning_failed(r) for r in runs),
             }
         )
     return out
 
 
+def planning_failed(line: dict[str, Any]) -> bool:
+    """Whether a build stopped because the arms' planning failed (no IK, no path, no reachable pose), not because
+    a step did not stand: the cell could not build the design, which says nothing of the LP."""
+    return bool(line["error"]) and "did not stand" not in line["error"]
+
+
 def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
-    """LP-stable designs that stood in-plane on every seed, and LP-unstable ones that fell on every seed."""
-    stable = [d for d in designs_ if d["lp_stable"]]
-    unstable = [d for d in designs_ if d["lp_stable"] is False]
+    """Of the designs built on every seed: LP-stable ones that stood in-plane on every seed, and LP-unstable ones
+    that fell on every seed; the designs the arms' planning failed on some seed (``not_built``) are apart."""
+    not_built = [d for d in designs_ if d["not_built"]]
+    built = [d for d in designs_ if not d["not_built"]]
+    stable = [d for d in built if d["lp_stable"]]
+    unstable = [d for d in built if d["lp_stable"] is False]
     ok_stable = [d for d in stable if d["in_plane"] == len(d["seeds"])]
     ok_unstable = [d for d in unstable if d["in_plane"] == 0]
     return {
@@ -282,7 +293,18 @@ def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
         "lp_unstable_stood_stable_without_kernel": sum(
             bool(d.get("lp_stable_without_kernel")) for d in unstable if d not in ok_unstable
         ),
+        "not_built": [d["design"] for d in not_built],
     }
+
+
+def _not_built(a: dict[str, Any]) -> str:
+    n = len(a["not_built"])
+    if not n:
+        return "Every design was built on every seed."
+    return (
+        f"{n} design{'s were' if n > 1 else ' was'} not built on every seed (the arms' planning failed: the errors "
+        "column) and count in neither figure: the cell could not build them, which says nothing of the LP."
+    )
 
 
 def _marginal(a: dict[str, Any]) -> str:
@@ -304,8 +326,9 @@ def _lp_cell(design: dict[str, Any]) -> str:
 
 
 def picture_name(design: str) -> str:
-    """The file name of a design's picture: its name with dashes for spaces."""
-    return design.replace(" ", "-") + ".png"
+    """The file name of a design's picture: its name with a dash for every run of other characters than letters,
+    digits, ``_`` and ``.`` (agents' names hold slashes)."""
+    return re.sub(r"[^A-Za-z0-9_.]+", "-", design) + ".png"
 
 
 def markdown(rows: list[dict[str, Any]], pictures: dict[str, str] | None = None) -> str:
@@ -322,7 +345,8 @@ def markdown(rows: list[dict[str, Any]], pictures: dict[str, str] | None = None)
             f"{a['lp_stable_stood_out_of_plane_every_seed']} also out of the plane; "
             f"{a['lp_unstable_fell_every_seed']} of {a['lp_unstable']} LP-unstable designs fell on every seed"
             + _marginal(a)
-            + ".",
+            + ". "
+            + _not_built(a),
             "",
             "| design | blocks | LP | seeds | stood in-plane | no twist out of plane | stood (both) | max displacement mm "
             "| errors | picture |",

@@ -307,12 +307,14 @@ def _link(picture: Path, table: Path) -> str:
 
 
 def _miss_pictures(rows: list[dict[str, Any]], args: argparse.Namespace) -> dict[str, str]:
-    """Render every design some mode misses (an LP-stable one that fell on a seed, an LP-unstable one that stood)
+    """Render every design some mode misses (an LP-stable one that fell on a seed, an LP-unstable one that stood,
+    one the arms could not build)
     to ``builds/`` beside the table, with the LP's mechanism where it has one; design -> its link (see
     :func:`_link`)."""
     import build_agreement as ba
 
-    misses = {name for mode in ba.modes(rows) for name in ba.agreement(ba.per_design(rows, mode))["misses"]}
+    found = [ba.agreement(ba.per_design(rows, mode)) for mode in ba.modes(rows)]
+    misses = {name for a in found for name in a["misses"] + a["not_built"]}
     if not misses:
         return {}
     sources = sorted({r["source"] for r in rows if r["design"] in misses})

@@ -26,7 +26,7 @@ def line(design: str, seed: int, lp: bool, in_plane: bool, out_plane: bool = Tru
         "out_of_plane_ok": out_plane,
         "stood": in_plane and out_plane,
         "max_displacement_mm": 1.0 + seed,
-        "error": None if in_plane else "collapse at block 4",
+        "error": None if in_plane else "step 4 did not stand; later steps were not executed",
     }
 
 
@@ -38,6 +38,10 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     rows += [line("b", s, True, s != 1) for s in range(3)]
     rows += [line("c", s, False, False) for s in range(3)]
     rows += [line("d", s, False, True) | {"lp_stable_without_kernel": True} for s in range(3)]  # marginal: stood
+    rows += [
+        line("e", s, True, s != 0) | ({"error": "arm 0: no collision-free IK at [0, 0, 0.4]"} if s == 0 else {})
+        for s in range(3)
+    ]
     rows.append(line("a", 0, True, False, planar=False))
     path = tmp_path / "builds.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
@@ -49,6 +53,7 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
         ("b", 2, 3, 2),
         ("c", 0, 3, 0),
         ("d", 3, 3, 3),
+        ("e", 2, 3, 2),
     ]
     a = ba.agreement(table)
     assert (a["lp_stable"], a["lp_stable_stood_in_plane_every_seed"], a["lp_stable_stood_out_of_plane_every_seed"]) == (
@@ -57,12 +62,18 @@ def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
         1,
     )
     assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (2, 1, 0.5, ["b", "d"])
+    assert a["not_built"] == ["e"] and ba.planning_failed(rows[-4]) and not ba.planning_failed(rows[4])
     text = ba.markdown(rows)
     assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
     assert "1 of 2 LP-unstable designs fell on every seed (of the 1 that stood, 1 stable with whole contacts" in text
-    assert "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | collapse at block 4 |  |" in text
+    assert "1 design was not built on every seed (the arms' planning failed" in text
+    assert (
+        "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | step 4 did not stand; later steps were not executed |  |"
+        in text
+    )
     pictured = ba.markdown(rows, {"b": "/lp/builds/" + ba.picture_name("b 1")})
-    assert "| collapse at block 4 | ![b](/lp/builds/b-1.png) |" in pictured
+    assert "| step 4 did not stand; later steps were not executed | ![b](/lp/builds/b-1.png) |" in pictured
+    assert ba.picture_name("exp1/baselines_15k sacd seed 0 gap 5") == "exp1-baselines_15k-sacd-seed-0-gap-5.png"
     assert "| c | 5 | unstable | 0, 1, 2 | 0/3 |" in text and "| d | 5 | unstable (stable, κ = 0) | 0, 1, 2 | 3/3 |" in text
     assert "**free 3-D build**: 0 of 1 LP-stable designs" in text
 
