@@ -69,6 +69,18 @@ def mode_of(line: dict[str, Any]) -> Mode:
     return Mode(bool(line["planar"]), float(line.get("depth_m", DEFAULT_DEPTH)), float(line.get("arm_y_m", DEFAULT_ARM_Y)))
 
 
+#: the prism depths and arm distances (m) the build benchmarks take
+DEPTH_RANGE, ARM_Y_RANGE = (0.0, 1.0), (0.3, 1.5)
+
+
+def check_cell(depth: float | None = None, arm_y: float | None = None) -> None:
+    """Refuse a prism depth outside (0, 1] m or an arm distance outside [0.3, 1.5] m, naming the value."""
+    if depth is not None and not DEPTH_RANGE[0] < depth <= DEPTH_RANGE[1]:
+        raise ValueError(f"depth {depth} m is not allowed: allowed: a prism depth in (0, 1] m")
+    if arm_y is not None and not ARM_Y_RANGE[0] <= arm_y <= ARM_Y_RANGE[1]:
+        raise ValueError(f"arm distance {arm_y} m is not allowed: allowed: [0.3, 1.5] m from the build plane")
+
+
 def reach_arm_y(depth: float) -> float:
     """The arm bases' distance from the build plane at which they grip a ``depth`` m deep block's faces at the
     distance they grip the default prism's (``--keep-reach``)."""
@@ -156,6 +168,10 @@ def _build(job: tuple[str, str, dict[str, Any], int, dict[str, Any]]) -> dict[st
     name, source, structure, seed, settings = job
     settings = dict(settings)
     cell = CellConfig(**settings.pop("cell", {}))  # the cell's kwargs ride in the settings
+    try:  # the exact verdict, before the build: a failed LP must not lose the build's line
+        exact = lp_stable(structure, kernel=0.0)
+    except (ValueError, RuntimeError):
+        exact = None
     t0 = time.perf_counter()
     rep = fabricate(structure, cell_config=cell, settings=replace(FabricationSettings(**settings), seed=seed))
     final = rep["final"] or {}
@@ -169,8 +185,9 @@ def _build(job: tuple[str, str, dict[str, Any], int, dict[str, Any]]) -> dict[st
         "blocks": rep["n_blocks"],
         "placed": rep["n_placed"],
         "lp_stable": rep["lp_stable"],
-        "lp_stable_without_kernel": lp_stable(structure, kernel=0.0),  # the exact verdict: contacts whole
+        "lp_stable_without_kernel": exact,  # the exact verdict: contacts whole
         "completed": rep["completed"],
+        "planning_failed": bool(rep["steps"]) and "error" in rep["steps"][-1],
         "stood": rep["final_stood"],
         "stood_in_plane": rep["final_stood_in_plane"],
         "out_of_plane_ok": rep["final_out_of_plane_ok"],
@@ -208,19 +225,39 @@ def run_builds(
             print(f"[{k}/{len(todo)}] {line['design']} seed {line['seed']}: LP {line['lp_stable']}, {verdict}", flush=True)
 
 
+def random_structures(rows: list[dict[str, Any]], names: set[str], n_random: int, seed: int) -> dict[str, dict[str, Any]]:
+    """The random designs ``names`` made again from ``n_random`` and ``seed``, each checked against its lines'
+    block count (another ``--seed`` or too small an ``--n`` would give other designs under the same names)."""
+    blocks = {r["design"]: r["blocks"] for r in rows if r["design"] in names}
+    out = {name: st for name, _, st in random_designs(n_random, seed) if name in names}
+    for name in sorted(names):
+        if name not in out:
+            raise ValueError(f"{name!r} is not among --n {n_random} random designs: allowed: an --n past its number")
+        n = sum(1 for b in out[name]["blocks"] if b.get("support") != "ground")
+        if n != blocks[name]:
+            raise ValueError(
+                f"{name!r} of --seed {seed} has {n} blocks, its builds {blocks[name]}: use the --n and --seed of the builds"
+            )
+    return out
+
+
 def fill_exact_verdicts(rows: list[dict[str, Any]], n_random: int, seed: int) -> list[dict[str, Any]]:
     """The lines, those of LP-unstable random designs written before builds recorded the exact verdict given it
-    (the random designs are made again from ``n_random`` and ``seed``: the same names, the same designs)."""
+    (:func:`random_structures`)."""
     from lp_vs_physics import lp_stable
 
-    missing = {r["design"] for r in rows if r["lp_stable"] is False and "lp_stable_without_kernel" not in r}
+    missing = {
+        r["design"]
+        for r in rows
+        if r["source"] == "random" and r["lp_stable"] is False and "lp_stable_without_kernel" not in r
+    }
     if not missing:
         return rows
-    exact = {name: lp_stable(st, kernel=0.0) for name, _, st in random_designs(n_random, seed) if name in missing}
+    exact = {name: lp_stable(st, kernel=0.0) for name, st in random_structures(rows, missing, n_random, seed).items()}
     return [
-        r
-        if r["design"] not in exact or "lp_stable_without_kernel" in r
-        else {**r, "lp_stable_without_kernel": exact[r["design"]]}
+        {**r, "lp_stable_without_kernel": exact[r["design"]]}
+        if r["design"] in exact and "lp_stable_without_kernel" not in r
+        else r
         for r in rows
     ]
 
@@ -258,7 +295,10 @@ def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
                 "stood": sum(bool(r["stood"]) for r in runs),
                 "max_displacement_mm": max(r["max_displacement_mm"] for r in runs),
                 "errors": sorted({r["error"] for r in runs if r["error"]}),
-                "not_built": sum(planning_failed(r) for r in runs),
+                "not_built": sum(planning_failed(r) for r in runs),  # seeds the arms' planning failed on
+                # over the seeds the cell built: how many stood in-plane / without a twist
+                "in_plane_built": sum(bool(r["stood_in_plane"]) for r in runs if not planning_failed(r)),
+                "out_of_plane_built": sum(bool(r["out_of_plane_ok"]) for r in runs if not planning_failed(r)),
             }
         )
     return out
@@ -266,44 +306,55 @@ def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
 
 def planning_failed(line: dict[str, Any]) -> bool:
     """Whether a build stopped because the arms' planning failed (no IK, no path, no reachable pose), not because
-    a step did not stand: the cell could not build the design, which says nothing of the LP."""
+    a step did not stand: the cell could not build the design, which says nothing of the LP. Lines record it
+    (``planning_failed``); older ones are told by their error, which names a step that did not stand otherwise."""
+    if "planning_failed" in line:
+        return bool(line["planning_failed"])
     return bool(line["error"]) and "did not stand" not in line["error"]
 
 
 def agreement(designs_: list[dict[str, Any]]) -> dict[str, Any]:
-    """Of the designs built on every seed: LP-stable ones that stood in-plane on every seed, and LP-unstable ones
-    that fell on every seed; the designs the arms' planning failed on some seed (``not_built``) are apart."""
-    not_built = [d for d in designs_ if d["not_built"]]
-    built = [d for d in designs_ if not d["not_built"]]
+    """Over the seeds the cell built: LP-stable designs that stood in-plane on every one, and LP-unstable ones
+    that fell on every one. A design the arms' planning failed on for every seed (``not_built``) counts in neither;
+    one it failed on for some seeds (``partly_built``) is judged on the others."""
+    built = [d for d in designs_ if d["not_built"] < len(d["seeds"])]
     stable = [d for d in built if d["lp_stable"]]
     unstable = [d for d in built if d["lp_stable"] is False]
-    ok_stable = [d for d in stable if d["in_plane"] == len(d["seeds"])]
-    ok_unstable = [d for d in unstable if d["in_plane"] == 0]
+    ok_stable = [d for d in stable if d["in_plane_built"] == len(d["seeds"]) - d["not_built"]]
+    ok_unstable = [d for d in unstable if d["in_plane_built"] == 0]
+    stood_unstable = [d for d in unstable if d not in ok_unstable]
     return {
         "lp_stable": len(stable),
         "lp_stable_stood_in_plane_every_seed": len(ok_stable),
-        "lp_stable_stood_out_of_plane_every_seed": sum(d["out_of_plane"] == len(d["seeds"]) for d in stable),
+        # of those, the ones also without a twist out of the plane on every built seed
+        "lp_stable_stood_out_of_plane_every_seed": sum(
+            d["out_of_plane_built"] == len(d["seeds"]) - d["not_built"] for d in ok_stable
+        ),
         "lp_unstable": len(unstable),
         "lp_unstable_fell_every_seed": len(ok_unstable),
         "rate_stable": len(ok_stable) / len(stable) if stable else float("nan"),
         "rate_unstable": len(ok_unstable) / len(unstable) if unstable else float("nan"),
-        "misses": [d["design"] for d in stable if d not in ok_stable]
-        + [d["design"] for d in unstable if d not in ok_unstable],
-        # of the LP-unstable designs that stood on a seed, those stable with whole contacts (marginal ones)
-        "lp_unstable_stood_stable_without_kernel": sum(
-            bool(d.get("lp_stable_without_kernel")) for d in unstable if d not in ok_unstable
-        ),
-        "not_built": [d["design"] for d in not_built],
+        "misses": [d["design"] for d in stable if d not in ok_stable] + [d["design"] for d in stood_unstable],
+        # of the LP-unstable designs that stood on a seed: stable with whole contacts (marginal), and not recorded
+        "lp_unstable_stood_stable_without_kernel": sum(d.get("lp_stable_without_kernel") is True for d in stood_unstable),
+        "lp_unstable_stood_exact_unknown": sum(d.get("lp_stable_without_kernel") is None for d in stood_unstable),
+        "not_built": [d["design"] for d in designs_ if d not in built],
+        "partly_built": [d["design"] for d in built if d["not_built"]],
     }
 
 
 def _not_built(a: dict[str, Any]) -> str:
-    n = len(a["not_built"])
-    if not n:
+    n, part = len(a["not_built"]), len(a["partly_built"])
+    if not n and not part:
         return "Every design was built on every seed."
+    text = []
+    if n:
+        text.append(f"{n} design{'s were' if n > 1 else ' was'} built on no seed")
+    if part:
+        text.append(f"{part} on some seeds only (judged on those)")
     return (
-        f"{n} design{'s were' if n > 1 else ' was'} not built on every seed (the arms' planning failed: the errors "
-        "column) and count in neither figure: the cell could not build them, which says nothing of the LP."
+        " and ".join(text) + ": the arms' planning failed (the errors column); the cell could not build them, which "
+        "says nothing of the LP."
     )
 
 
@@ -311,7 +362,10 @@ def _marginal(a: dict[str, Any]) -> str:
     n_stood = a["lp_unstable"] - a["lp_unstable_fell_every_seed"]
     if not n_stood:
         return ""
-    return f" (of the {n_stood} that stood, {a['lp_unstable_stood_stable_without_kernel']} stable with whole contacts, κ = 0)"
+    unknown = a["lp_unstable_stood_exact_unknown"]
+    tail = f", {unknown} not recorded" if unknown else ""
+    marginal = a["lp_unstable_stood_stable_without_kernel"]
+    return f" (of the {n_stood} that stood, {marginal} stable with whole contacts, κ = 0{tail})"
 
 
 def _picture_cell(design: str, pictures: dict[str, str]) -> str:
@@ -333,7 +387,7 @@ def picture_name(design: str) -> str:
 
 def markdown(rows: list[dict[str, Any]], pictures: dict[str, str] | None = None) -> str:
     """The docs' table per mode: the agreement, then every design with its standing counts over its seeds;
-    ``pictures``: design -> the link of its picture (the misses'), shown in a last column."""
+    ``pictures``: design -> the link of its picture (the misses' and the unbuilt ones'), in a last column."""
     pictures = pictures or {}
     lines: list[str] = []
     for mode in modes(rows):

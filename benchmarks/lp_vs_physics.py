@@ -137,8 +137,12 @@ def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         ap.error("--designs and --markdown need --builds FILE")
     if args.jobs < 1 or any(s < 0 for s in args.seeds) or (args.limit is not None and args.limit < 1):
         ap.error(f"--jobs {args.jobs}, --seeds {args.seeds}, --limit {args.limit}: allowed: >= 1, >= 0, >= 1")
-    if args.depth is not None and not 0 < args.depth <= 1:
-        ap.error(f"--depth {args.depth}: allowed: a prism depth in (0, 1] m")
+    import build_agreement as ba
+
+    try:
+        ba.check_cell(depth=args.depth)
+    except ValueError as exc:
+        ap.error(f"--depth: {exc}")
     if (args.depth is not None or args.keep_reach) and not args.designs:
         ap.error("--depth and --keep-reach choose the cell of new builds: they need --designs")
 
@@ -285,13 +289,16 @@ def _builds(args: argparse.Namespace) -> dict[str, Any]:
         if (depth, args.keep_reach) != (ba.DEFAULT_DEPTH, False):
             settings["cell"] = {"depth": depth, "arm_y": ba.reach_arm_y(depth) if args.keep_reach else ba.DEFAULT_ARM_Y}
         ba.run_builds(args.builds, todo[: args.limit], args.seeds, settings, args.jobs)
-    rows = ba.fill_exact_verdicts(ba.read_builds(args.builds), args.n, args.seed)
-    for mode in ba.modes(rows):
-        print(f"{mode.label()}: {ba.agreement(ba.per_design(rows, mode))}")
-    if args.markdown is not None:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(ba.markdown(rows, _miss_pictures(rows, args)))
-        print(f"wrote {args.markdown}")
+    try:
+        rows = ba.fill_exact_verdicts(ba.read_builds(args.builds), args.n, args.seed)
+        for mode in ba.modes(rows):
+            print(f"{mode.label()}: {ba.agreement(ba.per_design(rows, mode))}")
+        if args.markdown is not None:
+            args.markdown.parent.mkdir(parents=True, exist_ok=True)
+            args.markdown.write_text(ba.markdown(rows, _miss_pictures(rows, args)))
+            print(f"wrote {args.markdown}")
+    except ValueError as exc:
+        raise SystemExit(f"lp_vs_physics.py: error: {exc}") from None
     return {"rows": rows}
 
 
@@ -307,20 +314,24 @@ def _link(picture: Path, table: Path) -> str:
 
 
 def _miss_pictures(rows: list[dict[str, Any]], args: argparse.Namespace) -> dict[str, str]:
-    """Render every design some mode misses (an LP-stable one that fell on a seed, an LP-unstable one that stood,
-    one the arms could not build)
-    to ``builds/`` beside the table, with the LP's mechanism where it has one; design -> its link (see
-    :func:`_link`)."""
+    """Render every design some mode misses (an LP-stable one that fell on a seed, an LP-unstable one that stood)
+    or the arms could not build on some seed to ``builds/`` beside the table, with the LP's mechanism where it has
+    one; design -> its link (see :func:`_link`). Random designs are made again as
+    :func:`build_agreement.random_structures` checks them."""
     import build_agreement as ba
 
     found = [ba.agreement(ba.per_design(rows, mode)) for mode in ba.modes(rows)]
-    misses = {name for a in found for name in a["misses"] + a["not_built"]}
+    misses = {name for a in found for name in a["misses"] + a["not_built"] + a["partly_built"]}
     if not misses:
         return {}
-    sources = sorted({r["source"] for r in rows if r["design"] in misses})
+    source = {r["design"]: r["source"] for r in rows}
+    random = {name for name in misses if source[name] == "random"}
+    structures = ba.random_structures(rows, random, args.n, args.seed) if random else {}
+    others = sorted({source[name] for name in misses - random})
+    structures |= {name: st for name, _, st in ba.designs(others, args.n, args.seed) if name in misses} if others else {}
     folder = args.markdown.parent / "builds"
     links = {}
-    for name, _, structure in ba.designs(sources, args.n, args.seed):
+    for name, structure in sorted(structures.items()):
         if name in misses:
             lp = "stable" if lp_stable(structure) else "unstable"
             path = save_picture(structure, folder / ba.picture_name(name), f"{name}: LP {lp}")

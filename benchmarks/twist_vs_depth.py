@@ -28,14 +28,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-from build_agreement import DEFAULT_ARM_Y, reach_arm_y
+from build_agreement import DEFAULT_ARM_Y, check_cell, mode_of, reach_arm_y
 from build_agreement import read_builds as read  # the JSON-lines reader of the build benchmark
 
 
 def arm_distance(line: dict[str, Any]) -> float:
     """The arms' distance from the build plane of a results line (lines written before it was recorded: the
-    cell's default)."""
-    return float(line.get("arm_y_m", DEFAULT_ARM_Y))
+    cell's default, as the build benchmark reads its lines)."""
+    return mode_of({"planar": False, **line}).arm_y_m
 
 
 def run(
@@ -116,10 +116,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--keep-reach", action="store_true", help="move the arms back by half the extra depth (see the docstring)")
     p.add_argument("--arm-y", type=float, help="the arm bases' distance from the build plane (m), at every depth")
     args = p.parse_args(argv)
-    if args.arm_y is not None and (args.keep_reach or not 0.3 <= args.arm_y <= 1.0):
-        p.error(f"--arm-y {args.arm_y}: allowed: a distance in [0.3, 1.0] m, without --keep-reach")
-    if any(not 0 < d <= 1 for d in args.depths) or any(s < 0 for s in args.seeds):
-        p.error(f"--depths {args.depths} / --seeds {args.seeds}: allowed: depths in (0, 1] m, seeds >= 0")
+    if args.arm_y is not None and args.keep_reach:
+        p.error(f"--arm-y {args.arm_y} and --keep-reach: allowed: one of them")
+    try:
+        for depth in args.depths:
+            check_cell(depth, args.arm_y)
+    except ValueError as exc:
+        p.error(f"--depths / --arm-y: {exc}")
+    if any(s < 0 for s in args.seeds):
+        p.error(f"--seeds {args.seeds}: allowed: seeds >= 0")
     if not Path(args.structure).is_file():
         p.error(f"structure {args.structure!r} is not a file")
     run(args.structure, args.depths, args.seeds, args.out, args.keep_reach, args.arm_y)

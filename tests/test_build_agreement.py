@@ -33,40 +33,42 @@ def line(design: str, seed: int, lp: bool, in_plane: bool, out_plane: bool = Tru
 def test_agreement_counts_a_design_only_when_every_seed_agrees(tmp_path):
     """a: stable, stood in-plane on 3/3 seeds (one twisted out of the plane); b: stable, fell once (a miss);
     c: unstable, fell 3/3; d: unstable with the LP's kernel, stable with whole contacts, stood (a marginal miss);
-    a free 3-D line is kept apart. Read back from a JSON-lines file."""
+    e: stable, not built on seed 0 (no IK), stood on 1 and 2 (judged on those); f: built on no seed (the arms'
+    planning failed on each, the old lines' way and the recorded way); g: stable, not built on seed 0, fell on
+    seed 1 (a miss); a free 3-D line is kept apart. Read back from a JSON-lines file."""
+    no_ik = {"error": "arm 0: no collision-free IK at [0, 0, 0.4]"}
     rows = [line("a", s, True, True, out_plane=s != 2) for s in range(3)]
     rows += [line("b", s, True, s != 1) for s in range(3)]
     rows += [line("c", s, False, False) for s in range(3)]
     rows += [line("d", s, False, True) | {"lp_stable_without_kernel": True} for s in range(3)]  # marginal: stood
-    rows += [
-        line("e", s, True, s != 0) | ({"error": "arm 0: no collision-free IK at [0, 0, 0.4]"} if s == 0 else {})
-        for s in range(3)
-    ]
+    rows += [line("e", s, True, s != 0) | (no_ik if s == 0 else {}) for s in range(3)]
+    rows += [line("f", 0, True, False) | no_ik, line("f", 1, True, False) | {"planning_failed": True}]
+    rows += [line("g", 0, True, False) | no_ik, line("g", 1, True, False)]
     rows.append(line("a", 0, True, False, planar=False))
     path = tmp_path / "builds.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
     assert ba.read_builds(path) == rows and ba.read_builds(tmp_path / "none.jsonl") == []
     assert ba.modes(rows) == [ba.Mode(True), ba.Mode(False)]
     table = ba.per_design(ba.read_builds(path), ba.Mode(True))
-    assert [(d["design"], d["in_plane"], d["out_of_plane"], d["stood"]) for d in table] == [
-        ("a", 3, 2, 2),
-        ("b", 2, 3, 2),
-        ("c", 0, 3, 0),
-        ("d", 3, 3, 3),
-        ("e", 2, 3, 2),
+    assert [(d["design"], d["in_plane"], d["out_of_plane"], d["stood"], d["not_built"]) for d in table] == [
+        ("a", 3, 2, 2, 0),
+        ("b", 2, 3, 2, 0),
+        ("c", 0, 3, 0, 0),
+        ("d", 3, 3, 3, 0),
+        ("e", 2, 3, 2, 1),
+        ("f", 0, 2, 0, 2),
+        ("g", 0, 2, 0, 1),
     ]
     a = ba.agreement(table)
-    assert (a["lp_stable"], a["lp_stable_stood_in_plane_every_seed"], a["lp_stable_stood_out_of_plane_every_seed"]) == (
-        2,
-        1,
-        1,
-    )
-    assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"], a["misses"]) == (2, 1, 0.5, ["b", "d"])
-    assert a["not_built"] == ["e"] and ba.planning_failed(rows[-4]) and not ba.planning_failed(rows[4])
+    stable = (a["lp_stable"], a["lp_stable_stood_in_plane_every_seed"], a["lp_stable_stood_out_of_plane_every_seed"])
+    assert stable == (4, 2, 1)  # a, b, e, g; a and e stood in-plane; e alone also out of the plane on its seeds
+    assert (a["lp_unstable"], a["lp_unstable_fell_every_seed"], a["rate_stable"]) == (2, 1, 0.5)
+    assert a["misses"] == ["b", "g", "d"] and a["not_built"] == ["f"] and a["partly_built"] == ["e", "g"]
+    assert ba.planning_failed(rows[12]) and not ba.planning_failed(rows[4])
     text = ba.markdown(rows)
-    assert "1 of 2 LP-stable designs stood in-plane on every seed (50.0 %)" in text
+    assert "2 of 4 LP-stable designs stood in-plane on every seed (50.0 %)" in text
     assert "1 of 2 LP-unstable designs fell on every seed (of the 1 that stood, 1 stable with whole contacts" in text
-    assert "1 design was not built on every seed (the arms' planning failed" in text
+    assert "1 design was built on no seed and 2 on some seeds only (judged on those): the arms' planning" in text
     assert (
         "| b | 5 | stable | 0, 1, 2 | 2/3 | 3/3 | 2/3 | 3.00 | step 4 did not stand; later steps were not executed |  |"
         in text
@@ -95,10 +97,18 @@ def test_builds_in_a_deeper_cell_are_a_mode_of_their_own(tmp_path):
 def test_old_lines_of_random_designs_get_the_exact_verdict():
     """random 16 of the benchmark's random designs (seed 0) is LP-unstable only through the kernel (an
     hourglass leaning on a hexagon), random 00 with whole contacts too; a line that has the verdict keeps it."""
-    rows = [line("random 16", 0, False, True), line("random 00", 0, False, False), line("a", 0, True, True)]
-    rows.append(line("random 00", 1, False, False) | {"lp_stable_without_kernel": "kept"})
+
+    def rnd(name: str, seed: int, blocks: int, **extra) -> dict:
+        return line(name, seed, False, False) | {"source": "random", "blocks": blocks, **extra}
+
+    rows = [rnd("random 16", 0, 2), rnd("random 00", 0, 3), line("a", 0, True, True)]
+    rows.append(rnd("random 00", 1, 3, lp_stable_without_kernel="kept"))
     filled = ba.fill_exact_verdicts(rows, 17, 0)
     assert [r.get("lp_stable_without_kernel") for r in filled] == [True, False, None, "kept"]
+    with pytest.raises(ValueError, match=r"'random 16' of --seed 1 has \d+ blocks, its builds 2: use the --n and --seed"):
+        ba.fill_exact_verdicts(rows, 17, 1)
+    with pytest.raises(ValueError, match=r"'random 16' is not among --n 5 random designs"):
+        ba.fill_exact_verdicts(rows, 5, 0)
 
 
 def test_an_unknown_design_source_is_named():

@@ -165,6 +165,51 @@ def test_parse_rejects_bad_structures(mutate, message: str) -> None:
         parse_design(s)
 
 
+from sb3_span.envs.fabrication.suction import quat_product, rotation_error, rotation_vector  # noqa: E402
+
+
+def test_rotation_vector_and_quaternion_product_known_answers():
+    """A quarter turn about y: the product of two eighth turns, and the rotation vector (0, pi/2, 0) from the
+    identity to it (and back, the opposite); the double cover (q and -q) gives the same vector."""
+    eighth = (0.0, math.sin(math.pi / 8), 0.0, math.cos(math.pi / 8))
+    quarter = quat_product(eighth, eighth)
+    assert quarter == pytest.approx((0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)))
+    identity = (0.0, 0.0, 0.0, 1.0)
+    assert rotation_vector(identity, quarter) == pytest.approx((0.0, math.pi / 2, 0.0))
+    assert rotation_vector(quarter, identity) == pytest.approx((0.0, -math.pi / 2, 0.0))
+    assert rotation_vector(identity, tuple(-v for v in quarter)) == pytest.approx((0.0, math.pi / 2, 0.0))
+    assert rotation_vector(quarter, quarter) == pytest.approx((0.0, 0.0, 0.0))
+
+
+#: (current, target) -> the rotation vector and product target * current of the numpy helpers the float ones
+#: replaced (issue #28: builds 1.26x faster with the same reports), to the last bit
+_BEFORE_FLOATS = [
+    (
+        ((0.0, 0.0, 0.0, 1.0), (0.0, 0.3826834323650898, 0.0, 0.9238795325112867)),
+        (0.0, 0.7853981633974484, 0.0),
+        (0.0, 0.3826834323650898, 0.0, 0.9238795325112867),
+    ),
+    (
+        ((0.1, -0.2, 0.3, 0.9273618495495703), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476)),
+        (-0.6797872911478453, 1.9159156446218182, -0.33989364557392265),
+        (0.282842712474619, 0.5143224961928905, 0.1414213562373095, 0.7971652086675096),
+    ),
+    (
+        ((0.0012, 0.4999, -0.0007, 0.8660), (0.0, 0.5, 0.0, 0.8660254037844386)),
+        (-0.0013785593363533656, 0.00014781184345054484, 0.00241260771721811),
+        (0.0006892304845413262, 0.8659260993518408, -0.0012062177826491069, 0.5000279996773238),
+    ),
+]
+
+
+@pytest.mark.parametrize(("poses", "vector", "product"), _BEFORE_FLOATS)
+def test_float_quaternion_helpers_give_the_numpy_versions_bits(poses, vector, product):
+    current, target = poses
+    assert rotation_vector(current, target) == vector
+    assert tuple(map(float, rotation_error(current, target))) == vector
+    assert quat_product(target, current) == product
+
+
 # -- robot model ----------------------------------------------------------------------------------------
 pybullet = pytest.importorskip("pybullet")
 
@@ -186,7 +231,7 @@ from sb3_span.envs.fabrication.robot import (  # noqa: E402
     write_urdf,
 )
 from sb3_span.envs.fabrication.settings import FabricationSettings  # noqa: E402
-from sb3_span.envs.fabrication.suction import Suction, quat_product, rotation_vector  # noqa: E402
+from sb3_span.envs.fabrication.suction import Suction  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -850,16 +895,3 @@ def test_the_displacement_limit_grows_with_the_designs_length() -> None:
         FabricationSettings(sag_per_length=0.5)
     with pytest.raises(ValueError, match="plan_checks = 0 is not allowed"):
         FabricationSettings(plan_checks=0)
-
-
-def test_rotation_vector_and_quaternion_product_known_answers():
-    """A quarter turn about y: the product of two eighth turns, and the rotation vector (0, pi/2, 0) from the
-    identity to it (and back, the opposite); the double cover (q and -q) gives the same vector."""
-    eighth = (0.0, math.sin(math.pi / 8), 0.0, math.cos(math.pi / 8))
-    quarter = quat_product(eighth, eighth)
-    assert quarter == pytest.approx((0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)))
-    identity = (0.0, 0.0, 0.0, 1.0)
-    assert rotation_vector(identity, quarter) == pytest.approx((0.0, math.pi / 2, 0.0))
-    assert rotation_vector(quarter, identity) == pytest.approx((0.0, -math.pi / 2, 0.0))
-    assert rotation_vector(identity, tuple(-v for v in quarter)) == pytest.approx((0.0, math.pi / 2, 0.0))
-    assert rotation_vector(quarter, quarter) == pytest.approx((0.0, 0.0, 0.0))

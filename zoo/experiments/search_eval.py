@@ -147,9 +147,9 @@ def search_table(exp: Experiment, results: list[dict[str, Any]]) -> str:
         "design with fewer blocks exists; where it found none, *blocks* is its proven lower bound). Greedy / "
         "search: how many seeds bridge the gap; blocks, LP calls and seconds: min / median / max over the seeds "
         "(blocks over the seeds that bridge it). *Failed: why*: per seed that does not bridge it, where its search "
-        "stopped: *exhausted* (every placement the width allows was tried below every state: the policy's likeliest "
-        "placements all end in a collapse or a dead end), *budget* (the candidate placements were spent), *time* "
-        "(the time limit), *max steps* (the episode's length)."
+        "stopped: *exhausted* (nothing left to try within the width: depth first, every placement the width allows "
+        "below every state ended in a collapse or a dead end; a beam, no partial design survived), *budget* (the "
+        "candidate placements were spent), *time* (the time limit), *max steps* (the episode's length)."
     )
     return "\n".join(lines) + "\n"
 
@@ -162,7 +162,7 @@ def _failures(terminations: Any) -> str:
     """'2 exhausted, 1 budget': how many failed seeds stopped for each reason ('' when none failed)."""
     counts: dict[str, int] = {}
     for t in terminations:
-        name = _STOPPED.get(t, str(t))
+        name = _STOPPED.get(t, "-" if t is None else str(t))
         counts[name] = counts.get(name, 0) + 1
     return ", ".join(f"{n} {name}" for name, n in counts.items())
 
