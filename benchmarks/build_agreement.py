@@ -69,16 +69,16 @@ def mode_of(line: dict[str, Any]) -> Mode:
     return Mode(bool(line["planar"]), float(line.get("depth_m", DEFAULT_DEPTH)), float(line.get("arm_y_m", DEFAULT_ARM_Y)))
 
 
-#: the prism depths and arm distances (m) the build benchmarks take
-DEPTH_RANGE, ARM_Y_RANGE = (0.0, 1.0), (0.3, 1.5)
+#: the prism depths (m) the build benchmarks take
+DEPTH_RANGE = (0.0, 1.0)
 
 
 def check_cell(depth: float | None = None, arm_y: float | None = None) -> None:
-    """Refuse a prism depth outside (0, 1] m or an arm distance outside [0.3, 1.5] m, naming the value."""
+    """Refuse a prism depth outside (0, 1] m, or an arm distance the cell refuses (:class:`CellConfig`), by name."""
     if depth is not None and not DEPTH_RANGE[0] < depth <= DEPTH_RANGE[1]:
         raise ValueError(f"depth {depth} m is not allowed: allowed: a prism depth in (0, 1] m")
-    if arm_y is not None and not ARM_Y_RANGE[0] <= arm_y <= ARM_Y_RANGE[1]:
-        raise ValueError(f"arm distance {arm_y} m is not allowed: allowed: [0.3, 1.5] m from the build plane")
+    if arm_y is not None:
+        CellConfig(arm_y=arm_y)
 
 
 def reach_arm_y(depth: float) -> float:

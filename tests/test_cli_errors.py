@@ -194,6 +194,7 @@ CASES = [
     ("fabricate", ["missing.json"], "structure file 'missing.json' does not exist"),
     ("fabricate", ["{badjson_json}"], "is not valid JSON"),
     ("fabricate", ["{planned}", "--scale", "-1"], "scale = -1.0 is not allowed"),
+    ("fabricate", ["{planned}", "--arm-y", "2"], "arm_y = 2.0 is not allowed: it must be in [0.3, 1.5] m"),
     ("fabricate", ["{planned}", "--planner", "foo"], "planner 'foo' is not allowed"),
     ("fabricate", ["{planned}", "--plan-checks", "0"], "plan_checks = 0 is not allowed: it must be an integer >= 1"),
     ("fabricate", ["{planned}", "--size", "10"], "--size '10' is not allowed"),

@@ -37,6 +37,10 @@ _GROUND_RGBA = (0.55, 0.55, 0.55, 1.0)
 HOME_Q = (0.0, -0.35, 0.9, 0.0, 1.0, 0.0)
 
 
+#: the arm bases' distances from the build plane a cell may have (m)
+ARM_Y_RANGE = (0.3, 1.5)
+
+
 @dataclass(frozen=True)
 class CellConfig:
     """Cell geometry and block material.
@@ -44,7 +48,9 @@ class CellConfig:
     :param scale: lattice edge length in metres (hexagon side; 0.05 m gives 0.2 kg blocks)
     :param depth: prism depth along world y in metres
     :param density: effective block density in kg/m³ (3D-printed PLA with partial infill)
-    :param arm_y: distance of each arm base from the build plane (m)
+    :param arm_y: distance of each arm base from the build plane (m, in :data:`ARM_Y_RANGE`); each arm grips the
+        face of a block on its side, so for deeper prisms set it back by half the extra depth (0.575 for 0.1 m:
+        the arms then grip the faces at the distance they grip 5 cm faces)
     :param plane_z: height of the lattice line y = 0 above the table (m)
     :param pick_x: |x| of the pick stations (m); arm 0's at −x, arm 1's at +x
     :param pick_y: |y| of the pick stations (m)
@@ -62,6 +68,12 @@ class CellConfig:
         for name in ("scale", "depth"):
             check_scale(getattr(self, name), name)
         check_scale(self.density, "density", "density in kg/m^3")
+        lo, hi = ARM_Y_RANGE
+        if not (isinstance(self.arm_y, (int, float)) and not isinstance(self.arm_y, bool) and lo <= self.arm_y <= hi):
+            raise ValueError(
+                f"arm_y = {self.arm_y!r} is not allowed: it must be in [{lo}, {hi}] m (each arm base's distance from "
+                "the build plane; the GoFa reaches 0.95 m)"
+            )
 
 
 @contextlib.contextmanager

@@ -41,6 +41,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", type=float, default=0.05, help="lattice edge length in metres (default 0.05)")
     p.add_argument("--depth", type=float, default=0.05, help="prism depth in metres (default 0.05)")
     p.add_argument("--density", type=float, default=600.0, help="block density in kg/m^3 (default 600)")
+    p.add_argument(
+        "--arm-y",
+        type=float,
+        default=0.55,
+        help="each arm base's distance from the build plane in metres (default 0.55; for deeper prisms set it "
+        "back by half the extra depth, e.g. 0.575 with --depth 0.1)",
+    )
     p.add_argument("--planner", default="auto", help="auto (OMPL if installed), ompl or rrt (default auto)")
     p.add_argument(
         "--plan-checks",
@@ -88,7 +95,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density)
+    cfg = CellConfig(scale=args.scale, depth=args.depth, density=args.density, arm_y=args.arm_y)
     structure = load_design(args.structure)
     size = _size(args.size)
     if args.seed < 0:
