@@ -108,11 +108,6 @@ def quat_product(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, 
     )
 
 
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of (x, y, z, w) quaternions."""
-    return np.array(quat_product(a, b))
-
-
 def rotation_vector(current: Sequence[float], target: Sequence[float]) -> tuple[float, float, float]:
     """Rotation vector (world frame, rad) that turns ``current`` into ``target``, as plain floats."""
     x, y, z, w = quat_product(
