@@ -132,3 +132,20 @@ def test_depth_table_keeps_cells_with_other_arm_distances_apart():
     table = tvd.markdown(rows, "gap14.json").splitlines()
     assert "| 0.2 | 0.55 | 0, 1 | 0/2 | 0/2 | 0/2 | 0/2 | - | arm 0: no reachable pose |" in table
     assert "| 0.2 | 0.625 | 0, 1 | 2/2 | 2/2 | 2/2 | 1/2 | 0.0300 |  |" in table
+
+
+def test_the_table_draws_its_misses_beside_it(tmp_path):
+    """random 16 (LP-unstable, stood on both seeds) is a miss: its picture is drawn into builds/ beside a table
+    written outside docs/, linked from the table's folder, and its exact verdict filled in."""
+    import lp_vs_physics
+
+    rows = [line("random 16", s, False, True) | {"source": "random", "blocks": 2} for s in range(2)]
+    builds = tmp_path / "builds.jsonl"
+    builds.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    table = tmp_path / "out" / "builds.md"
+    lp_vs_physics.main(["--builds", str(builds), "--markdown", str(table)])
+    text = table.read_text()
+    assert (tmp_path / "out" / "builds" / "random-16.png").stat().st_size > 0
+    assert "| random 16 | 2 | unstable (stable, κ = 0) | 0, 1 | 2/2 |" in text
+    row = next(x for x in text.splitlines() if x.startswith("| random 16 |"))
+    assert row.endswith("| ![random 16](builds/random-16.png) |")
