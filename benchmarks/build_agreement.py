@@ -213,7 +213,8 @@ def run_builds(
     """Build every (design, seed) not yet in ``path`` in this mode, ``jobs`` processes at a time, each build in a
     fresh one; ``settings``: FabricationSettings kwargs, and under ``"cell"`` CellConfig kwargs."""
     done = {(r["design"], r["seed"], mode_of(r)) for r in read_builds(path)}
-    mode = mode_of({"planar": settings.get("planar", False), **_cell_fields(settings)})
+    cell = settings.get("cell", {})
+    mode = Mode(bool(settings.get("planar", False)), cell.get("depth", DEFAULT_DEPTH), cell.get("arm_y", DEFAULT_ARM_Y))
     todo = [(n, s, st, seed, settings) for n, s, st in jobs_designs for seed in seeds if (n, seed, mode) not in done]
     print(f"{len(todo)} builds to run ({len(done)} in {path} already), {jobs} at a time", flush=True)
     context = multiprocessing.get_context("spawn")
@@ -262,12 +263,6 @@ def fill_exact_verdicts(rows: list[dict[str, Any]], n_random: int, seed: int) ->
     ]
 
 
-def _cell_fields(settings: dict[str, Any]) -> dict[str, float]:
-    # the line fields of the cell kwargs in ``settings`` (those not given: the default cell's)
-    cell = settings.get("cell", {})
-    return {k: v for k, v in (("depth_m", cell.get("depth")), ("arm_y_m", cell.get("arm_y"))) if v is not None}
-
-
 def modes(rows: list[dict[str, Any]]) -> list[Mode]:
     """The modes of the lines, the 2-D agreement mode first, then by depth and arm distance."""
     return sorted({mode_of(r) for r in rows}, key=lambda m: (not m.planar, m.depth_m, m.arm_y_m))
@@ -282,6 +277,7 @@ def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
     out = []
     for name, runs in by.items():
         runs.sort(key=lambda r: r["seed"])
+        built = [r for r in runs if not planning_failed(r)]
         out.append(
             {
                 "design": name,
@@ -295,10 +291,10 @@ def per_design(rows: list[dict[str, Any]], mode: Mode) -> list[dict[str, Any]]:
                 "stood": sum(bool(r["stood"]) for r in runs),
                 "max_displacement_mm": max(r["max_displacement_mm"] for r in runs),
                 "errors": sorted({r["error"] for r in runs if r["error"]}),
-                "not_built": sum(planning_failed(r) for r in runs),  # seeds the arms' planning failed on
+                "not_built": len(runs) - len(built),  # seeds the arms' planning failed on
                 # over the seeds the cell built: how many stood in-plane / without a twist
-                "in_plane_built": sum(bool(r["stood_in_plane"]) for r in runs if not planning_failed(r)),
-                "out_of_plane_built": sum(bool(r["out_of_plane_ok"]) for r in runs if not planning_failed(r)),
+                "in_plane_built": sum(bool(r["stood_in_plane"]) for r in built),
+                "out_of_plane_built": sum(bool(r["out_of_plane_ok"]) for r in built),
             }
         )
     return out

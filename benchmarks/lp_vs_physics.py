@@ -286,8 +286,7 @@ def _builds(args: argparse.Namespace) -> dict[str, Any]:
             raise SystemExit(f"lp_vs_physics.py: error: {exc}") from None
         settings = {**(FAST if args.fast else {"planner": "rrt"}), "planar": args.planar}
         depth = ba.DEFAULT_DEPTH if args.depth is None else args.depth
-        if (depth, args.keep_reach) != (ba.DEFAULT_DEPTH, False):
-            settings["cell"] = {"depth": depth, "arm_y": ba.reach_arm_y(depth) if args.keep_reach else ba.DEFAULT_ARM_Y}
+        settings["cell"] = {"depth": depth, "arm_y": ba.reach_arm_y(depth) if args.keep_reach else ba.DEFAULT_ARM_Y}
         ba.run_builds(args.builds, todo[: args.limit], args.seeds, settings, args.jobs)
     try:
         rows = ba.fill_exact_verdicts(ba.read_builds(args.builds), args.n, args.seed)

@@ -14,6 +14,7 @@ in time (``dfs_fewest`` keeps the fewest blocks it found by then).
 from __future__ import annotations
 
 import statistics
+from collections import Counter
 from typing import Any
 
 import gymnasium as gym
@@ -160,10 +161,7 @@ _STOPPED = {"no_candidates": "exhausted", "budget": "budget", "time_limit": "tim
 
 def _failures(terminations: Any) -> str:
     """'2 exhausted, 1 budget': how many failed seeds stopped for each reason ('' when none failed)."""
-    counts: dict[str, int] = {}
-    for t in terminations:
-        name = _STOPPED.get(t, "-" if t is None else str(t))
-        counts[name] = counts.get(name, 0) + 1
+    counts = Counter(_STOPPED.get(t, "-" if t is None else str(t)) for t in terminations)
     return ", ".join(f"{n} {name}" for name, n in counts.items())
 
 
