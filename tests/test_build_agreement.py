@@ -149,3 +149,34 @@ def test_the_table_draws_its_misses_beside_it(tmp_path):
     assert "| random 16 | 2 | unstable (stable, κ = 0) | 0, 1 | 2/2 |" in text
     row = next(x for x in text.splitlines() if x.startswith("| random 16 |"))
     assert row.endswith("| ![random 16](builds/random-16.png) |")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--designs", "planner", "--depth", "3"], "--depth: depth 3.0 m is not allowed: allowed: a prism depth in (0, 1] m"),
+        (["--keep-reach"], "--depth and --keep-reach choose the cell of new builds: they need --designs"),
+    ],
+)
+def test_the_build_benchmark_refuses_a_bad_cell_by_name(tmp_path, capsys, argv, message):
+    import lp_vs_physics
+
+    with pytest.raises(SystemExit):
+        lp_vs_physics.main(["--builds", str(tmp_path / "b.jsonl"), *argv])
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--depths", "0.1", "--arm-y", "2"], "arm_y = 2.0 is not allowed: it must be in [0.3, 1.5] m"),
+        (["--depths", "1.5"], "depth 1.5 m is not allowed: allowed: a prism depth in (0, 1] m"),
+        (["--arm-y", "0.6", "--keep-reach"], "--arm-y 0.6 and --keep-reach: allowed: one of them"),
+    ],
+)
+def test_the_depth_sweep_refuses_a_bad_cell_by_name(tmp_path, capsys, argv, message):
+    import twist_vs_depth as tvd
+
+    with pytest.raises(SystemExit):
+        tvd.main(["design.json", "--out", str(tmp_path / "t.jsonl"), *argv])
+    assert message in capsys.readouterr().err
